@@ -1,0 +1,1 @@
+"""The vic-run command line."""

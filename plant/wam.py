@@ -1,0 +1,268 @@
+"""A PyBullet simulation of the Barrett WAM under joint-torque control.
+
+Torque control done right: the default velocity motors are switched off, inertias come from
+the URDF, Bullet's own link damping is zeroed and joint damping is an explicit viscous term
+(tau_damping = -D dq) that the plant adds itself. Commanded torques are clipped at the URDF's
+peak torques (Barrett's); each step reports which joints saturated and which sit at a limit.
+URDF joint limits are hard stops (Bullet joint-limit constraints).
+
+The same sequence of calls gives bit-identical states (DIRECT mode, fixed step).
+Units: s, rad, rad/s, Nm, N, m. Quaternions are (w, x, y, z).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pybullet
+from pybullet_utils.bullet_client import BulletClient
+
+import plant
+
+LIMIT_TOLERANCE = 1e-3  # rad: a joint this close to (or past) a limit counts as at the limit
+
+
+@dataclass(frozen=True)
+class StepReport:
+    """What one step applied and met."""
+
+    tau: np.ndarray  # (7,) motor torque after saturation, Nm (damping not included)
+    saturated: np.ndarray  # (7,) bool, the command exceeded the peak torque
+    at_limit: np.ndarray  # (7,) bool, the joint is at a position limit after the step
+
+
+@dataclass(frozen=True)
+class Push:
+    """An external force (N) and torque (Nm), base frame, at a link's origin, for start <= t < stop."""
+
+    link: str
+    force: np.ndarray
+    torque: np.ndarray
+    start: float
+    stop: float
+
+
+@dataclass
+class Sphere:
+    """A sphere obstacle; visual only unless `collides`."""
+
+    centre: np.ndarray  # (3,) m
+    radius: float  # m
+    collides: bool
+    body: int = field(repr=False)
+
+
+class WamPlant:
+    """The WAM in its own PyBullet world (one physics client per plant)."""
+
+    def __init__(self, *, time_step: float = 1e-3, gui: bool = False, joint_damping=0.0,
+                 q0=plant.HOME, urdf: str | Path = plant.URDF_PATH):
+        if time_step <= 0:
+            raise ValueError(f"time_step must be > 0 s, got {time_step}")
+        self._p = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self._p.setPhysicsEngineParameter(fixedTimeStep=time_step, deterministicOverlappingPairs=1)
+        self._p.setGravity(*plant.GRAVITY)
+        self.time_step = time_step
+        self._steps = 0
+        self.robot = self._p.loadURDF(str(urdf), useFixedBase=True,
+                                      flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+        self.link_index = {plant.BASE_LINK: -1}
+        joints = []
+        for j in range(self._p.getNumJoints(self.robot)):
+            info = self._p.getJointInfo(self.robot, j)
+            self.link_index[info[12].decode()] = j
+            if info[2] == pybullet.JOINT_REVOLUTE:
+                joints.append(info)
+        self.joint_names = tuple(info[1].decode() for info in joints)
+        if self.joint_names != plant.JOINT_NAMES:
+            raise ValueError(f"{urdf}: revolute joints {self.joint_names}, expected {plant.JOINT_NAMES}")
+        self._joints = [info[0] for info in joints]
+        self.lower = np.array([info[8] for info in joints])
+        self.upper = np.array([info[9] for info in joints])
+        self.peak_torque = np.array([info[10] for info in joints])
+        self.joint_damping = np.broadcast_to(np.asarray(joint_damping, float), (7,)).copy()
+        self._tool = self.link_index[plant.TOOL_LINK]
+        for link in self.link_index.values():
+            self._p.changeDynamics(self.robot, link, linearDamping=0.0, angularDamping=0.0,
+                                   jointDamping=0.0)
+        # Velocity motors are on by default and would fight the torque command.
+        self._p.setJointMotorControlArray(self.robot, self._joints, pybullet.VELOCITY_CONTROL,
+                                          forces=[0.0] * 7)
+        self.pushes: list[Push] = []
+        self.obstacles: dict[str, Sphere] = {}
+        self.saturation_count = 0  # steps in which at least one joint saturated
+        self._glass = None
+        self.set_state(q0)
+
+    # -- state ---------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Simulated time, s (counted in steps, so it does not drift)."""
+        return self._steps * self.time_step
+
+    def set_state(self, q, dq=None) -> None:
+        """Teleport the joints to q (7,) rad with velocities dq (7,) rad/s (default zero)."""
+        q = np.asarray(q, float)
+        dq = np.zeros(7) if dq is None else np.asarray(dq, float)
+        if q.shape != (7,) or dq.shape != (7,):
+            raise ValueError(f"q and dq must have shape (7,), got {q.shape} and {dq.shape}")
+        for j, qj, dqj in zip(self._joints, q, dq):
+            self._p.resetJointState(self.robot, j, float(qj), float(dqj))
+        self._sync_glass()
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint positions (7,) rad and velocities (7,) rad/s."""
+        states = self._p.getJointStates(self.robot, self._joints)
+        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
+
+    def link_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:
+        """Origin (3,) m and quaternion (4,) w,x,y,z of a link's URDF frame in the base frame."""
+        index = self._link(link)
+        if index == -1:
+            pos, xyzw = self._p.getBasePositionAndOrientation(self.robot)
+        else:
+            state = self._p.getLinkState(self.robot, index, computeForwardKinematics=True)
+            pos, xyzw = state[4], state[5]
+        return np.array(pos), np.array([xyzw[3], xyzw[0], xyzw[1], xyzw[2]])
+
+    def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """TCP (link wam_tool) position (3,) m and quaternion (4,) w,x,y,z."""
+        return self.link_pose(plant.TOOL_LINK)
+
+    # -- stepping ------------------------------------------------------------------------
+    def step(self, tau) -> StepReport:
+        """Apply joint torques tau (7,) Nm for one time step and advance the simulation."""
+        tau = np.asarray(tau, float)
+        if tau.shape != (7,) or not np.all(np.isfinite(tau)):
+            raise ValueError(f"tau must be 7 finite torques, got {tau!r}")
+        applied = np.clip(tau, -self.peak_torque, self.peak_torque)
+        saturated = applied != tau
+        self.saturation_count += bool(saturated.any())
+        _, dq = self.state()
+        total = applied - self.joint_damping * dq
+        self._p.setJointMotorControlArray(self.robot, self._joints, pybullet.TORQUE_CONTROL,
+                                          forces=total.tolist())
+        self._apply_pushes()
+        self._p.stepSimulation()
+        self._steps += 1
+        self._sync_glass()
+        q, _ = self.state()
+        at_limit = (q <= self.lower + LIMIT_TOLERANCE) | (q >= self.upper - LIMIT_TOLERANCE)
+        return StepReport(tau=applied, saturated=saturated, at_limit=at_limit)
+
+    # -- disturbances --------------------------------------------------------------------
+    def push(self, link: str, force=(0.0, 0.0, 0.0), torque=(0.0, 0.0, 0.0), *,
+             start: float, duration: float) -> Push:
+        """Schedule an external force/torque (base frame) at `link`'s origin over a time window."""
+        self._link(link)
+        force, torque = np.asarray(force, float), np.asarray(torque, float)
+        if force.shape != (3,) or torque.shape != (3,):
+            raise ValueError("push force and torque must have 3 components each")
+        if duration <= 0:
+            raise ValueError(f"push duration must be > 0 s, got {duration}")
+        push = Push(link, force, torque, start, start + duration)
+        self.pushes.append(push)
+        return push
+
+    def active_pushes(self) -> list[Push]:
+        """The pushes acting during the next step (window start <= t < stop)."""
+        t = self.time
+        return [p for p in self.pushes if p.start <= t < p.stop]
+
+    def _apply_pushes(self) -> None:
+        # Bullet clears external forces after every step, so they are re-applied each step.
+        for push in self.active_pushes():
+            index = self._link(push.link)
+            origin, _ = self.link_pose(push.link)
+            self._p.applyExternalForce(self.robot, index, push.force.tolist(), origin.tolist(),
+                                       pybullet.WORLD_FRAME)
+            self._p.applyExternalTorque(self.robot, index, push.torque.tolist(), pybullet.WORLD_FRAME)
+
+    # -- obstacles and the give-water scene ---------------------------------------------
+    def add_obstacle(self, name: str, centre, radius: float, *, collides: bool = False,
+                     rgba=(0.9, 0.2, 0.1, 0.4)) -> Sphere:
+        """Add a sphere obstacle (visual only by default: the paper's are virtual safety zones)."""
+        if name in self.obstacles:
+            raise ValueError(f"obstacle {name!r} exists already")
+        if not radius > 0:
+            raise ValueError(f"obstacle {name!r}: radius must be > 0 m, got {radius}")
+        centre = np.asarray(centre, float)
+        visual = self._p.createVisualShape(pybullet.GEOM_SPHERE, radius=radius, rgbaColor=rgba)
+        shape = self._p.createCollisionShape(pybullet.GEOM_SPHERE, radius=radius) if collides else -1
+        body = self._p.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape,
+                                       baseVisualShapeIndex=visual, basePosition=centre.tolist())
+        self.obstacles[name] = Sphere(centre, float(radius), collides, body)
+        return self.obstacles[name]
+
+    def move_obstacle(self, name: str, centre) -> None:
+        sphere = self._obstacle(name)
+        sphere.centre = np.asarray(centre, float)
+        self._p.resetBasePositionAndOrientation(sphere.body, sphere.centre.tolist(), [0, 0, 0, 1])
+
+    def remove_obstacle(self, name: str) -> None:
+        self._p.removeBody(self._obstacle(name).body)
+        del self.obstacles[name]
+
+    def obstacle_distances(self) -> dict[str, float]:
+        """Per obstacle: distance (m) from the TCP to its centre; subtract the radius for clearance."""
+        tcp, _ = self.tcp_pose()
+        return {name: float(np.linalg.norm(tcp - s.centre)) for name, s in self.obstacles.items()}
+
+    def add_head(self, mouth, radius: float = 0.09) -> np.ndarray:
+        """A person's head (sphere and neck, visual only) whose mouth is at `mouth` (3,) m.
+
+        The head sits behind the mouth, away from the robot's base. Returns the head centre.
+        """
+        mouth = np.asarray(mouth, float)
+        away = np.array([mouth[0], mouth[1], 0.0])
+        away = away / np.linalg.norm(away) if np.linalg.norm(away) > 0 else np.array([1.0, 0, 0])
+        centre = mouth + radius * away + np.array([0, 0, 0.3 * radius])
+        skin = (0.93, 0.76, 0.62, 1.0)
+        head = self._p.createVisualShape(pybullet.GEOM_SPHERE, radius=radius, rgbaColor=skin)
+        neck = self._p.createVisualShape(pybullet.GEOM_CYLINDER, radius=0.4 * radius,
+                                         length=2 * radius, rgbaColor=skin)
+        self._p.createMultiBody(baseMass=0, baseVisualShapeIndex=head, basePosition=centre.tolist())
+        self._p.createMultiBody(baseMass=0, baseVisualShapeIndex=neck,
+                                basePosition=(centre - [0, 0, 1.5 * radius]).tolist())
+        return centre
+
+    def attach_glass(self, offset=(0.0, 0.0, 0.05), radius: float = 0.035,
+                     height: float = 0.11) -> None:
+        """Show a glass of water held at the TCP (visual only, no mass), `offset` in the tool frame."""
+        visual = self._p.createVisualShape(pybullet.GEOM_CYLINDER, radius=radius, length=height,
+                                           rgbaColor=(0.6, 0.8, 1.0, 0.5))
+        body = self._p.createMultiBody(baseMass=0, baseVisualShapeIndex=visual)
+        self._glass = (body, [float(v) for v in offset])
+        self._sync_glass()
+
+    def _sync_glass(self) -> None:
+        if self._glass is None:
+            return
+        body, offset = self._glass
+        state = self._p.getLinkState(self.robot, self._tool, computeForwardKinematics=True)
+        pos, orn = self._p.multiplyTransforms(state[4], state[5], offset, [0, 0, 0, 1])
+        self._p.resetBasePositionAndOrientation(body, pos, orn)
+
+    # -- helpers -------------------------------------------------------------------------
+    def _link(self, link: str) -> int:
+        if link not in self.link_index:
+            raise ValueError(f"unknown link {link!r}; links: {', '.join(self.link_index)}")
+        return self.link_index[link]
+
+    def _obstacle(self, name: str) -> Sphere:
+        if name not in self.obstacles:
+            raise ValueError(f"unknown obstacle {name!r}")
+        return self.obstacles[name]
+
+    def close(self) -> None:
+        if self._p is not None:
+            self._p.disconnect()
+            self._p = None
+
+    def __enter__(self) -> "WamPlant":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,67 @@
+"""Quaternion and rotation building blocks for CasADi expressions.
+
+Quaternions are unit, scalar first: Q = (eta, eps_x, eps_y, eps_z) = (w, x, y, z), Hamilton
+product, and Q rotates a frame's vectors into its parent: v_parent = R(Q) v_child.
+Every function takes and returns casadi SX/MX (numbers are promoted).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+
+def quat_multiply(a, b):
+    """Hamilton product a * b of two (4,) quaternions; the rotation of b followed by a's frame."""
+    aw, ax, ay, az = a[0], a[1], a[2], a[3]
+    bw, bx, by, bz = b[0], b[1], b[2], b[3]
+    return ca.vertcat(
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    )
+
+
+def quat_from_axis_angle(axis: np.ndarray, angle):
+    """(4,) quaternion of a rotation by `angle` (rad) about the unit vector `axis` (3,)."""
+    s = ca.sin(angle / 2)
+    return ca.vertcat(ca.cos(angle / 2), axis[0] * s, axis[1] * s, axis[2] * s)
+
+
+def quat_from_rpy(rpy: np.ndarray):
+    """(4,) quaternion of the URDF roll-pitch-yaw rotation Rz(yaw) Ry(pitch) Rx(roll)."""
+    ex, ey, ez = np.eye(3)
+    return quat_multiply(
+        quat_from_axis_angle(ez, rpy[2]),
+        quat_multiply(quat_from_axis_angle(ey, rpy[1]), quat_from_axis_angle(ex, rpy[0])),
+    )
+
+
+def rotation_from_quat(quat):
+    """(3, 3) rotation matrix of a unit quaternion (4,)."""
+    w, x, y, z = quat[0], quat[1], quat[2], quat[3]
+    return ca.vertcat(
+        ca.horzcat(1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+        ca.horzcat(2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+        ca.horzcat(2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)),
+    )
+
+
+def rotation_from_axis_angle(axis: np.ndarray, angle):
+    """(3, 3) rotation by `angle` (rad) about the unit vector `axis` (3,) (Rodrigues)."""
+    k = ca.skew(ca.DM(axis))
+    return ca.DM.eye(3) + ca.sin(angle) * k + (1 - ca.cos(angle)) * (k @ k)
+
+
+def quat_rate_matrix(quat):
+    """(3, 4) quaternion-rate matrix H(Q) of the paper's Eq. (30).
+
+    omega = 2 H(Q) dQ/dt, with omega the angular velocity in the parent (base) frame.
+    """
+    w, x, y, z = quat[0], quat[1], quat[2], quat[3]
+    return ca.vertcat(
+        ca.horzcat(-x, w, -z, y),
+        ca.horzcat(-y, z, w, -x),
+        ca.horzcat(-z, -y, x, w),
+    )

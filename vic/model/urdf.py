@@ -1,0 +1,149 @@
+"""Read a serial kinematic chain (origins, axes, limits, inertials) from a URDF file.
+
+Only what the symbolic model needs is read; PyBullet loads the same file for the plant, so
+controller and plant share every number. Lengths in m, angles in rad, masses in kg,
+inertias in kg m^2 about the centre of mass, expressed in the inertial frame.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+class UrdfError(ValueError):
+    """A URDF file that cannot describe a serial chain; the message names file and element."""
+
+
+@dataclass(frozen=True)
+class Origin:
+    xyz: np.ndarray  # (3,) m
+    rpy: np.ndarray  # (3,) rad, URDF convention R = Rz(yaw) Ry(pitch) Rx(roll)
+
+
+@dataclass(frozen=True)
+class Inertial:
+    origin: Origin
+    mass: float
+    inertia: np.ndarray  # (3, 3) symmetric, about the COM, in the inertial frame
+
+
+@dataclass(frozen=True)
+class Joint:
+    name: str
+    type: str  # "revolute" or "fixed"
+    parent: str
+    child: str
+    origin: Origin
+    axis: np.ndarray  # (3,) unit vector in the child frame
+    lower: float = -np.inf
+    upper: float = np.inf
+    effort: float = np.inf  # peak torque, Nm
+
+
+@dataclass(frozen=True)
+class Chain:
+    """Joints from the root link to the tip link, in order, with each child's inertial."""
+
+    root: str
+    joints: tuple[Joint, ...]
+    inertials: dict[str, Inertial]
+
+    @property
+    def revolute(self) -> tuple[Joint, ...]:
+        return tuple(j for j in self.joints if j.type == "revolute")
+
+
+def _floats(text: str | None, n: int, where: str) -> np.ndarray:
+    try:
+        values = np.array([float(v) for v in (text or "").split()])
+    except ValueError:
+        values = np.array([])
+    if values.shape != (n,):
+        raise UrdfError(f"{where}: expected {n} numbers, got {text!r}")
+    return values
+
+
+def _origin(elem: ET.Element | None, where: str) -> Origin:
+    if elem is None:
+        return Origin(np.zeros(3), np.zeros(3))
+    return Origin(
+        _floats(elem.get("xyz", "0 0 0"), 3, f"{where} origin xyz"),
+        _floats(elem.get("rpy", "0 0 0"), 3, f"{where} origin rpy"),
+    )
+
+
+def _inertial(link: ET.Element, where: str) -> Inertial:
+    elem = link.find("inertial")
+    if elem is None:
+        raise UrdfError(f"{where}: no <inertial> (PyBullet would invent 1 kg)")
+    mass, inertia = elem.find("mass"), elem.find("inertia")
+    if mass is None or inertia is None:
+        raise UrdfError(f"{where}: <inertial> needs <mass> and <inertia>")
+    try:
+        m = float(mass.get("value", ""))
+        i = {k: float(inertia.get(k, "")) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+    except ValueError as exc:
+        raise UrdfError(f"{where}: bad number in <inertial>: {exc}") from None
+    tensor = np.array(
+        [[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]], [i["ixz"], i["iyz"], i["izz"]]]
+    )
+    return Inertial(_origin(elem.find("origin"), where), m, tensor)
+
+
+def _joint(elem: ET.Element, where: str) -> Joint:
+    kind = elem.get("type")
+    if kind not in ("revolute", "fixed"):
+        raise UrdfError(f"{where}: joint type {kind!r} is not supported (revolute or fixed)")
+    parent, child = elem.find("parent"), elem.find("child")
+    if parent is None or child is None:
+        raise UrdfError(f"{where}: needs <parent> and <child>")
+    axis = np.array([0.0, 0.0, 0.0])
+    limits = {}
+    if kind == "revolute":
+        axis_elem = elem.find("axis")
+        axis = _floats(axis_elem.get("xyz") if axis_elem is not None else "1 0 0", 3, f"{where} axis")
+        if np.linalg.norm(axis) == 0:
+            raise UrdfError(f"{where}: zero axis")
+        axis = axis / np.linalg.norm(axis)
+        limit = elem.find("limit")
+        if limit is None:
+            raise UrdfError(f"{where}: a revolute joint needs <limit>")
+        limits = {k: float(limit.get(k, "nan")) for k in ("lower", "upper", "effort")}
+    return Joint(
+        name=elem.get("name", "?"),
+        type=kind,
+        parent=parent.get("link", ""),
+        child=child.get("link", ""),
+        origin=_origin(elem.find("origin"), where),
+        axis=axis,
+        **limits,
+    )
+
+
+def read_chain(path: str | Path, tip: str) -> Chain:
+    """Parse `path` and return the chain of joints from its root link to link `tip`."""
+    path = Path(path)
+    try:
+        robot = ET.parse(path).getroot()
+    except (OSError, ET.ParseError) as exc:
+        raise UrdfError(f"{path}: cannot read URDF: {exc}") from None
+    links = {link.get("name"): link for link in robot.iter("link")}
+    by_child = {}
+    for elem in robot.iter("joint"):
+        joint = _joint(elem, f"{path}: joint {elem.get('name')!r}")
+        by_child[joint.child] = joint
+    if tip not in links:
+        raise UrdfError(f"{path}: no link named {tip!r}")
+    joints, link = [], tip
+    while link in by_child:
+        joints.append(by_child[link])
+        link = by_child[link].parent
+        if len(joints) > len(by_child):
+            raise UrdfError(f"{path}: the joints form a loop")
+    joints.reverse()
+    inertials = {j.child: _inertial(links[j.child], f"{path}: link {j.child!r}") for j in joints}
+    return Chain(root=link, joints=tuple(joints), inertials=inertials)

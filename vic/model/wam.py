@@ -1,0 +1,101 @@
+"""CasADi SX functions of the Barrett WAM, built from the plant's URDF (plant/wam7.urdf).
+
+Conventions (docs/model.md): base frame = world frame, z up; q in rad (7,); the TCP is the
+origin of link `wam_tool` (DH frame 7); quaternions are (w, x, y, z); the geometric Jacobian
+is 6 x 7 with linear rows over angular rows, both in the base frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+import plant
+from vic.model.quaternion import (
+    quat_from_axis_angle,
+    quat_from_rpy,
+    quat_multiply,
+    quat_rate_matrix,
+    rotation_from_axis_angle,
+    rotation_from_quat,
+)
+from vic.model.urdf import Chain, read_chain
+
+
+@dataclass(frozen=True)
+class WamModel:
+    """Symbolic model of a serial arm. Each field is a casadi.Function of q (7,) unless noted."""
+
+    chain: Chain
+    tcp_pose: ca.Function  # q -> (position (3,) m, quaternion (4,) w,x,y,z)
+    jacobian: ca.Function  # q -> J (6, 7): [linear (m/rad); angular (1)]
+    gravity: ca.Function  # q -> g (7,) Nm, the torque that holds the arm still
+    mass_matrix: ca.Function  # q -> M (7, 7) kg m^2
+    quat_rate: ca.Function  # Q (4,) -> H (3, 4) of Eq. (30)
+
+    @property
+    def lower(self) -> np.ndarray:
+        return np.array([j.lower for j in self.chain.revolute])
+
+    @property
+    def upper(self) -> np.ndarray:
+        return np.array([j.upper for j in self.chain.revolute])
+
+    @property
+    def peak_torque(self) -> np.ndarray:
+        return np.array([j.effort for j in self.chain.revolute])
+
+
+def _links(chain: Chain, q: ca.SX):
+    """Walk the chain; per child link its rotation, origin, quaternion and the joint axes so far."""
+    rot, pos, quat = ca.SX.eye(3), ca.SX.zeros(3), ca.SX([1, 0, 0, 0])
+    axes, frames, k = [], {}, 0
+    for joint in chain.joints:
+        pos = pos + rot @ joint.origin.xyz
+        quat_origin = quat_from_rpy(joint.origin.rpy)
+        rot = rot @ rotation_from_quat(quat_origin)
+        quat = quat_multiply(quat, quat_origin)
+        if joint.type == "revolute":
+            axes.append(rot @ joint.axis)
+            rot = rot @ rotation_from_axis_angle(joint.axis, q[k])
+            quat = quat_multiply(quat, quat_from_axis_angle(joint.axis, q[k]))
+            k += 1
+        frames[joint.child] = (rot, pos, quat, list(axes))
+    return frames
+
+
+def build_model(urdf: str | Path = plant.URDF_PATH, tip: str = plant.TOOL_LINK,
+                gravity=plant.GRAVITY) -> WamModel:
+    """Build the symbolic model of the chain from the URDF's root to link `tip`."""
+    chain = read_chain(urdf, tip)
+    n = len(chain.revolute)
+    q = ca.SX.sym("q", n)
+    frames = _links(chain, q)
+    rot_tip, pos_tip, quat_tip, axes_tip = frames[tip]
+
+    jac_lin = ca.jacobian(pos_tip, q)
+    jac_ang = ca.horzcat(*axes_tip, ca.SX.zeros(3, n - len(axes_tip)))
+
+    potential, mass = 0, ca.SX.zeros(n, n)
+    g = ca.DM(gravity)
+    for link, inertial in chain.inertials.items():
+        rot, pos, _, axes = frames[link]
+        com = pos + rot @ inertial.origin.xyz
+        rot_in = rot @ rotation_from_quat(quat_from_rpy(inertial.origin.rpy))
+        jv = ca.jacobian(com, q)
+        jw = ca.horzcat(*axes, ca.SX.zeros(3, n - len(axes)))
+        potential -= inertial.mass * ca.dot(g, com)
+        mass += inertial.mass * jv.T @ jv + jw.T @ rot_in @ inertial.inertia @ rot_in.T @ jw
+
+    quat = ca.SX.sym("Q", 4)
+    return WamModel(
+        chain=chain,
+        tcp_pose=ca.Function("wam_tcp_pose", [q], [pos_tip, quat_tip], ["q"], ["pos", "quat"]),
+        jacobian=ca.Function("wam_jacobian", [q], [ca.vertcat(jac_lin, jac_ang)], ["q"], ["J"]),
+        gravity=ca.Function("wam_gravity", [q], [ca.gradient(potential, q)], ["q"], ["g"]),
+        mass_matrix=ca.Function("wam_mass_matrix", [q], [ca.simplify(mass)], ["q"], ["M"]),
+        quat_rate=ca.Function("wam_quat_rate", [quat], [quat_rate_matrix(quat)], ["Q"], ["H"]),
+    )
