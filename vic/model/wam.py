@@ -91,11 +91,14 @@ def build_model(urdf: str | Path = plant.URDF_PATH, tip: str = plant.TOOL_LINK,
         mass += inertial.mass * jv.T @ jv + jw.T @ rot_in @ inertial.inertia @ rot_in.T @ jw
 
     quat = ca.SX.sym("Q", 4)
+    # Outputs are densified so the generated C writes every entry (column-major), not a
+    # sparse pattern the caller would have to know.
+    dense = ca.densify
     return WamModel(
         chain=chain,
-        tcp_pose=ca.Function("wam_tcp_pose", [q], [pos_tip, quat_tip], ["q"], ["pos", "quat"]),
-        jacobian=ca.Function("wam_jacobian", [q], [ca.vertcat(jac_lin, jac_ang)], ["q"], ["J"]),
-        gravity=ca.Function("wam_gravity", [q], [ca.gradient(potential, q)], ["q"], ["g"]),
-        mass_matrix=ca.Function("wam_mass_matrix", [q], [ca.simplify(mass)], ["q"], ["M"]),
-        quat_rate=ca.Function("wam_quat_rate", [quat], [quat_rate_matrix(quat)], ["Q"], ["H"]),
+        tcp_pose=ca.Function("wam_tcp_pose", [q], [dense(pos_tip), dense(quat_tip)], ["q"], ["pos", "quat"]),
+        jacobian=ca.Function("wam_jacobian", [q], [dense(ca.vertcat(jac_lin, jac_ang))], ["q"], ["J"]),
+        gravity=ca.Function("wam_gravity", [q], [dense(ca.gradient(potential, q))], ["q"], ["g"]),
+        mass_matrix=ca.Function("wam_mass_matrix", [q], [dense(mass)], ["q"], ["M"]),
+        quat_rate=ca.Function("wam_quat_rate", [quat], [dense(quat_rate_matrix(quat))], ["Q"], ["H"]),
     )
