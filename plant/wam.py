@@ -15,9 +15,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import functools
+
 import numpy as np
 import pybullet
-from pybullet_utils.bullet_client import BulletClient
 
 import plant
 
@@ -54,6 +55,16 @@ class Sphere:
     body: int = field(repr=False)
 
 
+class _Client:
+    """PyBullet's module functions bound to one physics client (no global default client)."""
+
+    def __init__(self, mode: int):
+        self.id = pybullet.connect(mode)
+
+    def __getattr__(self, name: str):
+        return functools.partial(getattr(pybullet, name), physicsClientId=self.id)
+
+
 class WamPlant:
     """The WAM in its own PyBullet world (one physics client per plant)."""
 
@@ -61,7 +72,7 @@ class WamPlant:
                  q0=plant.HOME, urdf: str | Path = plant.URDF_PATH):
         if time_step <= 0:
             raise ValueError(f"time_step must be > 0 s, got {time_step}")
-        self._p = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self._p = _Client(pybullet.GUI if gui else pybullet.DIRECT)
         self._p.setPhysicsEngineParameter(fixedTimeStep=time_step, deterministicOverlappingPairs=1)
         self._p.setGravity(*plant.GRAVITY)
         self.time_step = time_step
