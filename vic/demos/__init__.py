@@ -1,0 +1,1 @@
+"""Demonstrations: recorded TCP trajectories on disk, and the synthetic give-water set."""

@@ -1,0 +1,96 @@
+"""Synthetic demonstrations of the give-water task (docs/demos.md).
+
+The paper's demonstrations were kinesthetic teaching on a real WAM and are not public; these
+are made up, seeded, to have the structure the paper describes:
+  1. approach (phase 0 .. 0.4): from the start pose to the person's mouth, with large position
+     variability on the way and small orientation variability;
+  2. drinking (0.4 .. 0.7): the glass held at the mouth (a few mm of position variability)
+     and tilted towards the person about the base y axis; the tilt angle varies a lot;
+  3. back-off (0.7 .. 1): back towards the start, position varying again.
+The tool z axis points up (the glass stands on the flange); the person faces the robot
+along -x. Durations differ between demonstrations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from vic.demos.trajectory import Trajectory, save
+
+
+@dataclass(frozen=True)
+class GiveWater:
+    """The task's geometry and variability (m, rad, s)."""
+
+    start: tuple = (0.40, 0.0, -0.20)  # TCP at the start, base frame
+    mouth: tuple = (0.65, 0.0, 0.15)  # the person's mouth, base frame
+    start_sd: tuple = (0.01, 0.003, 0.01)  # the robot brings itself to the start: small spread
+    mouth_sd: float = 0.003
+    via_sd: tuple = (0.06, 0.005, 0.06)  # spread of the path's mid-point, per axis
+    orientation_sd: float = np.radians(1.0)  # spread of the orientation while moving
+    tilt: float = np.radians(40.0)  # mean glass tilt while drinking
+    tilt_sd: float = np.radians(10.0)
+    duration: tuple = (9.0, 11.0)  # s, uniform
+    rate: float = 100.0  # samples per second
+    phases: tuple = (0.4, 0.7)  # approach ends, drinking ends
+
+
+def _min_jerk(u):
+    return 10 * u**3 - 15 * u**4 + 6 * u**5
+
+
+def _bump(u):
+    """0 at both ends with zero slope, 1 in the middle."""
+    return 16 * u**2 * (1 - u) ** 2
+
+
+def demonstration(task: GiveWater, rng: np.random.Generator, source: str = "") -> Trajectory:
+    """One demonstration drawn with `rng`."""
+    duration = rng.uniform(*task.duration)
+    t = np.arange(0.0, duration + 0.5 / task.rate, 1.0 / task.rate)
+    s = t / t[-1]
+    start = np.array(task.start) + rng.normal(0, task.start_sd)
+    end = np.array(task.start) + rng.normal(0, 2 * np.array(task.start_sd))
+    mouth = np.array(task.mouth) + rng.normal(0, task.mouth_sd, 3)
+    via_in, via_out = (rng.normal(0, task.via_sd) for _ in range(2))
+    wobble_in, wobble_out = (rng.normal(0, task.orientation_sd, 3) for _ in range(2))
+    tilt = task.tilt + rng.normal(0, task.tilt_sd)
+    a, b = task.phases
+
+    position = np.empty((len(t), 3))
+    rotvec = np.zeros((len(t), 3))
+    for seg, lo, hi, p0, p1, via, wobble in (
+        ("in", 0.0, a, start, mouth, via_in, wobble_in),
+        ("out", b, 1.0, mouth, end, via_out, wobble_out),
+    ):
+        m = (s >= lo) & (s <= hi)
+        u = (s[m] - lo) / (hi - lo)
+        position[m] = p0 + _min_jerk(u)[:, None] * (p1 - p0) + _bump(u)[:, None] * via
+        rotvec[m] = _bump(u)[:, None] * wobble
+    m = (s > a) & (s < b)
+    u = (s[m] - a) / (b - a)
+    position[m] = mouth + _bump(u)[:, None] * rng.normal(0, task.mouth_sd / 2, 3)
+    rotvec[m, 1] = tilt * np.sin(np.pi * u) ** 2
+
+    xyzw = Rotation.from_rotvec(rotvec).as_quat()
+    quat = np.column_stack([xyzw[:, 3], xyzw[:, :3]])
+    return Trajectory(t, position, quat, source=source)
+
+
+def demonstrations(n: int = 20, seed: int = 0, task: GiveWater = GiveWater()) -> list[Trajectory]:
+    """`n` demonstrations, the same for the same seed."""
+    if n < 2:
+        raise ValueError(f"need at least 2 demonstrations, got {n}")
+    rng = np.random.default_rng(seed)
+    return [demonstration(task, rng, source=f"give_water_{i:02d}.csv") for i in range(n)]
+
+
+def write_set(folder: str | Path, n: int = 20, seed: int = 0) -> list[Path]:
+    """Write a demonstration set into `folder` (created if missing)."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    return [save(d, folder / d.source) for d in demonstrations(n, seed)]
