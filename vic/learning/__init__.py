@@ -1,0 +1,1 @@
+"""Learning from demonstration: ProMP, DR-ProMP (EM), orientation covariance, stiffness."""
