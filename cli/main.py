@@ -31,3 +31,70 @@ def codegen(out: str | None, check: bool) -> None:
         return
     for path in gen.write(folder):
         click.echo(f"wrote {path}")
+
+
+@main.group()
+def demos() -> None:
+    """Demonstrations of the give-water task."""
+
+
+@demos.command("generate")
+@click.option("-o", "--out", type=click.Path(file_okay=False), required=True,
+              help="Folder to write the demonstration CSV files into.")
+@click.option("-n", "--count", type=click.IntRange(min=2), default=20, show_default=True)
+@click.option("--seed", type=int, default=0, show_default=True)
+def demos_generate(out: str, count: int, seed: int) -> None:
+    """Write a seeded set of synthetic give-water demonstrations."""
+    from vic.demos.give_water import write_set
+
+    paths = write_set(out, count, seed)
+    click.echo(f"wrote {len(paths)} demonstrations to {out}")
+
+
+@main.command()
+@click.argument("demos_folder", type=click.Path())
+@click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
+              help="Schedule file to write.")
+@click.option("--period", type=click.FloatRange(min=0, min_open=True), default=0.1,
+              show_default=True, help="Sample time of the schedule, s.")
+@click.option("--r", "latent", type=click.IntRange(1, 6), default=None,
+              help="Latent dimension (default: the 95 % singular-value rule).")
+@click.option("--keep", type=click.FloatRange(0, 1, min_open=True), default=0.95,
+              show_default=True, help="Information the rule keeps.")
+@click.option("--scalar-samples", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Samples for the quaternion scalar part's covariance (0: linearised).")
+def fit(demos_folder: str, out: str, period: float, latent: int | None, keep: float,
+        scalar_samples: int) -> None:
+    """Fit ProMP, DR-ProMP and the stiffness schedule to a folder of demonstrations."""
+    from vic.demos.trajectory import DemoError, load_folder
+    from vic.learning.fit import FitOptions, fit_schedule
+    from vic.learning.schedule import save
+
+    try:
+        trajectories = load_folder(demos_folder)
+    except DemoError as exc:
+        raise click.ClickException(str(exc)) from None
+    options = FitOptions(period=period, r=latent, keep=keep, scalar_samples=scalar_samples)
+    schedule = fit_schedule(trajectories, options)
+    save(schedule, out)
+    ratio = schedule.meta["information_ratio"][schedule.r - 1]
+    click.echo(f"fitted {len(trajectories)} demonstrations: r = {schedule.r} "
+               f"({100 * ratio:.1f} % of the singular values), {len(schedule.t)} samples "
+               f"every {period} s; wrote {out}")
+
+
+@main.command("plot-stiffness")
+@click.argument("schedule_file", type=click.Path())
+@click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
+              help="PNG file to write.")
+def plot_stiffness(schedule_file: str, out: str) -> None:
+    """Plot the column norms of K_P over time, as the paper's Fig. 5."""
+    from vic.learning.schedule import ScheduleError, load
+    from vic.plots import stiffness_norms
+
+    try:
+        schedule = load(schedule_file)
+    except ScheduleError as exc:
+        raise click.ClickException(str(exc)) from None
+    stiffness_norms(schedule, out)
+    click.echo(f"wrote {out}")

@@ -35,7 +35,7 @@ class GiveWater:
     tilt: float = np.radians(40.0)  # mean glass tilt while drinking
     tilt_sd: float = np.radians(10.0)
     duration: tuple = (9.0, 11.0)  # s, uniform
-    rate: float = 100.0  # samples per second
+    rate: float = 50.0  # samples per second
     phases: tuple = (0.4, 0.7)  # approach ends, drinking ends
 
 

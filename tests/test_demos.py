@@ -1,0 +1,91 @@
+"""Demonstration files: the shipped set, the generator, and bad files."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from cli.main import main
+from vic.demos import give_water
+from vic.demos.trajectory import DemoError, Trajectory, load, load_folder, save
+
+SHIPPED = Path(__file__).resolve().parents[1] / "demos" / "give_water"
+
+
+def test_shipped_set_is_the_generators_output():
+    demos = load_folder(SHIPPED)
+    fresh = give_water.demonstrations(20, seed=0)
+    assert len(demos) == 20
+    for d, f in zip(demos, fresh):
+        assert np.array_equal(d.t, f.t) and np.array_equal(d.position, f.position)
+        assert np.array_equal(d.quat, f.quat)
+
+
+def test_generator_is_seeded_and_durations_differ():
+    a, b = give_water.demonstrations(5, seed=3), give_water.demonstrations(5, seed=3)
+    assert all(np.array_equal(x.position, y.position) for x, y in zip(a, b))
+    assert len({round(d.duration, 3) for d in a}) == 5
+    assert not np.array_equal(a[0].position, give_water.demonstrations(1 + 1, seed=4)[0].position)
+
+
+def test_give_water_structure():
+    task = give_water.GiveWater()
+    demos = give_water.demonstrations(20, seed=1)
+    drinking = [(d.t / d.t[-1] > 0.45) & (d.t / d.t[-1] < 0.65) for d in demos]
+    mouth = np.array([d.position[m].mean(axis=0) for d, m in zip(demos, drinking)])
+    assert np.abs(mouth - task.mouth).max() < 0.02  # held at the mouth
+    tilt = np.array([np.degrees(2 * np.arcsin(np.abs(d.quat[m, 2]).max()))
+                     for d, m in zip(demos, drinking)])
+    assert tilt.std() > 5  # the tilt varies between demonstrations
+    via = np.array([d.position[np.argmin(np.abs(d.t / d.t[-1] - 0.2))] for d in demos])
+    assert via[:, [0, 2]].std(axis=0).min() > 0.02  # large spread on the way
+
+
+def test_save_load_round_trip(tmp_path):
+    demo = give_water.demonstrations(2, seed=0)[0]
+    back = load(save(demo, tmp_path / "d.csv"))
+    assert np.array_equal(back.t, demo.t) and np.array_equal(back.quat, demo.quat)
+
+
+GOOD = "t,x,y,z,qw,qx,qy,qz\n" + "".join(f"{0.1 * i},0,0,0,1,0,0,0\n" for i in range(12))
+
+
+@pytest.mark.parametrize("text, reason", [
+    ("time,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n", "line 1: expected the header"),
+    (GOOD.replace("0.2,0,0,0,1,0,0,0", "0.2,0,0,1,0,0,0"), "line 4: expected 8 values"),
+    (GOOD.replace("0.2,0,0,0,1,0,0,0", "0.2,0,zero,0,1,0,0,0"), "line 4: not a number"),
+    (GOOD.replace("0.2,0,0,0,1,0,0,0", "0.2,0,nan,0,1,0,0,0"), "line 4: non-finite"),
+    (GOOD.replace("0.2,0,0,0,1,0,0,0", "0.1,0,0,0,1,0,0,0"), "line 4: time must increase"),
+    (GOOD.replace("0.30000000000000004,0,0,0,1,0,0,0", "0.3,0,0,0,1,0.1,0,0"),
+     "line 5: quaternion norm"),
+    (GOOD.replace("0.0,0,0,0,1,0,0,0", "0.05,0,0,0,1,0,0,0"), "time must start at 0"),
+    ("t,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n", "at least 10 needed"),
+])
+def test_bad_demonstration_files_are_rejected(tmp_path, text, reason):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(DemoError) as err:
+        load(path)
+    assert str(path) in str(err.value) and reason in str(err.value)
+
+
+def test_bad_folder_and_cli_errors(tmp_path):
+    with pytest.raises(DemoError, match="not a folder"):
+        load_folder(tmp_path / "missing")
+    (tmp_path / "only.csv").write_text(GOOD)
+    with pytest.raises(DemoError, match="at least 2 needed"):
+        load_folder(tmp_path)
+    (tmp_path / "bad.csv").write_text(GOOD.replace("0.2,0,0,0,1,0,0,0", "0.2,0,0,0,2,0,0,0"))
+    result = CliRunner().invoke(main, ["fit", str(tmp_path), "-o", str(tmp_path / "s.txt")])
+    assert result.exit_code == 1
+    assert "bad.csv: line 4: quaternion norm" in result.output
+    assert "Traceback" not in result.output and not (tmp_path / "s.txt").exists()
+
+
+def test_demos_generate_command(tmp_path):
+    result = CliRunner().invoke(main, ["demos", "generate", "-o", str(tmp_path), "-n", "3",
+                                       "--seed", "5"])
+    assert result.exit_code == 0, result.output
+    assert len(load_folder(tmp_path)) == 3
+    assert isinstance(load_folder(tmp_path)[0], Trajectory)

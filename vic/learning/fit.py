@@ -1,0 +1,111 @@
+"""From demonstrations to a stiffness schedule (docs/learning.md).
+
+Each demonstration j is normalised in time (phase z = t / T_j) and turned into the 6-D
+learning state y = (position (m), eps), eps the vector part of the orientation relative to
+R0, the mean initial orientation (appendix). A ProMP over y gives the reference and Sigma_t;
+a DR-ProMP over y - y_start gives the latent space Omega.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+import vic
+from vic.demos.trajectory import Trajectory
+from vic.learning import drpromp, orientation, promp, stiffness
+from vic.learning.schedule import Schedule
+
+
+@dataclass(frozen=True)
+class FitOptions:
+    period: float = 0.1  # s, the schedule's sample time (paper: T = 0.1 s)
+    n_basis: int = 25  # basis functions per DoF
+    r: int | None = None  # latent dimension; None: the 95 % singular-value rule
+    keep: float = 0.95  # information kept by the rule
+    position_range: tuple = stiffness.POSITION_RANGE
+    orientation_range: tuple = stiffness.ORIENTATION_RANGE
+    scalar_samples: int = 0  # 0: linearised Eq. (28); > 0: the paper's sampling
+    mass: float = 3.0  # kg, point mass for the position damping
+    inertia: float = 0.05  # kg m^2, for the orientation damping
+    zeta: float = 1.0  # damping ratio
+
+
+def learning_states(demos: list[Trajectory], r0: Rotation):
+    """Phases [(T_j,)] and states [(T_j, 6)] = (position, eps relative to R0)."""
+    phases = [d.t / d.t[-1] for d in demos]
+    ys = [np.column_stack([d.position, orientation.relative_vector_part(d.quat, r0)])
+          for d in demos]
+    return phases, ys
+
+
+def angular_velocity(eps: np.ndarray, eps_rate: np.ndarray, r0: Rotation) -> np.ndarray:
+    """(P, 3) base-frame angular velocity of Q = R0 Q_rel(eps): R0 2 H(Q_rel) dQ_rel/dt."""
+    eta = orientation.scalar_part(eps)
+    out = np.empty_like(eps)
+    for i, (e, de, n) in enumerate(zip(eps, eps_rate, eta)):
+        dquat = np.concatenate([[-e @ de / n], de])
+        out[i] = 2 * orientation.quat_rate_matrix(np.concatenate([[n], e])) @ dquat
+    return out @ r0.as_matrix().T
+
+
+def _block_diag(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.zeros((len(a), 6, 6))
+    out[:, :3, :3], out[:, 3:, 3:] = a, b
+    return out
+
+
+def fit_schedule(demos: list[Trajectory], options: FitOptions = FitOptions()) -> Schedule:
+    """Learn the controller's schedule from demonstrations."""
+    if len(demos) < 2:
+        raise ValueError(f"need at least 2 demonstrations, got {len(demos)}")
+    r0 = Rotation.from_quat([d.quat[0, [1, 2, 3, 0]] for d in demos]).mean()
+    phases, ys = learning_states(demos, r0)
+    durations = [d.duration for d in demos]
+    prior = promp.fit(phases, ys, options.n_basis, durations)
+
+    duration = prior.duration
+    t = np.arange(0.0, duration + 1e-9, options.period)
+    z = t / duration
+    mean, rate, cov = prior.mean(z), prior.velocity(z), prior.cov(z)
+    cov_pos = cov[:, :3, :3]
+    cov_ori = np.array([orientation.geometric_covariance(m[3:], c[3:, 3:], r0,
+                                                         samples=options.scalar_samples,
+                                                         rng=np.random.default_rng(k))
+                        for k, (m, c) in enumerate(zip(mean, cov))])
+    lam_pos, lam_ori = stiffness.eigen_range(cov_pos), stiffness.eigen_range(cov_ori)
+    kp_pos = stiffness.stiffness(cov_pos, options.position_range, lam_pos)
+    kp_ori = stiffness.stiffness(cov_ori, options.orientation_range, lam_ori)
+    kp = _block_diag(kp_pos, kp_ori)
+    kd = _block_diag(stiffness.damping(kp_pos, options.mass, options.zeta),
+                     stiffness.damping(kp_ori, options.inertia, options.zeta))
+
+    start = np.mean([y[0] for y in ys], axis=0)
+    relative = [y - start for y in ys]
+    ratio = drpromp.information_ratio(np.vstack(relative))
+    r = options.r or drpromp.choose_r(np.vstack(relative), options.keep)
+    latent = drpromp.fit(phases, relative, r, options.n_basis)
+    # Omega is learnt in (position, eps) coordinates; the controller's errors are
+    # (position, rotation vector): d theta = 2 R0 d eps near R0 (orientation.rotation_from_eps_map).
+    to_cartesian = np.eye(6)
+    to_cartesian[3:, 3:] = orientation.rotation_from_eps_map(r0)
+    omega, _ = np.linalg.qr(to_cartesian @ latent.omega)
+
+    meta = {
+        "vic_version": vic.__version__, "r": r, "information_ratio": ratio.tolist(),
+        "keep": options.keep, "period": options.period, "duration": duration,
+        "n_basis": options.n_basis, "position_range": list(options.position_range),
+        "orientation_range": list(options.orientation_range),
+        "lambda_pos": list(lam_pos), "lambda_ori": list(lam_ori),
+        "damping": {"mass": options.mass, "inertia": options.inertia, "zeta": options.zeta},
+        "scalar_samples": options.scalar_samples, "r0_quat": orientation.to_quat(r0).tolist(),
+        "em_iterations": len(latent.log_likelihood),
+        "sources": [d.source for d in demos],
+    }
+    return Schedule(
+        t=t, ref_pos=mean[:, :3], ref_quat=orientation.absolute_quat(mean[:, 3:], r0),
+        ref_vel=np.column_stack([rate[:, :3], angular_velocity(mean[:, 3:], rate[:, 3:], r0)]),
+        kp=kp, kd=kd, cov_pos=cov_pos, cov_ori=cov_ori,
+        omega=omega, omega_pinv=np.linalg.pinv(omega), meta=meta)

@@ -1,0 +1,143 @@
+"""The stiffness schedule: what the controller needs at each sample time (docs/schedule.md).
+
+A text file, so that the FMU's C reads it with scanf and a person can read it too:
+
+    vic-schedule 1
+    meta {"r": 3, ...}                         one line of JSON: everything that is not numbers per sample
+    omega 6 R <6 R numbers, row-major>
+    omega_pinv R 6 <R 6 numbers, row-major>
+    columns t ref_pos:3 ref_quat:4 ref_vel:6 kp:36 kd:36 cov_pos:9 cov_ori:9
+    samples P
+    <P lines of 104 numbers>
+
+Units: s, m, (w, x, y, z), m/s and rad/s (base frame), N/m and Nm/rad, N s/m and Nm s/rad,
+m^2 and rad^2. Matrices are row-major. Numbers are written with 17 significant digits, so a
+schedule reads back bit for bit.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+MAGIC, VERSION = "vic-schedule", 1
+COLUMNS = (("t", ()), ("ref_pos", (3,)), ("ref_quat", (4,)), ("ref_vel", (6,)),
+           ("kp", (6, 6)), ("kd", (6, 6)), ("cov_pos", (3, 3)), ("cov_ori", (3, 3)))
+WIDTH = sum(int(np.prod(shape)) for _, shape in COLUMNS)
+
+
+class ScheduleError(ValueError):
+    """A schedule file that cannot be used; the message names the file, line and reason."""
+
+
+@dataclass
+class Schedule:
+    t: np.ndarray  # (P,) s
+    ref_pos: np.ndarray  # (P, 3)
+    ref_quat: np.ndarray  # (P, 4)
+    ref_vel: np.ndarray  # (P, 6) linear over angular, base frame
+    kp: np.ndarray  # (P, 6, 6) block diagonal (Eq. 11)
+    kd: np.ndarray  # (P, 6, 6)
+    cov_pos: np.ndarray  # (P, 3, 3) position block of Sigma_t
+    cov_ori: np.ndarray  # (P, 3, 3) geometric orientation block, base frame (Eqs. 29-31)
+    omega: np.ndarray  # (6, r), Cartesian (position, rotation) coordinates
+    omega_pinv: np.ndarray  # (r, 6)
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def r(self) -> int:
+        return self.omega.shape[1]
+
+
+def _numbers(values) -> str:
+    return " ".join(f"{v:.17g}" for v in np.ravel(values))
+
+
+def save(schedule: Schedule, path: str | Path) -> Path:
+    path = Path(path)
+    columns = " ".join(name + (f":{int(np.prod(s))}" if s else "") for name, s in COLUMNS)
+    table = np.column_stack([getattr(schedule, name).reshape(len(schedule.t), -1)
+                             for name, _ in COLUMNS])
+    lines = [f"{MAGIC} {VERSION}", "meta " + json.dumps(schedule.meta, sort_keys=True),
+             f"omega {schedule.omega.shape[0]} {schedule.omega.shape[1]} {_numbers(schedule.omega)}",
+             f"omega_pinv {schedule.omega_pinv.shape[0]} {schedule.omega_pinv.shape[1]} "
+             f"{_numbers(schedule.omega_pinv)}",
+             f"columns {columns}", f"samples {len(table)}"]
+    lines += [_numbers(row) for row in table]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _matrix(line: str, key: str, path: Path, n: int) -> np.ndarray:
+    words = line.split()
+    if not words or words[0] != key:
+        raise ScheduleError(f"{path}: line {n}: expected '{key} ROWS COLS values...'")
+    try:
+        rows, cols = int(words[1]), int(words[2])
+        values = np.array([float(v) for v in words[3:]])
+    except (IndexError, ValueError):
+        raise ScheduleError(f"{path}: line {n}: {key}: bad numbers") from None
+    if values.size != rows * cols:
+        raise ScheduleError(f"{path}: line {n}: {key}: {values.size} values for {rows}x{cols}")
+    return values.reshape(rows, cols)
+
+
+def load(path: str | Path) -> Schedule:
+    """Read a schedule and check its version, shapes and gains."""
+    path = Path(path)
+    try:
+        lines = path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScheduleError(f"{path}: cannot read: {exc}") from None
+    if len(lines) < 6 or lines[0].split()[:1] != [MAGIC]:
+        raise ScheduleError(f"{path}: line 1: not a vic schedule (expected '{MAGIC} {VERSION}')")
+    if lines[0].split()[1:] != [str(VERSION)]:
+        raise ScheduleError(f"{path}: line 1: schedule version {lines[0].split()[1:]}, "
+                            f"this vic reads version {VERSION}")
+    if not lines[1].startswith("meta "):
+        raise ScheduleError(f"{path}: line 2: expected 'meta {{json}}'")
+    try:
+        meta = json.loads(lines[1][5:])
+    except json.JSONDecodeError as exc:
+        raise ScheduleError(f"{path}: line 2: meta is not JSON: {exc}") from None
+    omega = _matrix(lines[2], "omega", path, 3)
+    omega_pinv = _matrix(lines[3], "omega_pinv", path, 4)
+    if omega.shape[0] != 6 or omega_pinv.shape != omega.shape[::-1]:
+        raise ScheduleError(f"{path}: lines 3-4: omega {omega.shape} and omega_pinv "
+                            f"{omega_pinv.shape}, expected (6, r) and (r, 6)")
+    try:
+        samples = int(lines[5].split()[1])
+        table = np.array([[float(v) for v in line.split()] for line in lines[6:]])
+    except (IndexError, ValueError):
+        raise ScheduleError(f"{path}: lines 6-: bad sample count or numbers") from None
+    if table.shape != (samples, WIDTH):
+        raise ScheduleError(f"{path}: expected {samples} samples of {WIDTH} numbers, "
+                            f"got shape {table.shape}")
+    parts, start = {}, 0
+    for name, shape in COLUMNS:
+        size = int(np.prod(shape))
+        parts[name] = table[:, start:start + size].reshape(samples, *shape)
+        start += size
+    schedule = Schedule(**parts, omega=omega, omega_pinv=omega_pinv, meta=meta)
+    check(schedule, path)
+    return schedule
+
+
+def check(schedule: Schedule, path: str | Path = "schedule") -> None:
+    """Raise ScheduleError unless times increase, quaternions are unit and K_P is SPD."""
+    if len(schedule.t) < 2 or np.any(np.diff(schedule.t) <= 0):
+        raise ScheduleError(f"{path}: sample times must increase strictly")
+    if np.any(np.abs(np.linalg.norm(schedule.ref_quat, axis=1) - 1) > 1e-9):
+        raise ScheduleError(f"{path}: reference quaternions must be unit")
+    for name in ("kp", "kd"):
+        k = getattr(schedule, name)
+        if not np.allclose(k, np.swapaxes(k, 1, 2), atol=1e-9):
+            raise ScheduleError(f"{path}: {name} must be symmetric")
+        eig = np.linalg.eigvalsh(k)
+        if eig.min() <= 0:
+            row = int(np.argmin(eig.min(axis=1)))
+            raise ScheduleError(f"{path}: {name} at t = {schedule.t[row]} s is not positive "
+                                f"definite")
