@@ -108,14 +108,21 @@ def load(path: str | Path) -> Schedule:
     if omega.shape[0] != 6 or omega_pinv.shape != omega.shape[::-1]:
         raise ScheduleError(f"{path}: lines 3-4: omega {omega.shape} and omega_pinv "
                             f"{omega_pinv.shape}, expected (6, r) and (r, 6)")
-    try:
-        samples = int(lines[5].split()[1])
-        table = np.array([[float(v) for v in line.split()] for line in lines[6:]])
-    except (IndexError, ValueError):
-        raise ScheduleError(f"{path}: lines 6-: bad sample count or numbers") from None
-    if table.shape != (samples, WIDTH):
-        raise ScheduleError(f"{path}: expected {samples} samples of {WIDTH} numbers, "
-                            f"got shape {table.shape}")
+    words = lines[5].split()
+    if len(words) != 2 or words[0] != "samples" or not words[1].isdigit():
+        raise ScheduleError(f"{path}: line 6: expected 'samples COUNT'")
+    samples = int(words[1])
+    if len(lines) - 6 != samples:
+        raise ScheduleError(f"{path}: {len(lines) - 6} sample lines, 'samples' says {samples}")
+    rows = []
+    for n, line in enumerate(lines[6:], start=7):
+        try:
+            rows.append([float(v) for v in line.split()])
+        except ValueError:
+            raise ScheduleError(f"{path}: line {n}: not a number") from None
+        if len(rows[-1]) != WIDTH:
+            raise ScheduleError(f"{path}: line {n}: {len(rows[-1])} numbers, expected {WIDTH}")
+    table = np.array(rows)
     parts, start = {}, 0
     for name, shape in COLUMNS:
         size = int(np.prod(shape))
