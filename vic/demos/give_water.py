@@ -1,4 +1,4 @@
-"""Synthetic demonstrations of the give-water task (docs/demos.md).
+"""Synthetic demonstrations of the give-water task (docs/learning.md).
 
 The paper's demonstrations were kinesthetic teaching on a real WAM and are not public; these
 are made up, seeded, to have the structure the paper describes:

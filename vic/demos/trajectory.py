@@ -1,4 +1,4 @@
-"""One demonstration: a TCP trajectory, and its on-disk format (docs/demos.md).
+"""One demonstration: a TCP trajectory, and its on-disk format (docs/learning.md).
 
 A demonstration file is CSV with the header `t,x,y,z,qw,qx,qy,qz`, one row per sample:
 time (s, starting at 0, strictly increasing), TCP position (m, base frame) and unit

@@ -1,4 +1,4 @@
-"""The stiffness schedule: what the controller needs at each sample time (docs/schedule.md).
+"""The stiffness schedule: what the controller needs at each sample time (docs/learning.md).
 
 A text file, so that the FMU's C reads it with scanf and a person can read it too:
 
