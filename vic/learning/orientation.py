@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from vic.model import quaternion as symbolic
+
 
 def to_rotation(quat: np.ndarray) -> Rotation:
     """scipy Rotation of (..., 4) quaternions (w, x, y, z)."""
@@ -42,8 +44,7 @@ def absolute_quat(eps: np.ndarray, r0: Rotation) -> np.ndarray:
 
 def quat_rate_matrix(quat: np.ndarray) -> np.ndarray:
     """(3, 4) H(Q) of Eq. (30): omega = 2 H dQ/dt, omega in the frame Q maps into."""
-    w, x, y, z = quat
-    return np.array([[-x, w, -z, y], [-y, z, w, -x], [-z, -y, x, w]])
+    return np.array(symbolic.quat_rate_matrix(quat))
 
 
 def quaternion_covariance(mean_eps: np.ndarray, cov_eps: np.ndarray, *, samples: int = 0,
