@@ -74,6 +74,8 @@ def demonstration(task: GiveWater, rng: np.random.Generator, source: str = "") -
     m = (s > a) & (s < b)
     u = (s[m] - a) / (b - a)
     position[m] = mouth + _bump(u)[:, None] * rng.normal(0, task.mouth_sd / 2, 3)
+    # While drinking only the tilt varies much; the other axes keep a small wobble.
+    rotvec[m] = _bump(u)[:, None] * rng.normal(0, task.orientation_sd, 3)
     rotvec[m, 1] = tilt * np.sin(np.pi * u) ** 2
 
     xyzw = Rotation.from_rotvec(rotvec).as_quat()
