@@ -151,8 +151,9 @@ class WamPlant:
         applied = np.clip(tau, -self.peak_torque, self.peak_torque)
         saturated = applied != tau
         self.saturation_count += bool(saturated.any())
-        _, dq = self.state()
-        total = applied - self.joint_damping * dq
+        total = applied
+        if self.joint_damping.any():
+            total = applied - self.joint_damping * self.state()[1]
         self._p.setJointMotorControlArray(self.robot, self._joints, pybullet.TORQUE_CONTROL,
                                           forces=total.tolist())
         self._apply_pushes()
