@@ -153,7 +153,7 @@ def test_scalar_part_is_eq_28():
 def test_schedule_file_round_trip(schedule, tmp_path):
     back = load(save(schedule, tmp_path / "s.vics"))
     for name in ("t", "ref_pos", "ref_quat", "ref_vel", "kp", "kd", "cov_pos", "cov_ori",
-                 "omega", "omega_pinv"):
+                 "omega", "omega_pinv", "online"):
         assert np.array_equal(getattr(back, name), getattr(schedule, name)), name
     assert back.meta == schedule.meta and back.meta["sources"][0] == "give_water_00.csv"
     assert np.allclose(back.omega_pinv @ back.omega, np.eye(back.r), atol=1e-12)
@@ -170,8 +170,9 @@ def _corrupt(text, line, new):
     (lambda t: _corrupt(t, 0, lambda s: "hello"), "not a vic schedule"),
     (lambda t: _corrupt(t, 1, lambda s: "meta {"), "meta is not JSON"),
     (lambda t: _corrupt(t, 2, lambda s: s.rsplit(" ", 1)[0]), "values for 6x3"),
-    (lambda t: _corrupt(t, 7, lambda s: s.rsplit(" ", 1)[0]), "line 8: 103 numbers, expected 104"),
-    (lambda t: _corrupt(t, 8, lambda s: " ".join(["0"] * 104)), "must increase"),
+    (lambda t: _corrupt(t, 4, lambda s: "online 1 2 3"), "line 5: online: 3 values for 1x7"),
+    (lambda t: _corrupt(t, 8, lambda s: s.rsplit(" ", 1)[0]), "line 9: 103 numbers, expected 104"),
+    (lambda t: _corrupt(t, 9, lambda s: " ".join(["0"] * 104)), "must increase"),
 ])
 def test_bad_schedule_files_are_rejected(schedule, tmp_path, edit, reason):
     path = save(schedule, tmp_path / "s.vics")

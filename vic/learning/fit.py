@@ -108,4 +108,6 @@ def fit_schedule(demos: list[Trajectory], options: FitOptions = FitOptions()) ->
         t=t, ref_pos=mean[:, :3], ref_quat=orientation.absolute_quat(mean[:, 3:], r0),
         ref_vel=np.column_stack([rate[:, :3], angular_velocity(mean[:, 3:], rate[:, 3:], r0)]),
         kp=kp, kd=kd, cov_pos=cov_pos, cov_ori=cov_ori,
-        omega=omega, omega_pinv=np.linalg.pinv(omega), meta=meta)
+        omega=omega, omega_pinv=np.linalg.pinv(omega),
+        online=np.array([*lam_pos, *lam_ori, options.mass, options.inertia, options.zeta]),
+        meta=meta)

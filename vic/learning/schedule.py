@@ -6,12 +6,16 @@ A text file, so that the FMU's C reads it with scanf and a person can read it to
     meta {"r": 3, ...}                         one line of JSON: everything that is not numbers per sample
     omega 6 R <6 R numbers, row-major>
     omega_pinv R 6 <R 6 numbers, row-major>
+    online LP_MIN LP_MAX LO_MIN LO_MAX MASS INERTIA ZETA
     columns t ref_pos:3 ref_quat:4 ref_vel:6 kp:36 kd:36 cov_pos:9 cov_ori:9
     samples P
     <P lines of 104 numbers>
 
 Units: s, m, (w, x, y, z), m/s and rad/s (base frame), N/m and Nm/rad, N s/m and Nm s/rad,
-m^2 and rad^2. Matrices are row-major. Numbers are written with 17 significant digits, so a
+m^2 and rad^2. Matrices are row-major. The `online` line holds what a controller needs to
+recompute K_P and K_D from the covariance blocks (Eqs. 12-13): the precision ranges
+[lambda_min, lambda_max] of the position and orientation blocks over the trajectory, and
+the damping design (mass kg, inertia kg m^2, damping ratio). Numbers are written with 17 significant digits, so a
 schedule reads back bit for bit.
 """
 
@@ -45,6 +49,7 @@ class Schedule:
     cov_ori: np.ndarray  # (P, 3, 3) geometric orientation block, base frame (Eqs. 29-31)
     omega: np.ndarray  # (6, r), Cartesian (position, rotation) coordinates
     omega_pinv: np.ndarray  # (r, 6)
+    online: np.ndarray  # (7,) lambda_pos range, lambda_ori range, mass, inertia, zeta
     meta: dict = field(default_factory=dict)
 
     @property
@@ -65,6 +70,7 @@ def save(schedule: Schedule, path: str | Path) -> Path:
              f"omega {schedule.omega.shape[0]} {schedule.omega.shape[1]} {_numbers(schedule.omega)}",
              f"omega_pinv {schedule.omega_pinv.shape[0]} {schedule.omega_pinv.shape[1]} "
              f"{_numbers(schedule.omega_pinv)}",
+             f"online {_numbers(schedule.online)}",
              f"columns {columns}", f"samples {len(table)}"]
     lines += [_numbers(row) for row in table]
     path.write_text("\n".join(lines) + "\n")
@@ -92,7 +98,7 @@ def load(path: str | Path) -> Schedule:
         lines = path.read_text().splitlines()
     except (OSError, UnicodeDecodeError) as exc:
         raise ScheduleError(f"{path}: cannot read: {exc}") from None
-    if len(lines) < 6 or lines[0].split()[:1] != [MAGIC]:
+    if len(lines) < 9 or lines[0].split()[:1] != [MAGIC]:
         raise ScheduleError(f"{path}: line 1: not a vic schedule (expected '{MAGIC} {VERSION}')")
     if lines[0].split()[1:] != [str(VERSION)]:
         raise ScheduleError(f"{path}: line 1: schedule version {lines[0].split()[1:]}, "
@@ -108,14 +114,18 @@ def load(path: str | Path) -> Schedule:
     if omega.shape[0] != 6 or omega_pinv.shape != omega.shape[::-1]:
         raise ScheduleError(f"{path}: lines 3-4: omega {omega.shape} and omega_pinv "
                             f"{omega_pinv.shape}, expected (6, r) and (r, 6)")
-    words = lines[5].split()
+    online = _matrix("online 1 7 " + lines[4][7:] if lines[4].startswith("online ") else "",
+                     "online", path, 5).ravel()
+    if np.any(online <= 0):
+        raise ScheduleError(f"{path}: line 5: online values must all be > 0")
+    words = lines[6].split()
     if len(words) != 2 or words[0] != "samples" or not words[1].isdigit():
-        raise ScheduleError(f"{path}: line 6: expected 'samples COUNT'")
+        raise ScheduleError(f"{path}: line 7: expected 'samples COUNT'")
     samples = int(words[1])
-    if len(lines) - 6 != samples:
-        raise ScheduleError(f"{path}: {len(lines) - 6} sample lines, 'samples' says {samples}")
+    if len(lines) - 7 != samples:
+        raise ScheduleError(f"{path}: {len(lines) - 7} sample lines, 'samples' says {samples}")
     rows = []
-    for n, line in enumerate(lines[6:], start=7):
+    for n, line in enumerate(lines[7:], start=8):
         try:
             rows.append([float(v) for v in line.split()])
         except ValueError:
@@ -128,7 +138,7 @@ def load(path: str | Path) -> Schedule:
         size = int(np.prod(shape))
         parts[name] = table[:, start:start + size].reshape(samples, *shape)
         start += size
-    schedule = Schedule(**parts, omega=omega, omega_pinv=omega_pinv, meta=meta)
+    schedule = Schedule(**parts, omega=omega, omega_pinv=omega_pinv, online=online, meta=meta)
     check(schedule, path)
     return schedule
 

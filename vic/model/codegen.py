@@ -1,10 +1,13 @@
-"""Generate C for the symbolic WAM with casadi.CodeGenerator.
+"""Generate C for the symbolic WAM and the controller's torque laws with casadi.CodeGenerator.
 
 One command regenerates fmu_src/generated/ (nobody edits it by hand):
 
     python -m vic.model.codegen          (or: vic-run codegen)
 
-It holds wam_model.c and wam_model.h with four CasADi functions, each called as
+vic_law.{c,h} hold the torque laws vic_law0..2 and their Jacobians vic_law0..2_jac
+(vic/controller/law.py), and variables.h the FMU's variable table (vic/controller/variables.py);
+the FMU compiles these. wam_model.{c,h} hold the model alone, with
+four CasADi functions, each called as
 `int f(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem)`
 with work sizes from `f_work`; matrices are column-major:
     wam_tcp_pose(q[7]) -> pos[3], quat[4] (w, x, y, z)
@@ -21,22 +24,31 @@ from pathlib import Path
 
 import casadi as ca
 
+from vic.controller import variables
+from vic.controller.law import laws, torque_jacobians
 from vic.model.wam import build_model
 
-BASENAME = "wam_model"
 DEFAULT_OUT = Path(__file__).resolve().parents[2] / "fmu_src" / "generated"
-GENERATED = (f"{BASENAME}.c", f"{BASENAME}.h")
+GENERATED = ("wam_model.c", "wam_model.h", "vic_law.c", "vic_law.h", "variables.h")
+
+
+def _generate(basename: str, functions) -> dict[str, str]:
+    gen = ca.CodeGenerator(f"{basename}.c", {"with_header": True})
+    for f in functions:
+        gen.add(f)
+    with tempfile.TemporaryDirectory() as tmp:
+        gen.generate(tmp + "/")
+        return {name: (Path(tmp) / name).read_text() for name in (f"{basename}.c", f"{basename}.h")}
 
 
 def generate() -> dict[str, str]:
     """The generated files' names and texts."""
     model = build_model()
-    gen = ca.CodeGenerator(f"{BASENAME}.c", {"with_header": True})
-    for f in (model.tcp_pose, model.jacobian, model.gravity, model.quat_rate):
-        gen.add(f)
-    with tempfile.TemporaryDirectory() as tmp:
-        gen.generate(tmp + "/")
-        return {name: (Path(tmp) / name).read_text() for name in GENERATED}
+    law = laws(model)
+    files = _generate("wam_model", (model.tcp_pose, model.jacobian, model.gravity, model.quat_rate))
+    files.update(_generate("vic_law", (*law.values(), *torque_jacobians(law).values())))
+    files["variables.h"] = variables.c_header()
+    return files
 
 
 def write(folder: str | Path = DEFAULT_OUT) -> list[Path]:

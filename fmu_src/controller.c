@@ -1,0 +1,427 @@
+#include "controller.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "generated/vic_law.h"
+
+/* The CasADi-generated laws share one signature; pick them by mode. */
+typedef int (*LawFn)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
+static const LawFn LAWS[3] = {vic_law0, vic_law1, vic_law2};
+static const LawFn JACOBIANS[3] = {vic_law0_jac, vic_law1_jac, vic_law2_jac};
+#define LAW_ARGS 10
+#define LAW_RESULTS 8
+#define MAX2(a, b) ((a) > (b) ? (a) : (b))
+#define LAW_IW MAX2(MAX2(vic_law0_SZ_IW, vic_law1_SZ_IW), MAX2(vic_law2_SZ_IW, 1))
+#define LAW_W MAX2(MAX2(vic_law0_SZ_W, vic_law1_SZ_W), MAX2(vic_law2_SZ_W, 1))
+#define JAC_IW MAX2(MAX2(vic_law0_jac_SZ_IW, vic_law1_jac_SZ_IW), MAX2(vic_law2_jac_SZ_IW, 1))
+#define JAC_W MAX2(MAX2(vic_law0_jac_SZ_W, vic_law1_jac_SZ_W), MAX2(vic_law2_jac_SZ_W, 1))
+#define N_OBSTACLES 8
+
+static const char *const CATEGORIES[3] = {"logEvents", "logStatusWarning", "logStatusError"};
+
+void controller_log(const Controller *c, Status status, const char *format, ...) {
+    unsigned category = status >= ST_ERROR ? LOG_ERROR : status == ST_WARNING ? LOG_WARNING
+                                                                               : LOG_EVENTS;
+    if (!c->logger || !(c->log_mask & category)) return;
+    char message[1024];
+    va_list args;
+    va_start(args, format);
+    vsnprintf(message, sizeof message, format, args);
+    va_end(args);
+    const char *name = category == LOG_ERROR ? CATEGORIES[2]
+                       : category == LOG_WARNING ? CATEGORIES[1] : CATEGORIES[0];
+    c->logger(c->logger_env, status, name, message);
+}
+
+Status controller_set_logging(Controller *c, bool on, size_t n, const char *const categories[]) {
+    if (n == 0) {
+        c->log_mask = on ? LOG_ALL : 0;
+        return ST_OK;
+    }
+    for (size_t k = 0; k < n; k++) {
+        unsigned bit = 0;
+        for (unsigned j = 0; j < 3; j++)
+            if (categories[k] && strcmp(categories[k], CATEGORIES[j]) == 0) bit = 1u << j;
+        if (!bit) {
+            controller_log(c, ST_ERROR, "unknown log category '%s' (logEvents, logStatusWarning, "
+                           "logStatusError)", categories[k] ? categories[k] : "(null)");
+            return ST_ERROR;
+        }
+        c->log_mask = on ? (c->log_mask | bit) : (c->log_mask & ~bit);
+    }
+    return ST_OK;
+}
+
+static void set_starts(Values *v) {
+    memset(v, 0, sizeof *v);
+    memcpy(v->r, START_R, sizeof v->r);
+    memcpy(v->i, START_I, sizeof v->i);
+    memcpy(v->b, START_B, sizeof v->b);
+    v->machine = M_INSTANTIATED;
+}
+
+Controller *controller_new(const char *resources, Logger logger, void *env, bool logging_on) {
+    Controller *c = calloc(1, sizeof(Controller));
+    if (!c) return NULL;
+    if (resources) snprintf(c->resources, sizeof c->resources, "%s", resources);
+    c->logger = logger;
+    c->logger_env = env;
+    c->log_mask = logging_on ? LOG_ALL : 0;
+    set_starts(&c->v);
+    return c;
+}
+
+void controller_free(Controller *c) {
+    if (!c) return;
+    schedule_free(c->schedule);
+    free(c);
+}
+
+void controller_reset(Controller *c) {
+    schedule_free(c->schedule);
+    c->schedule = NULL;
+    c->outputs_valid = false;
+    set_starts(&c->v);
+}
+
+Status controller_check(Controller *c, unsigned allowed, const char *function) {
+    if (c->v.machine & allowed) return ST_OK;
+    controller_log(c, ST_ERROR, "%s is not allowed in this state", function);
+    return ST_ERROR;
+}
+
+const VarInfo *controller_variable_fmi3(unsigned vr) {
+    if (vr < 1 || vr > N_VARIABLES) return NULL;
+    return &VARIABLES[vr - 1];
+}
+
+Status controller_check_set(Controller *c, const VarInfo *var) {
+    if (var->causality == C_OUTPUT) {
+        controller_log(c, ST_ERROR, "%s is an output and cannot be set", var->name);
+        return ST_ERROR;
+    }
+    if (var->causality == C_PARAMETER && !(c->v.machine & (M_INSTANTIATED | M_INIT))) {
+        controller_log(c, ST_ERROR, "parameter %s can only be set before initialization ends",
+                       var->name);
+        return ST_ERROR;
+    }
+    return ST_OK;
+}
+
+Status controller_set_real(Controller *c, const VarInfo *var, size_t first, const double *x,
+                           size_t n) {
+    for (size_t k = 0; k < n; k++)
+        if (!isfinite(x[k])) {
+            controller_log(c, ST_ERROR, "%s[%zu] = %g refused: values must be finite", var->name,
+                           first + k + 1, x[k]);
+            return ST_ERROR;
+        }
+    memcpy(&c->v.r[var->offset + first], x, n * sizeof *x);
+    c->outputs_valid = false;
+    return ST_OK;
+}
+
+Status controller_load_schedule(Controller *c) {
+    if (c->schedule) return ST_OK;
+    int mode = c->v.i[I_MODE];
+    if (mode < 0 || mode > 2) {
+        controller_log(c, ST_ERROR, "mode = %d: expected 0, 1 or 2", mode);
+        return ST_ERROR;
+    }
+    const double *r = c->v.r;
+    if (!(r[R_K_POS_MIN] > 0 && r[R_K_POS_MAX] >= r[R_K_POS_MIN] && r[R_K_ORI_MIN] > 0 &&
+          r[R_K_ORI_MAX] >= r[R_K_ORI_MIN] && r[R_AVOID_DISTANCE] > 0 && r[R_ERROR_SCALE] > 0 &&
+          r[R_TORQUE_RATE_LIMIT] > 0)) {
+        controller_log(c, ST_ERROR, "stiffness ranges, avoid_distance, error_scale and "
+                       "torque_rate_limit must be positive (and ranges ordered)");
+        return ST_ERROR;
+    }
+    char path[2048], error[2300];
+    if (c->v.schedule[0]) snprintf(path, sizeof path, "%s", c->v.schedule);
+    else snprintf(path, sizeof path, "%sschedule.vics", c->resources);
+    c->schedule = schedule_load(path, error, sizeof error);
+    if (!c->schedule) {
+        controller_log(c, ST_ERROR, "%s", error);
+        return ST_ERROR;
+    }
+    c->v.phase = c->schedule->samples[0].t;
+    c->outputs_valid = false;
+    controller_log(c, ST_OK, "schedule %s: %zu samples, r = %d, mode %d", path, c->schedule->n,
+                   c->schedule->r, mode);
+    return ST_OK;
+}
+
+Status controller_exit_initialization(Controller *c) {
+    Status status = controller_load_schedule(c);
+    if (status == ST_OK) c->v.machine = M_STEP;
+    return status;
+}
+
+Status controller_set_schedule(Controller *c, const char *path) {
+    if (!path || strlen(path) >= sizeof c->v.schedule) {
+        controller_log(c, ST_ERROR, "schedule: a path of at most %zu characters is needed",
+                       sizeof c->v.schedule - 1);
+        return ST_ERROR;
+    }
+    snprintf(c->v.schedule, sizeof c->v.schedule, "%s", path);
+    schedule_free(c->schedule);  /* read again, from the new path */
+    c->schedule = NULL;
+    c->outputs_valid = false;
+    return ST_OK;
+}
+
+Status controller_get_real(Controller *c, const VarInfo *var, size_t first, double *x, size_t n) {
+    if (var->causality == C_OUTPUT) {
+        if (c->v.machine == M_INSTANTIATED) {
+            controller_log(c, ST_ERROR, "%s: outputs are available from initialization on",
+                           var->name);
+            return ST_ERROR;
+        }
+        Status status = controller_load_schedule(c);
+        if (status == ST_OK) status = controller_outputs(c);
+        if (status != ST_OK) return status;
+    }
+    memcpy(x, &c->v.r[var->offset + first], n * sizeof *x);
+    return ST_OK;
+}
+
+size_t controller_state_size(void) { return sizeof STATE_MAGIC - 1 + sizeof(Values); }
+
+void controller_serialize(const Values *state, unsigned char *out) {
+    memcpy(out, STATE_MAGIC, sizeof STATE_MAGIC - 1);
+    memcpy(out + sizeof STATE_MAGIC - 1, state, sizeof *state);
+}
+
+Status controller_deserialize(Controller *c, const unsigned char *in, size_t size, Values *out) {
+    if (size != controller_state_size() || memcmp(in, STATE_MAGIC, sizeof STATE_MAGIC - 1)) {
+        controller_log(c, ST_ERROR, "not a serialized state of this FMU (%zu bytes)", size);
+        return ST_ERROR;
+    }
+    memcpy(out, in + sizeof STATE_MAGIC - 1, sizeof *out);
+    return ST_OK;
+}
+
+void controller_restore(Controller *c, const Values *state) {
+    bool same_schedule = strcmp(state->schedule, c->v.schedule) == 0;
+    c->v = *state;
+    if (!same_schedule) {
+        schedule_free(c->schedule);
+        c->schedule = NULL;
+    }
+    c->outputs_valid = false;
+}
+
+Status controller_torque_derivative(Controller *c, size_t tau_index, size_t known_offset,
+                                    double *out) {
+    size_t column;
+    if (known_offset >= R_Q && known_offset < R_Q + 7) column = known_offset - R_Q;
+    else if (known_offset >= R_DQ && known_offset < R_DQ + 7) column = 7 + known_offset - R_DQ;
+    else {
+        controller_log(c, ST_ERROR, "directional derivatives are provided of tau with respect "
+                       "to q and dq only");
+        return ST_ERROR;
+    }
+    *out = c->dtau[7 * column + tau_index];
+    return ST_OK;
+}
+
+/* Eigendecomposition of a symmetric 3x3 matrix by cyclic Jacobi rotations:
+ * a = V diag(d) V^T, V column-major in v[3 * col + row]. */
+static void eigen3(const double *a_in, double *d, double *v) {
+    double a[9];
+    memcpy(a, a_in, sizeof a);
+    for (int k = 0; k < 9; k++) v[k] = (k % 4 == 0);
+    for (int sweep = 0; sweep < 20; sweep++) {
+        double off = a[1] * a[1] + a[2] * a[2] + a[5] * a[5];
+        if (off < 1e-30 * (a[0] * a[0] + a[4] * a[4] + a[8] * a[8]) + 1e-300) break;
+        for (int p = 0; p < 2; p++)
+            for (int q = p + 1; q < 3; q++) {
+                double apq = a[3 * p + q];
+                if (apq == 0) continue;
+                double theta = (a[3 * q + q] - a[3 * p + p]) / (2 * apq);
+                double t = (theta >= 0 ? 1 : -1) / (fabs(theta) + sqrt(theta * theta + 1));
+                double cs = 1 / sqrt(t * t + 1), sn = t * cs;
+                for (int k = 0; k < 3; k++) {  /* a = J^T a J */
+                    double akp = a[3 * k + p], akq = a[3 * k + q];
+                    a[3 * k + p] = cs * akp - sn * akq;
+                    a[3 * k + q] = sn * akp + cs * akq;
+                }
+                for (int k = 0; k < 3; k++) {
+                    double apk = a[3 * p + k], aqk = a[3 * q + k];
+                    a[3 * p + k] = cs * apk - sn * aqk;
+                    a[3 * q + k] = sn * apk + cs * aqk;
+                }
+                for (int k = 0; k < 3; k++) {
+                    double vkp = v[3 * p + k], vkq = v[3 * q + k];
+                    v[3 * p + k] = cs * vkp - sn * vkq;
+                    v[3 * q + k] = sn * vkp + cs * vkq;
+                }
+            }
+    }
+    for (int k = 0; k < 3; k++) d[k] = a[4 * k];
+}
+
+/* K_P and K_D blocks from a covariance block: Eqs. (12)-(13) and critical damping. */
+static void online_block(const double *cov, const double *lam_range, double k_min, double k_max,
+                         double mass, double zeta, double *kp, double *kd) {
+    double var[3], v[9], d[3], dd[3];
+    eigen3(cov, var, v);
+    double lo = log(lam_range[0]), hi = log(lam_range[1]);
+    for (int k = 0; k < 3; k++) {
+        double lam = 1.0 / fmax(var[k], 1e-300);
+        double s = hi > lo ? (log(lam) - lo) / (hi - lo) : 1.0;
+        d[k] = k_min + (k_max - k_min) * s;
+        dd[k] = 2 * zeta * sqrt(mass * fmax(d[k], 0));
+    }
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            double sp = 0, sd = 0;
+            for (int k = 0; k < 3; k++) {
+                sp += v[3 * k + i] * d[k] * v[3 * k + j];
+                sd += v[3 * k + i] * dd[k] * v[3 * k + j];
+            }
+            kp[3 * i + j] = sp;
+            kd[3 * i + j] = sd;
+        }
+}
+
+/* The gains in use at the current phase, row-major 6x6 (block diagonal). */
+static void gains(const Controller *c, const Sample *s, double *kp, double *kd) {
+    if (!c->v.b[B_ONLINE_STIFFNESS]) {
+        memcpy(kp, s->kp, 36 * sizeof *kp);
+        memcpy(kd, s->kd, 36 * sizeof *kd);
+        return;
+    }
+    const double *r = c->v.r, *on = c->schedule->online;
+    double kpp[9], kdp[9], kpo[9], kdo[9];
+    online_block(s->cov_pos, on, r[R_K_POS_MIN], r[R_K_POS_MAX], on[4], on[6], kpp, kdp);
+    online_block(s->cov_ori, on + 2, r[R_K_ORI_MIN], r[R_K_ORI_MAX], on[5], on[6], kpo, kdo);
+    memset(kp, 0, 36 * sizeof *kp);
+    memset(kd, 0, 36 * sizeof *kd);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            kp[6 * i + j] = kpp[3 * i + j];
+            kd[6 * i + j] = kdp[3 * i + j];
+            kp[6 * (i + 3) + j + 3] = kpo[3 * i + j];
+            kd[6 * (i + 3) + j + 3] = kdo[3 * i + j];
+        }
+}
+
+/* The law's inputs at the current phase. */
+typedef struct {
+    Sample s;
+    double kp[36], kd[36], obstacles[5 * N_OBSTACLES], params[6];
+    const double *arg[LAW_ARGS];
+} LawInput;
+
+static void law_input(Controller *c, LawInput *in) {
+    const double *r = c->v.r;
+    schedule_sample(c->schedule, c->v.phase, &in->s);
+    gains(c, &in->s, in->kp, in->kd);
+    for (int k = 0; k < N_OBSTACLES; k++) {
+        in->obstacles[5 * k + 0] = r[R_OBSTACLE_X + k];
+        in->obstacles[5 * k + 1] = r[R_OBSTACLE_Y + k];
+        in->obstacles[5 * k + 2] = r[R_OBSTACLE_Z + k];
+        in->obstacles[5 * k + 3] = r[R_OBSTACLE_RADIUS + k];
+        in->obstacles[5 * k + 4] = c->v.b[B_OBSTACLE_ACTIVE + k] ? 1.0 : 0.0;
+    }
+    const double params[6] = {r[R_NULL_STIFFNESS_POS], r[R_NULL_STIFFNESS_ORI], r[R_K_AVOID],
+                              r[R_AVOID_DISTANCE], r[R_WRIST_DAMPING], r[R_NULL_DAMPING]};
+    memcpy(in->params, params, sizeof params);
+    /* kp, kd are symmetric, so row-major equals CasADi's column-major; so is the projector
+     * (Omega has orthonormal columns: Omega Omega^+ = Omega Omega^T). */
+    const double *arg[LAW_ARGS] = {&r[R_Q], &r[R_DQ], in->s.ref_pos, in->s.ref_quat,
+                                   in->s.ref_vel, in->kp, in->kd, c->schedule->projector,
+                                   in->obstacles, in->params};
+    memcpy(in->arg, arg, sizeof arg);
+}
+
+Status controller_outputs(Controller *c) {
+    if (c->outputs_valid) return ST_OK;
+    Status status = controller_load_schedule(c);
+    if (status != ST_OK) return status;
+    double *r = c->v.r;
+    LawInput in;
+    law_input(c, &in);
+    double tau[7];
+    double *res[LAW_RESULTS] = {tau, &r[R_WRENCH], &r[R_TAU_NULL], &r[R_LAMBDA], &r[R_ALPHA],
+                                &r[R_EE_POS], &r[R_EE_QUAT], c->error};
+    casadi_int iw[LAW_IW];
+    double w[LAW_W];
+    LAWS[c->v.i[I_MODE]](in.arg, res, iw, w, 0);
+
+    bool saturated = false;
+    for (int j = 0; j < 7; j++) {
+        double t = tau[j], limit = r[R_TORQUE_LIMIT + j];
+        if (c->v.last_step > 0) {
+            double band = r[R_TORQUE_RATE_LIMIT] * c->v.last_step;
+            t = fmin(fmax(t, c->v.tau_prev[j] - band), c->v.tau_prev[j] + band);
+        }
+        t = fmin(fmax(t, -limit), limit);
+        c->clamped[j] = t != tau[j];
+        saturated |= c->clamped[j];
+        r[R_TAU + j] = t;
+    }
+    if (saturated) controller_log(c, ST_OK, "t = %g s: torque limited", c->v.time);
+    c->v.b[B_SATURATED] = saturated;
+    memcpy(&r[R_REF_POS], in.s.ref_pos, sizeof in.s.ref_pos);
+    memcpy(&r[R_REF_QUAT], in.s.ref_quat, sizeof in.s.ref_quat);
+    r[R_PHASE] = c->v.phase;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            r[R_STIFFNESS_POS + 3 * i + j] = in.kp[6 * i + j];
+            r[R_STIFFNESS_ORI + 3 * i + j] = in.kp[6 * (i + 3) + j + 3];
+        }
+    c->outputs_valid = true;
+    return ST_OK;
+}
+
+Status controller_torque_jacobian(Controller *c) {
+    Status status = controller_outputs(c);
+    if (status != ST_OK) return status;
+    LawInput in;
+    law_input(c, &in);
+    casadi_int iw[JAC_IW];
+    double w[JAC_W];
+    double *res[1] = {c->dtau};
+    JACOBIANS[c->v.i[I_MODE]](in.arg, res, iw, w, 0);
+    for (int j = 0; j < 7; j++)  /* a clamped torque does not move with the inputs */
+        if (c->clamped[j])
+            for (int k = 0; k < 14; k++) c->dtau[7 * k + j] = 0.0;
+    return ST_OK;
+}
+
+Status controller_step(Controller *c, double time, double step) {
+    if (!(step > 0) || !isfinite(step)) {
+        controller_log(c, ST_ERROR, "communication step %g: must be > 0", step);
+        return ST_ERROR;
+    }
+    if (fabs(time - c->v.time) > 1e-9 * fmax(1.0, fabs(time))) {
+        controller_log(c, ST_ERROR, "doStep at t = %.17g s, but the FMU is at t = %.17g s", time,
+                       c->v.time);
+        return ST_ERROR;
+    }
+    Status status = controller_outputs(c);
+    if (status != ST_OK) return status;
+    /* Eq. (14): t_{k+1} = t_k + dt / (1 + e^2) * pauseflag, e the position error relative to
+     * error_scale. */
+    if (!c->v.b[B_PAUSE]) {
+        double rate = 1.0;
+        if (c->v.b[B_TIME_SCALING]) {
+            double e2 = 0;
+            for (int k = 0; k < 3; k++) e2 += c->error[k] * c->error[k];
+            rate = 1.0 / (1.0 + e2 / (c->v.r[R_ERROR_SCALE] * c->v.r[R_ERROR_SCALE]));
+        }
+        double end = c->schedule->samples[c->schedule->n - 1].t;
+        c->v.phase = fmin(c->v.phase + step * rate, end);
+    }
+    memcpy(c->v.tau_prev, &c->v.r[R_TAU], sizeof c->v.tau_prev);
+    c->v.last_step = step;
+    c->v.time = time + step;
+    c->outputs_valid = false;
+    return ST_OK;
+}

@@ -1,0 +1,91 @@
+/* The vic controller: variable impedance control of the WAM (docs/fmu.md).
+ * Independent of FMI: fmi3.c and fmi2.c are thin wrappers around this. Each instance owns all
+ * its state; there is no global mutable state. */
+#ifndef VIC_CONTROLLER_H
+#define VIC_CONTROLLER_H
+
+#include <stdbool.h>
+#include <stddef.h>
+
+#include "generated/variables.h"
+#include "schedule.h"
+
+typedef enum { ST_OK, ST_WARNING, ST_DISCARD, ST_ERROR, ST_FATAL } Status;  /* = fmi2/3 order */
+
+typedef enum { LOG_EVENTS = 1, LOG_WARNING = 2, LOG_ERROR = 4, LOG_ALL = 7 } LogCategory;
+
+typedef enum { M_INSTANTIATED = 1, M_INIT = 2, M_STEP = 4, M_TERMINATED = 8 } Machine;
+
+/* Called for every message that passes the category filter. */
+typedef void (*Logger)(void *env, Status status, const char *category, const char *message);
+
+/* Everything that makes up the controller's state: values only, no pointers, so that a
+ * copy is a serialized FMU state. */
+typedef struct {
+    double r[N_REAL];
+    int i[N_INTEGER];
+    bool b[N_BOOLEAN];
+    char schedule[1024];
+    double time;          /* s, communication time */
+    double phase;         /* s, t_k of Eq. (14) */
+    double tau_prev[7];   /* the torque of the last step, for the rate limit */
+    double last_step;     /* s, the last communication step (0 before the first) */
+    Machine machine;
+} Values;
+
+typedef struct {
+    Values v;
+    Schedule *schedule;
+    char resources[1024];
+    Logger logger;
+    void *logger_env;
+    unsigned log_mask;
+    bool outputs_valid;
+    double error[6];         /* pose error of the last output evaluation */
+    double dtau[7 * 14];     /* d tau / d (q, dq), see controller_torque_jacobian */
+    bool clamped[7];
+} Controller;
+
+/* resources: the FMU's resources folder (with a trailing separator), or NULL. */
+Controller *controller_new(const char *resources, Logger logger, void *env, bool logging_on);
+void controller_free(Controller *c);
+void controller_reset(Controller *c);
+
+void controller_log(const Controller *c, Status status, const char *format, ...);
+Status controller_set_logging(Controller *c, bool on, size_t n, const char *const categories[]);
+
+/* Strict state machine: ST_ERROR (and a logged message) unless the instance is in one of the
+ * states in `allowed` (a mask of Machine values). */
+Status controller_check(Controller *c, unsigned allowed, const char *function);
+
+/* Load the schedule (parameter `schedule`, else resources/schedule.vics) unless loaded. */
+Status controller_load_schedule(Controller *c);
+Status controller_exit_initialization(Controller *c);
+Status controller_outputs(Controller *c);              /* evaluates outputs if inputs changed */
+Status controller_step(Controller *c, double time, double step);
+/* Fills dtau = d tau / d (q, dq) (7 x 14, column-major) at the current inputs; zero rows for
+ * joints whose torque a limit clamped. */
+Status controller_torque_jacobian(Controller *c);
+
+const VarInfo *controller_variable_fmi3(unsigned vr);
+/* Check a value before it is set: finite, and the variable settable in this state. */
+Status controller_check_set(Controller *c, const VarInfo *var);
+Status controller_set_real(Controller *c, const VarInfo *var, size_t first, const double *x,
+                           size_t n);
+Status controller_set_schedule(Controller *c, const char *path);
+/* Copy the values of `var` from element `first` on into x (n elements); outputs are
+ * evaluated first. */
+Status controller_get_real(Controller *c, const VarInfo *var, size_t first, double *x, size_t n);
+
+/* FMU state: a Values copy, serialized as "vicstate" followed by its bytes. */
+#define STATE_MAGIC "vicstate"
+size_t controller_state_size(void);
+void controller_serialize(const Values *state, unsigned char *out);
+Status controller_deserialize(Controller *c, const unsigned char *in, size_t size, Values *out);
+void controller_restore(Controller *c, const Values *state);
+
+/* d tau[i] / d known, for the offsets of tau and of q or dq in the real array. */
+Status controller_torque_derivative(Controller *c, size_t tau_index, size_t known_offset,
+                                    double *out);
+
+#endif

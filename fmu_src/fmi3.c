@@ -1,0 +1,533 @@
+/* FMI 3.0 co-simulation wrapper around controller.c (docs/fmu.md). */
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi3Functions.h"
+
+#include "controller.h"
+
+#define C ((Controller *)instance)
+#define CHECK(allowed, name)                                                     \
+    do {                                                                         \
+        if (!instance) return fmi3Error;                                         \
+        if (controller_check(C, (allowed), name) != ST_OK) return fmi3Error;     \
+    } while (0)
+#define ANY (M_INSTANTIATED | M_INIT | M_STEP | M_TERMINATED)
+#define NOT_SUPPORTED(name)                                                      \
+    do {                                                                         \
+        if (instance) controller_log(C, ST_ERROR, "%s is not supported", name);  \
+        return fmi3Error;                                                        \
+    } while (0)
+
+typedef struct {
+    fmi3InstanceEnvironment env;
+    fmi3LogMessageCallback log;
+} Callbacks;
+
+static void log_fmi3(void *env, Status status, const char *category, const char *message) {
+    Callbacks *cb = env;
+    cb->log(cb->env, (fmi3Status)status, category, message);
+}
+
+const char *fmi3GetVersion(void) { return fmi3Version; }
+
+fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t n,
+                               const fmi3String categories[]) {
+    CHECK(ANY, "fmi3SetDebugLogging");
+    return (fmi3Status)controller_set_logging(C, loggingOn, n, categories);
+}
+
+fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token, fmi3String res,
+                                          fmi3Boolean visible, fmi3Boolean loggingOn,
+                                          fmi3InstanceEnvironment env,
+                                          fmi3LogMessageCallback log) {
+    (void)name; (void)token; (void)res; (void)visible; (void)loggingOn;
+    if (log) log(env, fmi3Error, "logStatusError", "vic_controller is a co-simulation FMU");
+    return NULL;
+}
+
+fmi3Instance fmi3InstantiateScheduledExecution(fmi3String name, fmi3String token,
+                                               fmi3String res, fmi3Boolean visible,
+                                               fmi3Boolean loggingOn,
+                                               fmi3InstanceEnvironment env,
+                                               fmi3LogMessageCallback log,
+                                               fmi3ClockUpdateCallback clockUpdate,
+                                               fmi3LockPreemptionCallback lock,
+                                               fmi3UnlockPreemptionCallback unlock) {
+    (void)name; (void)token; (void)res; (void)visible; (void)loggingOn;
+    (void)clockUpdate; (void)lock; (void)unlock;
+    if (log) log(env, fmi3Error, "logStatusError", "vic_controller is a co-simulation FMU");
+    return NULL;
+}
+
+fmi3Instance fmi3InstantiateCoSimulation(
+    fmi3String name, fmi3String token, fmi3String resourcePath, fmi3Boolean visible,
+    fmi3Boolean loggingOn, fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
+    const fmi3ValueReference required[], size_t nRequired, fmi3InstanceEnvironment env,
+    fmi3LogMessageCallback log, fmi3IntermediateUpdateCallback intermediateUpdate) {
+    (void)name; (void)visible; (void)earlyReturnAllowed; (void)required; (void)nRequired;
+    (void)intermediateUpdate;
+    if (!token || strcmp(token, VIC_TOKEN) != 0) {
+        if (log) log(env, fmi3Error, "logStatusError", "instantiation token does not match");
+        return NULL;
+    }
+    if (eventModeUsed) {
+        if (log) log(env, fmi3Error, "logStatusError", "event mode is not supported");
+        return NULL;
+    }
+    Callbacks *cb = malloc(sizeof *cb);
+    if (!cb) return NULL;
+    cb->env = env;
+    cb->log = log;
+    Controller *c = controller_new(resourcePath, log ? log_fmi3 : NULL, cb, loggingOn);
+    if (!c) free(cb);
+    return c;
+}
+
+void fmi3FreeInstance(fmi3Instance instance) {
+    if (!instance) return;
+    void *cb = C->logger_env;
+    controller_free(C);
+    free(cb);
+}
+
+fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined,
+                                       fmi3Float64 tolerance, fmi3Float64 startTime,
+                                       fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
+    (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
+    CHECK(M_INSTANTIATED, "fmi3EnterInitializationMode");
+    C->v.time = startTime;
+    C->v.machine = M_INIT;
+    return fmi3OK;
+}
+
+fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
+    CHECK(M_INIT, "fmi3ExitInitializationMode");
+    return (fmi3Status)controller_exit_initialization(C);
+}
+
+fmi3Status fmi3EnterEventMode(fmi3Instance instance) { NOT_SUPPORTED("fmi3EnterEventMode"); }
+
+fmi3Status fmi3Terminate(fmi3Instance instance) {
+    CHECK(M_STEP, "fmi3Terminate");
+    C->v.machine = M_TERMINATED;
+    return fmi3OK;
+}
+
+fmi3Status fmi3Reset(fmi3Instance instance) {
+    CHECK(ANY, "fmi3Reset");
+    controller_reset(C);
+    return fmi3OK;
+}
+
+/* Resolve a value reference of the given type, or log why not. */
+static const VarInfo *lookup(Controller *c, fmi3ValueReference vr, VarType type) {
+    const VarInfo *var = controller_variable_fmi3(vr);
+    if (!var || var->type != type) {
+        controller_log(c, ST_ERROR, "value reference %u is not a variable of this type", vr);
+        return NULL;
+    }
+    return var;
+}
+
+static fmi3Status too_few(Controller *c) {
+    controller_log(c, ST_ERROR, "nValues does not match the variables' sizes");
+    return fmi3Error;
+}
+
+fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                          fmi3Float64 values[], size_t nValues) {
+    CHECK(ANY, "fmi3GetFloat64");
+    size_t k = 0;
+    for (size_t n = 0; n < nvr; n++) {
+        if (vr[n] == 0) {  /* time */
+            if (k + 1 > nValues) return too_few(C);
+            values[k++] = C->v.time;
+            continue;
+        }
+        const VarInfo *var = lookup(C, vr[n], T_FLOAT64);
+        if (!var) return fmi3Error;
+        if (k + var->count > nValues) return too_few(C);
+        if (controller_get_real(C, var, 0, &values[k], var->count) != ST_OK) return fmi3Error;
+        k += var->count;
+    }
+    return k == nValues ? fmi3OK : too_few(C);
+}
+
+fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                          const fmi3Float64 values[], size_t nValues) {
+    CHECK(M_INSTANTIATED | M_INIT | M_STEP, "fmi3SetFloat64");
+    size_t k = 0;
+    for (size_t n = 0; n < nvr; n++) {
+        const VarInfo *var = lookup(C, vr[n], T_FLOAT64);
+        if (!var || controller_check_set(C, var) != ST_OK) return fmi3Error;
+        if (k + var->count > nValues) return too_few(C);
+        if (controller_set_real(C, var, 0, &values[k], var->count) != ST_OK) return fmi3Error;
+        k += var->count;
+    }
+    return k == nValues ? fmi3OK : too_few(C);
+}
+
+fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                        fmi3Int32 values[], size_t nValues) {
+    CHECK(ANY, "fmi3GetInt32");
+    if (nvr != nValues) return too_few(C);
+    for (size_t n = 0; n < nvr; n++) {
+        const VarInfo *var = lookup(C, vr[n], T_INT32);
+        if (!var) return fmi3Error;
+        values[n] = C->v.i[var->offset];
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                        const fmi3Int32 values[], size_t nValues) {
+    CHECK(M_INSTANTIATED | M_INIT | M_STEP, "fmi3SetInt32");
+    if (nvr != nValues) return too_few(C);
+    for (size_t n = 0; n < nvr; n++) {
+        const VarInfo *var = lookup(C, vr[n], T_INT32);
+        if (!var || controller_check_set(C, var) != ST_OK) return fmi3Error;
+        C->v.i[var->offset] = values[n];
+        C->outputs_valid = false;
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                          fmi3Boolean values[], size_t nValues) {
+    CHECK(ANY, "fmi3GetBoolean");
+    size_t k = 0;
+    for (size_t n = 0; n < nvr; n++) {
+        const VarInfo *var = lookup(C, vr[n], T_BOOLEAN);
+        if (!var) return fmi3Error;
+        if (k + var->count > nValues) return too_few(C);
+        if (var->causality == C_OUTPUT && C->v.machine != M_INSTANTIATED &&
+            controller_outputs(C) != ST_OK)
+            return fmi3Error;
+        for (unsigned e = 0; e < var->count; e++) values[k++] = C->v.b[var->offset + e];
+    }
+    return k == nValues ? fmi3OK : too_few(C);
+}
+
+fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                          const fmi3Boolean values[], size_t nValues) {
+    CHECK(M_INSTANTIATED | M_INIT | M_STEP, "fmi3SetBoolean");
+    size_t k = 0;
+    for (size_t n = 0; n < nvr; n++) {
+        const VarInfo *var = lookup(C, vr[n], T_BOOLEAN);
+        if (!var || controller_check_set(C, var) != ST_OK) return fmi3Error;
+        if (k + var->count > nValues) return too_few(C);
+        for (unsigned e = 0; e < var->count; e++) C->v.b[var->offset + e] = values[k++];
+        C->outputs_valid = false;
+    }
+    return k == nValues ? fmi3OK : too_few(C);
+}
+
+fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                         fmi3String values[], size_t nValues) {
+    CHECK(ANY, "fmi3GetString");
+    if (nvr != nValues) return too_few(C);
+    for (size_t n = 0; n < nvr; n++) {
+        if (!lookup(C, vr[n], T_STRING)) return fmi3Error;
+        values[n] = C->v.schedule;
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                         const fmi3String values[], size_t nValues) {
+    CHECK(M_INSTANTIATED | M_INIT, "fmi3SetString");
+    if (nvr != nValues) return too_few(C);
+    for (size_t n = 0; n < nvr; n++) {
+        const VarInfo *var = lookup(C, vr[n], T_STRING);
+        if (!var || controller_check_set(C, var) != ST_OK) return fmi3Error;
+        if (controller_set_schedule(C, values[n]) != ST_OK) return fmi3Error;
+    }
+    return fmi3OK;
+}
+
+/* Types this FMU has no variables of. */
+#define NO_VARIABLES(get, set, type)                                                         \
+    fmi3Status get(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,          \
+                   type values[], size_t nValues) {                                           \
+        (void)vr; (void)values;                                                               \
+        if (nvr == 0 && nValues == 0) return fmi3OK;                                          \
+        NOT_SUPPORTED(#get " (no variables of this type)");                                   \
+    }                                                                                         \
+    fmi3Status set(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,          \
+                   const type values[], size_t nValues) {                                     \
+        (void)vr; (void)values;                                                               \
+        if (nvr == 0 && nValues == 0) return fmi3OK;                                          \
+        NOT_SUPPORTED(#set " (no variables of this type)");                                   \
+    }
+NO_VARIABLES(fmi3GetFloat32, fmi3SetFloat32, fmi3Float32)
+NO_VARIABLES(fmi3GetInt8, fmi3SetInt8, fmi3Int8)
+NO_VARIABLES(fmi3GetUInt8, fmi3SetUInt8, fmi3UInt8)
+NO_VARIABLES(fmi3GetInt16, fmi3SetInt16, fmi3Int16)
+NO_VARIABLES(fmi3GetUInt16, fmi3SetUInt16, fmi3UInt16)
+NO_VARIABLES(fmi3GetUInt32, fmi3SetUInt32, fmi3UInt32)
+NO_VARIABLES(fmi3GetInt64, fmi3SetInt64, fmi3Int64)
+NO_VARIABLES(fmi3GetUInt64, fmi3SetUInt64, fmi3UInt64)
+
+fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                         size_t sizes[], fmi3Binary values[], size_t nValues) {
+    (void)vr; (void)nvr; (void)sizes; (void)values; (void)nValues;
+    NOT_SUPPORTED("fmi3GetBinary (no variables of this type)");
+}
+
+fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                         const size_t sizes[], const fmi3Binary values[], size_t nValues) {
+    (void)vr; (void)nvr; (void)sizes; (void)values; (void)nValues;
+    NOT_SUPPORTED("fmi3SetBinary (no variables of this type)");
+}
+
+fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                        fmi3Clock values[]) {
+    (void)vr; (void)nvr; (void)values;
+    NOT_SUPPORTED("fmi3GetClock");
+}
+
+fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                        const fmi3Clock values[]) {
+    (void)vr; (void)nvr; (void)values;
+    NOT_SUPPORTED("fmi3SetClock");
+}
+
+fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference vr,
+                                               size_t *n) {
+    (void)vr; (void)n;
+    NOT_SUPPORTED("fmi3GetNumberOfVariableDependencies");
+}
+
+fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference dependent,
+                                       size_t elements[], fmi3ValueReference independents[],
+                                       size_t independentElements[],
+                                       fmi3DependencyKind kinds[], size_t n) {
+    (void)dependent; (void)elements; (void)independents; (void)independentElements;
+    (void)kinds; (void)n;
+    NOT_SUPPORTED("fmi3GetVariableDependencies");
+}
+
+fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *state) {
+    CHECK(M_INIT | M_STEP | M_TERMINATED, "fmi3GetFMUState");
+    Values *copy = *state ? *state : malloc(sizeof(Values));
+    if (!copy) return fmi3Error;
+    *copy = C->v;
+    *state = copy;
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState state) {
+    CHECK(M_INIT | M_STEP | M_TERMINATED, "fmi3SetFMUState");
+    if (!state) return fmi3Error;
+    controller_restore(C, state);
+    return fmi3OK;
+}
+
+fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *state) {
+    (void)instance;
+    if (state) {
+        free(*state);
+        *state = NULL;
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState state, size_t *size) {
+    (void)state;
+    CHECK(ANY, "fmi3SerializedFMUStateSize");
+    *size = controller_state_size();
+    return fmi3OK;
+}
+
+fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState state, fmi3Byte out[],
+                                 size_t size) {
+    CHECK(ANY, "fmi3SerializeFMUState");
+    if (!state || size != controller_state_size()) return fmi3Error;
+    controller_serialize(state, out);
+    return fmi3OK;
+}
+
+fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte in[], size_t size,
+                                   fmi3FMUState *state) {
+    CHECK(ANY, "fmi3DeserializeFMUState");
+    Values *copy = *state ? *state : malloc(sizeof(Values));
+    if (!copy) return fmi3Error;
+    if (controller_deserialize(C, in, size, copy) != ST_OK) {
+        if (!*state) free(copy);
+        return fmi3Error;
+    }
+    *state = copy;
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],
+                                        size_t nUnknowns, const fmi3ValueReference knowns[],
+                                        size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
+                                        fmi3Float64 sensitivity[], size_t nSensitivity) {
+    CHECK(M_INIT | M_STEP, "fmi3GetDirectionalDerivative");
+    if (controller_torque_jacobian(C) != ST_OK) return fmi3Error;
+    size_t out = 0;
+    for (size_t u = 0; u < nUnknowns; u++) {
+        const VarInfo *var = lookup(C, unknowns[u], T_FLOAT64);
+        if (!var || var->offset != R_TAU) {
+            controller_log(C, ST_ERROR, "directional derivatives are provided of tau only");
+            return fmi3Error;
+        }
+        for (unsigned e = 0; e < var->count; e++, out++) {
+            if (out >= nSensitivity) return too_few(C);
+            double sum = 0;
+            size_t s = 0;
+            for (size_t k = 0; k < nKnowns; k++) {
+                const VarInfo *known = lookup(C, knowns[k], T_FLOAT64);
+                if (!known) return fmi3Error;
+                for (unsigned j = 0; j < known->count; j++, s++) {
+                    double d;
+                    if (s >= nSeed) return too_few(C);
+                    if (controller_torque_derivative(C, e, known->offset + j, &d) != ST_OK)
+                        return fmi3Error;
+                    sum += d * seed[s];
+                }
+            }
+            if (s != nSeed) return too_few(C);
+            sensitivity[out] = sum;
+        }
+    }
+    return out == nSensitivity ? fmi3OK : too_few(C);
+}
+
+fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],
+                                    size_t nUnknowns, const fmi3ValueReference knowns[],
+                                    size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
+                                    fmi3Float64 sensitivity[], size_t nSensitivity) {
+    (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed;
+    (void)sensitivity; (void)nSensitivity;
+    NOT_SUPPORTED("fmi3GetAdjointDerivative");
+}
+
+fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {
+    NOT_SUPPORTED("fmi3EnterConfigurationMode");
+}
+fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
+    NOT_SUPPORTED("fmi3ExitConfigurationMode");
+}
+
+fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference vr[],
+                                  size_t nvr, fmi3Float64 intervals[],
+                                  fmi3IntervalQualifier qualifiers[]) {
+    (void)vr; (void)nvr; (void)intervals; (void)qualifiers;
+    NOT_SUPPORTED("fmi3GetIntervalDecimal");
+}
+fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                               fmi3Float64 shifts[]) {
+    (void)vr; (void)nvr; (void)shifts;
+    NOT_SUPPORTED("fmi3GetShiftDecimal");
+}
+fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                                fmi3UInt64 counters[], fmi3UInt64 resolutions[]) {
+    (void)vr; (void)nvr; (void)counters; (void)resolutions;
+    NOT_SUPPORTED("fmi3GetShiftFraction");
+}
+fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference vr[],
+                                  size_t nvr, const fmi3Float64 intervals[]) {
+    (void)vr; (void)nvr; (void)intervals;
+    NOT_SUPPORTED("fmi3SetIntervalDecimal");
+}
+fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                               const fmi3Float64 shifts[]) {
+    (void)vr; (void)nvr; (void)shifts;
+    NOT_SUPPORTED("fmi3SetShiftDecimal");
+}
+fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[],
+                                   size_t nvr, fmi3UInt64 counters[], fmi3UInt64 resolutions[],
+                                   fmi3IntervalQualifier qualifiers[]) {
+    (void)vr; (void)nvr; (void)counters; (void)resolutions; (void)qualifiers;
+    NOT_SUPPORTED("fmi3GetIntervalFraction");
+}
+fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[],
+                                   size_t nvr, const fmi3UInt64 counters[],
+                                   const fmi3UInt64 resolutions[]) {
+    (void)vr; (void)nvr; (void)counters; (void)resolutions;
+    NOT_SUPPORTED("fmi3SetIntervalFraction");
+}
+fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                                const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]) {
+    (void)vr; (void)nvr; (void)counters; (void)resolutions;
+    NOT_SUPPORTED("fmi3SetShiftFraction");
+}
+fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
+    NOT_SUPPORTED("fmi3EvaluateDiscreteStates");
+}
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *a, fmi3Boolean *b,
+                                    fmi3Boolean *c, fmi3Boolean *d, fmi3Boolean *e,
+                                    fmi3Float64 *f) {
+    (void)a; (void)b; (void)c; (void)d; (void)e; (void)f;
+    NOT_SUPPORTED("fmi3UpdateDiscreteStates");
+}
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
+    NOT_SUPPORTED("fmi3EnterContinuousTimeMode");
+}
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean a, fmi3Boolean *b,
+                                       fmi3Boolean *c) {
+    (void)a; (void)b; (void)c;
+    NOT_SUPPORTED("fmi3CompletedIntegratorStep");
+}
+fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
+    (void)time;
+    NOT_SUPPORTED("fmi3SetTime");
+}
+fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 x[], size_t n) {
+    (void)x; (void)n;
+    NOT_SUPPORTED("fmi3SetContinuousStates");
+}
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 x[], size_t n) {
+    (void)x; (void)n;
+    NOT_SUPPORTED("fmi3GetContinuousStateDerivatives");
+}
+fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 x[], size_t n) {
+    (void)x; (void)n;
+    NOT_SUPPORTED("fmi3GetEventIndicators");
+}
+fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t n) {
+    (void)x; (void)n;
+    NOT_SUPPORTED("fmi3GetContinuousStates");
+}
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t n) {
+    (void)x; (void)n;
+    NOT_SUPPORTED("fmi3GetNominalsOfContinuousStates");
+}
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n) {
+    (void)n;
+    NOT_SUPPORTED("fmi3GetNumberOfEventIndicators");
+}
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *n) {
+    (void)n;
+    NOT_SUPPORTED("fmi3GetNumberOfContinuousStates");
+}
+fmi3Status fmi3EnterStepMode(fmi3Instance instance) { NOT_SUPPORTED("fmi3EnterStepMode"); }
+fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference vr[],
+                                    size_t nvr, const fmi3Int32 orders[], fmi3Float64 values[],
+                                    size_t nValues) {
+    (void)vr; (void)nvr; (void)orders; (void)values; (void)nValues;
+    NOT_SUPPORTED("fmi3GetOutputDerivatives");
+}
+
+fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 time, fmi3Float64 step,
+                      fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                      fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation,
+                      fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime) {
+    (void)noSetFMUStatePriorToCurrentPoint;
+    CHECK(M_STEP, "fmi3DoStep");
+    Status status = controller_step(C, time, step);
+    if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
+    if (terminateSimulation) *terminateSimulation = fmi3False;
+    if (earlyReturn) *earlyReturn = fmi3False;
+    if (lastSuccessfulTime) *lastSuccessfulTime = C->v.time;
+    return (fmi3Status)status;
+}
+
+fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clock,
+                                      fmi3Float64 activationTime) {
+    (void)clock; (void)activationTime;
+    NOT_SUPPORTED("fmi3ActivateModelPartition");
+}

@@ -1,0 +1,149 @@
+#include "schedule.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static void fail(char *error, size_t size, const char *format, ...) {
+    va_list args;
+    va_start(args, format);
+    vsnprintf(error, size, format, args);
+    va_end(args);
+}
+
+/* Read `count` numbers after the keyword of line `line` (already read into buf). */
+static int read_numbers(FILE *f, double *out, size_t count) {
+    for (size_t k = 0; k < count; k++)
+        if (fscanf(f, "%lf", &out[k]) != 1 || !isfinite(out[k])) return 0;
+    return 1;
+}
+
+static int expect_word(FILE *f, const char *word) {
+    char buf[32];
+    return fscanf(f, "%31s", buf) == 1 && strcmp(buf, word) == 0;
+}
+
+static int skip_line(FILE *f) {
+    int c;
+    while ((c = fgetc(f)) != EOF && c != '\n') {}
+    return c == '\n';
+}
+
+Schedule *schedule_load(const char *path, char *error, size_t size) {
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        fail(error, size, "%s: cannot open the schedule", path);
+        return NULL;
+    }
+    Schedule *s = calloc(1, sizeof(Schedule));
+    int version = 0, rows = 0, cols = 0, prows = 0, pcols = 0;
+    double omega[36], pinv[36];
+    size_t n = 0;
+    if (!s) goto oom;
+    if (!expect_word(f, "vic-schedule") || fscanf(f, "%d", &version) != 1 || version != 1) {
+        fail(error, size, "%s: line 1: not a version 1 vic schedule", path);
+        goto bad;
+    }
+    skip_line(f);
+    if (!expect_word(f, "meta") || !skip_line(f)) {
+        fail(error, size, "%s: line 2: expected 'meta'", path);
+        goto bad;
+    }
+    if (!expect_word(f, "omega") || fscanf(f, "%d %d", &rows, &cols) != 2 || rows != 6 ||
+        cols < 1 || cols > 6 || !read_numbers(f, omega, (size_t)(rows * cols))) {
+        fail(error, size, "%s: line 3: expected 'omega 6 R' and 6 R numbers (R in 1..6)", path);
+        goto bad;
+    }
+    if (!expect_word(f, "omega_pinv") || fscanf(f, "%d %d", &prows, &pcols) != 2 ||
+        prows != cols || pcols != 6 || !read_numbers(f, pinv, (size_t)(prows * pcols))) {
+        fail(error, size, "%s: line 4: expected 'omega_pinv %d 6' and its numbers", path, cols);
+        goto bad;
+    }
+    if (!expect_word(f, "online") || !read_numbers(f, s->online, 7)) {
+        fail(error, size, "%s: line 5: expected 'online' and 7 numbers", path);
+        goto bad;
+    }
+    if (!expect_word(f, "columns") || !skip_line(f) || !expect_word(f, "samples") ||
+        fscanf(f, "%zu", &n) != 1 || n < 2) {
+        fail(error, size, "%s: lines 6-7: expected 'columns ...' and 'samples N' (N >= 2)", path);
+        goto bad;
+    }
+    s->r = cols;
+    for (int i = 0; i < 6; i++)
+        for (int j = 0; j < 6; j++) {
+            double sum = 0;
+            for (int k = 0; k < cols; k++) sum += omega[i * cols + k] * pinv[k * 6 + j];
+            s->projector[i * 6 + j] = sum;
+        }
+    s->samples = calloc(n, sizeof(Sample));
+    if (!s->samples) goto oom;
+    for (size_t k = 0; k < n; k++) {
+        double row[SCHEDULE_WIDTH];
+        if (!read_numbers(f, row, SCHEDULE_WIDTH)) {
+            fail(error, size, "%s: line %zu: expected %d finite numbers", path, k + 8,
+                 SCHEDULE_WIDTH);
+            goto bad;
+        }
+        Sample *p = &s->samples[k];
+        p->t = row[0];
+        memcpy(p->ref_pos, row + 1, sizeof p->ref_pos);
+        memcpy(p->ref_quat, row + 4, sizeof p->ref_quat);
+        memcpy(p->ref_vel, row + 8, sizeof p->ref_vel);
+        memcpy(p->kp, row + 14, sizeof p->kp);
+        memcpy(p->kd, row + 50, sizeof p->kd);
+        memcpy(p->cov_pos, row + 86, sizeof p->cov_pos);
+        memcpy(p->cov_ori, row + 95, sizeof p->cov_ori);
+        if (k > 0 && !(p->t > s->samples[k - 1].t)) {
+            fail(error, size, "%s: line %zu: times must increase", path, k + 8);
+            goto bad;
+        }
+    }
+    s->n = n;
+    fclose(f);
+    return s;
+oom:
+    fail(error, size, "%s: out of memory", path);
+bad:
+    fclose(f);
+    schedule_free(s);
+    return NULL;
+}
+
+void schedule_free(Schedule *s) {
+    if (!s) return;
+    free(s->samples);
+    free(s);
+}
+
+static void lerp(const double *a, const double *b, double w, size_t n, double *out) {
+    for (size_t i = 0; i < n; i++) out[i] = a[i] + w * (b[i] - a[i]);
+}
+
+void schedule_sample(const Schedule *s, double t, Sample *out) {
+    const Sample *first = &s->samples[0], *last = &s->samples[s->n - 1];
+    if (t <= first->t) { *out = *first; return; }
+    if (t >= last->t) { *out = *last; return; }
+    size_t lo = 0, hi = s->n - 1;  /* samples[lo].t <= t < samples[hi].t */
+    while (hi - lo > 1) {
+        size_t mid = (lo + hi) / 2;
+        if (s->samples[mid].t <= t) lo = mid; else hi = mid;
+    }
+    const Sample *a = &s->samples[lo], *b = &s->samples[hi];
+    double w = (t - a->t) / (b->t - a->t);
+    out->t = t;
+    lerp(a->ref_pos, b->ref_pos, w, 3, out->ref_pos);
+    lerp(a->ref_vel, b->ref_vel, w, 6, out->ref_vel);
+    lerp(a->kp, b->kp, w, 36, out->kp);
+    lerp(a->kd, b->kd, w, 36, out->kd);
+    lerp(a->cov_pos, b->cov_pos, w, 9, out->cov_pos);
+    lerp(a->cov_ori, b->cov_ori, w, 9, out->cov_ori);
+    double dot = 0, qb[4], norm = 0;
+    for (int i = 0; i < 4; i++) dot += a->ref_quat[i] * b->ref_quat[i];
+    for (int i = 0; i < 4; i++) qb[i] = dot < 0 ? -b->ref_quat[i] : b->ref_quat[i];
+    lerp(a->ref_quat, qb, w, 4, out->ref_quat);
+    for (int i = 0; i < 4; i++) norm += out->ref_quat[i] * out->ref_quat[i];
+    norm = sqrt(norm);
+    for (int i = 0; i < 4; i++) out->ref_quat[i] /= norm;
+}

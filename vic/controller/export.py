@@ -1,0 +1,220 @@
+"""Build the controller FMU (FMI 3.0 or 2.0) from fmu_src/ and pack it with a schedule.
+
+The binary depends only on the C sources, never on the scenario: it is compiled once per
+FMI version and cached (by a hash of sources and flags); the schedule goes into resources/.
+The C sources travel in sources/ so that `fmpy compile` can rebuild the binary.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+import shutil
+import subprocess
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+import fmpy
+
+import vic
+from vic.controller import variables as V
+
+MODEL_IDENTIFIER = "vic_controller"
+FMU_SRC = Path(__file__).resolve().parents[2] / "fmu_src"
+HAND_WRITTEN = ("controller.c", "schedule.c")
+HEADERS = ("controller.h", "schedule.h", "generated/variables.h", "generated/vic_law.h")
+GENERATED = ("generated/vic_law.c",)
+CFLAGS = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+# CasADi's generated C leaves work-array parameters unused; everything else stays an error.
+GENERATED_CFLAGS = CFLAGS + ["-Wno-unused-parameter"]
+FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
+
+
+class ExportError(RuntimeError):
+    """The FMU could not be built; the message says why."""
+
+
+def sources(fmi: int) -> list[str]:
+    """The C files of the FMU for FMI version `fmi` (3 or 2), relative to fmu_src/."""
+    return [*HAND_WRITTEN, f"fmi{fmi}.c", *GENERATED]
+
+
+def _platform_dir(fmi: int) -> str:
+    machine = platform.machine().lower().replace("amd64", "x86_64")
+    system = platform.system().lower()
+    if fmi == 2:
+        return {"linux": "linux64", "darwin": "darwin64", "windows": "win64"}[system]
+    return f"{machine}-{system}"
+
+
+def _cache_dir() -> Path:
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "vic" / "fmu"
+
+
+def build_binary(fmi: int) -> Path:
+    """Compile (or reuse) the shared library for FMI version `fmi`; return its path."""
+    if fmi not in (2, 3):
+        raise ExportError(f"FMI version {fmi}: expected 3 or 2")
+    if not FMU_SRC.is_dir():
+        raise ExportError(f"{FMU_SRC}: the C sources are missing (install vic from a checkout, "
+                          "as the README says)")
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if not cc:
+        raise ExportError("no C compiler found (cc or gcc, or set CC)")
+    digest = hashlib.sha256(f"{fmi} {cc} {CFLAGS} {GENERATED_CFLAGS}".encode())
+    for name in (*sources(fmi), *HEADERS):
+        digest.update((FMU_SRC / name).read_bytes())
+    out = _cache_dir() / f"{MODEL_IDENTIFIER}-fmi{fmi}-{digest.hexdigest()[:16]}.so"
+    if out.exists():
+        return out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        objects = []
+        for name in sources(fmi):
+            obj = Path(tmp) / (Path(name).stem + ".o")
+            flags = GENERATED_CFLAGS if name in GENERATED else CFLAGS
+            _run([cc, *flags, f"-I{FMU_SRC}", f"-I{FMI_HEADERS}", "-c", str(FMU_SRC / name),
+                  "-o", str(obj)])
+            objects.append(str(obj))
+        partial = Path(tmp) / out.name
+        _run([cc, "-shared", "-o", str(partial), *objects, "-lm"])
+        shutil.move(partial, out)
+    return out
+
+
+def _run(command: list[str]) -> None:
+    result = subprocess.run(command, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise ExportError(f"compiling the FMU failed:\n$ {' '.join(command)}\n{result.stderr}")
+
+
+# -- model descriptions --------------------------------------------------------------
+def _units() -> list[str]:
+    return sorted({v.unit for v in V.VARIABLES if v.unit})
+
+
+def _start(v: V.Var, value) -> str:
+    if v.type == "Boolean":
+        return "true" if value else "false"
+    return repr(float(value)) if v.type == "Float64" else str(value)
+
+
+def _common(root: ET.Element) -> None:
+    units = ET.SubElement(root, "UnitDefinitions")
+    for unit in _units():
+        ET.SubElement(units, "Unit", name=unit)
+    categories = ET.SubElement(root, "LogCategories")
+    for name, text in (("logEvents", "schedule loading, torque limits"),
+                       ("logStatusWarning", "warnings"), ("logStatusError", "errors")):
+        ET.SubElement(categories, "Category", name=name, description=text)
+    ET.SubElement(root, "DefaultExperiment", startTime="0", stepSize="0.001")
+
+
+def model_description_fmi3() -> str:
+    root = ET.Element("fmiModelDescription", fmiVersion="3.0", modelName=MODEL_IDENTIFIER,
+                      instantiationToken=V.token(), generationTool=f"vic {vic.__version__}",
+                      variableNamingConvention="structured",
+                      description="Variable impedance control of the Barrett WAM")
+    ET.SubElement(root, "CoSimulation", modelIdentifier=MODEL_IDENTIFIER,
+                  canHandleVariableCommunicationStepSize="true", canGetAndSetFMUState="true",
+                  canSerializeFMUState="true", providesDirectionalDerivatives="true",
+                  hasEventMode="false")
+    _common(root)
+    variables = ET.SubElement(root, "ModelVariables")
+    ET.SubElement(variables, "Float64", name="time", valueReference="0",
+                  causality="independent", variability="continuous")
+    for k, v in enumerate(V.VARIABLES):
+        attrs = {"name": v.name, "valueReference": str(V.fmi3_value_reference(k)),
+                 "causality": v.causality, "variability": v.variability,
+                 "description": v.description}
+        if v.unit and v.type == "Float64":
+            attrs["unit"] = v.unit
+        if v.starts() and v.type != "String":
+            attrs["start"] = " ".join(_start(v, x) for x in v.starts())
+        elem = ET.SubElement(variables, v.type, attrs)
+        if v.type == "String":
+            ET.SubElement(elem, "Start", value=str(v.start))
+        if v.count > 1:
+            ET.SubElement(elem, "Dimension", start=str(v.count))
+    structure = ET.SubElement(root, "ModelStructure")
+    outputs = [str(V.fmi3_value_reference(k)) for k, v in enumerate(V.VARIABLES)
+               if v.causality == "output"]
+    for tag in ("Output", "InitialUnknown"):
+        for vr in outputs:
+            ET.SubElement(structure, tag, valueReference=vr)
+    return _xml(root)
+
+
+def model_description_fmi2() -> str:
+    root = ET.Element("fmiModelDescription", fmiVersion="2.0", modelName=MODEL_IDENTIFIER,
+                      guid=V.token(), generationTool=f"vic {vic.__version__}",
+                      variableNamingConvention="structured", numberOfEventIndicators="0",
+                      description="Variable impedance control of the Barrett WAM")
+    cs = ET.SubElement(root, "CoSimulation", modelIdentifier=MODEL_IDENTIFIER,
+                       canHandleVariableCommunicationStepSize="true",
+                       canGetAndSetFMUstate="true", canSerializeFMUstate="true",
+                       providesDirectionalDerivative="true")
+    files = ET.SubElement(cs, "SourceFiles")
+    for name in sources(2):
+        ET.SubElement(files, "File", name=name)
+    _common(root)
+    variables = ET.SubElement(root, "ModelVariables")
+    off, outputs, index = V.offsets(), [], 0
+    for v in V.VARIABLES:
+        for e, name in enumerate(v.fmi2_names()):
+            index += 1
+            elem = ET.SubElement(variables, "ScalarVariable", name=name,
+                                 valueReference=str(off[v.name] + e), causality=v.causality,
+                                 variability=v.variability, description=v.description)
+            attrs = {}
+            if v.starts():
+                attrs["start"] = str(v.start) if v.type == "String" else _start(v, v.starts()[e])
+            if v.unit and v.type == "Float64":
+                attrs["unit"] = v.unit
+            ET.SubElement(elem, {"Float64": "Real", "Int32": "Integer"}.get(v.type, v.type),
+                          attrs)
+            if v.causality == "output":
+                outputs.append(index)
+    structure = ET.SubElement(root, "ModelStructure")
+    for tag in ("Outputs", "InitialUnknowns"):
+        group = ET.SubElement(structure, tag)
+        for i in outputs:
+            ET.SubElement(group, "Unknown", index=str(i))
+    return _xml(root)
+
+
+def build_description() -> str:
+    root = ET.Element("fmiBuildDescription", fmiVersion="3.0")
+    config = ET.SubElement(root, "BuildConfiguration", modelIdentifier=MODEL_IDENTIFIER)
+    files = ET.SubElement(config, "SourceFileSet", language="C99")
+    for name in sources(3):
+        ET.SubElement(files, "SourceFile", name=name)
+    return _xml(root)
+
+
+def _xml(root: ET.Element) -> str:
+    ET.indent(root)
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def export(schedule: str | Path, out: str | Path, fmi: int = 3) -> Path:
+    """Write the controller FMU with `schedule` as its resource; return its path."""
+    binary = build_binary(fmi)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    description = model_description_fmi3() if fmi == 3 else model_description_fmi2()
+    partial = out.with_name(out.name + ".partial")
+    with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
+        fmu.writestr("modelDescription.xml", description)
+        fmu.write(binary, f"binaries/{_platform_dir(fmi)}/{MODEL_IDENTIFIER}.so")
+        fmu.write(schedule, "resources/schedule.vics")
+        for name in (*sources(fmi), *HEADERS):
+            fmu.write(FMU_SRC / name, f"sources/{name}")
+        if fmi == 3:
+            fmu.writestr("sources/buildDescription.xml", build_description())
+    partial.replace(out)  # a failed export never leaves a half-written FMU
+    return out
