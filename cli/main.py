@@ -83,6 +83,26 @@ def fit(demos_folder: str, out: str, period: float, latent: int | None, keep: fl
                f"every {period} s; wrote {out}")
 
 
+@main.command()
+@click.argument("schedule_file", type=click.Path())
+@click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
+              help="FMU file to write.")
+@click.option("--fmi", type=click.Choice(["3", "2"]), default="3", show_default=True,
+              help="FMI version.")
+def export(schedule_file: str, out: str, fmi: str) -> None:
+    """Build the controller FMU with a schedule inside (resources/schedule.vics)."""
+    from vic.controller.export import ExportError
+    from vic.controller.export import export as build
+    from vic.learning.schedule import ScheduleError, load
+
+    try:
+        load(schedule_file)
+        path = build(schedule_file, out, int(fmi))
+    except (ScheduleError, ExportError) as exc:
+        raise click.ClickException(str(exc)) from None
+    click.echo(f"wrote {path} (FMI {fmi}.0 co-simulation)")
+
+
 @main.command("plot-stiffness")
 @click.argument("schedule_file", type=click.Path())
 @click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,

@@ -31,3 +31,26 @@ def test_unknown_command_exits_2_without_traceback():
     result = _vic_run("fly")
     assert result.returncode == 2
     assert "No such command 'fly'" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_export_command(tmp_path):
+    from click.testing import CliRunner
+    from fmpy.validation import validate_fmu
+
+    from cli.main import main
+    from vic.demos.give_water import demonstrations
+    from vic.learning.fit import fit_schedule
+    from vic.learning.schedule import save
+
+    schedule = save(fit_schedule(demonstrations(5, seed=1)), tmp_path / "s.vics")
+    runner = CliRunner()
+    for fmi in ("3", "2"):
+        out = tmp_path / f"c{fmi}.fmu"
+        result = runner.invoke(main, ["export", str(schedule), "-o", str(out), "--fmi", fmi])
+        assert result.exit_code == 0, result.output
+        assert validate_fmu(str(out)) == []
+    bad = tmp_path / "bad.vics"
+    bad.write_text("not a schedule\n")
+    result = runner.invoke(main, ["export", str(bad), "-o", str(tmp_path / "x.fmu")])
+    assert result.exit_code == 1 and "not a vic schedule" in result.output
+    assert not (tmp_path / "x.fmu").exists()
