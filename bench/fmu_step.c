@@ -1,0 +1,73 @@
+/* Time one controller step (what fmi3DoStep does: schedule interpolation, the torque law,
+ * limits, the phase update) for several configurations, side by side in one run.
+ * Usage: fmu_step SCHEDULE [STEPS] */
+#define _POSIX_C_SOURCE 199309L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include "controller.h"
+
+static double now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+static double run(const char *schedule, int mode, bool online, int obstacles, long steps) {
+    Controller *c = controller_new(NULL, NULL, NULL, false);
+    controller_set_schedule(c, schedule);
+    c->v.i[I_MODE] = mode;
+    c->v.b[B_ONLINE_STIFFNESS] = online;
+    const double home[7] = {0, -1.9, 0, 3.1, 0, 0, 0};
+    for (int k = 0; k < obstacles; k++) {
+        c->v.r[R_OBSTACLE_X + k] = 0.5;
+        c->v.r[R_OBSTACLE_Y + k] = 0.05 * k;
+        c->v.r[R_OBSTACLE_Z + k] = 0.1;
+        c->v.b[B_OBSTACLE_ACTIVE + k] = true;
+    }
+    c->v.machine = M_INIT;
+    if (controller_exit_initialization(c) != ST_OK) {
+        fprintf(stderr, "cannot load %s\n", schedule);
+        exit(1);
+    }
+    double t0 = now(), sink = 0;
+    for (long n = 0; n < steps; n++) {
+        for (int j = 0; j < 7; j++) {  /* fresh inputs every step, as from a plant */
+            c->v.r[R_Q + j] = home[j] + 1e-3 * sin(1e-3 * n + j);
+            c->v.r[R_DQ + j] = 1e-2 * cos(1e-3 * n + j);
+        }
+        c->outputs_valid = false;
+        controller_step(c, c->v.time, 1e-3);
+        sink += c->v.r[R_TAU];
+    }
+    double per_step = (now() - t0) / steps;
+    if (!isfinite(sink)) fprintf(stderr, "non-finite torque\n");
+    controller_free(c);
+    return per_step;
+}
+
+int main(int argc, char **argv) {
+    if (argc < 2) {
+        fprintf(stderr, "usage: %s SCHEDULE [STEPS]\n", argv[0]);
+        return 2;
+    }
+    long steps = argc > 2 ? atol(argv[2]) : 200000;
+    struct { const char *name; int mode; bool online; int obstacles; } cases[] = {
+        {"mode 0, gravity compensation", 0, false, 0},
+        {"mode 1, schedule K_P", 1, false, 0},
+        {"mode 1, online K_P (Eqs. 12-13 in C)", 1, true, 0},
+        {"mode 2, 2 obstacles, schedule K_P", 2, false, 2},
+        {"mode 2, 2 obstacles, online K_P", 2, true, 2},
+    };
+    double base = 0;
+    printf("| configuration | us per step | ratio to mode 2, schedule K_P |\n|---|---|---|\n");
+    double times[5];
+    for (int k = 0; k < 5; k++) times[k] = run(argv[1], cases[k].mode, cases[k].online,
+                                               cases[k].obstacles, steps);
+    base = times[3];
+    for (int k = 0; k < 5; k++)
+        printf("| %s | %.3f | %.2f |\n", cases[k].name, 1e6 * times[k], times[k] / base);
+    return 0;
+}

@@ -1,0 +1,40 @@
+"""Benchmark one controller step in C (bench/fmu_step.c), with the FMU's own compiler flags.
+
+    python bench/fmu_step.py [STEPS]
+
+Fits a schedule from the shipped demonstrations, compiles the controller with the same
+sources and flags as the FMU, and prints a table of microseconds per step.
+"""
+
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from vic.controller.export import CFLAGS, FMU_SRC, GENERATED, GENERATED_CFLAGS, HAND_WRITTEN
+from vic.demos.trajectory import load_folder
+from vic.learning.fit import fit_schedule
+from vic.learning.schedule import save
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main(steps: str = "200000") -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        schedule = save(fit_schedule(load_folder(ROOT / "demos" / "give_water")), tmp / "s.vics")
+        objects = []
+        for name in (*HAND_WRITTEN, *GENERATED, "../bench/fmu_step.c"):
+            obj = tmp / (Path(name).stem + ".o")
+            flags = GENERATED_CFLAGS if name in GENERATED else CFLAGS
+            subprocess.run(["cc", *flags, f"-I{FMU_SRC}", "-c", str(FMU_SRC / name), "-o",
+                            str(obj)], check=True)
+            objects.append(str(obj))
+        exe = tmp / "fmu_step"
+        subprocess.run(["cc", "-o", str(exe), *objects, "-lm"], check=True)
+        print(subprocess.run([str(exe), str(schedule), steps], check=True, capture_output=True,
+                             text=True).stdout)
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:])
