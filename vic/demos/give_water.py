@@ -26,8 +26,8 @@ from vic.demos.trajectory import Trajectory, save
 class GiveWater:
     """The task's geometry and variability (m, rad, s)."""
 
-    start: tuple = (0.40, 0.0, -0.20)  # TCP at the start, base frame
-    mouth: tuple = (0.65, 0.0, 0.15)  # the person's mouth, base frame
+    start: tuple = (0.50, 0.0, 0.25)  # TCP at the start, base frame
+    mouth: tuple = (0.55, 0.0, 0.50)  # the person's mouth, base frame
     start_sd: tuple = (0.01, 0.003, 0.01)  # the robot brings itself to the start: small spread
     mouth_sd: float = 0.003
     via_sd: tuple = (0.06, 0.005, 0.06)  # spread of the path's mid-point, per axis
@@ -37,6 +37,9 @@ class GiveWater:
     duration: tuple = (9.0, 11.0)  # s, uniform
     rate: float = 50.0  # samples per second
     phases: tuple = (0.4, 0.7)  # approach ends, drinking ends
+    # The tool's orientation at rest, as a rotation vector (base frame): the tool z axis points
+    # forward (+x), towards the person, holding the glass upright.
+    orientation: tuple = (0.0, np.pi / 2, 0.0)
 
 
 def _min_jerk(u):
@@ -78,7 +81,8 @@ def demonstration(task: GiveWater, rng: np.random.Generator, source: str = "") -
     rotvec[m] = _bump(u)[:, None] * rng.normal(0, task.orientation_sd, 3)
     rotvec[m, 1] = tilt * np.sin(np.pi * u) ** 2
 
-    xyzw = Rotation.from_rotvec(rotvec).as_quat()
+    # rotvec is a base-frame rotation applied to the rest orientation
+    xyzw = (Rotation.from_rotvec(rotvec) * Rotation.from_rotvec(task.orientation)).as_quat()
     quat = np.column_stack([xyzw[:, 3], xyzw[:, :3]])
     return Trajectory(t, position, quat, source=source)
 

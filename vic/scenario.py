@@ -1,0 +1,336 @@
+"""Scenario files: TOML, checked against a schema (docs/scenarios.md).
+
+Every problem is a ScenarioError naming the file, the key path and, where it can be found,
+the line. Paths in a scenario are relative to the scenario file.
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+import plant
+from vic.controller.law import N_OBSTACLES
+from vic.controller.variables import VARIABLES
+from vic.model.urdf import read_chain
+
+# FMU parameters a scenario may set in [controller] (mode and the schedule have keys of their own).
+FMU_PARAMETERS = {v.name: v for v in VARIABLES if v.causality == "parameter"
+                  and v.name not in ("mode", "schedule")}
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be run."""
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    name: str
+    radius: float  # m
+    waypoints: np.ndarray  # (K, 4): t, x, y, z; position interpolated linearly, held outside
+    appear: float  # s
+    disappear: float  # s
+
+    def centre(self, t: float) -> np.ndarray:
+        w = self.waypoints
+        return np.array([np.interp(t, w[:, 0], w[:, i]) for i in (1, 2, 3)])
+
+    def active(self, t: float) -> bool:
+        return self.appear <= t < self.disappear
+
+
+@dataclass(frozen=True)
+class Push:
+    link: str
+    force: np.ndarray
+    torque: np.ndarray
+    start: float
+    duration: float
+
+
+@dataclass(frozen=True)
+class Pause:
+    start: float
+    duration: float
+
+
+@dataclass(frozen=True)
+class Scenario:
+    path: Path
+    text: str
+    name: str
+    duration: float  # s
+    step: float  # s
+    seed: int
+    output: Path
+    start: np.ndarray | None  # (7,) rad, or None: solve IK to the reference's first pose
+    joint_damping: float
+    mode: int
+    schedule: Path | None
+    demonstrations: Path | None
+    period: float
+    parameters: dict = field(default_factory=dict)  # FMU parameter name -> value
+    obstacles: tuple[Obstacle, ...] = ()
+    pushes: tuple[Push, ...] = ()
+    pauses: tuple[Pause, ...] = ()
+    mouth: np.ndarray | None = None  # head model at this mouth position
+    glass: bool = False
+
+    def paused(self, t: float) -> bool:
+        return any(p.start <= t < p.start + p.duration for p in self.pauses)
+
+
+class _Checker:
+    """Reads typed values out of the parsed TOML, reporting key paths and lines."""
+
+    def __init__(self, path: Path, text: str):
+        self.path, self.lines = path, text.splitlines()
+
+    def line_of(self, keys: tuple) -> int | None:
+        """Best-effort line of a key path like ('obstacles', 1, 'radius')."""
+        section, index, start = [], -1, 0
+        parts = [k for k in keys if isinstance(k, str)]
+        indices = [k for k in keys if isinstance(k, int)]
+        if len(parts) > 1:
+            header = parts[0]
+            pattern = re.compile(rf"^\s*\[\[?\s*{re.escape(header)}\s*\]\]?\s*(#.*)?$")
+            count = -1
+            for n, line in enumerate(self.lines):
+                if pattern.match(line):
+                    count += 1
+                    if not indices or count == indices[0]:
+                        start = n
+                        break
+            section = parts[1:]
+        else:
+            section = parts
+        key = section[-1] if section else None
+        if key is None:
+            return start + 1 if start else None
+        pattern = re.compile(rf"^\s*{re.escape(key)}\s*=")
+        for n in range(start, len(self.lines)):
+            if n > start and len(parts) > 1 and self.lines[n].lstrip().startswith("["):
+                break
+            if pattern.match(self.lines[n]):
+                return n + 1
+        return None
+
+    def fail(self, keys: tuple, message: str):
+        where = ".".join(f"[{k}]" if isinstance(k, int) else k for k in keys).replace(".[", "[")
+        line = self.line_of(keys)
+        at = f", line {line}" if line else ""
+        raise ScenarioError(f"{self.path}: {where or '(top level)'}{at}: {message}")
+
+    def table(self, data, keys, allowed):
+        if not isinstance(data, dict):
+            self.fail(keys, "expected a table")
+        unknown = sorted(set(data) - set(allowed))
+        if unknown:
+            self.fail(keys + (unknown[0],), f"unknown key (known: {', '.join(sorted(allowed))})")
+        return data
+
+    def number(self, data, keys, default=None, *, low=None, high=None, open_low=False):
+        key = keys[-1]
+        if key not in data:
+            if default is None:
+                self.fail(keys, "missing (a number is required)")
+            return default
+        value = data[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(keys, f"expected a number, got {type(value).__name__} {value!r}")
+        value = float(value)
+        if not np.isfinite(value):
+            self.fail(keys, "must be finite")
+        if low is not None and (value <= low if open_low else value < low):
+            self.fail(keys, f"must be {'>' if open_low else '>='} {low}, got {value:g}")
+        if high is not None and value > high:
+            self.fail(keys, f"must be <= {high}, got {value:g}")
+        return value
+
+    def integer(self, data, keys, default, *, choices=None):
+        value = data.get(keys[-1], default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(keys, f"expected an integer, got {value!r}")
+        if choices is not None and value not in choices:
+            self.fail(keys, f"must be one of {', '.join(map(str, choices))}, got {value}")
+        return value
+
+    def boolean(self, data, keys, default):
+        value = data.get(keys[-1], default)
+        if not isinstance(value, bool):
+            self.fail(keys, f"expected true or false, got {value!r}")
+        return value
+
+    def string(self, data, keys, default=None):
+        value = data.get(keys[-1], default)
+        if value is None:
+            self.fail(keys, "missing (a string is required)")
+        if not isinstance(value, str):
+            self.fail(keys, f"expected a string, got {value!r}")
+        return value
+
+    def vector(self, data, keys, n, default=None):
+        if keys[-1] not in data:
+            if default is None:
+                self.fail(keys, f"missing (a list of {n} numbers is required)")
+            return np.array(default, float)
+        value = data[keys[-1]]
+        if (not isinstance(value, list) or len(value) != n
+                or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)):
+            self.fail(keys, f"expected a list of {n} numbers, got {value!r}")
+        out = np.array(value, float)
+        if not np.all(np.isfinite(out)):
+            self.fail(keys, "must be finite")
+        return out
+
+    def path(self, data, keys, must_exist=True):
+        value = self.string(data, keys)
+        resolved = (self.path.parent / value).resolve()
+        if must_exist and not resolved.exists():
+            self.fail(keys, f"{resolved} does not exist")
+        return resolved
+
+
+TOP = {"name", "duration", "step", "seed", "output", "robot", "controller", "obstacles",
+       "pushes", "pauses", "scene"}
+ROBOT = {"start", "joint_damping"}
+CONTROLLER = {"mode", "schedule", "demonstrations", "period", *FMU_PARAMETERS}
+OBSTACLE = {"name", "radius", "position", "velocity", "waypoints", "appear", "disappear"}
+PUSH = {"link", "force", "torque", "start", "duration"}
+PAUSE = {"start", "duration"}
+SCENE = {"mouth", "glass"}
+
+
+def load(path: str | Path) -> Scenario:
+    """Read and check a scenario file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path}: cannot read: {exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    c = _Checker(path, text)
+    c.table(data, (), TOP)
+    chain = read_chain(plant.URDF_PATH, plant.TOOL_LINK).revolute
+    lower, upper = np.array([j.lower for j in chain]), np.array([j.upper for j in chain])
+
+    robot = c.table(data.get("robot", {}), ("robot",), ROBOT)
+    start = None
+    if "start" in robot:
+        if robot["start"] != "reference":
+            start = c.vector(robot, ("robot", "start"), 7)
+            bad = np.flatnonzero((start < lower) | (start > upper))
+            if bad.size:
+                j = bad[0]
+                c.fail(("robot", "start"), f"joint {j + 1} = {start[j]:g} rad is outside its "
+                       f"limits [{lower[j]:g}, {upper[j]:g}]")
+
+    ctrl = c.table(data.get("controller", {}), ("controller",), CONTROLLER)
+    if ("schedule" in ctrl) == ("demonstrations" in ctrl):
+        c.fail(("controller",), "give exactly one of 'schedule' (a file) or 'demonstrations' "
+               "(a folder to fit)")
+    parameters = {}
+    for key in sorted(set(ctrl) & set(FMU_PARAMETERS)):
+        var = FMU_PARAMETERS[key]
+        keys = ("controller", key)
+        if var.type == "Boolean":
+            parameters[key] = c.boolean(ctrl, keys, False)
+        elif var.count > 1:
+            parameters[key] = c.vector(ctrl, keys, var.count)
+            if np.any(parameters[key] <= 0):
+                c.fail(keys, "must be > 0")
+        else:
+            parameters[key] = c.number(ctrl, keys, low=0.0, open_low=True)
+    for lo, hi in (("k_pos_min", "k_pos_max"), ("k_ori_min", "k_ori_max")):
+        if lo in parameters and hi in parameters and parameters[lo] > parameters[hi]:
+            c.fail(("controller", lo), f"must not exceed {hi}")
+
+    duration = c.number(data, ("duration",), low=0.0, open_low=True)
+    step = c.number(data, ("step",), 0.001, low=0.0, high=0.1, open_low=True)
+    obstacles_data = data.get("obstacles", [])
+    if not isinstance(obstacles_data, list):
+        c.fail(("obstacles",), "expected an array of tables ([[obstacles]])")
+    if len(obstacles_data) > N_OBSTACLES:
+        c.fail(("obstacles",), f"{len(obstacles_data)} obstacles, the FMU takes at most "
+               f"{N_OBSTACLES}")
+    obstacles, names = [], set()
+    for k, ob in enumerate(obstacles_data):
+        keys = ("obstacles", k)
+        c.table(ob, keys, OBSTACLE)
+        name = c.string(ob, keys + ("name",), f"obstacle{k + 1}")
+        if name in names:
+            c.fail(keys + ("name",), f"duplicate obstacle name {name!r}")
+        names.add(name)
+        radius = c.number(ob, keys + ("radius",), low=0.0, open_low=True)
+        if "waypoints" in ob:
+            if "position" in ob or "velocity" in ob:
+                c.fail(keys + ("waypoints",), "give either waypoints or position (and velocity)")
+            wp = ob["waypoints"]
+            if (not isinstance(wp, list) or not wp or any(
+                    not isinstance(p, list) or len(p) != 4 or any(
+                        isinstance(x, bool) or not isinstance(x, (int, float)) for x in p)
+                    for p in wp)):
+                c.fail(keys + ("waypoints",), "expected a list of [t, x, y, z] lists")
+            waypoints = np.array(wp, float)
+            if np.any(np.diff(waypoints[:, 0]) <= 0):
+                c.fail(keys + ("waypoints",), "waypoint times must increase")
+        else:
+            position = c.vector(ob, keys + ("position",), 3)
+            velocity = c.vector(ob, keys + ("velocity",), 3, (0.0, 0.0, 0.0))
+            waypoints = np.array([[0.0, *position], [duration, *(position + velocity * duration)]])
+        appear = c.number(ob, keys + ("appear",), 0.0, low=0.0)
+        disappear = c.number(ob, keys + ("disappear",), np.inf, low=0.0) \
+            if "disappear" in ob else np.inf
+        if disappear <= appear:
+            c.fail(keys + ("disappear",), f"must be later than appear ({appear:g} s)")
+        obstacles.append(Obstacle(name, radius, waypoints, appear, disappear))
+
+    links = {j.child for j in read_chain(plant.URDF_PATH, plant.TOOL_LINK).joints}
+    pushes = []
+    for k, p in enumerate(_array(c, data, "pushes")):
+        keys = ("pushes", k)
+        c.table(p, keys, PUSH)
+        link = c.string(p, keys + ("link",), plant.TOOL_LINK)
+        if link not in links:
+            c.fail(keys + ("link",), f"unknown link {link!r} (links: {', '.join(sorted(links))})")
+        pushes.append(Push(link, c.vector(p, keys + ("force",), 3, (0.0, 0.0, 0.0)),
+                           c.vector(p, keys + ("torque",), 3, (0.0, 0.0, 0.0)),
+                           c.number(p, keys + ("start",), low=0.0),
+                           c.number(p, keys + ("duration",), low=0.0, open_low=True)))
+    pauses = []
+    for k, p in enumerate(_array(c, data, "pauses")):
+        keys = ("pauses", k)
+        c.table(p, keys, PAUSE)
+        pauses.append(Pause(c.number(p, keys + ("start",), low=0.0),
+                            c.number(p, keys + ("duration",), low=0.0, open_low=True)))
+
+    scene = c.table(data.get("scene", {}), ("scene",), SCENE)
+    name = c.string(data, ("name",), path.stem)
+    output = c.string(data, ("output",), f"runs/{name}.mcap")
+    return Scenario(
+        path=path, text=text, name=name, duration=duration, step=step,
+        seed=c.integer(data, ("seed",), 0), output=(path.parent / output).resolve(),
+        start=start, joint_damping=c.number(robot, ("robot", "joint_damping"), 0.0, low=0.0),
+        mode=c.integer(ctrl, ("controller", "mode"), 1, choices=(0, 1, 2)),
+        schedule=c.path(ctrl, ("controller", "schedule")) if "schedule" in ctrl else None,
+        demonstrations=(c.path(ctrl, ("controller", "demonstrations"))
+                        if "demonstrations" in ctrl else None),
+        period=c.number(ctrl, ("controller", "period"), 0.1, low=0.0, open_low=True),
+        parameters=parameters, obstacles=tuple(obstacles), pushes=tuple(pushes),
+        pauses=tuple(pauses),
+        mouth=c.vector(scene, ("scene", "mouth"), 3) if "mouth" in scene else None,
+        glass=c.boolean(scene, ("scene", "glass"), False))
+
+
+def _array(c: _Checker, data: dict, key: str) -> list:
+    value = data.get(key, [])
+    if not isinstance(value, list) or any(not isinstance(v, dict) for v in value):
+        c.fail((key,), f"expected an array of tables ([[{key}]])")
+    return value
