@@ -7,8 +7,8 @@ are made up, seeded, to have the structure the paper describes:
   2. drinking (0.4 .. 0.7): the glass held at the mouth (a few mm of position variability)
      and tilted towards the person about the base y axis; the tilt angle varies a lot;
   3. back-off (0.7 .. 1): back towards the start, position varying again.
-The tool z axis points up (the glass stands on the flange); the person faces the robot
-along -x. Durations differ between demonstrations.
+The tool z axis points forward (+x, towards the person); the person faces the robot along
+-x. Durations differ between demonstrations.
 """
 
 from __future__ import annotations
