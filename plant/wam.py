@@ -62,7 +62,9 @@ class _Client:
         self.id = pybullet.connect(mode)
 
     def __getattr__(self, name: str):
-        return functools.partial(getattr(pybullet, name), physicsClientId=self.id)
+        bound = functools.partial(getattr(pybullet, name), physicsClientId=self.id)
+        setattr(self, name, bound)  # found directly from now on
+        return bound
 
 
 class WamPlant:
@@ -105,6 +107,7 @@ class WamPlant:
         self.obstacles: dict[str, Sphere] = {}
         self.saturation_count = 0  # steps in which at least one joint saturated
         self._glass = None
+        self._state = None  # (q, dq) cached until the next step or set_state
         self.set_state(q0)
 
     # -- state ---------------------------------------------------------------------------
@@ -121,12 +124,15 @@ class WamPlant:
             raise ValueError(f"q and dq must have shape (7,), got {q.shape} and {dq.shape}")
         for j, qj, dqj in zip(self._joints, q, dq):
             self._p.resetJointState(self.robot, j, float(qj), float(dqj))
+        self._state = None
         self._sync_glass()
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
-        """Joint positions (7,) rad and velocities (7,) rad/s."""
-        states = self._p.getJointStates(self.robot, self._joints)
-        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
+        """Joint positions (7,) rad and velocities (7,) rad/s (copies)."""
+        if self._state is None:
+            states = self._p.getJointStates(self.robot, self._joints)
+            self._state = (np.array([s[0] for s in states]), np.array([s[1] for s in states]))
+        return self._state[0].copy(), self._state[1].copy()
 
     def link_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:
         """Origin (3,) m and quaternion (4,) w,x,y,z of a link's URDF frame in the base frame."""
@@ -146,21 +152,24 @@ class WamPlant:
     def step(self, tau) -> StepReport:
         """Apply joint torques tau (7,) Nm for one time step and advance the simulation."""
         tau = np.asarray(tau, float)
-        if tau.shape != (7,) or not np.all(np.isfinite(tau)):
+        if tau.shape != (7,) or not np.isfinite(tau).all():
             raise ValueError(f"tau must be 7 finite torques, got {tau!r}")
-        applied = np.clip(tau, -self.peak_torque, self.peak_torque)
+        applied = np.minimum(np.maximum(tau, -self.peak_torque), self.peak_torque)
         saturated = applied != tau
-        self.saturation_count += bool(saturated.any())
+        if saturated.any():
+            self.saturation_count += 1
         total = applied
         if self.joint_damping.any():
             total = applied - self.joint_damping * self.state()[1]
         self._p.setJointMotorControlArray(self.robot, self._joints, pybullet.TORQUE_CONTROL,
                                           forces=total.tolist())
-        self._apply_pushes()
+        if self.pushes:
+            self._apply_pushes()
         self._p.stepSimulation()
         self._steps += 1
+        self._state = None
         self._sync_glass()
-        q, _ = self.state()
+        q = self.state()[0]
         at_limit = (q <= self.lower + LIMIT_TOLERANCE) | (q >= self.upper - LIMIT_TOLERANCE)
         return StepReport(tau=applied, saturated=saturated, at_limit=at_limit)
 

@@ -187,7 +187,7 @@ class _Checker:
             self.fail(keys, "must be finite")
         return out
 
-    def path(self, data, keys, must_exist=True):
+    def file(self, data, keys, must_exist=True):
         value = self.string(data, keys)
         resolved = (self.path.parent / value).resolve()
         if must_exist and not resolved.exists():
@@ -319,8 +319,8 @@ def load(path: str | Path) -> Scenario:
         seed=c.integer(data, ("seed",), 0), output=(path.parent / output).resolve(),
         start=start, joint_damping=c.number(robot, ("robot", "joint_damping"), 0.0, low=0.0),
         mode=c.integer(ctrl, ("controller", "mode"), 1, choices=(0, 1, 2)),
-        schedule=c.path(ctrl, ("controller", "schedule")) if "schedule" in ctrl else None,
-        demonstrations=(c.path(ctrl, ("controller", "demonstrations"))
+        schedule=c.file(ctrl, ("controller", "schedule")) if "schedule" in ctrl else None,
+        demonstrations=(c.file(ctrl, ("controller", "demonstrations"))
                         if "demonstrations" in ctrl else None),
         period=c.number(ctrl, ("controller", "period"), 0.1, low=0.0, open_low=True),
         parameters=parameters, obstacles=tuple(obstacles), pushes=tuple(pushes),

@@ -29,7 +29,7 @@ class FitOptions:
     orientation_range: tuple = stiffness.ORIENTATION_RANGE
     scalar_samples: int = 0  # 0: linearised Eq. (28); > 0: the paper's sampling
     mass: float = 3.0  # kg, point mass for the position damping
-    inertia: float = 0.05  # kg m^2, for the orientation damping
+    inertia: float = 0.0005  # kg m^2, for the orientation damping (see docs/learning.md)
     zeta: float = 1.0  # damping ratio
 
 

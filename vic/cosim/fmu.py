@@ -1,0 +1,183 @@
+"""The controller FMU as the runner sees it, loaded and driven by FMPy (FMI 3 or 2).
+
+Each step costs three FMI calls for the Float64 inputs and outputs and the Boolean ones, on
+ctypes arrays allocated once: the inputs and outputs are contiguous in the FMU's value
+arrays (vic/controller/variables.py), so one call moves all of them.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import tempfile
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback
+
+from vic.controller import variables as V
+
+OFF = V.offsets()
+COUNT = {v.name: v.count for v in V.VARIABLES}
+REAL_INPUTS = ("q", "dq", "obstacle.x", "obstacle.y", "obstacle.z", "obstacle.radius")
+BOOL_INPUTS = ("pause", "obstacle.active")
+REAL_OUTPUTS = ("tau", "ee_pos", "ee_quat", "ref_pos", "ref_quat", "wrench", "tau_null",
+                "phase", "stiffness_pos", "stiffness_ori", "lambda", "alpha")
+
+
+def _span(names) -> tuple[int, int]:
+    start = OFF[names[0]]
+    end = start + sum(COUNT[n] for n in names)
+    assert end == OFF[names[-1]] + COUNT[names[-1]], "variables must be contiguous"
+    return start, end
+
+
+def output_slices() -> dict[str, slice]:
+    """Where each Float64 output sits in the array one get call fills."""
+    out, start = {}, 0
+    for name in REAL_OUTPUTS:
+        out[name] = slice(start, start + COUNT[name])
+        start += COUNT[name]
+    return out
+
+
+class ControllerError(RuntimeError):
+    """The FMU refused a call; the message holds what it logged."""
+
+
+class FmuController:
+    """One instance of the controller FMU. `inputs` and `bools` are numpy views to fill before
+    `evaluate()`; `outputs` (and `saturated`) hold the results, sliced by `out(name)`."""
+
+    def __init__(self, path, fmi: int, parameters: dict):
+        self.fmi = fmi
+        self.messages: list[str] = []
+        self._dir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="vic-fmu-"))
+        md = read_model_description(str(path))
+        vr = {v.name: v.valueReference for v in md.modelVariables}
+        if fmi == 3:
+            self.fmu = FMU3Slave(guid=md.instantiationToken, unzipDirectory=self._dir,
+                                 modelIdentifier="vic_controller", instanceName="controller")
+            self._log = fmi3LogMessageCallback(
+                lambda env, status, cat, msg: self.messages.append(msg.decode()))
+            self.fmu.instantiate(loggingOn=True, logMessage=self._log)
+            self.fmu.enterInitializationMode()
+            names = lambda group: [vr[n] for n in group]  # noqa: E731
+        else:
+            self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._dir,
+                                 modelIdentifier="vic_controller", instanceName="controller")
+            self._log = fmi2CallbackLoggerTYPE(
+                lambda env, name, status, cat, msg: self.messages.append(msg.decode()))
+            callbacks = fmi2CallbackFunctions()
+            callbacks.logger = self._log
+            callbacks.allocateMemory = defaultCallbacks.allocateMemory
+            callbacks.freeMemory = defaultCallbacks.freeMemory
+            self.fmu.instantiate(loggingOn=True, callbacks=callbacks)
+            self.fmu.setupExperiment(startTime=0.0)
+            self.fmu.enterInitializationMode()
+            names = None
+        try:
+            self._set_parameters(vr, parameters)
+            self.fmu.exitInitializationMode()
+        except FMICallException:
+            raise ControllerError("; ".join(self.messages) or "initialization failed") from None
+        self._calls(names, vr)
+
+    def _set_parameters(self, vr, parameters: dict) -> None:
+        kinds = {v.name: v for v in V.VARIABLES}
+        for name, value in parameters.items():
+            var = kinds[name]
+            values = list(np.atleast_1d(value)) if var.type != "String" else [value]
+            if self.fmi == 3:
+                refs = [vr[name]]
+                setter = {"Float64": self.fmu.setFloat64, "Int32": self.fmu.setInt32,
+                          "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}[var.type]
+            else:
+                refs = [vr[n] for n in var.fmi2_names()]
+                setter = {"Float64": self.fmu.setReal, "Int32": self.fmu.setInteger,
+                          "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}[var.type]
+            cast = {"Float64": float, "Int32": int, "Boolean": bool, "String": str}[var.type]
+            setter(refs, [cast(v) for v in values])
+
+    def _calls(self, names, vr) -> None:
+        in_lo, in_hi = _span(REAL_INPUTS)
+        out_lo, out_hi = _span(REAL_OUTPUTS)
+        b_lo, b_hi = _span(BOOL_INPUTS)
+        if self.fmi == 3:
+            refs = lambda group: names(group)  # noqa: E731
+        else:
+            refs = lambda group: list(range(*_span(group)))  # noqa: E731
+        vr_type = ctypes.c_uint32
+        def array(kind, values):  # noqa: E306
+            return (kind * len(values))(*values)
+        self._in_vr, self._out_vr = array(vr_type, refs(REAL_INPUTS)), array(vr_type,
+                                                                             refs(REAL_OUTPUTS))
+        self._b_vr = array(vr_type, refs(BOOL_INPUTS))
+        self._sat_vr = array(vr_type, refs(("saturated",)))
+        self._in = (ctypes.c_double * (in_hi - in_lo))()
+        self._out = (ctypes.c_double * (out_hi - out_lo))()
+        bool_type = ctypes.c_bool if self.fmi == 3 else ctypes.c_int
+        self._b = (bool_type * (b_hi - b_lo))()
+        self._sat = (bool_type * 1)()
+        self.inputs = np.ctypeslib.as_array(self._in)
+        self.outputs = np.ctypeslib.as_array(self._out)
+        self.bools = np.ctypeslib.as_array(self._b)
+        self._slices = output_slices()
+        self._in_index = {}
+        start = 0
+        for name in REAL_INPUTS:
+            self._in_index[name] = slice(start, start + COUNT[name])
+            start += COUNT[name]
+        f = self.fmu
+        if self.fmi == 3:
+            c = f.component
+            self._set_real = lambda: f.fmi3SetFloat64(c, self._in_vr, len(self._in_vr), self._in,
+                                                      len(self._in))
+            self._set_bool = lambda: f.fmi3SetBoolean(c, self._b_vr, len(self._b_vr), self._b,
+                                                      len(self._b))
+            self._get_real = lambda: f.fmi3GetFloat64(c, self._out_vr, len(self._out_vr),
+                                                      self._out, len(self._out))
+            self._get_sat = lambda: f.fmi3GetBoolean(c, self._sat_vr, 1, self._sat, 1)
+        else:
+            c = f.component
+            self._set_real = lambda: f.fmi2SetReal(c, self._in_vr, len(self._in_vr), self._in)
+            self._set_bool = lambda: f.fmi2SetBoolean(c, self._b_vr, len(self._b_vr), self._b)
+            self._get_real = lambda: f.fmi2GetReal(c, self._out_vr, len(self._out_vr), self._out)
+            self._get_sat = lambda: f.fmi2GetBoolean(c, self._sat_vr, 1, self._sat)
+
+    def input(self, name: str) -> np.ndarray:
+        """Writable view of a Float64 input in `inputs`."""
+        return self.inputs[self._in_index[name]]
+
+    def out(self, name: str) -> np.ndarray:
+        return self.outputs[self._slices[name]]
+
+    @property
+    def saturated(self) -> bool:
+        return bool(self._sat[0])
+
+    def evaluate(self) -> None:
+        """Send the inputs and read the outputs."""
+        try:
+            self._set_real()
+            self._set_bool()
+            self._get_real()
+            self._get_sat()
+        except FMICallException:
+            raise ControllerError("; ".join(self.messages[-3:]) or "FMU call failed") from None
+
+    def do_step(self, time: float, step: float) -> None:
+        try:
+            self.fmu.doStep(time, step)
+        except FMICallException:
+            raise ControllerError("; ".join(self.messages[-3:]) or "doStep failed") from None
+
+    def close(self) -> None:
+        try:
+            self.fmu.terminate()
+        except FMICallException:
+            pass
+        self.fmu.freeInstance()
+        shutil.rmtree(self._dir, ignore_errors=True)

@@ -1,0 +1,1 @@
+"""Run logs: MCAP files written during a co-simulation and read back for plots and comparison."""
