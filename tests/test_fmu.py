@@ -164,7 +164,7 @@ PARAMS = {"null_stiffness_pos": 30.0, "null_stiffness_ori": 0.5, "k_avoid": 20.0
 def test_mode2_equals_the_papers_equations(files, fmi, n_obstacles, model):
     schedule = load(files["schedule"])
     rng = np.random.default_rng(100 * fmi + n_obstacles)
-    fmu = Driver(files[fmi], fmi).initialize(mode=2, time_scaling=False, **NO_LIMITS)
+    fmu = Driver(files[fmi], fmi).initialize(mode=2, time_scaling=False, **NO_LIMITS, **PARAMS)
     for step in range(12):
         q, dq = _random_state(rng)
         pos, _ = (np.array(v).ravel() for v in model.tcp_pose(q))
