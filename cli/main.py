@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
+import sys
+
 import click
 
 import vic
+
+
+def fail(message: str, code: int = 2):
+    """Print an error (no traceback) and exit with `code`."""
+    click.echo(f"Error: {message}", err=True)
+    sys.exit(code)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -118,3 +126,84 @@ def plot_stiffness(schedule_file: str, out: str) -> None:
         raise click.ClickException(str(exc)) from None
     stiffness_norms(schedule, out)
     click.echo(f"wrote {out}")
+
+
+@main.command()
+@click.argument("scenario_file", type=click.Path())
+@click.option("-o", "--out", type=click.Path(dir_okay=False), default=None,
+              help="MCAP log to write (default: the scenario's output).")
+@click.option("--fmi", type=click.Choice(["3", "2"]), default="3", show_default=True,
+              help="FMI version of the controller FMU.")
+@click.option("--gui", is_flag=True, help="Show PyBullet's window.")
+def run(scenario_file: str, out: str | None, fmi: str, gui: bool) -> None:
+    """Run a scenario: the controller FMU and the PyBullet WAM, logged to MCAP."""
+    from vic.controller.export import ExportError
+    from vic.cosim.fmu import ControllerError
+    from vic.cosim.runner import run as run_scenario
+    from vic.demos.trajectory import DemoError
+    from vic.learning.schedule import ScheduleError
+    from vic.scenario import ScenarioError, load
+
+    try:
+        scenario = load(scenario_file)
+    except ScenarioError as exc:
+        fail(str(exc))
+    n = int(round(scenario.duration / scenario.step))
+    with click.progressbar(length=n, label=f"{scenario.name}", file=sys.stderr) as bar:
+        done = [0]
+
+        def progress(steps: int) -> None:
+            bar.update(steps - done[0])
+            done[0] = steps
+        try:
+            summary = run_scenario(scenario, fmi=int(fmi), output=out, gui=gui, progress=progress)
+        except (DemoError, ScheduleError, ExportError, ControllerError, RuntimeError) as exc:
+            fail(str(exc), 1)
+    click.echo(summary.text())
+    if summary.stop_reason != "completed":
+        fail(f"the run stopped early ({summary.stop_reason}); the log holds what ran", 1)
+
+
+@main.command()
+@click.argument("log_file", type=click.Path())
+def info(log_file: str) -> None:
+    """Describe a run's MCAP log: topics, rates, metadata and the run's summary."""
+    from vic.logs.reader import LogError, read
+
+    try:
+        log = read(log_file)
+    except LogError as exc:
+        fail(str(exc))
+    meta = log.metadata
+    click.echo(f"log        {log.path}")
+    click.echo(f"scenario   {meta.get('scenario_path', '?')}")
+    click.echo(f"vic        {meta.get('vic_version', '?')}, FMI {meta.get('fmi_version', '?')}, "
+               f"FMU sha256 {meta.get('fmu_sha256', '?')[:16]}")
+    click.echo(f"stopped    {meta.get('stop_reason', '?')}")
+    click.echo("topics")
+    for topic, count in sorted(log.counts.items()):
+        times = log.times[topic]
+        rate = (count - 1) / (times[-1] - times[0]) if count > 1 and times[-1] > times[0] else 0
+        click.echo(f"  {topic:<20} {count:>7} messages" + (f", {rate:.0f} Hz" if rate else ""))
+    summary = meta.get("summary", {})
+    for key in ("duration", "real_time_factor", "tracking_rms_pos", "tracking_max_pos",
+                "tracking_rms_ori", "saturated_steps", "min_clearance"):
+        if key in summary:
+            click.echo(f"{key:<18} {summary[key]}")
+
+
+@main.command()
+@click.argument("log_file", type=click.Path())
+@click.option("-o", "--out", type=click.Path(file_okay=False), required=True,
+              help="Folder for the PNG files.")
+def plot(log_file: str, out: str) -> None:
+    """Plot a run: stiffness (Fig. 5), TCP path against the reference (Figs. 6-7), torques."""
+    from vic.logs.reader import LogError, read
+    from vic.plots import run_figures
+
+    try:
+        log = read(log_file)
+    except LogError as exc:
+        fail(str(exc))
+    for path in run_figures(log, out):
+        click.echo(f"wrote {path}")

@@ -28,3 +28,90 @@ def stiffness_norms(schedule: Schedule, out: str | Path) -> Path:
     fig.savefig(out, dpi=120)
     plt.close(fig)
     return Path(out)
+
+
+def _obstacle_tracks(run) -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
+    """name -> (times (k,), centres (k, 3), radius) from the /obstacles updates."""
+    tracks: dict[str, list] = {}
+    for t, entities in run.obstacles:
+        for name, (centre, radius) in entities.items():
+            tracks.setdefault(name, []).append((t, centre, radius))
+    return {name: (np.array([x[0] for x in v]), np.array([x[1] for x in v]), v[0][2])
+            for name, v in tracks.items()}
+
+
+def run_figures(run, folder: str | Path) -> list[Path]:
+    """Write the figures of a run (vic.logs.reader.Run) into `folder`; return their paths."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    obstacles = _obstacle_tracks(run)
+
+    if run.stiffness:
+        fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), constrained_layout=True)
+        t = run.stiffness["time"]
+        for ax, key, unit in ((axes[0], "position_column_norms", "N/m"),
+                              (axes[1], "orientation_column_norms", "Nm/rad")):
+            for i, label in enumerate("xyz"):
+                ax.plot(t, run.stiffness[key][:, i], label=f"column {label}")
+            ax.set(title=f"K_P {key.split('_')[0]} (Fig. 5)", xlabel="t (s)",
+                   ylabel=f"column norm ({unit})")
+            ax.grid(alpha=0.3)
+            ax.legend()
+        paths.append(folder / "stiffness.png")
+        fig.savefig(paths[-1], dpi=120)
+        plt.close(fig)
+
+    fig = plt.figure(figsize=(12, 4.5), constrained_layout=True)
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    ax3.plot(*run.ref_pos.T, "k-", lw=1, label="reference")
+    ax3.plot(*run.ee_pos.T, "b-", lw=1, label="performed")
+    u, v = np.mgrid[0:2 * np.pi:20j, 0:np.pi:10j]
+    for name, (_, centres, radius) in obstacles.items():
+        c = centres[len(centres) // 2]
+        ax3.plot_wireframe(c[0] + radius * np.cos(u) * np.sin(v), c[1] + radius * np.sin(u) * np.sin(v),
+                           c[2] + radius * np.cos(v), color="r", lw=0.4)
+    ax3.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)", title="TCP path (Figs. 6-7)")
+    points = np.vstack([run.ref_pos, run.ee_pos])
+    centre, half = points.mean(axis=0), max(np.ptp(points, axis=0).max() / 2, 0.05)
+    ax3.set(xlim=(centre[0] - half, centre[0] + half), ylim=(centre[1] - half, centre[1] + half),
+            zlim=(centre[2] - half, centre[2] + half))
+    ax3.set_box_aspect((1, 1, 1))
+    ax3.legend()
+    for i, label in enumerate("xyz"):
+        ax = fig.add_subplot(3, 2, 2 * i + 2)
+        ax.plot(run.t, run.ref_pos[:, i], "k-", lw=1)
+        ax.plot(run.t, run.ee_pos[:, i], "b-", lw=1)
+        for name, (times, centres, radius) in obstacles.items():
+            ax.fill_between(times, centres[:, i] - radius, centres[:, i] + radius, color="r",
+                            alpha=0.2, lw=0)
+        ax.set_ylabel(f"{label} (m)")
+        ax.grid(alpha=0.3)
+    ax.set_xlabel("t (s)")
+    paths.append(folder / "path.png")
+    fig.savefig(paths[-1], dpi=120)
+    plt.close(fig)
+
+    if obstacles:
+        fig, ax = plt.subplots(figsize=(8, 3.2), constrained_layout=True)
+        for name, (times, centres, radius) in obstacles.items():
+            ee = np.array([np.interp(times, run.t, run.ee_pos[:, i]) for i in range(3)]).T
+            ax.plot(times, np.linalg.norm(ee - centres, axis=1) - radius, label=name)
+        ax.axhline(0, color="r", lw=0.8)
+        ax.set(xlabel="t (s)", ylabel="clearance (m)", title="TCP distance to the obstacle surface")
+        ax.grid(alpha=0.3)
+        ax.legend()
+        paths.append(folder / "clearance.png")
+        fig.savefig(paths[-1], dpi=120)
+        plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(8, 3.5), constrained_layout=True)
+    for j in range(7):
+        ax.plot(run.t, run.tau[:, j], lw=0.8, label=f"J{j + 1}")
+    ax.set(xlabel="t (s)", ylabel="torque (N m)", title="Applied joint torques")
+    ax.grid(alpha=0.3)
+    ax.legend(ncol=7, fontsize=7)
+    paths.append(folder / "torques.png")
+    fig.savefig(paths[-1], dpi=120)
+    plt.close(fig)
+    return paths

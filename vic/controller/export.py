@@ -208,13 +208,18 @@ def export(schedule: str | Path, out: str | Path, fmi: int = 3) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     description = model_description_fmi3() if fmi == 3 else model_description_fmi2()
     partial = out.with_name(out.name + ".partial")
+    files = {"modelDescription.xml": description.encode(),
+             f"binaries/{_platform_dir(fmi)}/{MODEL_IDENTIFIER}.so": binary.read_bytes(),
+             "resources/schedule.vics": Path(schedule).read_bytes()}
+    files.update({f"sources/{name}": (FMU_SRC / name).read_bytes()
+                  for name in (*sources(fmi), *HEADERS)})
+    if fmi == 3:
+        files["sources/buildDescription.xml"] = build_description().encode()
     with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
-        fmu.writestr("modelDescription.xml", description)
-        fmu.write(binary, f"binaries/{_platform_dir(fmi)}/{MODEL_IDENTIFIER}.so")
-        fmu.write(schedule, "resources/schedule.vics")
-        for name in (*sources(fmi), *HEADERS):
-            fmu.write(FMU_SRC / name, f"sources/{name}")
-        if fmi == 3:
-            fmu.writestr("sources/buildDescription.xml", build_description())
+        for name, data in files.items():  # fixed dates: the same inputs give the same bytes
+            info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            fmu.writestr(info, data)
     partial.replace(out)  # a failed export never leaves a half-written FMU
     return out

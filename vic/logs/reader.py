@@ -1,0 +1,108 @@
+"""Read a run's MCAP log back into arrays (topics in docs/log.md)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from mcap.decoder import DecoderFactory
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
+
+from vic.logs import topics as T
+
+
+class LogError(ValueError):
+    """A file that is not a readable vic log."""
+
+
+class _Json(DecoderFactory):
+    def decoder_for(self, message_encoding, schema):
+        return json.loads if message_encoding == "json" else None
+
+
+@dataclass
+class Run:
+    path: Path
+    metadata: dict
+    counts: dict  # topic -> number of messages
+    times: dict  # topic -> (n,) log times, s
+    q: np.ndarray = field(repr=False, default=None)  # (n, 7)
+    dq: np.ndarray = field(repr=False, default=None)
+    tau: np.ndarray = field(repr=False, default=None)
+    ee_pos: np.ndarray = field(repr=False, default=None)  # (n, 3)
+    ee_quat: np.ndarray = field(repr=False, default=None)  # (n, 4) w, x, y, z
+    ref_pos: np.ndarray = field(repr=False, default=None)
+    ref_quat: np.ndarray = field(repr=False, default=None)
+    controller: dict = field(repr=False, default_factory=dict)  # key -> (n, ...) array
+    stiffness: dict = field(repr=False, default_factory=dict)
+    obstacles: list = field(repr=False, default_factory=list)  # [(t, {id: (centre, radius)})]
+    pushes: list = field(repr=False, default_factory=list)  # the /pushes messages
+    urdf: str = ""
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.times.get(T.JOINT_STATES, np.zeros(0))
+
+
+def _pose(msg):
+    p, o = msg.pose.position, msg.pose.orientation
+    return [p.x, p.y, p.z], [o.w, o.x, o.y, o.z]
+
+
+def read(path: str | Path) -> Run:
+    """Read a vic log; LogError if the file is missing, not MCAP, or not a vic log."""
+    path = Path(path)
+    raw: dict[str, list] = {}
+    times: dict[str, list] = {}
+    try:
+        with path.open("rb") as f:
+            reader = make_reader(f, decoder_factories=[ProtobufDecoderFactory(), _Json()])
+            metadata = {}
+            for record in reader.iter_metadata():
+                if record.name == T.METADATA:
+                    metadata = dict(record.metadata)
+            for _, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
+                raw.setdefault(channel.topic, []).append(decoded)
+                times.setdefault(channel.topic, []).append(message.log_time * 1e-9)
+    except (OSError, McapError, ValueError, EOFError) as exc:
+        raise LogError(f"{path}: cannot read the log: {exc}") from None
+    if not metadata:
+        raise LogError(f"{path}: no '{T.METADATA}' metadata: not a vic log (or it was cut short)")
+    for key in ("summary",):
+        if key in metadata:
+            metadata[key] = json.loads(metadata[key])
+    run = Run(path, metadata, {k: len(v) for k, v in raw.items()},
+              {k: np.array(v) for k, v in times.items()})
+    js = raw.get(T.JOINT_STATES, [])
+    run.q = np.array([[j.position for j in m.joints] for m in js]).reshape(-1, 7)
+    run.dq = np.array([[j.velocity for j in m.joints] for m in js]).reshape(-1, 7)
+    run.tau = np.array([[j.effort for j in m.joints] for m in js]).reshape(-1, 7)
+    for topic, pos, quat in ((T.EE_POSE, "ee_pos", "ee_quat"),
+                             (T.EE_REFERENCE, "ref_pos", "ref_quat")):
+        poses = [_pose(m) for m in raw.get(topic, [])]
+        setattr(run, pos, np.array([p for p, _ in poses]).reshape(-1, 3))
+        setattr(run, quat, np.array([o for _, o in poses]).reshape(-1, 4))
+    for topic, target in ((T.CONTROLLER, run.controller), (T.STIFFNESS, run.stiffness)):
+        messages = raw.get(topic, [])
+        for key in (messages[0] if messages else {}):
+            target[key] = np.array([m[key] for m in messages])
+    for t, update in zip(times.get(T.OBSTACLES, []), raw.get(T.OBSTACLES, [])):
+        run.obstacles.append((t, {e.id: (np.array([s.pose.position.x, s.pose.position.y,
+                                                   s.pose.position.z]), s.size.x / 2)
+                                  for e in update.entities for s in e.spheres}))
+    run.pushes = raw.get(T.PUSHES, [])
+    descriptions = raw.get(T.ROBOT_DESCRIPTION, [])
+    run.urdf = descriptions[0]["data"] if descriptions else ""
+    return run
+
+
+def payloads(path: str | Path) -> list[tuple[str, int, bytes]]:
+    """(topic, log time ns, raw bytes) of every message, in log-time order."""
+    with Path(path).open("rb") as f:
+        reader = make_reader(f)
+        return [(channel.topic, message.log_time, message.data)
+                for _, channel, message in reader.iter_messages(log_time_order=True)]
