@@ -311,10 +311,10 @@ static void gains(const Controller *c, const Sample *s, double *kp, double *kd) 
         }
 }
 
-/* The law's inputs at the current phase. */
+/* The law's inputs at the current phase; params in the order of vic/controller/law.py. */
 typedef struct {
     Sample s;
-    double kp[36], kd[36], obstacles[5 * N_OBSTACLES], params[6];
+    double kp[36], kd[36], obstacles[5 * N_OBSTACLES], params[N_LAW_PARAMS];
     const double *arg[LAW_ARGS];
 } LawInput;
 
@@ -329,9 +329,7 @@ static void law_input(Controller *c, LawInput *in) {
         in->obstacles[5 * k + 3] = r[R_OBSTACLE_RADIUS + k];
         in->obstacles[5 * k + 4] = c->v.b[B_OBSTACLE_ACTIVE + k] ? 1.0 : 0.0;
     }
-    const double params[6] = {r[R_NULL_STIFFNESS_POS], r[R_NULL_STIFFNESS_ORI], r[R_K_AVOID],
-                              r[R_AVOID_DISTANCE], r[R_WRIST_DAMPING], r[R_NULL_DAMPING]};
-    memcpy(in->params, params, sizeof params);
+    for (int k = 0; k < N_LAW_PARAMS; k++) in->params[k] = r[LAW_PARAMS[k]];
     /* kp, kd are symmetric, so row-major equals CasADi's column-major; so is the projector
      * (Omega has orthonormal columns: Omega Omega^+ = Omega Omega^T). */
     const double *arg[LAW_ARGS] = {&r[R_Q], &r[R_DQ], in->s.ref_pos, in->s.ref_quat,

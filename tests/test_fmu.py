@@ -130,8 +130,9 @@ def paper_law(model, schedule, t, q, dq, obstacles, par):
     om, om_pinv = schedule.omega, schedule.omega_pinv
     kp_lat, kd_lat = om_pinv @ kp @ om, om_pinv @ kd @ om  # Eq. (16)
     nu = kp_lat @ (om_pinv @ e) + kd_lat @ (om_pinv @ de)  # Eq. (15), x_d - x = Omega^+ e
-    f_comp = np.concatenate([par["null_stiffness_pos"] * e[:3],
-                             par["null_stiffness_ori"] * e[3:]])  # Eq. (20)
+    f_comp = np.concatenate([par["null_stiffness_pos"] * e[:3] + par["null_damping_pos"] * de[:3],
+                             par["null_stiffness_ori"] * e[3:] + par["null_damping_ori"] * de[3:]])
+    # Eq. (20), plus the damping vic adds
     keep, push, lambdas, alphas = 1.0, np.zeros(3), [], []
     for centre, radius in obstacles:
         r = pos - centre
@@ -147,7 +148,7 @@ def paper_law(model, schedule, t, q, dq, obstacles, par):
     f_null = np.concatenate([f_comp[:3] * keep + push, f_comp[3:]])  # Eq. (26)
     wrench = om @ nu + (np.eye(6) - om @ om_pinv) @ f_null  # Eqs. (17)-(19)
     mu = np.exp(-4 * q[5] ** 2)  # Eq. (10)
-    tau0 = -par["null_damping"] * dq
+    tau0 = -par["self_motion_damping"] * dq
     tau0[[4, 6]] -= par["wrist_damping"] * mu * 2 * dq[[4, 6]]
     tau_null = (np.eye(7) - jac.T @ np.linalg.pinv(jac.T)) @ tau0  # Eq. (3)
     tau = g + jac.T @ wrench + tau_null
@@ -155,8 +156,9 @@ def paper_law(model, schedule, t, q, dq, obstacles, par):
             "lambda": np.array(lambdas), "alpha": np.array(alphas)}
 
 
-PARAMS = {"null_stiffness_pos": 30.0, "null_stiffness_ori": 0.5, "k_avoid": 20.0,
-          "avoid_distance": 0.1, "wrist_damping": 0.5, "null_damping": 0.5}
+PARAMS = {"null_stiffness_pos": 30.0, "null_stiffness_ori": 0.5, "null_damping_pos": 7.0,
+          "null_damping_ori": 0.02, "k_avoid": 20.0,
+          "avoid_distance": 0.1, "wrist_damping": 0.5, "self_motion_damping": 0.5}
 
 
 @pytest.mark.parametrize("fmi", FMI)

@@ -4,7 +4,7 @@
 
 #include <stdbool.h>
 
-#define VIC_TOKEN "{784b2fe8-ff89-5c14-a7af-baa050248fb8}"
+#define VIC_TOKEN "{e53214ca-505e-5126-a18e-a573480891b7}"
 
 #define I_MODE 0
 #define B_ONLINE_STIFFNESS 0
@@ -15,37 +15,39 @@
 #define R_K_ORI_MAX 3
 #define R_NULL_STIFFNESS_POS 4
 #define R_NULL_STIFFNESS_ORI 5
-#define R_K_AVOID 6
-#define R_AVOID_DISTANCE 7
-#define R_WRIST_DAMPING 8
-#define R_NULL_DAMPING 9
-#define R_ERROR_SCALE 10
-#define R_TORQUE_LIMIT 11  /* torque_limit[7] */
-#define R_TORQUE_RATE_LIMIT 18
+#define R_NULL_DAMPING_POS 6
+#define R_NULL_DAMPING_ORI 7
+#define R_K_AVOID 8
+#define R_AVOID_DISTANCE 9
+#define R_WRIST_DAMPING 10
+#define R_SELF_MOTION_DAMPING 11
+#define R_ERROR_SCALE 12
+#define R_TORQUE_LIMIT 13  /* torque_limit[7] */
+#define R_TORQUE_RATE_LIMIT 20
 #define S_SCHEDULE 0
-#define R_Q 19  /* q[7] */
-#define R_DQ 26  /* dq[7] */
+#define R_Q 21  /* q[7] */
+#define R_DQ 28  /* dq[7] */
 #define B_PAUSE 2
-#define R_OBSTACLE_X 33  /* obstacle.x[8] */
-#define R_OBSTACLE_Y 41  /* obstacle.y[8] */
-#define R_OBSTACLE_Z 49  /* obstacle.z[8] */
-#define R_OBSTACLE_RADIUS 57  /* obstacle.radius[8] */
+#define R_OBSTACLE_X 35  /* obstacle.x[8] */
+#define R_OBSTACLE_Y 43  /* obstacle.y[8] */
+#define R_OBSTACLE_Z 51  /* obstacle.z[8] */
+#define R_OBSTACLE_RADIUS 59  /* obstacle.radius[8] */
 #define B_OBSTACLE_ACTIVE 3  /* obstacle.active[8] */
-#define R_TAU 65  /* tau[7] */
-#define R_EE_POS 72  /* ee_pos[3] */
-#define R_EE_QUAT 75  /* ee_quat[4] */
-#define R_REF_POS 79  /* ref_pos[3] */
-#define R_REF_QUAT 82  /* ref_quat[4] */
-#define R_WRENCH 86  /* wrench[6] */
-#define R_TAU_NULL 92  /* tau_null[7] */
-#define R_PHASE 99
-#define R_STIFFNESS_POS 100  /* stiffness_pos[9] */
-#define R_STIFFNESS_ORI 109  /* stiffness_ori[9] */
-#define R_LAMBDA 118  /* lambda[8] */
-#define R_ALPHA 126  /* alpha[8] */
+#define R_TAU 67  /* tau[7] */
+#define R_EE_POS 74  /* ee_pos[3] */
+#define R_EE_QUAT 77  /* ee_quat[4] */
+#define R_REF_POS 81  /* ref_pos[3] */
+#define R_REF_QUAT 84  /* ref_quat[4] */
+#define R_WRENCH 88  /* wrench[6] */
+#define R_TAU_NULL 94  /* tau_null[7] */
+#define R_PHASE 101
+#define R_STIFFNESS_POS 102  /* stiffness_pos[9] */
+#define R_STIFFNESS_ORI 111  /* stiffness_ori[9] */
+#define R_LAMBDA 120  /* lambda[8] */
+#define R_ALPHA 128  /* alpha[8] */
 #define B_SATURATED 11
 
-#define N_REAL 134
+#define N_REAL 136
 #define N_INTEGER 1
 #define N_BOOLEAN 12
 
@@ -54,7 +56,7 @@ typedef enum { C_PARAMETER, C_INPUT, C_OUTPUT } Causality;
 typedef struct { unsigned vr3; VarType type; unsigned offset; unsigned count;
                  Causality causality; const char *name; } VarInfo;
 
-#define N_VARIABLES 38
+#define N_VARIABLES 40
 static const VarInfo VARIABLES[N_VARIABLES] = {
     {1, T_INT32, 0, 1, C_PARAMETER, "mode"},
     {2, T_BOOLEAN, 0, 1, C_PARAMETER, "online_stiffness"},
@@ -65,39 +67,45 @@ static const VarInfo VARIABLES[N_VARIABLES] = {
     {7, T_FLOAT64, 3, 1, C_PARAMETER, "k_ori_max"},
     {8, T_FLOAT64, 4, 1, C_PARAMETER, "null_stiffness_pos"},
     {9, T_FLOAT64, 5, 1, C_PARAMETER, "null_stiffness_ori"},
-    {10, T_FLOAT64, 6, 1, C_PARAMETER, "k_avoid"},
-    {11, T_FLOAT64, 7, 1, C_PARAMETER, "avoid_distance"},
-    {12, T_FLOAT64, 8, 1, C_PARAMETER, "wrist_damping"},
-    {13, T_FLOAT64, 9, 1, C_PARAMETER, "null_damping"},
-    {14, T_FLOAT64, 10, 1, C_PARAMETER, "error_scale"},
-    {15, T_FLOAT64, 11, 7, C_PARAMETER, "torque_limit"},
-    {16, T_FLOAT64, 18, 1, C_PARAMETER, "torque_rate_limit"},
-    {17, T_STRING, 0, 1, C_PARAMETER, "schedule"},
-    {18, T_FLOAT64, 19, 7, C_INPUT, "q"},
-    {19, T_FLOAT64, 26, 7, C_INPUT, "dq"},
-    {20, T_BOOLEAN, 2, 1, C_INPUT, "pause"},
-    {21, T_FLOAT64, 33, 8, C_INPUT, "obstacle.x"},
-    {22, T_FLOAT64, 41, 8, C_INPUT, "obstacle.y"},
-    {23, T_FLOAT64, 49, 8, C_INPUT, "obstacle.z"},
-    {24, T_FLOAT64, 57, 8, C_INPUT, "obstacle.radius"},
-    {25, T_BOOLEAN, 3, 8, C_INPUT, "obstacle.active"},
-    {26, T_FLOAT64, 65, 7, C_OUTPUT, "tau"},
-    {27, T_FLOAT64, 72, 3, C_OUTPUT, "ee_pos"},
-    {28, T_FLOAT64, 75, 4, C_OUTPUT, "ee_quat"},
-    {29, T_FLOAT64, 79, 3, C_OUTPUT, "ref_pos"},
-    {30, T_FLOAT64, 82, 4, C_OUTPUT, "ref_quat"},
-    {31, T_FLOAT64, 86, 6, C_OUTPUT, "wrench"},
-    {32, T_FLOAT64, 92, 7, C_OUTPUT, "tau_null"},
-    {33, T_FLOAT64, 99, 1, C_OUTPUT, "phase"},
-    {34, T_FLOAT64, 100, 9, C_OUTPUT, "stiffness_pos"},
-    {35, T_FLOAT64, 109, 9, C_OUTPUT, "stiffness_ori"},
-    {36, T_FLOAT64, 118, 8, C_OUTPUT, "lambda"},
-    {37, T_FLOAT64, 126, 8, C_OUTPUT, "alpha"},
-    {38, T_BOOLEAN, 11, 1, C_OUTPUT, "saturated"},
+    {10, T_FLOAT64, 6, 1, C_PARAMETER, "null_damping_pos"},
+    {11, T_FLOAT64, 7, 1, C_PARAMETER, "null_damping_ori"},
+    {12, T_FLOAT64, 8, 1, C_PARAMETER, "k_avoid"},
+    {13, T_FLOAT64, 9, 1, C_PARAMETER, "avoid_distance"},
+    {14, T_FLOAT64, 10, 1, C_PARAMETER, "wrist_damping"},
+    {15, T_FLOAT64, 11, 1, C_PARAMETER, "self_motion_damping"},
+    {16, T_FLOAT64, 12, 1, C_PARAMETER, "error_scale"},
+    {17, T_FLOAT64, 13, 7, C_PARAMETER, "torque_limit"},
+    {18, T_FLOAT64, 20, 1, C_PARAMETER, "torque_rate_limit"},
+    {19, T_STRING, 0, 1, C_PARAMETER, "schedule"},
+    {20, T_FLOAT64, 21, 7, C_INPUT, "q"},
+    {21, T_FLOAT64, 28, 7, C_INPUT, "dq"},
+    {22, T_BOOLEAN, 2, 1, C_INPUT, "pause"},
+    {23, T_FLOAT64, 35, 8, C_INPUT, "obstacle.x"},
+    {24, T_FLOAT64, 43, 8, C_INPUT, "obstacle.y"},
+    {25, T_FLOAT64, 51, 8, C_INPUT, "obstacle.z"},
+    {26, T_FLOAT64, 59, 8, C_INPUT, "obstacle.radius"},
+    {27, T_BOOLEAN, 3, 8, C_INPUT, "obstacle.active"},
+    {28, T_FLOAT64, 67, 7, C_OUTPUT, "tau"},
+    {29, T_FLOAT64, 74, 3, C_OUTPUT, "ee_pos"},
+    {30, T_FLOAT64, 77, 4, C_OUTPUT, "ee_quat"},
+    {31, T_FLOAT64, 81, 3, C_OUTPUT, "ref_pos"},
+    {32, T_FLOAT64, 84, 4, C_OUTPUT, "ref_quat"},
+    {33, T_FLOAT64, 88, 6, C_OUTPUT, "wrench"},
+    {34, T_FLOAT64, 94, 7, C_OUTPUT, "tau_null"},
+    {35, T_FLOAT64, 101, 1, C_OUTPUT, "phase"},
+    {36, T_FLOAT64, 102, 9, C_OUTPUT, "stiffness_pos"},
+    {37, T_FLOAT64, 111, 9, C_OUTPUT, "stiffness_ori"},
+    {38, T_FLOAT64, 120, 8, C_OUTPUT, "lambda"},
+    {39, T_FLOAT64, 128, 8, C_OUTPUT, "alpha"},
+    {40, T_BOOLEAN, 11, 1, C_OUTPUT, "saturated"},
 };
 
-static const double START_R[] = {150.0, 1000.0, 0.5, 6.0, 30.0, 0.5, 20.0, 0.1, 0.02, 0.05, 0.02, 82.1, 109.5, 65.2, 31.2, 12.4, 12.4, 2.2, 5000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+static const double START_R[] = {150.0, 1000.0, 0.5, 6.0, 100.0, 0.5, 35.0, 0.03, 5.0, 0.05, 0.02, 0.05, 0.02, 82.1, 109.5, 65.2, 31.2, 12.4, 12.4, 2.2, 5000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
 static const int START_I[] = {1};
 static const bool START_B[] = {false, true, false, false, false, false, false, false, false, false, false, 0};
+
+/* Offsets of the torque law's parameter vector (vic/controller/law.py PARAMS). */
+#define N_LAW_PARAMS 8
+static const unsigned LAW_PARAMS[N_LAW_PARAMS] = {R_NULL_STIFFNESS_POS, R_NULL_STIFFNESS_ORI, R_NULL_DAMPING_POS, R_NULL_DAMPING_ORI, R_K_AVOID, R_AVOID_DISTANCE, R_WRIST_DAMPING, R_SELF_MOTION_DAMPING};
 
 #endif

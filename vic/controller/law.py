@@ -19,8 +19,8 @@ from vic.model.wam import WamModel, build_model
 
 N_OBSTACLES = 8
 # The law's parameter vector, in order.
-PARAMS = ("null_stiffness_pos", "null_stiffness_ori", "k_avoid", "avoid_distance",
-          "wrist_damping", "null_damping")
+PARAMS = ("null_stiffness_pos", "null_stiffness_ori", "null_damping_pos", "null_damping_ori",
+          "k_avoid", "avoid_distance", "wrist_damping", "self_motion_damping")
 INPUTS = ("q", "dq", "ref_pos", "ref_quat", "ref_vel", "kp", "kd", "projector", "obstacles",
           "params")
 OUTPUTS = ("tau", "wrench", "tau_null", "lambda", "alpha", "ee_pos", "ee_quat", "error")
@@ -83,7 +83,7 @@ def laws(model: WamModel | None = None) -> dict[int, ca.Function]:
 
     # Eq. (10): damp the J5/J7 swap near the wrist singularity; plus a plain joint damping.
     mu = ca.exp(-4 * q[5] ** 2)
-    tau0 = -par["null_damping"] * dq
+    tau0 = -par["self_motion_damping"] * dq
     tau0[4] -= par["wrist_damping"] * mu * 2 * dq[4]
     tau0[6] -= par["wrist_damping"] * mu * 2 * dq[6]
     tau_null = tau0 - jac.T @ _chol_solve(jac @ jac.T, jac @ tau0)  # Eq. (3)
@@ -92,7 +92,9 @@ def laws(model: WamModel | None = None) -> dict[int, ca.Function]:
 
     p = x["projector"]
     f_lat = p @ (x["kp"] @ (p @ err) + x["kd"] @ (p @ derr))  # Eqs. (15)-(17)
-    f_comp = ca.vertcat(par["null_stiffness_pos"] * err[:3], par["null_stiffness_ori"] * err[3:])
+    # Eq. (20), with a damping term the paper leaves out (the null space has no other damping)
+    f_comp = ca.vertcat(par["null_stiffness_pos"] * err[:3] + par["null_damping_pos"] * derr[:3],
+                        par["null_stiffness_ori"] * err[3:] + par["null_damping_ori"] * derr[3:])
     keep, push = 1, ca.SX.zeros(3)
     lambdas, alphas = [], []
     for k in range(N_OBSTACLES):
@@ -116,9 +118,13 @@ def laws(model: WamModel | None = None) -> dict[int, ca.Function]:
         2: (grav + jac.T @ f_latent + tau_null, f_latent, tau_null, ca.vertcat(*lambdas),
             ca.vertcat(*alphas)),
     }
+    # The error that slows the phase (Eq. 14): in mode 2 only its task part P e, since the
+    # null-space deviation (avoiding an obstacle) is wanted.
+    errors = {0: err, 1: err, 2: p @ err}
     inputs = [x[name] for name in INPUTS]
     return {mode: ca.Function(f"vic_law{mode}", inputs,
-                              [ca.densify(v) for v in (*out, pos, quat, err)], INPUTS, OUTPUTS)
+                              [ca.densify(v) for v in (*out, pos, quat, errors[mode])], INPUTS,
+                              OUTPUTS)
             for mode, out in cases.items()}
 
 

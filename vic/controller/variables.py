@@ -13,7 +13,7 @@ import uuid
 from dataclasses import dataclass
 
 import plant
-from vic.controller.law import N_OBSTACLES
+from vic.controller.law import N_OBSTACLES, PARAMS
 from vic.model.urdf import read_chain
 
 # The default torque limits are the URDF's peak torques (Barrett's).
@@ -60,16 +60,20 @@ VARIABLES = (
     Var("k_pos_max", "Float64", "parameter", 1000.0, "position stiffness range (online)", "N/m"),
     Var("k_ori_min", "Float64", "parameter", 0.5, "orientation stiffness range (online)", "N.m/rad"),
     Var("k_ori_max", "Float64", "parameter", 6.0, "orientation stiffness range (online)", "N.m/rad"),
-    Var("null_stiffness_pos", "Float64", "parameter", 30.0,
+    Var("null_stiffness_pos", "Float64", "parameter", 100.0,
         "latent null-space stiffness, position (Eq. 20)", "N/m"),
     Var("null_stiffness_ori", "Float64", "parameter", 0.5,
         "latent null-space stiffness, orientation (Eq. 20)", "N.m/rad"),
-    Var("k_avoid", "Float64", "parameter", 20.0, "obstacle repulsion force (Eq. 21)", "N"),
-    Var("avoid_distance", "Float64", "parameter", 0.1,
+    Var("null_damping_pos", "Float64", "parameter", 35.0,
+        "latent null-space damping, position (added to Eq. 20)", "N.s/m"),
+    Var("null_damping_ori", "Float64", "parameter", 0.03,
+        "latent null-space damping, orientation (added to Eq. 20)", "N.m.s/rad"),
+    Var("k_avoid", "Float64", "parameter", 5.0, "obstacle repulsion force (Eq. 21)", "N"),
+    Var("avoid_distance", "Float64", "parameter", 0.05,
         "avoidance starts this far from an obstacle's surface (Eq. 22)", "m"),
     Var("wrist_damping", "Float64", "parameter", 0.02, "gain of the wrist term (Eq. 10)",
         "N.m.s/rad"),
-    Var("null_damping", "Float64", "parameter", 0.05, "joint damping in the null space of J",
+    Var("self_motion_damping", "Float64", "parameter", 0.05, "joint damping in the null space of J",
         "N.m.s/rad"),
     Var("error_scale", "Float64", "parameter", 0.02,
         "position error that halves the phase rate (Eq. 14)", "m"),
@@ -164,5 +168,8 @@ def c_header() -> str:
                            kind == "Float64" else str(int(x)) for x in vals]
         lines.append(f"static const {ctype} START_{TYPE_ARRAY[kind].upper()}[] = "
                      f"{{{', '.join(starts)}}};")
-    lines += ["", "#endif", ""]
+    law = ", ".join(f"R_{_c_name(name)}" for name in PARAMS)
+    lines += ["", "/* Offsets of the torque law's parameter vector (vic/controller/law.py PARAMS). */",
+              f"#define N_LAW_PARAMS {len(PARAMS)}",
+              f"static const unsigned LAW_PARAMS[N_LAW_PARAMS] = {{{law}}};", "", "#endif", ""]
     return "\n".join(lines)
