@@ -91,33 +91,30 @@ class _Checker:
         self.path, self.lines = path, text.splitlines()
 
     def line_of(self, keys: tuple) -> int | None:
-        """Best-effort line of a key path like ('obstacles', 1, 'radius')."""
-        section, index, start = [], -1, 0
+        """Best-effort line of a key path like ('obstacles', 1, 'radius'), or of a table."""
         parts = [k for k in keys if isinstance(k, str)]
-        indices = [k for k in keys if isinstance(k, int)]
-        if len(parts) > 1:
-            header = parts[0]
-            pattern = re.compile(rf"^\s*\[\[?\s*{re.escape(header)}\s*\]\]?\s*(#.*)?$")
-            count = -1
-            for n, line in enumerate(self.lines):
-                if pattern.match(line):
-                    count += 1
-                    if not indices or count == indices[0]:
-                        start = n
-                        break
-            section = parts[1:]
-        else:
-            section = parts
-        key = section[-1] if section else None
-        if key is None:
-            return start + 1 if start else None
-        pattern = re.compile(rf"^\s*{re.escape(key)}\s*=")
-        for n in range(start, len(self.lines)):
-            if n > start and len(parts) > 1 and self.lines[n].lstrip().startswith("["):
+        index = next((k for k in keys if isinstance(k, int)), None)
+        if not parts:
+            return None
+        header = re.compile(rf"^\s*\[\[?\s*{re.escape(parts[0])}\s*\]\]?\s*(#.*)?$")
+        starts = [n for n, line in enumerate(self.lines) if header.match(line)]
+        if len(parts) == 1 and index is None:
+            if starts:
+                return starts[0] + 1
+            key = re.compile(rf"^\s*{re.escape(parts[0])}\s*=")
+            return next((n + 1 for n, line in enumerate(self.lines) if key.match(line)), None)
+        if not starts:
+            return None
+        start = starts[index if index is not None and index < len(starts) else 0]
+        if len(parts) == 1:
+            return start + 1
+        key = re.compile(rf"^\s*{re.escape(parts[-1])}\s*=")
+        for n in range(start + 1, len(self.lines)):
+            if self.lines[n].lstrip().startswith("["):
                 break
-            if pattern.match(self.lines[n]):
+            if key.match(self.lines[n]):
                 return n + 1
-        return None
+        return start + 1
 
     def fail(self, keys: tuple, message: str):
         where = ".".join(f"[{k}]" if isinstance(k, int) else k for k in keys).replace(".[", "[")
