@@ -31,7 +31,14 @@ class StepReport:
 
     tau: np.ndarray  # (7,) motor torque after saturation, Nm (damping not included)
     saturated: np.ndarray  # (7,) bool, the command exceeded the peak torque
-    at_limit: np.ndarray  # (7,) bool, the joint is at a position limit after the step
+    _plant: "WamPlant"
+
+    @property
+    def at_limit(self) -> np.ndarray:
+        """(7,) bool, the joint is at a position limit after the step."""
+        q = self._plant.state()[0]
+        p = self._plant
+        return (q <= p.lower + LIMIT_TOLERANCE) | (q >= p.upper - LIMIT_TOLERANCE)
 
 
 @dataclass(frozen=True)
@@ -96,6 +103,8 @@ class WamPlant:
         self.upper = np.array([info[9] for info in joints])
         self.peak_torque = np.array([info[10] for info in joints])
         self.joint_damping = np.broadcast_to(np.asarray(joint_damping, float), (7,)).copy()
+        self._damped = bool(self.joint_damping.any())
+        self._neg_peak = -self.peak_torque
         self._tool = self.link_index[plant.TOOL_LINK]
         for link in self.link_index.values():
             self._p.changeDynamics(self.robot, link, linearDamping=0.0, angularDamping=0.0,
@@ -128,11 +137,13 @@ class WamPlant:
         self._sync_glass()
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
-        """Joint positions (7,) rad and velocities (7,) rad/s (copies)."""
+        """Joint positions (7,) rad and velocities (7,) rad/s (read-only arrays)."""
         if self._state is None:
             states = self._p.getJointStates(self.robot, self._joints)
-            self._state = (np.array([s[0] for s in states]), np.array([s[1] for s in states]))
-        return self._state[0].copy(), self._state[1].copy()
+            q, dq = np.array([s[0] for s in states]), np.array([s[1] for s in states])
+            q.flags.writeable = dq.flags.writeable = False
+            self._state = (q, dq)
+        return self._state
 
     def link_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:
         """Origin (3,) m and quaternion (4,) w,x,y,z of a link's URDF frame in the base frame."""
@@ -152,14 +163,14 @@ class WamPlant:
     def step(self, tau) -> StepReport:
         """Apply joint torques tau (7,) Nm for one time step and advance the simulation."""
         tau = np.asarray(tau, float)
-        if tau.shape != (7,) or not np.isfinite(tau).all():
+        if tau.shape != (7,) or not np.isfinite(tau.sum()):
             raise ValueError(f"tau must be 7 finite torques, got {tau!r}")
-        applied = np.minimum(np.maximum(tau, -self.peak_torque), self.peak_torque)
+        applied = np.minimum(np.maximum(tau, self._neg_peak), self.peak_torque)
         saturated = applied != tau
         if saturated.any():
             self.saturation_count += 1
         total = applied
-        if self.joint_damping.any():
+        if self._damped:
             total = applied - self.joint_damping * self.state()[1]
         self._p.setJointMotorControlArray(self.robot, self._joints, pybullet.TORQUE_CONTROL,
                                           forces=total.tolist())
@@ -168,10 +179,9 @@ class WamPlant:
         self._p.stepSimulation()
         self._steps += 1
         self._state = None
-        self._sync_glass()
-        q = self.state()[0]
-        at_limit = (q <= self.lower + LIMIT_TOLERANCE) | (q >= self.upper - LIMIT_TOLERANCE)
-        return StepReport(tau=applied, saturated=saturated, at_limit=at_limit)
+        if self._glass is not None:
+            self._sync_glass()
+        return StepReport(applied, saturated, self)
 
     # -- disturbances --------------------------------------------------------------------
     def push(self, link: str, force=(0.0, 0.0, 0.0), torque=(0.0, 0.0, 0.0), *,

@@ -130,22 +130,28 @@ class FmuController:
         for name in REAL_INPUTS:
             self._in_index[name] = slice(start, start + COUNT[name])
             start += COUNT[name]
-        f = self.fmu
+        # The raw ctypes functions FMPy loaded (FMPy's wrappers cost a few us per call).
+        raw, c = self.fmu._functions, self.fmu.component
+        p = self._pending = (ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool(), ctypes.c_double())
+        refs = [ctypes.byref(x) for x in p]
+        n_in, n_out, n_b = len(self._in_vr), len(self._out_vr), len(self._b_vr)
         if self.fmi == 3:
-            c = f.component
-            self._set_real = lambda: f.fmi3SetFloat64(c, self._in_vr, len(self._in_vr), self._in,
-                                                      len(self._in))
-            self._set_bool = lambda: f.fmi3SetBoolean(c, self._b_vr, len(self._b_vr), self._b,
-                                                      len(self._b))
-            self._get_real = lambda: f.fmi3GetFloat64(c, self._out_vr, len(self._out_vr),
-                                                      self._out, len(self._out))
-            self._get_sat = lambda: f.fmi3GetBoolean(c, self._sat_vr, 1, self._sat, 1)
+            set_real, set_bool = raw["fmi3SetFloat64"], raw["fmi3SetBoolean"]
+            get_real, get_bool, do_step = raw["fmi3GetFloat64"], raw["fmi3GetBoolean"], raw["fmi3DoStep"]
+            self._set_real = lambda: set_real(c, self._in_vr, n_in, self._in, len(self._in))
+            self._set_bool = lambda: set_bool(c, self._b_vr, n_b, self._b, len(self._b))
+            self._get_real = lambda: get_real(c, self._out_vr, n_out, self._out, len(self._out))
+            self._get_sat = lambda: get_bool(c, self._sat_vr, 1, self._sat, 1)
+            self._do_step = lambda t, h: do_step(c, t, h, True, *refs)
         else:
-            c = f.component
-            self._set_real = lambda: f.fmi2SetReal(c, self._in_vr, len(self._in_vr), self._in)
-            self._set_bool = lambda: f.fmi2SetBoolean(c, self._b_vr, len(self._b_vr), self._b)
-            self._get_real = lambda: f.fmi2GetReal(c, self._out_vr, len(self._out_vr), self._out)
-            self._get_sat = lambda: f.fmi2GetBoolean(c, self._sat_vr, 1, self._sat)
+            set_real, set_bool = raw["fmi2SetReal"], raw["fmi2SetBoolean"]
+            get_real, get_bool, do_step = raw["fmi2GetReal"], raw["fmi2GetBoolean"], raw["fmi2DoStep"]
+            self._set_real = lambda: set_real(c, self._in_vr, n_in, self._in)
+            self._set_bool = lambda: set_bool(c, self._b_vr, n_b, self._b)
+            self._get_real = lambda: get_real(c, self._out_vr, n_out, self._out)
+            self._get_sat = lambda: get_bool(c, self._sat_vr, 1, self._sat)
+            self._do_step = lambda t, h: do_step(c, t, h, True)
+        self._last_bools = None
 
     def input(self, name: str) -> np.ndarray:
         """Writable view of a Float64 input in `inputs`."""
@@ -159,20 +165,22 @@ class FmuController:
         return bool(self._sat[0])
 
     def evaluate(self) -> None:
-        """Send the inputs and read the outputs."""
-        try:
-            self._set_real()
-            self._set_bool()
-            self._get_real()
-            self._get_sat()
-        except FMICallException:
-            raise ControllerError("; ".join(self.messages[-3:]) or "FMU call failed") from None
+        """Send the inputs and read the outputs (the Booleans only when they changed)."""
+        status = self._set_real()
+        bools = self.bools.tobytes()
+        if bools != self._last_bools:
+            status = max(status, self._set_bool())
+            self._last_bools = bools
+        status = max(status, self._get_real(), self._get_sat())
+        if status > 1:  # worse than a warning
+            self._fail("an FMU call")
 
     def do_step(self, time: float, step: float) -> None:
-        try:
-            self.fmu.doStep(time, step)
-        except FMICallException:
-            raise ControllerError("; ".join(self.messages[-3:]) or "doStep failed") from None
+        if self._do_step(time, step) > 1:
+            self._fail("doStep")
+
+    def _fail(self, what: str):
+        raise ControllerError("; ".join(self.messages[-3:]) or f"{what} failed")
 
     def close(self) -> None:
         try:

@@ -194,8 +194,6 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
             "fmu_sha256": hashlib.sha256(fmu_path.read_bytes()).hexdigest(),
             "schedule_sha256": hashlib.sha256(schedule_path.read_bytes()).hexdigest(),
             "stop_reason": reason, "step": repr(scenario.step), "summary": asdict(summary)})
-    if progress is not None:
-        progress(steps)
     return summary
 
 

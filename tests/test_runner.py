@@ -1,0 +1,118 @@
+"""Co-simulation runs of the shipped scenarios, their MCAP logs read back, and their claims."""
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from vic.cosim.runner import run
+from vic.learning.schedule import load as load_schedule
+from vic.logs import topics as T
+from vic.logs.reader import payloads, read
+from vic.scenario import load
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ["give_water", "give_water_latent", "one_obstacle", "two_obstacles",
+             "moving_obstacle", "push"]
+
+
+def _short(name, tmp_path, duration=2.0):
+    scenario = load(ROOT / "scenarios" / f"{name}.toml")
+    return dataclasses.replace(scenario, duration=duration, output=tmp_path / f"{name}.mcap")
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_short_run_logs_every_topic_at_its_rate(name, tmp_path):
+    duration = 2.5 if name == "push" else 2.0  # the first push starts at 2 s
+    scenario = _short(name, tmp_path, duration)
+    summary = run(scenario)
+    assert summary.stop_reason == "completed"
+    log = read(scenario.output)
+    n = int(round(duration / scenario.step))
+    for topic in T.EVERY_STEP:
+        assert log.counts[topic] == n, topic
+        assert np.allclose(np.diff(log.times[topic]), scenario.step)
+    assert log.counts[T.STIFFNESS] == n // T.STIFFNESS_EVERY
+    assert log.counts[T.TF] == n // T.TF_EVERY
+    assert log.counts[T.ROBOT_DESCRIPTION] == 1 and "<robot" in log.urdf
+    if scenario.obstacles:
+        assert log.counts[T.OBSTACLES] == n // T.OBSTACLES_EVERY
+    else:
+        assert T.OBSTACLES not in log.counts
+    if name == "push":
+        assert [p["active"] for p in log.pushes] == [True, False]
+        assert log.times[T.PUSHES] == pytest.approx([2.0, 2.3])
+    assert log.metadata["scenario"] == scenario.text
+    assert log.metadata["stop_reason"] == "completed"
+    assert len(log.metadata["fmu_sha256"]) == 64
+    assert log.q.shape == (n, 7) and np.all(np.isfinite(log.q))
+    # the logged torque is what the FMU asked for, within the limits
+    assert np.all(np.abs(log.tau) <= np.array([82.1, 109.5, 65.2, 31.2, 12.4, 12.4, 2.2]))
+
+
+def test_two_runs_give_identical_payloads(tmp_path):
+    first = _short("one_obstacle", tmp_path / "a", 1.0)
+    second = dataclasses.replace(first, output=tmp_path / "b" / "one_obstacle.mcap")
+    run(first)
+    run(second)
+    a, b = payloads(first.output), payloads(second.output)
+    assert len(a) > 4000 and a == b
+
+
+def test_fmi2_run_matches_fmi3(tmp_path):
+    scenario = _short("give_water_latent", tmp_path, 0.5)
+    run(scenario, fmi=3, output=tmp_path / "three.mcap")
+    run(scenario, fmi=2, output=tmp_path / "two.mcap")
+    assert read(tmp_path / "three.mcap").q.tobytes() == read(tmp_path / "two.mcap").q.tobytes()
+
+
+@pytest.mark.parametrize("exc, reason", [(KeyboardInterrupt, "interrupted"),
+                                         (RuntimeError, "error: stop here")])
+def test_an_interrupted_run_leaves_a_finished_log(tmp_path, exc, reason):
+    scenario = _short("give_water", tmp_path, 3.0)
+
+    def progress(steps):
+        if steps > 1200:
+            raise exc("stop here")
+    summary = run(scenario, progress=progress)
+    assert summary.stop_reason == reason
+    log = read(scenario.output)
+    assert log.metadata["stop_reason"] == reason
+    assert log.counts[T.JOINT_STATES] == summary.steps == 1501
+
+
+def test_one_obstacle_full_length(tmp_path):
+    """Fig. 6: clearance kept, the deviation in the null space of Omega, back on the reference."""
+    scenario = dataclasses.replace(load(ROOT / "scenarios" / "one_obstacle.toml"),
+                                   output=tmp_path / "one_obstacle.mcap")
+    summary = run(scenario)
+    log = read(scenario.output)
+    ball = scenario.obstacles[0]
+    distance = np.linalg.norm(log.ee_pos - ball.centre(0.0), axis=1)
+    assert distance.min() > ball.radius  # never inside the safety sphere
+    assert summary.min_clearance["ball"] == pytest.approx(distance.min() - ball.radius)
+
+    schedule = load_schedule(scenario.output.with_suffix(".vics"))
+    projector = schedule.omega @ schedule.omega_pinv
+    near = log.controller["lambda"][:, 0] > 0
+    assert near.any()
+    deviation = np.zeros((len(log.t), 6))
+    deviation[:, :3] = log.ee_pos - log.ref_pos
+    in_task = np.linalg.norm(deviation[near] @ projector.T, axis=1)
+    total = np.linalg.norm(deviation[near], axis=1)
+    share = np.sum(in_task**2) / np.sum(total**2)
+    assert share < 0.1  # over 90 % of the deviation's energy is in the null space of Omega
+
+    # each passage ends when lambda falls back to 0; one second later, within 1 cm again
+    edges = np.flatnonzero(near[:-1] & ~near[1:])
+    assert len(edges) >= 1
+    error = np.linalg.norm(log.ee_pos - log.ref_pos, axis=1)
+    for end in edges:
+        later = end + int(1.0 / scenario.step)
+        following = np.flatnonzero(near[later:])
+        stop = later + (following[0] if following.size else len(near) - later)
+        assert error[later:stop].max() < 0.01
+    print(f"one_obstacle: min clearance {1e3 * summary.min_clearance['ball']:.1f} mm, task share "
+          f"{100 * share:.1f} %, error 1 s after passing "
+          f"{[round(float(1e3 * error[e + 1000]), 2) for e in edges]} mm")
