@@ -59,8 +59,51 @@ def demos_generate(out: str, count: int, seed: int) -> None:
     click.echo(f"wrote {len(paths)} demonstrations to {out}")
 
 
+@demos.command("from-log")
+@click.argument("log_file", type=click.Path())
+@click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
+              help="Demonstration CSV file to write.")
+@click.option("--every", type=click.IntRange(min=1), default=20, show_default=True,
+              help="Keep every N-th control step (20: 50 Hz at 1 kHz).")
+def demos_from_log(log_file: str, out: str, every: int) -> None:
+    """Save the TCP trajectory of a logged run as a demonstration."""
+    import numpy as np
+
+    from vic.demos.trajectory import Trajectory, load, save
+    from vic.logs.reader import LogError, read
+
+    try:
+        log = read(log_file)
+    except LogError as exc:
+        fail(str(exc))
+    if len(log.t) < 10 * every:
+        fail(f"{log_file}: {len(log.t)} steps logged, too few for a demonstration")
+    keep = slice(0, None, every)
+    quat = log.ee_quat[keep] / np.linalg.norm(log.ee_quat[keep], axis=1, keepdims=True)
+    save(Trajectory(log.t[keep] - log.t[0], log.ee_pos[keep], quat), out)
+    load(out)  # what we wrote passes the loader's checks
+    click.echo(f"wrote {out} ({len(quat)} samples)")
+
+
+def _demonstrations(source: str):
+    """Trajectories from a demonstration folder, or from the demonstrations of a scenario."""
+    from vic.demos.trajectory import DemoError, load_folder
+    from vic.scenario import ScenarioError, load
+
+    try:
+        if source.endswith(".toml"):
+            scenario = load(source)
+            if scenario.demonstrations is None:
+                fail(f"{source}: the scenario names a schedule ({scenario.schedule}), "
+                     "not demonstrations to fit")
+            return load_folder(scenario.demonstrations)
+        return load_folder(source)
+    except (DemoError, ScenarioError) as exc:
+        fail(str(exc), 2 if isinstance(exc, ScenarioError) else 1)
+
+
 @main.command()
-@click.argument("demos_folder", type=click.Path())
+@click.argument("source", type=click.Path())
 @click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
               help="Schedule file to write.")
 @click.option("--period", type=click.FloatRange(min=0, min_open=True), default=0.1,
@@ -71,17 +114,16 @@ def demos_generate(out: str, count: int, seed: int) -> None:
               show_default=True, help="Information the rule keeps.")
 @click.option("--scalar-samples", type=click.IntRange(min=0), default=0, show_default=True,
               help="Samples for the quaternion scalar part's covariance (0: linearised).")
-def fit(demos_folder: str, out: str, period: float, latent: int | None, keep: float,
+def fit(source: str, out: str, period: float, latent: int | None, keep: float,
         scalar_samples: int) -> None:
-    """Fit ProMP, DR-ProMP and the stiffness schedule to a folder of demonstrations."""
-    from vic.demos.trajectory import DemoError, load_folder
+    """Fit ProMP, DR-ProMP and the stiffness schedule to demonstrations.
+
+    SOURCE is a folder of demonstration files or a scenario file (its demonstrations).
+    """
     from vic.learning.fit import FitOptions, fit_schedule
     from vic.learning.schedule import save
 
-    try:
-        trajectories = load_folder(demos_folder)
-    except DemoError as exc:
-        raise click.ClickException(str(exc)) from None
+    trajectories = _demonstrations(source)
     options = FitOptions(period=period, r=latent, keep=keep, scalar_samples=scalar_samples)
     schedule = fit_schedule(trajectories, options)
     save(schedule, out)
@@ -92,21 +134,38 @@ def fit(demos_folder: str, out: str, period: float, latent: int | None, keep: fl
 
 
 @main.command()
-@click.argument("schedule_file", type=click.Path())
+@click.argument("source", type=click.Path())
 @click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
               help="FMU file to write.")
 @click.option("--fmi", type=click.Choice(["3", "2"]), default="3", show_default=True,
               help="FMI version.")
-def export(schedule_file: str, out: str, fmi: str) -> None:
-    """Build the controller FMU with a schedule inside (resources/schedule.vics)."""
+def export(source: str, out: str, fmi: str) -> None:
+    """Build the controller FMU with a schedule inside (resources/schedule.vics).
+
+    SOURCE is a schedule file or a scenario file (its schedule, fitted if it names
+    demonstrations).
+    """
+    import tempfile
+    from pathlib import Path
+
     from vic.controller.export import ExportError
     from vic.controller.export import export as build
+    from vic.demos.trajectory import DemoError
     from vic.learning.schedule import ScheduleError, load
+    from vic.scenario import ScenarioError
+    from vic.scenario import load as load_scenario
 
     try:
-        load(schedule_file)
-        path = build(schedule_file, out, int(fmi))
-    except (ScheduleError, ExportError) as exc:
+        with tempfile.TemporaryDirectory() as tmp:
+            schedule_file = source
+            if source.endswith(".toml"):
+                from vic.cosim.runner import prepare_schedule
+                schedule_file = prepare_schedule(load_scenario(source), Path(tmp) / "s.vics")
+            load(schedule_file)
+            path = build(schedule_file, out, int(fmi))
+    except ScenarioError as exc:
+        fail(str(exc))
+    except (ScheduleError, ExportError, DemoError) as exc:
         raise click.ClickException(str(exc)) from None
     click.echo(f"wrote {path} (FMI {fmi}.0 co-simulation)")
 

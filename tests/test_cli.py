@@ -54,3 +54,37 @@ def test_export_command(tmp_path):
     result = runner.invoke(main, ["export", str(bad), "-o", str(tmp_path / "x.fmu")])
     assert result.exit_code == 1 and "not a vic schedule" in result.output
     assert not (tmp_path / "x.fmu").exists()
+
+
+def test_fit_and_export_take_a_scenario_and_a_log_becomes_a_demonstration(tmp_path):
+    import dataclasses
+
+    from click.testing import CliRunner
+
+    from cli.main import main
+    from vic.cosim.runner import run
+    from vic.demos.trajectory import load
+    from vic.learning.schedule import load as load_schedule
+    from vic.scenario import load as load_scenario
+
+    root = Path(__file__).resolve().parents[1]
+    runner = CliRunner()
+    schedule = tmp_path / "s.vics"
+    result = runner.invoke(main, ["fit", str(root / "scenarios" / "push.toml"), "-o", str(schedule)])
+    assert result.exit_code == 0, result.output
+    assert load_schedule(schedule).r == 3
+    result = runner.invoke(main, ["export", str(root / "scenarios" / "push.toml"), "-o",
+                                  str(tmp_path / "push.fmu")])
+    assert result.exit_code == 0, result.output
+    scenario = dataclasses.replace(load_scenario(root / "scenarios" / "give_water.toml"),
+                                   duration=0.5, output=tmp_path / "run.mcap")
+    run(scenario)
+    result = runner.invoke(main, ["demos", "from-log", str(tmp_path / "run.mcap"), "-o",
+                                  str(tmp_path / "demo.csv"), "--every", "10"])
+    assert result.exit_code == 0, result.output
+    demo = load(tmp_path / "demo.csv")
+    assert len(demo.t) == 50 and demo.t[1] == 0.01
+    bad = tmp_path / "bad.toml"
+    bad.write_text("duration = -1\n[controller]\ndemonstrations = '.'\n")
+    result = runner.invoke(main, ["fit", str(bad), "-o", str(schedule)])
+    assert result.exit_code == 2 and "bad.toml" in result.output

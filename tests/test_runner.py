@@ -116,3 +116,14 @@ def test_one_obstacle_full_length(tmp_path):
     print(f"one_obstacle: min clearance {1e3 * summary.min_clearance['ball']:.1f} mm, task share "
           f"{100 * share:.1f} %, error 1 s after passing "
           f"{[round(float(1e3 * error[e + 1000]), 2) for e in edges]} mm")
+
+
+def test_the_foxglove_layout_is_fresh_and_names_logged_topics():
+    import json
+
+    from vic.logs import layout
+
+    assert layout.OUT.read_text() == layout.text(), "run python -m vic.logs.layout"
+    text = json.dumps(json.loads(layout.OUT.read_text()))
+    for topic in (T.ROBOT_DESCRIPTION, T.EE_POSE, T.EE_REFERENCE, T.OBSTACLES, T.STIFFNESS):
+        assert topic in text

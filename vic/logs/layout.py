@@ -1,0 +1,67 @@
+"""The Foxglove layout shipped with vic (docs/foxglove_layout.json), built with foxglove.layouts.
+
+    python -m vic.logs.layout        rewrites docs/foxglove_layout.json
+
+It shows the arm (the URDF from /robot_description, posed by /tf), the TCP and reference
+poses and the obstacles in 3D, the stiffness column norms (Fig. 5), the TCP against the
+reference per axis, and the obstacle activations.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import foxglove.layouts as fl
+
+from vic.logs import topics as T
+
+OUT = Path(__file__).resolve().parents[2] / "docs" / "foxglove_layout.json"
+
+
+def _plot(title: str, series: list[tuple[str, str]]) -> fl.PlotPanel:
+    return fl.PlotPanel(title=title, config=fl.PlotConfig(
+        paths=[fl.PlotSeries(value=path, label=label, enabled=True) for path, label in series],
+        show_legend=True, is_synced=True, x_axis_val="timestamp"))
+
+
+def layout() -> fl.Layout:
+    scene = fl.ThreeDeePanel(title="WAM, reference and obstacles", config=fl.ThreeDeeConfig(
+        follow_tf=T.FRAME, fixed_frame=T.FRAME,
+        layers={"grid": fl.BaseRendererGridLayerSettings(),
+                "wam": fl.BaseRendererUrdfLayerSettings(source_type="topic",
+                                                        topic=T.ROBOT_DESCRIPTION,
+                                                        control_mode="transforms")},
+        topics={T.EE_POSE: fl.BaseRendererPoseTopicSettings(visible=True),
+                T.EE_REFERENCE: fl.BaseRendererPoseTopicSettings(visible=True),
+                T.OBSTACLES: fl.BaseRendererSceneUpdateTopicSettings(visible=True)}))
+    stiffness = fl.SplitContainer(direction="column", items=[
+        fl.SplitItem(content=_plot("K_P position column norms (N/m)", [
+            (f"{T.STIFFNESS}.position_column_norms[{i}]", f"column {a}")
+            for i, a in enumerate("xyz")])),
+        fl.SplitItem(content=_plot("K_P orientation column norms (N m/rad)", [
+            (f"{T.STIFFNESS}.orientation_column_norms[{i}]", f"column {a}")
+            for i, a in enumerate("xyz")])),
+    ])
+    tracking = fl.SplitContainer(direction="column", items=[
+        fl.SplitItem(content=_plot(f"TCP {a} against the reference (m)", [
+            (f"{T.EE_POSE}.pose.position.{a}", "performed"),
+            (f"{T.EE_REFERENCE}.pose.position.{a}", "reference")])) for a in "xyz"
+    ] + [fl.SplitItem(content=_plot("obstacle activation lambda", [
+        (f"{T.CONTROLLER}.lambda[{k}]", f"obstacle {k + 1}") for k in range(3)]))])
+    return fl.Layout(content=fl.SplitContainer(direction="row", items=[
+        fl.SplitItem(proportion=2, content=scene),
+        fl.SplitItem(proportion=1, content=stiffness),
+        fl.SplitItem(proportion=1, content=tracking),
+    ]))
+
+
+def text() -> str:
+    return json.dumps(json.loads(layout().to_json()), indent=2) + "\n"
+
+
+if __name__ == "__main__":
+    path = Path(sys.argv[1]) if len(sys.argv) > 1 else OUT
+    path.write_text(text())
+    print(f"wrote {path}")
