@@ -48,12 +48,17 @@ static double run(const char *schedule, int mode, bool online, int obstacles, lo
     return per_step;
 }
 
+static int compare(const void *a, const void *b) {
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
 int main(int argc, char **argv) {
     if (argc < 2) {
         fprintf(stderr, "usage: %s SCHEDULE [STEPS]\n", argv[0]);
         return 2;
     }
-    long steps = argc > 2 ? atol(argv[2]) : 200000;
+    long steps = argc > 2 ? atol(argv[2]) : 100000;
     struct { const char *name; int mode; bool online; int obstacles; } cases[] = {
         {"mode 0, gravity compensation", 0, false, 0},
         {"mode 1, schedule K_P", 1, false, 0},
@@ -61,13 +66,20 @@ int main(int argc, char **argv) {
         {"mode 2, 2 obstacles, schedule K_P", 2, false, 2},
         {"mode 2, 2 obstacles, online K_P", 2, true, 2},
     };
-    double base = 0;
-    printf("| configuration | us per step | ratio to mode 2, schedule K_P |\n|---|---|---|\n");
-    double times[5];
-    for (int k = 0; k < 5; k++) times[k] = run(argv[1], cases[k].mode, cases[k].online,
-                                               cases[k].obstacles, steps);
-    base = times[3];
-    for (int k = 0; k < 5; k++)
-        printf("| %s | %.3f | %.2f |\n", cases[k].name, 1e6 * times[k], times[k] / base);
+    enum { CASES = 5, ROUNDS = 7 };
+    double times[CASES][ROUNDS], median[CASES];
+    run(argv[1], 2, false, 2, steps / 4);  /* warm up caches and the CPU clock */
+    for (int round = 0; round < ROUNDS; round++)  /* interleaved, so noise hits all alike */
+        for (int k = 0; k < CASES; k++)
+            times[k][round] = run(argv[1], cases[k].mode, cases[k].online, cases[k].obstacles,
+                                  steps);
+    for (int k = 0; k < CASES; k++) {
+        qsort(times[k], ROUNDS, sizeof(double), compare);
+        median[k] = times[k][ROUNDS / 2];
+    }
+    printf("| configuration | us per step (median of %d) | ratio to mode 2, schedule K_P |\n"
+           "|---|---|---|\n", ROUNDS);
+    for (int k = 0; k < CASES; k++)
+        printf("| %s | %.3f | %.2f |\n", cases[k].name, 1e6 * median[k], median[k] / median[3]);
     return 0;
 }

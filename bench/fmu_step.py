@@ -1,6 +1,6 @@
 """Benchmark one controller step in C (bench/fmu_step.c), with the FMU's own compiler flags.
 
-    python bench/fmu_step.py [STEPS]
+    python bench/fmu_step.py [STEPS]    (default 100 000 steps per case and round)
 
 Fits a schedule from the shipped demonstrations, compiles the controller with the same
 sources and flags as the FMU, and prints a table of microseconds per step.
@@ -19,7 +19,7 @@ from vic.learning.schedule import save
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def main(steps: str = "200000") -> None:
+def main(steps: str = "100000") -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         schedule = save(fit_schedule(load_folder(ROOT / "demos" / "give_water")), tmp / "s.vics")
