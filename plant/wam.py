@@ -140,9 +140,9 @@ class WamPlant:
         """Joint positions (7,) rad and velocities (7,) rad/s (read-only arrays)."""
         if self._state is None:
             states = self._p.getJointStates(self.robot, self._joints)
-            q, dq = np.array([s[0] for s in states]), np.array([s[1] for s in states])
-            q.flags.writeable = dq.flags.writeable = False
-            self._state = (q, dq)
+            both = np.array([s[0] for s in states] + [s[1] for s in states])
+            both.flags.writeable = False
+            self._state = (both[:7], both[7:])
         return self._state
 
     def link_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:

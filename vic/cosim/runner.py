@@ -151,9 +151,10 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
         for k in range(n):
             q, dq = wam.state()
             q_in[:], dq_in[:] = q, dq
-            ox[:], oy[:], oz[:] = centres[k, :, 0], centres[k, :, 1], centres[k, :, 2]
+            if n_obs:
+                ox[:], oy[:], oz[:] = centres[k, :, 0], centres[k, :, 1], centres[k, :, 2]
+                bools[1:] = active[k]
             bools[0] = paused[k]
-            bools[1:] = active[k]
             controller.evaluate()
             report = wam.step(tau_out)
             controller.do_step(k * scenario.step, scenario.step)
