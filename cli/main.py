@@ -15,6 +15,15 @@ def fail(message: str, code: int = 2):
     sys.exit(code)
 
 
+def _read_log(path: str):
+    from vic.logs.reader import LogError, read
+
+    try:
+        return read(path)
+    except LogError as exc:
+        fail(str(exc))
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(vic.__version__, prog_name="vic-run")
 def main() -> None:
@@ -70,12 +79,8 @@ def demos_from_log(log_file: str, out: str, every: int) -> None:
     import numpy as np
 
     from vic.demos.trajectory import Trajectory, load, save
-    from vic.logs.reader import LogError, read
 
-    try:
-        log = read(log_file)
-    except LogError as exc:
-        fail(str(exc))
+    log = _read_log(log_file)
     if len(log.t) < 10 * every:
         fail(f"{log_file}: {len(log.t)} steps logged, too few for a demonstration")
     keep = slice(0, None, every)
@@ -228,12 +233,7 @@ def run(scenario_file: str, out: str | None, fmi: str, gui: bool) -> None:
 @click.argument("log_file", type=click.Path())
 def info(log_file: str) -> None:
     """Describe a run's MCAP log: topics, rates, metadata and the run's summary."""
-    from vic.logs.reader import LogError, read
-
-    try:
-        log = read(log_file)
-    except LogError as exc:
-        fail(str(exc))
+    log = _read_log(log_file)
     meta = log.metadata
     click.echo(f"log        {log.path}")
     click.echo(f"scenario   {meta.get('scenario_path', '?')}")
@@ -258,12 +258,8 @@ def info(log_file: str) -> None:
               help="Folder for the PNG files.")
 def plot(log_file: str, out: str) -> None:
     """Plot a run: stiffness (Fig. 5), TCP path against the reference (Figs. 6-7), torques."""
-    from vic.logs.reader import LogError, read
     from vic.plots import run_figures
 
-    try:
-        log = read(log_file)
-    except LogError as exc:
-        fail(str(exc))
+    log = _read_log(log_file)
     for path in run_figures(log, out):
         click.echo(f"wrote {path}")

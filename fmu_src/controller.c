@@ -189,30 +189,66 @@ Status controller_get_real(Controller *c, const VarInfo *var, size_t first, doub
     return ST_OK;
 }
 
-size_t controller_state_size(void) { return sizeof STATE_MAGIC - 1 + sizeof(Values); }
-
-void controller_serialize(const Values *state, unsigned char *out) {
-    memcpy(out, STATE_MAGIC, sizeof STATE_MAGIC - 1);
-    memcpy(out + sizeof STATE_MAGIC - 1, state, sizeof *state);
-}
-
-Status controller_deserialize(Controller *c, const unsigned char *in, size_t size, Values *out) {
-    if (size != controller_state_size() || memcmp(in, STATE_MAGIC, sizeof STATE_MAGIC - 1)) {
-        controller_log(c, ST_ERROR, "not a serialized state of this FMU (%zu bytes)", size);
+Status controller_get_state(Controller *c, void **state) {
+    Values *copy = *state ? *state : malloc(sizeof(Values));
+    if (!copy) {
+        controller_log(c, ST_ERROR, "out of memory for an FMU state");
         return ST_ERROR;
     }
-    memcpy(out, in + sizeof STATE_MAGIC - 1, sizeof *out);
+    *copy = c->v;
+    *state = copy;
     return ST_OK;
 }
 
-void controller_restore(Controller *c, const Values *state) {
-    bool same_schedule = strcmp(state->schedule, c->v.schedule) == 0;
-    c->v = *state;
-    if (!same_schedule) {
+Status controller_set_state(Controller *c, const void *state) {
+    if (!state) {
+        controller_log(c, ST_ERROR, "no FMU state given");
+        return ST_ERROR;
+    }
+    const Values *v = state;
+    bool same_schedule = strcmp(v->schedule, c->v.schedule) == 0;
+    c->v = *v;
+    if (!same_schedule) {  /* read again at the next evaluation */
         schedule_free(c->schedule);
         c->schedule = NULL;
     }
     c->outputs_valid = false;
+    return ST_OK;
+}
+
+void controller_free_state(void **state) {
+    if (!state) return;
+    free(*state);
+    *state = NULL;
+}
+
+size_t controller_state_size(void) { return sizeof STATE_MAGIC - 1 + sizeof(Values); }
+
+Status controller_serialize_state(Controller *c, const void *state, unsigned char *out,
+                                  size_t size) {
+    if (!state || size != controller_state_size()) {
+        controller_log(c, ST_ERROR, "serialize: no state, or a buffer of %zu bytes, not %zu",
+                       size, controller_state_size());
+        return ST_ERROR;
+    }
+    memcpy(out, STATE_MAGIC, sizeof STATE_MAGIC - 1);
+    memcpy(out + sizeof STATE_MAGIC - 1, state, sizeof(Values));
+    return ST_OK;
+}
+
+Status controller_deserialize_state(Controller *c, const unsigned char *in, size_t size,
+                                    void **state) {
+    if (size != controller_state_size() || memcmp(in, STATE_MAGIC, sizeof STATE_MAGIC - 1)) {
+        controller_log(c, ST_ERROR, "not a serialized state of this FMU (%zu bytes)", size);
+        return ST_ERROR;
+    }
+    Values v;
+    memcpy(&v, in + sizeof STATE_MAGIC - 1, sizeof v);
+    Values *copy = *state ? *state : malloc(sizeof(Values));
+    if (!copy) return ST_ERROR;
+    *copy = v;
+    *state = copy;
+    return ST_OK;
 }
 
 Status controller_torque_derivative(Controller *c, size_t tau_index, size_t known_offset,

@@ -77,12 +77,17 @@ Status controller_set_schedule(Controller *c, const char *path);
  * evaluated first. */
 Status controller_get_real(Controller *c, const VarInfo *var, size_t first, double *x, size_t n);
 
-/* FMU state: a Values copy, serialized as "vicstate" followed by its bytes. */
+/* FMU state: a Values copy (allocated if *state is NULL), serialized as "vicstate" followed
+ * by its bytes. */
 #define STATE_MAGIC "vicstate"
+Status controller_get_state(Controller *c, void **state);
+Status controller_set_state(Controller *c, const void *state);
+void controller_free_state(void **state);
 size_t controller_state_size(void);
-void controller_serialize(const Values *state, unsigned char *out);
-Status controller_deserialize(Controller *c, const unsigned char *in, size_t size, Values *out);
-void controller_restore(Controller *c, const Values *state);
+Status controller_serialize_state(Controller *c, const void *state, unsigned char *out,
+                                  size_t size);
+Status controller_deserialize_state(Controller *c, const unsigned char *in, size_t size,
+                                    void **state);
 
 /* d tau[i] / d known, for the offsets of tau and of q or dq in the real array. */
 Status controller_torque_derivative(Controller *c, size_t tau_index, size_t known_offset,

@@ -231,26 +231,17 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
     CHECK(M_INIT | M_STEP | M_TERMINATED, "fmi2GetFMUstate");
-    Values *copy = *state ? *state : malloc(sizeof(Values));
-    if (!copy) return fmi2Error;
-    *copy = C->v;
-    *state = copy;
-    return fmi2OK;
+    return (fmi2Status)controller_get_state(C, state);
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     CHECK(M_INIT | M_STEP | M_TERMINATED, "fmi2SetFMUstate");
-    if (!state) return fmi2Error;
-    controller_restore(C, state);
-    return fmi2OK;
+    return (fmi2Status)controller_set_state(C, state);
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
     (void)c;
-    if (state) {
-        free(*state);
-        *state = NULL;
-    }
+    controller_free_state(state);
     return fmi2OK;
 }
 
@@ -261,25 +252,15 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_
     return fmi2OK;
 }
 
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte out[],
-                                 size_t size) {
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte out[], size_t size) {
     CHECK(ANY, "fmi2SerializeFMUstate");
-    if (!state || size != controller_state_size()) return fmi2Error;
-    controller_serialize(state, (unsigned char *)out);
-    return fmi2OK;
+    return (fmi2Status)controller_serialize_state(C, state, (unsigned char *)out, size);
 }
 
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte in[], size_t size,
-                                   fmi2FMUstate *state) {
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte in[], size_t size, fmi2FMUstate *state) {
     CHECK(ANY, "fmi2DeSerializeFMUstate");
-    Values *copy = *state ? *state : malloc(sizeof(Values));
-    if (!copy) return fmi2Error;
-    if (controller_deserialize(C, (const unsigned char *)in, size, copy) != ST_OK) {
-        if (!*state) free(copy);
-        return fmi2Error;
-    }
-    *state = copy;
-    return fmi2OK;
+    return (fmi2Status)controller_deserialize_state(C, (const unsigned char *)in, size,
+                                                       state);
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference unknown[],

@@ -310,26 +310,17 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *state) {
     CHECK(M_INIT | M_STEP | M_TERMINATED, "fmi3GetFMUState");
-    Values *copy = *state ? *state : malloc(sizeof(Values));
-    if (!copy) return fmi3Error;
-    *copy = C->v;
-    *state = copy;
-    return fmi3OK;
+    return (fmi3Status)controller_get_state(C, state);
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState state) {
     CHECK(M_INIT | M_STEP | M_TERMINATED, "fmi3SetFMUState");
-    if (!state) return fmi3Error;
-    controller_restore(C, state);
-    return fmi3OK;
+    return (fmi3Status)controller_set_state(C, state);
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *state) {
     (void)instance;
-    if (state) {
-        free(*state);
-        *state = NULL;
-    }
+    controller_free_state(state);
     return fmi3OK;
 }
 
@@ -340,25 +331,15 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState state,
     return fmi3OK;
 }
 
-fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState state, fmi3Byte out[],
-                                 size_t size) {
+fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState state, fmi3Byte out[], size_t size) {
     CHECK(ANY, "fmi3SerializeFMUState");
-    if (!state || size != controller_state_size()) return fmi3Error;
-    controller_serialize(state, out);
-    return fmi3OK;
+    return (fmi3Status)controller_serialize_state(C, state, (unsigned char *)out, size);
 }
 
-fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte in[], size_t size,
-                                   fmi3FMUState *state) {
+fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte in[], size_t size, fmi3FMUState *state) {
     CHECK(ANY, "fmi3DeserializeFMUState");
-    Values *copy = *state ? *state : malloc(sizeof(Values));
-    if (!copy) return fmi3Error;
-    if (controller_deserialize(C, in, size, copy) != ST_OK) {
-        if (!*state) free(copy);
-        return fmi3Error;
-    }
-    *state = copy;
-    return fmi3OK;
+    return (fmi3Status)controller_deserialize_state(C, (const unsigned char *)in, size,
+                                                       state);
 }
 
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],

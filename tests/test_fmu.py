@@ -31,16 +31,6 @@ def files(tmp_path_factory):
     return {"schedule": schedule, "other": other, **fmus}
 
 
-@pytest.fixture(scope="module")
-def bullet():
-    client = pybullet.connect(pybullet.DIRECT)
-    pybullet.setGravity(*plant.GRAVITY, physicsClientId=client)
-    robot = pybullet.loadURDF(str(plant.URDF_PATH), useFixedBase=True,
-                              flags=pybullet.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
-    yield client, robot
-    pybullet.disconnect(client)
-
-
 def _random_state(rng):
     lower = np.array([-2.6, -2.0, -2.8, -0.9, -4.76, -1.6, -3.0])
     upper = np.array([2.6, 2.0, 2.8, 3.1, 1.24, 1.6, 3.0])
@@ -54,7 +44,7 @@ def test_fmpy_validate_reports_nothing(files, fmi):
 
 @pytest.mark.parametrize("fmi", FMI)
 def test_mode0_is_pybullet_inverse_dynamics(files, fmi, bullet):
-    client, robot = bullet
+    client, robot, _ = bullet
     rng = np.random.default_rng(fmi)
     fmu = Driver(files[fmi], fmi).initialize(mode=0)
     for _ in range(20):
@@ -82,7 +72,7 @@ def plant_limits():
 
 @pytest.mark.parametrize("fmi", FMI)
 def test_mode1_torque_is_jacobian_transpose_wrench(files, fmi, bullet):
-    client, robot = bullet
+    client, robot, _ = bullet
     rng = np.random.default_rng(10 + fmi)
     fmu = Driver(files[fmi], fmi).initialize(mode=1, **NO_LIMITS)
     for _ in range(20):

@@ -7,18 +7,6 @@ import pytest
 import plant
 
 
-@pytest.fixture(scope="module")
-def bullet():
-    client = pybullet.connect(pybullet.DIRECT)
-    pybullet.setGravity(*plant.GRAVITY, physicsClientId=client)
-    robot = pybullet.loadURDF(str(plant.URDF_PATH), useFixedBase=True,
-                              flags=pybullet.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
-    tool = [pybullet.getJointInfo(robot, j, physicsClientId=client)[12]
-            for j in range(pybullet.getNumJoints(robot, physicsClientId=client))].index(b"wam_tool")
-    yield client, robot, tool
-    pybullet.disconnect(client)
-
-
 def _set(bullet, q):
     client, robot, _ = bullet
     for j, qj in enumerate(q):
