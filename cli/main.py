@@ -263,3 +263,47 @@ def plot(log_file: str, out: str) -> None:
     log = _read_log(log_file)
     for path in run_figures(log, out):
         click.echo(f"wrote {path}")
+
+
+@main.command()
+@click.argument("baseline", type=click.Path())
+@click.argument("candidate", type=click.Path())
+@click.option("--tolerances", type=click.Path(dir_okay=False), default=None,
+              help="TOML file of tolerances (docs/compare.md).")
+@click.option("--signals", "patterns", multiple=True,
+              help="Compare only signals matching this glob (repeatable), e.g. '/joint_states.*'.")
+@click.option("--report", type=click.Path(file_okay=False), default=None,
+              help="Folder for report.html and report.json.")
+@click.option("--all", "everything", is_flag=True, help="List passing signals too.")
+def compare(baseline: str, candidate: str, tolerances: str | None, patterns: tuple,
+            report: str | None, everything: bool) -> None:
+    """Compare a candidate run's log with a baseline inside tolerance tubes.
+
+    Exit 0: all pass; 1: a regression; 2: unusable input.
+    """
+    from vic.compare import report as reports
+    from vic.compare.tube import InputError, Tolerances, load_tolerances
+    from vic.compare.tube import compare as tube_compare
+
+    base, cand = _read_log(baseline), _read_log(candidate)
+    try:
+        tols = load_tolerances(tolerances) if tolerances else Tolerances()
+        result = tube_compare(base, cand, tols, list(patterns) or None)
+    except InputError as exc:
+        fail(str(exc))
+    click.echo(reports.table(result, everything))
+    if report:
+        for path in reports.write(result, base, cand, report, (baseline, candidate)):
+            click.echo(f"wrote {path}")
+    sys.exit(0 if result.passed else 1)
+
+
+@main.command()
+@click.option("-o", "--out", type=click.Path(file_okay=False), default=None,
+              help="Folder (default: tests/baselines of this checkout).")
+def baselines(out: str | None) -> None:
+    """Re-record the baselines: shortened runs of the shipped scenarios."""
+    from vic.compare import baselines as b
+
+    for path in b.record(out or b.FOLDER):
+        click.echo(f"wrote {path}")

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import orjson
 from mcap.decoder import DecoderFactory
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
@@ -21,7 +23,7 @@ class LogError(ValueError):
 
 class _Json(DecoderFactory):
     def decoder_for(self, message_encoding, schema):
-        return json.loads if message_encoding == "json" else None
+        return orjson.loads if message_encoding == "json" else None
 
 
 @dataclass
@@ -41,6 +43,7 @@ class Run:
     stiffness: dict = field(repr=False, default_factory=dict)
     obstacles: list = field(repr=False, default_factory=list)  # [(t, {id: (centre, radius)})]
     pushes: list = field(repr=False, default_factory=list)  # the /pushes messages
+    frames: dict = field(repr=False, default_factory=dict)  # link -> (k, 7) position, w,x,y,z
     urdf: str = ""
 
     @property
@@ -65,10 +68,10 @@ def read(path: str | Path) -> Run:
             for record in reader.iter_metadata():
                 if record.name == T.METADATA:
                     metadata = dict(record.metadata)
-            for _, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
+            for _, channel, message, decoded in reader.iter_decoded_messages(log_time_order=False):
                 raw.setdefault(channel.topic, []).append(decoded)
                 times.setdefault(channel.topic, []).append(message.log_time * 1e-9)
-    except (OSError, McapError, ValueError, EOFError) as exc:
+    except (OSError, McapError, ValueError, EOFError, struct.error, KeyError) as exc:
         raise LogError(f"{path}: cannot read the log: {exc}") from None
     if not metadata:
         raise LogError(f"{path}: no '{T.METADATA}' metadata: not a vic log (or it was cut short)")
@@ -95,14 +98,19 @@ def read(path: str | Path) -> Run:
                                                    s.pose.position.z]), s.size.x / 2)
                                   for e in update.entities for s in e.spheres}))
     run.pushes = raw.get(T.PUSHES, [])
+    for message in raw.get(T.TF, []):
+        for tf in message.transforms:
+            p, r = tf.translation, tf.rotation
+            run.frames.setdefault(tf.child_frame_id, []).append([p.x, p.y, p.z, r.w, r.x, r.y, r.z])
+    run.frames = {name: np.array(rows) for name, rows in run.frames.items()}
     descriptions = raw.get(T.ROBOT_DESCRIPTION, [])
     run.urdf = descriptions[0]["data"] if descriptions else ""
     return run
 
 
 def payloads(path: str | Path) -> list[tuple[str, int, bytes]]:
-    """(topic, log time ns, raw bytes) of every message, in log-time order."""
+    """(topic, log time ns, raw bytes) of every message, in file order."""
     with Path(path).open("rb") as f:
         reader = make_reader(f)
         return [(channel.topic, message.log_time, message.data)
-                for _, channel, message in reader.iter_messages(log_time_order=True)]
+                for _, channel, message in reader.iter_messages(log_time_order=False)]

@@ -1,0 +1,18 @@
+"""CI: the shipped scenarios' short runs against the committed baselines (tests/baselines/)."""
+
+import pytest
+
+from vic.compare import baselines
+from vic.compare.tube import compare, load_tolerances
+from vic.cosim.runner import run
+from vic.logs.reader import read
+
+
+@pytest.mark.parametrize("name", baselines.names())
+def test_short_run_matches_its_baseline(name, tmp_path):
+    baseline = baselines.FOLDER / f"{name}.mcap"
+    assert baseline.exists(), f"no baseline for {name}: run `vic-run baselines`"
+    run(baselines.short(name, tmp_path / f"{name}.mcap"))
+    result = compare(read(baseline), read(tmp_path / f"{name}.mcap"),
+                     load_tolerances(baselines.FOLDER / "tolerances.toml"))
+    assert result.passed, [(v.signal, v.violation, v.violation_time) for v in result.failures][:5]

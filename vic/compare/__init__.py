@@ -1,0 +1,1 @@
+"""Comparison of logged runs against baselines: tolerance tubes, verdicts and reports."""

@@ -1,0 +1,46 @@
+"""Baselines: shortened runs of the shipped scenarios, kept in tests/baselines/.
+
+    vic-run baselines            re-records them (after a change that is meant to alter them)
+
+CI runs the same shortened scenarios and compares each with its baseline
+(tests/test_baselines.py), with the tolerances in tests/baselines/tolerances.toml.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+from vic.cosim.runner import run
+from vic.scenario import Scenario, load
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENARIOS = ROOT / "scenarios"
+FOLDER = ROOT / "tests" / "baselines"
+DURATION = {"push": 2.4}  # long enough for the first push (2.0 to 2.3 s)
+DEFAULT_DURATION = 1.5  # s
+
+
+def short(name: str, output: Path) -> Scenario:
+    """The shipped scenario `name`, shortened, logging to `output`."""
+    scenario = load(SCENARIOS / f"{name}.toml")
+    return dataclasses.replace(scenario, duration=DURATION.get(name, DEFAULT_DURATION),
+                               output=output)
+
+
+def names() -> list[str]:
+    return sorted(p.stem for p in SCENARIOS.glob("*.toml"))
+
+
+def record(folder: str | Path = FOLDER, fmi: int = 3) -> list[Path]:
+    """Run every shipped scenario shortened; write NAME.mcap into `folder`."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name in names():
+        out = folder / f"{name}.mcap"
+        run(short(name, out), fmi=fmi)
+        for side in (out.with_suffix(".vics"), out.with_suffix(f".fmi{fmi}.fmu")):
+            side.unlink(missing_ok=True)  # the log is the baseline; these are rebuilt
+        paths.append(out)
+    return paths

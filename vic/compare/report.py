@@ -1,0 +1,99 @@
+"""Reports of a comparison: a verdict table (text), a JSON summary, and an HTML page."""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from vic.compare.signals import groups  # noqa: E402
+from vic.compare.tube import Result  # noqa: E402
+
+
+def table(result: Result, everything: bool = False) -> str:
+    """The verdict table: failing signals (or all), then a count."""
+    rows = result.verdicts if everything else result.failures
+    lines = [f"{'signal':<44} {'largest error':>14} {'at t (s)':>9}  verdict"]
+    for v in rows:
+        verdict = "pass" if v.passed else f"FAIL ({v.violation:.3g} outside at {v.violation_time:g} s)"
+        lines.append(f"{v.signal:<44} {v.max_error:>14.6g} {v.max_error_time:>9.3f}  {verdict}")
+    lines += result.notes
+    passed = sum(v.passed for v in result.verdicts)
+    lines.append(f"{passed} of {len(result.verdicts)} signals pass"
+                 + ("" if result.passed else "; REGRESSION"))
+    return "\n".join(lines)
+
+
+def summary(result: Result) -> dict:
+    return {"passed": result.passed, "signals": len(result.verdicts),
+            "failures": len(result.failures), "notes": result.notes,
+            "baseline_span": result.baseline_span, "candidate_span": result.candidate_span,
+            "verdicts": [asdict(v) for v in result.verdicts]}
+
+
+def _figure(name, baseline, candidate, tolerance) -> str:
+    """PNG (base64) of one signal: the baseline's tube and the candidate."""
+    def find(run):
+        for g in groups(run):
+            if name in g.names:
+                return g.t, g.values[:, g.names.index(name)]
+        return np.zeros(0), np.zeros(0)
+    tb, b = find(baseline)
+    tc, c = find(candidate)
+    width = np.maximum(tolerance.abs, tolerance.rel * np.abs(b))
+    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(8, 4.2), sharex=True,
+                                     constrained_layout=True, height_ratios=(2, 1))
+    ax.fill_between(tb, b - width, b + width, color="0.8", label="baseline tube")
+    ax.plot(tb, b, "k-", lw=0.8, label="baseline")
+    ax.plot(tc, c, "r-", lw=0.8, label="candidate")
+    ax.set(title=name)
+    ax.legend(fontsize=8)
+    # the difference, where it can be seen, against the tube's half-width
+    common = (tb >= tc[0]) & (tb <= tc[-1]) if len(tc) else np.zeros(len(tb), bool)
+    ax_err.fill_between(tb, -width, width, color="0.8")
+    ax_err.plot(tb[common], np.interp(tb[common], tc, c) - b[common], "r-", lw=0.8)
+    ax_err.set(xlabel="t (s)", ylabel="candidate - baseline")
+    for a in (ax, ax_err):
+        a.grid(alpha=0.3)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=100)
+    plt.close(fig)
+    return base64.b64encode(buffer.getvalue()).decode()
+
+
+def write(result: Result, baseline, candidate, folder: str | Path, names=("", "")) -> list[Path]:
+    """report.json and report.html (self-contained: figures inline) in `folder`."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    json_path, html_path = folder / "report.json", folder / "report.html"
+    json_path.write_text(json.dumps(summary(result), indent=1))
+    rows = "".join(
+        f"<tr class={'pass' if v.passed else 'fail'}><td>{html.escape(v.signal)}</td>"
+        f"<td>{v.max_error:.6g}</td><td>{v.max_error_time:.3f}</td>"
+        f"<td>{'pass' if v.passed else f'FAIL: {v.violation:.3g} outside at {v.violation_time:g} s'}"
+        f"</td></tr>" for v in sorted(result.verdicts, key=lambda v: v.passed))
+    figures = "".join(
+        f"<h3>{html.escape(v.signal)}</h3><img alt='{html.escape(v.signal)}' "
+        f"src='data:image/png;base64,{_figure(v.signal, baseline, candidate, v.tolerance)}'>"
+        for v in result.failures)
+    verdict = "all signals pass" if result.passed else f"{len(result.failures)} signals fail"
+    notes = "".join(f"<p class=fail>{html.escape(n)}</p>" for n in result.notes)
+    html_path.write_text(f"""<!doctype html><html><head><meta charset="utf-8">
+<title>vic compare: {html.escape(verdict)}</title><style>
+body {{ font-family: sans-serif; margin: 2em; }} td, th {{ padding: 2px 8px; text-align: left; }}
+tr.fail td, p.fail {{ color: #b00; }} img {{ max-width: 100%; }}</style></head><body>
+<h1>vic compare: {html.escape(verdict)}</h1>
+<p>baseline {html.escape(str(names[0]))}<br>candidate {html.escape(str(names[1]))}</p>{notes}
+<table><tr><th>signal</th><th>largest error</th><th>at t (s)</th><th>verdict</th></tr>{rows}
+</table>{figures}</body></html>
+""")
+    return [json_path, html_path]
