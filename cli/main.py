@@ -307,3 +307,18 @@ def baselines(out: str | None) -> None:
 
     for path in b.record(out or b.FOLDER):
         click.echo(f"wrote {path}")
+
+
+@main.command()
+@click.option("-o", "--out", type=click.Path(file_okay=False), default="reproduction",
+              show_default=True, help="Folder for the report and its figures.")
+@click.option("--report-name", default="report.md", show_default=True,
+              help="File name of the report inside the folder.")
+def reproduce(out: str, report_name: str) -> None:
+    """Run the paper's experiments and write a report of every claim, measured."""
+    from vic.reproduce import reproduce as run_all
+
+    report = run_all(out, report_name)
+    for c in report.claims:
+        click.echo(f"{'holds ' if c.holds else 'FAILS '} {c.claim}: {c.measured}")
+    click.echo(f"wrote {out}/{report_name}")

@@ -1,0 +1,52 @@
+"""vic-run reproduce: every claim of the paper checked on vic's full-length runs."""
+
+from pathlib import Path
+
+import pytest
+
+from vic.reproduce import reproduce
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduction")
+    return out, reproduce(out, "reproduction.md")
+
+
+def test_every_claim_holds(report):
+    _, rep = report
+    failing = [(c.claim, c.measured) for c in rep.claims if not c.holds]
+    assert not failing
+    assert len(rep.claims) >= 12
+
+
+def test_the_claims_the_issue_names(report):
+    _, rep = report
+    n = rep.numbers
+    assert n["r"] == 3 and n["ratio"][2] >= 0.95
+    assert n["pos_moving"] < n["pos_drink"]
+    for figure in ("fig6_one_obstacle", "fig7_two_obstacles"):
+        assert min(n[figure]["clearance"]) > 0  # never closer to a centre than the radius
+        assert max(n[figure]["returns"]) < 0.01  # within 1 cm 1 s after each obstacle
+    for approach, drinking in n["push"].values():
+        assert approach > drinking  # compliant where the demonstrations varied
+    assert n["time_scaling"]["paused_advance"] == 0
+    assert n["time_scaling"]["held_rate"] < 0.2
+
+
+def test_the_report_is_written_with_its_figures(report):
+    out, rep = report
+    text = (out / "reproduction.md").read_text()
+    assert "| claim | paper | vic measured | holds? |" in text
+    for path in rep.figures:
+        assert path.exists() and path.read_bytes()[:4] == b"\x89PNG"
+        assert path.relative_to(out).as_posix() in text
+
+
+def test_the_committed_report_is_up_to_date(report):
+    out, _ = report
+    committed = (ROOT / "docs" / "reproduction.md").read_text()
+    assert committed == (out / "reproduction.md").read_text(), \
+        "regenerate: vic-run reproduce -o docs --report-name reproduction.md"

@@ -1,0 +1,334 @@
+"""Reproduce the paper's experiments on vic's own runs: figures, a table of claims, a report.
+
+    vic-run reproduce [-o DIR]        writes DIR/report.md and DIR/figures/*.png
+
+Every number in the table is measured here, from the shipped demonstrations and scenarios
+(docs/reproduction.md is this report as committed).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from vic.cosim.runner import run  # noqa: E402
+from vic.demos.trajectory import load_folder  # noqa: E402
+from vic.learning import drpromp, stiffness  # noqa: E402
+from vic.learning.fit import fit_schedule, learning_states  # noqa: E402
+from vic.learning.schedule import Schedule, load as load_schedule  # noqa: E402
+from vic.logs.reader import Run, read  # noqa: E402
+from vic.plots import run_figures  # noqa: E402
+from vic.scenario import Pause, Push, Scenario, load  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+PHASES = ((0.0, 0.4, "approach"), (0.4, 0.7, "drinking"), (0.7, 1.0, "back-off"))
+
+
+@dataclass
+class Claim:
+    claim: str
+    paper: str
+    measured: str
+    holds: bool
+
+
+@dataclass
+class Report:
+    claims: list[Claim] = field(default_factory=list)
+    figures: list[Path] = field(default_factory=list)
+    numbers: dict = field(default_factory=dict)
+
+    def add(self, claim, paper, measured, holds):
+        self.claims.append(Claim(claim, paper, measured, bool(holds)))
+
+
+def _scenario(name: str, out: Path, **changes) -> Scenario:
+    scenario = load(ROOT / "scenarios" / f"{name}.toml")
+    return dataclasses.replace(scenario, output=out / "runs" / f"{changes.pop('tag', name)}.mcap",
+                               **changes)
+
+
+def _phase_masks(t: np.ndarray, duration: float):
+    return {label: (t >= a * duration) & (t < b * duration) for a, b, label in PHASES}
+
+
+def _shade(ax, duration):
+    for (a, b, label), colour in zip(PHASES, ("#eef", "#efe", "#fee")):
+        ax.axvspan(a * duration, b * duration, color=colour, zorder=0)
+        ax.text((a + b) / 2 * duration, 1.0, label, transform=ax.get_xaxis_transform(),
+                ha="center", va="bottom", fontsize=8)
+
+
+def _stiffness(report: Report, schedule: Schedule, figures: Path) -> None:
+    duration = schedule.t[-1]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), constrained_layout=True)
+    for ax, block, unit, title in ((axes[0], slice(0, 3), "N/m", "position"),
+                                   (axes[1], slice(3, 6), "N m/rad", "orientation")):
+        _shade(ax, duration)
+        norms = np.linalg.norm(schedule.kp[:, block, block], axis=1)
+        for i, label in enumerate("xyz"):
+            ax.plot(schedule.t, norms[:, i], label=f"column {label}")
+        ax.set(title=f"K_P {title}", xlabel="t (s)", ylabel=f"column norm ({unit})")
+        ax.legend(fontsize=8)
+    report.figures.append(figures / "fig5_stiffness.png")
+    fig.savefig(report.figures[-1], dpi=110)
+    plt.close(fig)
+
+    eig_pos = np.linalg.eigvalsh(schedule.kp[:, :3, :3])
+    eig_ori = np.linalg.eigvalsh(schedule.kp[:, 3:, 3:])
+    (p_lo, p_hi), (o_lo, o_hi) = stiffness.POSITION_RANGE, stiffness.ORIENTATION_RANGE
+    report.add("K_P eigenvalues inside the ranges", "[150, 1000] N/m, [0.5, 6] Nm/rad",
+               f"position {eig_pos.min():.1f} .. {eig_pos.max():.1f} N/m, orientation "
+               f"{eig_ori.min():.2f} .. {eig_ori.max():.2f} Nm/rad",
+               eig_pos.min() >= p_lo - 1e-9 and eig_pos.max() <= p_hi + 1e-9
+               and eig_ori.min() >= o_lo - 1e-9 and eig_ori.max() <= o_hi + 1e-9)
+    masks = _phase_masks(schedule.t, duration)
+    pos = np.linalg.norm(schedule.kp[:, :3, :3], axis=1)
+    ori = np.linalg.norm(schedule.kp[:, 3:, 3:], axis=1)
+    moving = masks["approach"] | masks["back-off"]
+    mid_moving = moving & (np.abs(schedule.t / duration - 0.2) < 0.1)
+    drink = masks["drinking"]
+    pos_moving, pos_drink = pos[mid_moving][:, [0, 2]].mean(), pos[drink][:, [0, 2]].mean()
+    report.add("position stiffness falls while moving, high while drinking", "Fig. 5",
+               f"x, z column norms: {pos_moving:.0f} N/m mid-approach, {pos_drink:.0f} N/m "
+               "drinking", pos_moving < 0.5 * pos_drink)
+    tilt, others = ori[drink, 1].min(), ori[drink][:, [0, 2]].mean()
+    report.add("one orientation stiffness (the tilt axis) falls while drinking",
+               "Fig. 5: K_P,eps_y", f"tilt axis (y) down to {tilt:.2f} Nm/rad, the others "
+               f"{others:.2f} Nm/rad on average", tilt < 0.5 * others)
+    report.numbers.update(pos_moving=pos_moving, pos_drink=pos_drink, tilt_min=tilt)
+
+
+def _information(report: Report, demos, figures: Path) -> None:
+    from scipy.spatial.transform import Rotation
+
+    r0 = Rotation.from_quat([d.quat[0, [1, 2, 3, 0]] for d in demos]).mean()
+    _, ys = learning_states(demos, r0)
+    start = np.mean([y[0] for y in ys], axis=0)
+    ratio = drpromp.information_ratio(np.vstack([y - start for y in ys]))
+    r = drpromp.choose_r(np.vstack([y - start for y in ys]))
+    fig, ax = plt.subplots(figsize=(5, 3.2), constrained_layout=True)
+    ax.plot(range(1, 7), ratio, "o-")
+    ax.axhline(0.95, color="r", lw=0.8, ls="--")
+    ax.axvline(r, color="k", lw=0.8)
+    ax.set(xlabel="r (latent DoF)", ylabel="share of the singular values",
+           title=f"information kept: r = {r}")
+    ax.grid(alpha=0.3)
+    report.figures.append(figures / "information.png")
+    fig.savefig(report.figures[-1], dpi=110)
+    plt.close(fig)
+    report.add("3 latent DoF hold 95 % of the information", "r = 3",
+               f"r = {r}: {100 * ratio[r - 1]:.1f} % (r = 2: {100 * ratio[1]:.1f} %)", r == 3)
+    report.numbers.update(r=r, ratio=ratio.tolist())
+
+
+def _obstacles(report: Report, log: Run, scenario: Scenario, schedule: Schedule, figure: str,
+               label: str, figures: Path) -> None:
+    folder = figures / figure
+    report.figures += run_figures(log, folder)
+    projector = schedule.omega @ schedule.omega_pinv
+    error = np.linalg.norm(log.ee_pos - log.ref_pos, axis=1)
+    clearances, returns, shares = [], [], []
+    near_any = np.any(log.controller["lambda"] > 0, axis=1)
+    for k, ob in enumerate(scenario.obstacles):
+        active = np.array([ob.active(t) for t in log.t])
+        centres = np.array([ob.centre(t) for t in log.t])
+        distance = np.linalg.norm(log.ee_pos - centres, axis=1)
+        clearances.append(float(distance[active].min() - ob.radius))
+        near = log.controller["lambda"][:, k] > 0
+        deviation = np.zeros((len(log.t), 6))
+        deviation[:, :3] = log.ee_pos - log.ref_pos
+        task = np.linalg.norm(deviation[near] @ projector.T, axis=1)
+        shares.append(float(np.sum(task**2) / max(np.sum(deviation[near] ** 2), 1e-30)))
+    # after each passage (no obstacle near any more), from 1 s on until one is near again
+    for end in np.flatnonzero(near_any[:-1] & ~near_any[1:]):
+        later = end + int(round(1.0 / scenario.step))
+        if later >= len(near_any):
+            continue
+        nxt = np.flatnonzero(near_any[later:])
+        stop = later + (nxt[0] if nxt.size else len(near_any) - later)
+        if stop > later:
+            returns.append(float(error[later:stop].max()))
+    n = len(scenario.obstacles)
+    report.add(f"{label}: the TCP keeps out of the obstacle{'s' * (n > 1)}",
+               "Fig. 6" if n == 1 else "Fig. 7",
+               "minimum clearance " + ", ".join(f"{1e3 * c:.1f} mm" for c in clearances),
+               min(clearances) > 0)
+    report.add(f"{label}: avoidance happens in the null space of Omega", "Sec. III-C",
+               "task-space share of the deviation near the obstacle"
+               f"{'s' * (n > 1)}: " + ", ".join(f"{100 * s:.1f} %" for s in shares),
+               max(shares) < 0.1)
+    report.add(f"{label}: back on the reference after each obstacle", "returns to the reference",
+               "largest error from 1 s after passing: "
+               + ", ".join(f"{1e3 * r:.2f} mm" for r in returns) + " (target < 10 mm)",
+               bool(returns) and max(returns) < 0.01)
+    report.numbers[figure] = {"clearance": clearances, "returns": returns, "shares": shares}
+
+
+def _displacement(pushed: Run, push: Push, settle: float = 0.5) -> float:
+    """Largest TCP distance from its reference during a push and `settle` s after it. The
+    reference is the pushed run's own: time scaling (Eq. 14) holds it back during the push."""
+    window = (pushed.t >= push.start) & (pushed.t < push.start + push.duration + settle)
+    return float(np.linalg.norm(pushed.ee_pos[window] - pushed.ref_pos[window], axis=1).max())
+
+
+def _compliance(report: Report, logs: dict, scenario: Scenario, figures: Path) -> None:
+    fig, ax = plt.subplots(figsize=(9, 3.4), constrained_layout=True)
+    result = {}
+    for mode, pushed in logs.items():
+        d = np.linalg.norm(pushed.ee_pos - pushed.ref_pos, axis=1)
+        ax.plot(pushed.t, 1e3 * d, label=f"mode {mode}")
+        result[mode] = [_displacement(pushed, p) for p in scenario.pushes]
+    for p in scenario.pushes:
+        ax.axvspan(p.start, p.start + p.duration, color="orange", alpha=0.3)
+    ax.set(xlabel="t (s)", ylabel="TCP distance from the reference (mm)",
+           title="Same 15 N push while approaching (left) and while drinking (right)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    report.figures.append(figures / "compliance.png")
+    fig.savefig(report.figures[-1], dpi=110)
+    plt.close(fig)
+    for mode, (approach, drinking) in result.items():
+        report.add(f"mode {mode}: compliant where the demonstrations varied",
+                   "Sec. IV: compliant approaching, rigid drinking",
+                   f"push displacement {1e3 * approach:.1f} mm approaching, "
+                   f"{1e3 * drinking:.1f} mm drinking", approach > drinking)
+    report.numbers["push"] = result
+
+
+def _tracking(report: Report, logs: dict) -> None:
+    rows = []
+    for mode, log in logs.items():
+        err = np.linalg.norm(log.ee_pos - log.ref_pos, axis=1)
+        dots = np.abs(np.sum(log.ee_quat * log.ref_quat, axis=1))
+        ori = np.degrees(2 * np.arccos(np.minimum(dots, 1)))
+        rows.append((mode, np.sqrt(np.mean(err**2)), err.max(), np.sqrt(np.mean(ori**2)), ori.max()))
+    measured = "; ".join(f"mode {m}: {1e3 * a:.2f} mm RMS, {1e3 * b:.2f} mm max, {c:.2f} deg "
+                         f"RMS, {d:.2f} deg max" for m, a, b, c, d in rows)
+    report.add("accurate tracking without obstacles (mode 1 and 2)", "accurate (video only)",
+               measured, all(b < 0.005 and d < 2 for _, _, b, _, d in rows))
+    report.numbers["tracking"] = rows
+
+
+def _time_scaling(report: Report, blocked: Run, paused: Run, hold: tuple, figures: Path) -> None:
+    fig, ax = plt.subplots(figsize=(8, 3.2), constrained_layout=True)
+    ax.plot(blocked.t, blocked.controller["phase"], label="arm held by a 60 N push")
+    ax.plot(paused.t, paused.controller["phase"], label="pause flag set")
+    ax.plot(blocked.t, blocked.t, "k:", lw=0.8, label="time")
+    ax.axvspan(*hold, color="orange", alpha=0.3)
+    ax.set(xlabel="t (s)", ylabel="reference phase t_k (s)", title="Time scaling (Eq. 14)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    report.figures.append(figures / "time_scaling.png")
+    fig.savefig(report.figures[-1], dpi=110)
+    plt.close(fig)
+    inside = (blocked.t >= hold[0] + 0.2) & (blocked.t < hold[1])
+    advance = np.ptp(blocked.controller["phase"][inside]) / np.ptp(blocked.t[inside])
+    paused_in = (paused.t >= hold[0] + 0.01) & (paused.t < hold[1])
+    paused_advance = np.ptp(paused.controller["phase"][paused_in])
+    report.add("the reference waits while the arm is held", "Eq. (14)",
+               f"held: the phase advances at {100 * advance:.1f} % of real time; paused: "
+               f"{paused_advance:.3g} s in {hold[1] - hold[0]:.1f} s",
+               advance < 0.2 and paused_advance == 0)
+    report.numbers["time_scaling"] = {"held_rate": advance, "paused_advance": paused_advance}
+
+
+HOLD = (3.0, 5.0)  # s: the arm is held (or the reference paused) while the person drinks
+
+
+def _runs(folder: Path) -> dict[str, Scenario]:
+    runs = {name: _scenario(name, folder) for name in
+            ("give_water", "give_water_latent", "one_obstacle", "two_obstacles", "push")}
+    runs["push_latent"] = dataclasses.replace(_scenario("push", folder, tag="push_latent"), mode=2)
+    runs["held"] = dataclasses.replace(_scenario("give_water", folder, tag="held"), pushes=(
+        Push("wam_tool", np.array([0.0, 0.0, -60.0]), np.zeros(3), HOLD[0], HOLD[1] - HOLD[0]),))
+    runs["paused"] = dataclasses.replace(_scenario("give_water", folder, tag="paused"),
+                                         pauses=(Pause(HOLD[0], HOLD[1] - HOLD[0]),))
+    return runs
+
+
+def reproduce(out: str | Path, report_name: str = "report.md") -> Report:
+    """Run everything and write `out/report_name` with its figures in `out/figures`."""
+    out = Path(out)
+    figures = out / "figures"
+    figures.mkdir(parents=True, exist_ok=True)
+    report = Report()
+    demos = load_folder(ROOT / "demos" / "give_water")
+    schedule = fit_schedule(demos)
+    _stiffness(report, schedule, figures)
+    _information(report, demos, figures)
+
+    with tempfile.TemporaryDirectory() as tmp:  # the logs: only the figures are kept
+        runs = _runs(Path(tmp))
+        logs = {}
+        for name, scenario in runs.items():
+            run(scenario)
+            logs[name] = read(scenario.output)
+        used = load_schedule(runs["one_obstacle"].output.with_suffix(".vics"))
+    _obstacles(report, logs["one_obstacle"], runs["one_obstacle"], used, "fig6_one_obstacle",
+               "one obstacle", figures)
+    _obstacles(report, logs["two_obstacles"], runs["two_obstacles"], used, "fig7_two_obstacles",
+               "two obstacles", figures)
+    _compliance(report, {1: logs["push"], 2: logs["push_latent"]}, runs["push"], figures)
+    _tracking(report, {1: logs["give_water"], 2: logs["give_water_latent"]})
+    _time_scaling(report, logs["held"], logs["paused"], HOLD, figures)
+    (out / report_name).write_text(_markdown(report, out))
+    return report
+
+
+DISCUSSION = """\
+## Where vic differs from the paper, and why
+
+- **Demonstrations.** The paper taught a real WAM by hand; those demonstrations are not
+  public. vic's are synthetic (`vic/demos/give_water.py`), made to have the structure the
+  paper describes: position varies on the way, little at the mouth, and the glass tilt
+  varies while drinking. The stiffness pattern of Fig. 5 therefore follows by construction
+  of the data. What is tested is that the pipeline (ProMP, appendix, Eqs. 11-13) turns such
+  data into that pattern.
+- **Simulation.** The plant is PyBullet with Barrett's published link inertias and no motor
+  rotor inertia, friction or cable dynamics. The wrist is therefore much lighter than on the
+  real arm. The orientation damping and the wrist and self-motion damping had to be small
+  for a 1 kHz torque loop to stay stable (docs/fmu.md).
+- **The null space is lateral, not vertical.** With these demonstrations, Omega spans the x-z
+  motion and the tilt, so the null space in position is y. The TCP goes round the obstacles
+  sideways, where the paper's went vertically. The obstacles sit 2 cm beside the path, not on
+  it. When an obstacle sits exactly on the path, the repulsion lies in span(Omega) and is
+  projected out, so the TCP cannot go round it; the paper's discussion (Sec. IV-C)
+  acknowledges this limit.
+- **Additions to the paper's equations.** Each is documented in docs/fmu.md:
+  - a damping term in Eq. (20), because nothing else damps the null space;
+  - Eq. (14) uses only the task part of the error in mode 2, because a wanted null-space
+    detour must not stop the reference;
+  - a joint damping in the null space of J, added to Eq. (10).
+  The activation lambda is the C2 Bezier of paper-notes.md (Eq. 22 is missing from the
+  text), and sign(0) in Eq. (24) counts as approaching.
+- **Parameters the paper does not give** are vic's choices (docs/fmu.md): K_avoid = 5 N,
+  avoidance from 5 cm beyond the surface, null-space stiffness 100 N/m, K_D by critical
+  damping.
+- **Tracking** is compared between vic's two modes; the paper reports it only in its video.
+"""
+
+
+def _markdown(report: Report, out: Path) -> str:
+    held = sum(c.holds for c in report.claims)
+    lines = ["# Reproducing the paper's experiments", "",
+             "Made by `vic-run reproduce`: every number below was measured on vic's own runs "
+             "of the shipped demonstrations and scenarios, full length.", "",
+             f"**{held} of {len(report.claims)} claims hold.**", "",
+             "| claim | paper | vic measured | holds? |", "|---|---|---|---|"]
+    lines += [f"| {c.claim} | {c.paper} | {c.measured} | {'yes' if c.holds else '**no**'} |"
+              for c in report.claims]
+    lines += ["", "## Figures", ""]
+    for path in report.figures:
+        rel = path.relative_to(out)
+        lines += [f"![{rel.stem}]({rel.as_posix()})", ""]
+    lines += [DISCUSSION]
+    return "\n".join(lines)
