@@ -47,9 +47,7 @@ class Driver:
     def _vrs(self, name):
         if self.fmi == 3:
             return [self.vr[name]]
-        from vic.controller.variables import Var
         var = next(v for v in VARIABLES if v.name == name)
-        assert isinstance(var, Var)
         return [self.vr[n] for n in var.fmi2_names()]
 
     def set(self, name, values):

@@ -14,7 +14,6 @@ from vic.compare.tube import InputError, Tolerances, compare, load_tolerances
 from vic.cosim.runner import run
 from vic.logs import topics as T
 from vic.logs.reader import read
-from vic.scenario import load
 
 ROOT = Path(__file__).resolve().parents[1]
 BASELINES = ROOT / "tests" / "baselines"

@@ -170,7 +170,7 @@ def _corrupt(text, line, new):
     (lambda t: _corrupt(t, 0, lambda s: "hello"), "not a vic schedule"),
     (lambda t: _corrupt(t, 1, lambda s: "meta {"), "meta is not JSON"),
     (lambda t: _corrupt(t, 2, lambda s: s.rsplit(" ", 1)[0]), "values for 6x3"),
-    (lambda t: _corrupt(t, 4, lambda s: "online 1 2 3"), "line 5: online: 3 values for 1x7"),
+    (lambda t: _corrupt(t, 4, lambda s: "online 1 2 3"), "line 5: expected 'online' and 7 numbers"),
     (lambda t: _corrupt(t, 8, lambda s: s.rsplit(" ", 1)[0]), "line 9: 103 numbers, expected 104"),
     (lambda t: _corrupt(t, 9, lambda s: " ".join(["0"] * 104)), "must increase"),
 ])

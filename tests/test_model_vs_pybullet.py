@@ -2,7 +2,6 @@
 
 import numpy as np
 import pybullet
-import pytest
 
 import plant
 

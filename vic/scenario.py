@@ -80,9 +80,6 @@ class Scenario:
     mouth: np.ndarray | None = None  # head model at this mouth position
     glass: bool = False
 
-    def paused(self, t: float) -> bool:
-        return any(p.start <= t < p.start + p.duration for p in self.pauses)
-
 
 class _Checker:
     """Reads typed values out of the parsed TOML, reporting key paths and lines."""

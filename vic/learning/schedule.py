@@ -114,8 +114,13 @@ def load(path: str | Path) -> Schedule:
     if omega.shape[0] != 6 or omega_pinv.shape != omega.shape[::-1]:
         raise ScheduleError(f"{path}: lines 3-4: omega {omega.shape} and omega_pinv "
                             f"{omega_pinv.shape}, expected (6, r) and (r, 6)")
-    online = _matrix("online 1 7 " + lines[4][7:] if lines[4].startswith("online ") else "",
-                     "online", path, 5).ravel()
+    words = lines[4].split()
+    try:
+        online = np.array([float(v) for v in words[1:]])
+    except ValueError:
+        online = np.array([])
+    if words[:1] != ["online"] or online.shape != (7,):
+        raise ScheduleError(f"{path}: line 5: expected 'online' and 7 numbers")
     if np.any(online <= 0):
         raise ScheduleError(f"{path}: line 5: online values must all be > 0")
     words = lines[6].split()
