@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import functools
+import math
 
 import numpy as np
 import pybullet
@@ -29,9 +30,23 @@ LIMIT_TOLERANCE = 1e-3  # rad: a joint this close to (or past) a limit counts as
 class StepReport:
     """What one step applied and met."""
 
-    tau: np.ndarray  # (7,) motor torque after saturation, Nm (damping not included)
-    saturated: np.ndarray  # (7,) bool, the command exceeded the peak torque
+    command: list  # the commanded torques, Nm
+    applied: list  # the motor torques after saturation, Nm (damping not included)
     _plant: "WamPlant"
+
+    @property
+    def tau(self) -> np.ndarray:
+        """(7,) motor torque after saturation, Nm (damping not included)."""
+        return np.array(self.applied)
+
+    @property
+    def any_saturated(self) -> bool:
+        return self.applied != self.command
+
+    @property
+    def saturated(self) -> np.ndarray:
+        """(7,) bool, the command exceeded the peak torque."""
+        return np.array(self.applied) != np.array(self.command)
 
     @property
     def at_limit(self) -> np.ndarray:
@@ -104,7 +119,7 @@ class WamPlant:
         self.peak_torque = np.array([info[10] for info in joints])
         self.joint_damping = np.broadcast_to(np.asarray(joint_damping, float), (7,)).copy()
         self._damped = bool(self.joint_damping.any())
-        self._neg_peak = -self.peak_torque
+        self._peak = self.peak_torque.tolist()
         self._tool = self.link_index[plant.TOOL_LINK]
         for link in self.link_index.values():
             self._p.changeDynamics(self.robot, link, linearDamping=0.0, angularDamping=0.0,
@@ -162,18 +177,17 @@ class WamPlant:
     # -- stepping ------------------------------------------------------------------------
     def step(self, tau) -> StepReport:
         """Apply joint torques tau (7,) Nm for one time step and advance the simulation."""
-        tau = np.asarray(tau, float)
-        if tau.shape != (7,) or not np.isfinite(tau.sum()):
+        command = np.asarray(tau, float).tolist()  # plain floats: the per-step checks stay cheap
+        if len(command) != 7 or not math.isfinite(sum(command)):
             raise ValueError(f"tau must be 7 finite torques, got {tau!r}")
-        applied = np.minimum(np.maximum(tau, self._neg_peak), self.peak_torque)
-        saturated = applied != tau
-        if saturated.any():
+        applied = [p if t > p else (-p if t < -p else t) for t, p in zip(command, self._peak)]
+        if applied != command:
             self.saturation_count += 1
         total = applied
         if self._damped:
-            total = applied - self.joint_damping * self.state()[1]
+            total = (np.array(applied) - self.joint_damping * self.state()[1]).tolist()
         self._p.setJointMotorControlArray(self.robot, self._joints, pybullet.TORQUE_CONTROL,
-                                          forces=total.tolist())
+                                          forces=total)
         if self.pushes:
             self._apply_pushes()
         self._p.stepSimulation()
@@ -181,7 +195,7 @@ class WamPlant:
         self._state = None
         if self._glass is not None:
             self._sync_glass()
-        return StepReport(applied, saturated, self)
+        return StepReport(command, applied, self)
 
     # -- disturbances --------------------------------------------------------------------
     def push(self, link: str, force=(0.0, 0.0, 0.0), torque=(0.0, 0.0, 0.0), *,

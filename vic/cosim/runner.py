@@ -158,10 +158,10 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
             controller.evaluate()
             report = wam.step(tau_out)
             controller.do_step(k * scenario.step, scenario.step)
-            sat = controller.saturated or report.saturated.any()
+            sat = controller.saturated or report.any_saturated
             saturated_steps += sat
             row = recorder.row()
-            row[:7], row[7:14], row[14:21] = q, dq, report.tau
+            row[:7], row[7:14], row[14:21] = q, dq, report.applied
             row[21:-2] = outputs
             row[-2], row[-1] = sat, paused[k]
             if n_obs:
