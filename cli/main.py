@@ -223,6 +223,8 @@ def run(scenario_file: str, out: str | None, fmi: str, gui: bool) -> None:
             summary = run_scenario(scenario, fmi=int(fmi), output=out, gui=gui, progress=progress)
         except (DemoError, ScheduleError, ExportError, ControllerError, RuntimeError) as exc:
             fail(str(exc), 1)
+        except OSError as exc:
+            fail(f"cannot write the run's files: {exc}", 1)
         progress(summary.steps)
     click.echo(summary.text())
     if summary.stop_reason != "completed":

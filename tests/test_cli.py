@@ -88,3 +88,13 @@ def test_fit_and_export_take_a_scenario_and_a_log_becomes_a_demonstration(tmp_pa
     bad.write_text("duration = -1\n[controller]\ndemonstrations = '.'\n")
     result = runner.invoke(main, ["fit", str(bad), "-o", str(schedule)])
     assert result.exit_code == 2 and "bad.toml" in result.output
+
+
+def test_run_into_an_unwritable_place_fails_cleanly(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    root = Path(__file__).resolve().parents[1]
+    result = _vic_run("run", str(root / "scenarios" / "give_water.toml"), "-o",
+                      str(blocker / "run.mcap"))
+    assert result.returncode == 1
+    assert "cannot write the run's files" in result.stderr and "Traceback" not in result.stderr
