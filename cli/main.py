@@ -24,7 +24,17 @@ def _read_log(path: str):
         fail(str(exc))
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Group(click.Group):
+    """Files that cannot be read or written end any command with a message, not a traceback."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except OSError as exc:
+            raise click.ClickException(f"{exc.filename or ''}: {exc.strerror or exc}") from None
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(vic.__version__, prog_name="vic-run")
 def main() -> None:
     """Learn variable impedance from demonstration and test it in co-simulation."""

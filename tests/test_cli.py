@@ -98,3 +98,16 @@ def test_run_into_an_unwritable_place_fails_cleanly(tmp_path):
                       str(blocker / "run.mcap"))
     assert result.returncode == 1
     assert "cannot write the run's files" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_unwritable_outputs_give_a_message_not_a_traceback(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    root = Path(__file__).resolve().parents[1]
+    for args in (["demos", "generate", "-o", str(blocker / "d")],
+                 ["fit", str(root / "demos" / "give_water"), "-o", str(blocker / "s.vics")],
+                 ["plot", str(root / "tests" / "baselines" / "push.mcap"), "-o",
+                  str(blocker / "p")]):
+        result = _vic_run(*args)
+        assert result.returncode == 1, args
+        assert "Error:" in result.stderr and "Traceback" not in result.stderr, args
