@@ -61,6 +61,7 @@ static void set_starts(Values *v) {
     memcpy(v->r, START_R, sizeof v->r);
     memcpy(v->i, START_I, sizeof v->i);
     memcpy(v->b, START_B, sizeof v->b);
+    v->phase_rate = 1.0;
     v->machine = M_INSTANTIATED;
 }
 
@@ -358,6 +359,7 @@ static void law_input(Controller *c, LawInput *in) {
     const double *r = c->v.r;
     schedule_sample(c->schedule, c->v.phase, &in->s);
     gains(c, &in->s, in->kp, in->kd);
+    for (int k = 0; k < 6; k++) in->s.ref_vel[k] *= c->v.phase_rate;  /* d x_d/dt = rate dx_d/dt_k */
     for (int k = 0; k < N_OBSTACLES; k++) {
         in->obstacles[5 * k + 0] = r[R_OBSTACLE_X + k];
         in->obstacles[5 * k + 1] = r[R_OBSTACLE_Y + k];
@@ -442,17 +444,19 @@ Status controller_step(Controller *c, double time, double step) {
     Status status = controller_outputs(c);
     if (status != ST_OK) return status;
     /* Eq. (14): t_{k+1} = t_k + dt / (1 + e^2) * pauseflag, e the position error relative to
-     * error_scale. */
-    if (!c->v.b[B_PAUSE]) {
-        double rate = 1.0;
+     * error_scale. The rate also scales the reference velocity of the next evaluation: a
+     * reference that waits does not move. */
+    double rate = 0.0, end = c->schedule->samples[c->schedule->n - 1].t;
+    if (!c->v.b[B_PAUSE] && c->v.phase < end) {
+        rate = 1.0;
         if (c->v.b[B_TIME_SCALING]) {
             double e2 = 0;
             for (int k = 0; k < 3; k++) e2 += c->error[k] * c->error[k];
             rate = 1.0 / (1.0 + e2 / (c->v.r[R_ERROR_SCALE] * c->v.r[R_ERROR_SCALE]));
         }
-        double end = c->schedule->samples[c->schedule->n - 1].t;
         c->v.phase = fmin(c->v.phase + step * rate, end);
     }
+    c->v.phase_rate = rate;
     memcpy(c->v.tau_prev, &c->v.r[R_TAU], sizeof c->v.tau_prev);
     c->v.last_step = step;
     c->v.time = time + step;

@@ -28,6 +28,7 @@ typedef struct {
     char schedule[1024];
     double time;          /* s, communication time */
     double phase;         /* s, t_k of Eq. (14) */
+    double phase_rate;    /* dt_k/dt of the last step (1 before the first, 0 when waiting) */
     double tau_prev[7];   /* the torque of the last step, for the rate limit */
     double last_step;     /* s, the last communication step (0 before the first) */
     Machine machine;

@@ -442,3 +442,28 @@ def test_the_binary_does_not_depend_on_the_schedule(files, tmp_path):
     assert binaries[0] == binaries[1]
     assert {"resources/schedule.vics", "sources/buildDescription.xml",
             "sources/controller.c", "sources/generated/vic_law.c"} <= set(names)
+
+
+@pytest.mark.parametrize("fmi", FMI)
+def test_a_waiting_reference_has_no_velocity(files, fmi, model):
+    """Eq. (14)'s rate scales the reference velocity: paused, the K_D term sees v_d = 0."""
+    schedule = load(files["schedule"])
+    q = np.array(plant.READY) + 0.05
+    dq = np.full(7, 0.1)
+    for pause in (True, False):
+        fmu = Driver(files[fmi], fmi).initialize(mode=1, time_scaling=False, **NO_LIMITS)
+        fmu.set("q", q)
+        fmu.set("dq", dq)
+        fmu.set("pause", pause)
+        fmu.step(0.2)  # phase: 0 when paused, 0.2 s otherwise
+        ref_pos, ref_quat, ref_vel, kp, kd = _interpolate(schedule, fmu.get("phase")[0])
+        pos, quat = (np.array(v).ravel() for v in model.tcp_pose(q))
+        xyzw = (Rotation.from_quat(ref_quat[[1, 2, 3, 0]])
+                * Rotation.from_quat(quat[[1, 2, 3, 0]]).inv()).as_quat()
+        xyzw = -xyzw if xyzw[3] < 0 else xyzw
+        e = np.concatenate([ref_pos - pos, 2 * xyzw[:3]])
+        twist = np.array(model.jacobian(q)) @ dq
+        expected = kp @ e + kd @ ((0.0 if pause else 1.0) * ref_vel - twist)
+        assert fmu.get("phase")[0] == (0.0 if pause else pytest.approx(0.2))
+        assert np.allclose(fmu.get("wrench"), expected, atol=1e-9), pause
+        fmu.free()
