@@ -26,9 +26,9 @@ import plant
 LIMIT_TOLERANCE = 1e-3  # rad: a joint this close to (or past) a limit counts as at the limit
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class StepReport:
-    """What one step applied and met."""
+    """What one step applied and met (made every step: a plain slotted class keeps it cheap)."""
 
     command: list  # the commanded torques, Nm
     applied: list  # the motor torques after saturation, Nm (damping not included)
@@ -153,11 +153,15 @@ class WamPlant:
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint positions (7,) rad and velocities (7,) rad/s (read-only arrays)."""
+        both = self.state_vector()
+        return both[:7], both[7:]
+
+    def state_vector(self) -> np.ndarray:
+        """(14,) joint positions then velocities, read-only (one array: cheap to copy on)."""
         if self._state is None:
             states = self._p.getJointStates(self.robot, self._joints)
-            both = np.array([s[0] for s in states] + [s[1] for s in states])
-            both.flags.writeable = False
-            self._state = (both[:7], both[7:])
+            self._state = np.array([s[0] for s in states] + [s[1] for s in states])
+            self._state.flags.writeable = False
         return self._state
 
     def link_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:

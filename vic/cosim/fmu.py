@@ -122,6 +122,8 @@ class FmuController:
         self._b = (bool_type * (b_hi - b_lo))()
         self._sat = (bool_type * 1)()
         self.inputs = np.ctypeslib.as_array(self._in)
+        lo, hi = _span(("q", "dq"))
+        self.joint_state = self.inputs[lo - in_lo:hi - in_lo]  # (14,) q then dq, one copy a step
         self.outputs = np.ctypeslib.as_array(self._out)
         self.bools = np.ctypeslib.as_array(self._b)
         self._slices = output_slices()

@@ -142,34 +142,37 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
         controller = FmuController(fmu_path, fmi, {"mode": scenario.mode, **scenario.parameters})
         wam = _plant(scenario, q0, gui)
         controller.input("obstacle.radius")[:] = radii
-        q_in, dq_in = controller.input("q"), controller.input("dq")
+        state_in = controller.joint_state
         ox, oy, oz = (controller.input(f"obstacle.{a}") for a in "xyz")
         outputs, bools = controller.outputs, controller.bools
         tau_out = controller.out("tau")
         n_obs = len(scenario.obstacles)
+        step, pause_flags = scenario.step, paused.tolist()
+        tf_every, obstacles_every = T.TF_EVERY, T.OBSTACLES_EVERY
         started = clock.perf_counter()
         for k in range(n):
-            q, dq = wam.state()
-            q_in[:], dq_in[:] = q, dq
+            qdq = wam.state_vector()
+            state_in[:] = qdq
             if n_obs:
                 ox[:], oy[:], oz[:] = centres[k, :, 0], centres[k, :, 1], centres[k, :, 2]
                 bools[1:] = active[k]
-            bools[0] = paused[k]
+            bools[0] = pause_flags[k]
             controller.evaluate()
             report = wam.step(tau_out)
-            controller.do_step(k * scenario.step, scenario.step)
+            controller.do_step(k * step, step)
             sat = controller.saturated or report.any_saturated
             saturated_steps += sat
             row = recorder.row()
-            row[:7], row[7:14], row[14:21] = q, dq, report.applied
+            row[:14] = qdq
+            row[14:21] = report.applied
             row[21:-2] = outputs
-            row[-2], row[-1] = sat, paused[k]
+            row[-2], row[-1] = sat, pause_flags[k]
             if n_obs:
                 recorder.obstacles(centres[k, :n_obs], active[k, :n_obs])
-                if k % T.OBSTACLES_EVERY == 0:
+                if k % obstacles_every == 0:
                     for i, ob in enumerate(scenario.obstacles):  # the plant's visual spheres
                         wam.move_obstacle(ob.name, centres[k, i])
-            if k % T.TF_EVERY == 0:
+            if k % tf_every == 0:
                 recorder.frames(k, np.array([np.concatenate(wam.link_pose(name))
                                              for name in links]))
             recorder.commit()
