@@ -153,7 +153,6 @@ class FmuController:
             self._get_real = lambda: get_real(c, self._out_vr, n_out, self._out)
             self._get_sat = lambda: get_bool(c, self._sat_vr, 1, self._sat)
             self._do_step = lambda t, h: do_step(c, t, h, True)
-        self._last_bools = None
 
     def input(self, name: str) -> np.ndarray:
         """Writable view of a Float64 input in `inputs`."""
@@ -166,15 +165,10 @@ class FmuController:
     def saturated(self) -> bool:
         return bool(self._sat[0])
 
-    def evaluate(self) -> None:
-        """Send the inputs and read the outputs (the Booleans only when they changed)."""
-        status = self._set_real()
-        bools = self.bools.tobytes()
-        if bools != self._last_bools:
-            status = max(status, self._set_bool())
-            self._last_bools = bools
-        status = max(status, self._get_real(), self._get_sat())
-        if status > 1:  # worse than a warning
+    def evaluate(self, bools_changed: bool = True) -> None:
+        """Send the inputs (the Booleans only if `bools_changed`) and read the outputs."""
+        if self._set_real() > 1 or (bools_changed and self._set_bool() > 1) \
+                or self._get_real() > 1 or self._get_sat() > 1:  # worse than a warning
             self._fail("an FMU call")
 
     def do_step(self, time: float, step: float) -> None:

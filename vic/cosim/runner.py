@@ -148,6 +148,11 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
         tau_out = controller.out("tau")
         n_obs = len(scenario.obstacles)
         step, pause_flags = scenario.step, paused.tolist()
+        # the Boolean inputs (pause, obstacle.active) are sent only at the steps they change
+        flags = np.column_stack([paused, active])
+        changed = np.ones(n, bool)
+        changed[1:] = np.any(flags[1:] != flags[:-1], axis=1)
+        changed = changed.tolist()
         tf_every, obstacles_every = T.TF_EVERY, T.OBSTACLES_EVERY
         started = clock.perf_counter()
         for k in range(n):
@@ -157,7 +162,7 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
                 ox[:], oy[:], oz[:] = centres[k, :, 0], centres[k, :, 1], centres[k, :, 2]
                 bools[1:] = active[k]
             bools[0] = pause_flags[k]
-            controller.evaluate()
+            controller.evaluate(changed[k])
             report = wam.step(tau_out)
             controller.do_step(k * step, step)
             sat = controller.saturated or report.any_saturated
