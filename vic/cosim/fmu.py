@@ -1,8 +1,10 @@
 """The controller FMU as the runner sees it, loaded and driven by FMPy (FMI 3 or 2).
 
-Each step costs three FMI calls for the Float64 inputs and outputs and the Boolean ones, on
-ctypes arrays allocated once: the inputs and outputs are contiguous in the FMU's value
-arrays (vic/controller/variables.py), so one call moves all of them.
+A step costs four FMI calls: set the Float64 inputs, get the Float64 outputs, get
+`saturated`, and doStep; the Boolean inputs are set only when they change. The calls go
+straight to the ctypes functions FMPy loaded, on arrays allocated once. The inputs and
+outputs are contiguous in the FMU's value arrays (vic/controller/variables.py), so one call
+moves all of them.
 """
 
 from __future__ import annotations
