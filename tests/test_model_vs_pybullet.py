@@ -27,6 +27,26 @@ def test_tcp_pose_matches_getlinkstate(model, random_configs, bullet):
         assert min(np.abs(quat - ref).max(), np.abs(quat + ref).max()) < 1e-6
 
 
+def test_link_frames_match_getlinkstate(model, random_configs, bullet):
+    # The /tf topic's frames come from this function (vic/logs/recorder.py).
+    client, robot, _ = bullet
+    index = {pybullet.getJointInfo(robot, j, physicsClientId=client)[12].decode(): j
+             for j in range(pybullet.getNumJoints(robot, physicsClientId=client))}
+    links = [j.child for j in model.chain.joints]
+    assert len(links) == 8 and links[-1] == plant.TOOL_LINK
+    for q in random_configs[:30]:
+        _set(bullet, q)
+        frames = np.array(model.link_frames(q))
+        assert frames.shape == (7, len(links))
+        for name, frame in zip(links, frames.T):
+            state = pybullet.getLinkState(robot, index[name], computeForwardKinematics=True,
+                                          physicsClientId=client)
+            xyzw = np.array(state[5])
+            ref = np.array([xyzw[3], *xyzw[:3]])
+            assert np.allclose(frame[:3], state[4], atol=1e-6)
+            assert min(np.abs(frame[3:] - ref).max(), np.abs(frame[3:] + ref).max()) < 1e-6
+
+
 def test_jacobian_matches_calculatejacobian(model, random_configs, bullet):
     client, robot, tool = bullet
     for q in random_configs:

@@ -35,6 +35,9 @@ def test_short_run_logs_every_topic_at_its_rate(name, tmp_path):
         assert np.allclose(np.diff(log.times[topic]), scenario.step)
     assert log.counts[T.STIFFNESS] == n // T.STIFFNESS_EVERY
     assert log.counts[T.TF] == n // T.TF_EVERY
+    # /tf is posed by the logged joint states of the same step: its tool frame is the TCP
+    # the FMU computed from them
+    assert np.allclose(log.frames["wam_tool"][:, :3], log.ee_pos[::T.TF_EVERY], atol=1e-9)
     assert log.counts[T.ROBOT_DESCRIPTION] == 1 and "<robot" in log.urdf
     if scenario.obstacles:
         assert log.counts[T.OBSTACLES] == n // T.OBSTACLES_EVERY

@@ -27,7 +27,7 @@ from vic.learning.schedule import Schedule, load, save
 from vic.logs import topics as T
 from vic.logs.recorder import OUT, Recorder
 from vic.model import ik
-from vic.model.wam import build_model
+from vic.model.wam import WamModel, build_model
 from vic.scenario import Scenario
 
 
@@ -72,10 +72,10 @@ def prepare_schedule(scenario: Scenario, out: Path) -> Path:
     return save(schedule, out)
 
 
-def start_configuration(scenario: Scenario, schedule: Schedule) -> np.ndarray:
+def start_configuration(scenario: Scenario, schedule: Schedule, model: WamModel) -> np.ndarray:
     if scenario.start is not None:
         return scenario.start
-    q, error = ik.solve(build_model(), schedule.ref_pos[0], schedule.ref_quat[0], plant.READY)
+    q, error = ik.solve(model, schedule.ref_pos[0], schedule.ref_quat[0], plant.READY)
     if error > 1e-6:
         raise RuntimeError(f"{scenario.path}: no joint configuration reaches the reference's "
                            f"first pose (error {error:.2g}); give [robot] start")
@@ -120,21 +120,24 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
     schedule_path = prepare_schedule(scenario, output.with_suffix(".vics"))
     schedule = load(schedule_path)
     fmu_path = export(schedule_path, output.with_suffix(f".fmi{fmi}.fmu"), fmi)
-    q0 = start_configuration(scenario, schedule)
+    model = build_model()
+    q0 = start_configuration(scenario, schedule, model)
     n = int(round(scenario.duration / scenario.step))
     step_ns = int(round(scenario.step * 1e9))
     centres, active, radii, paused = _script(scenario, n)
 
-    links = [j.child for j in build_model().chain.joints]  # the /tf frames
+    links = [j.child for j in model.chain.joints]  # the /tf frames
     slices = output_slices()
     recorder = Recorder(output, {
         "urdf": plant.URDF_PATH.read_text(), "step_ns": step_ns, "step": scenario.step,
-        "mode": scenario.mode, "links": links, "slices": slices,
+        "mode": scenario.mode, "links": links, "link_frames": model.link_frames,
+        "slices": slices,
         "obstacles": [(ob.name, ob.radius) for ob in scenario.obstacles],
+        "centres": centres, "active": active,
         "pushes": [{"link": p.link, "start": p.start, "duration": p.duration,
                     "force": p.force.tolist(), "torque": p.torque.tolist()}
                    for p in scenario.pushes]},
-        n_outputs=slices['alpha'].stop, n_obstacles=len(scenario.obstacles))
+        n_outputs=slices['alpha'].stop)
     controller = wam = None
     saturated_steps, steps, reason = 0, 0, "completed"
     started = clock.perf_counter()
@@ -153,7 +156,7 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
         changed = np.ones(n, bool)
         changed[1:] = np.any(flags[1:] != flags[:-1], axis=1)
         changed = changed.tolist()
-        tf_every, obstacles_every = T.TF_EVERY, T.OBSTACLES_EVERY
+        obstacles_every = T.OBSTACLES_EVERY
         started = clock.perf_counter()
         for k in range(n):
             qdq = wam.state_vector()
@@ -172,14 +175,9 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
             row[14:21] = report.applied
             row[21:-2] = outputs
             row[-2], row[-1] = sat, pause_flags[k]
-            if n_obs:
-                recorder.obstacles(centres[k, :n_obs], active[k, :n_obs])
-                if k % obstacles_every == 0:
-                    for i, ob in enumerate(scenario.obstacles):  # the plant's visual spheres
-                        wam.move_obstacle(ob.name, centres[k, i])
-            if k % tf_every == 0:
-                recorder.frames(k, np.array([np.concatenate(wam.link_pose(name))
-                                             for name in links]))
+            if n_obs and k % obstacles_every == 0:
+                for i, ob in enumerate(scenario.obstacles):  # the plant's visual spheres
+                    wam.move_obstacle(ob.name, centres[k, i])
             recorder.commit()
             steps = k + 1
             if progress is not None and k % 500 == 0:

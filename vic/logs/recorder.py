@@ -1,12 +1,16 @@
 """Record a run: the control loop fills numeric rows, a writer process turns them into MCAP.
 
-The loop only copies numbers (a few microseconds a step); encoding the messages runs in a
-second process, on the other core, fed in chunks through a pipe. Closing (also after Ctrl-C
-or an error) sends what is left and the metadata, and waits until the file is finished.
+The loop only copies each step's numbers into a row of a ring of chunks in memory shared
+with a second process, forked before the FMU and PyBullet are loaded, which encodes them
+on the other core. Handing over a chunk is a short message naming its slot, so the loop
+never waits for the encoding unless the writer falls a whole ring (RING * CHUNK steps)
+behind. Closing (also after Ctrl-C or an error) hands over what is left and the metadata,
+and waits until the file is finished.
 """
 
 from __future__ import annotations
 
+import mmap
 import multiprocessing
 import signal
 from pathlib import Path
@@ -15,82 +19,93 @@ import numpy as np
 
 from vic.logs import topics as T
 
-CHUNK = 500  # steps per message to the writer process
+CHUNK = 500  # steps per hand-over to the writer process
+RING = 8  # chunks the loop may be ahead of the writer
 Q, DQ, TAU = slice(0, 7), slice(7, 14), slice(14, 21)
 OUT = 21  # the FMU's Float64 outputs follow, in vic.cosim.fmu.REAL_OUTPUTS order
 WIDTH_FLAGS = 2  # saturated, paused
 
 
 class Recorder:
-    """Main-process side. `row(k)` is the (width,) buffer for step k; fill it, then `commit()`."""
+    """Main-process side. `row()` is the (width,) buffer of the next step; fill it, then
+    `commit()`. `init` carries what the writer needs besides the rows (vic/cosim/runner.py),
+    including the scripted obstacle `centres` (n, N, 3) and `active` (n, N) of every step."""
 
-    def __init__(self, path: Path, init: dict, n_outputs: int, n_obstacles: int):
+    def __init__(self, path: Path, init: dict, n_outputs: int):
         self.width = OUT + n_outputs + WIDTH_FLAGS
         self._init = dict(init, path=str(path), width=self.width, n_outputs=n_outputs)
-        self._n_obstacles = n_obstacles
-        # fork: no re-import of the caller's __main__; the runner creates the recorder before
-        # it loads the FMU or PyBullet, so the child inherits no simulation state.
+        # Anonymous shared memory: the forked writer sees the same pages, and nothing is
+        # left behind to clean up, whatever way the run ends.
+        self._memory = mmap.mmap(-1, RING * CHUNK * self.width * 8)
+        self._ring = np.frombuffer(self._memory, float).reshape(RING, CHUNK, self.width)
+        # fork: no re-import of the caller's __main__, and the child inherits the ring; the
+        # runner creates the recorder before it loads the FMU or PyBullet, so the child
+        # inherits no simulation state.
         ctx = multiprocessing.get_context("fork")
         self._conn, child = ctx.Pipe()
-        self._process = ctx.Process(target=_serve, args=(child, self._init), daemon=True)
+        self._process = ctx.Process(target=_serve, args=(child, self._init, self._ring),
+                                    daemon=True)
         self._process.start()
-        self._done: list[np.ndarray] = []
-        self._reset(0)
+        self._done: list[np.ndarray] = []  # copies of the handed-over chunks, for the summary
+        self._chunks = self._acked = 0  # chunks handed over / encoded by the writer
+        self._start = self._count = 0
+        self._rows = self._ring[0]
 
     def rows_done(self) -> np.ndarray:
         """All committed rows so far (n, width), for the run's summary."""
         return np.vstack([*self._done, self._rows[:self._count]])
 
-    def _reset(self, start: int) -> None:
-        self._start, self._count = start, 0
-        self._rows = np.zeros((CHUNK, self.width))
-        self._centres = np.zeros((CHUNK, self._n_obstacles, 3))
-        self._active = np.zeros((CHUNK, self._n_obstacles), bool)
-        self._frames: list[tuple[int, np.ndarray]] = []
-
     def row(self) -> np.ndarray:
         return self._rows[self._count]
-
-    def obstacles(self, centres: np.ndarray, active: np.ndarray) -> None:
-        self._centres[self._count] = centres
-        self._active[self._count] = active
-
-    def frames(self, k: int, frames: np.ndarray) -> None:
-        """Link frames (L, 7): position and quaternion w,x,y,z, at step k."""
-        self._frames.append((k, frames))
 
     def commit(self) -> None:
         self._count += 1
         if self._count == CHUNK:
-            self._send()
+            self._hand_over()
 
-    def _send(self) -> None:
+    def _hand_over(self) -> None:
         n = self._count
         if n:
-            try:
-                self._conn.send({"start": self._start, "rows": self._rows[:n],
-                                 "centres": self._centres[:n], "active": self._active[:n],
-                                 "frames": self._frames})
-            except OSError:
-                raise RuntimeError(f"the log writer for {self._init['path']} died") from None
-            self._done.append(self._rows[:n])
-        self._reset(self._start + n)
+            self._send(("chunk", self._start, self._chunks % RING, n))
+            self._done.append(self._rows[:n].copy())
+            self._chunks += 1
+        self._start, self._count = self._start + n, 0
+        while self._chunks - self._acked >= RING:  # the next slot is still being encoded
+            self._receive()
+        self._rows = self._ring[self._chunks % RING]
+
+    def _send(self, message) -> None:
+        try:
+            self._conn.send(message)
+        except OSError:
+            raise RuntimeError(f"the log writer for {self._init['path']} died") from None
+
+    def _receive(self):
+        try:
+            message = self._conn.recv()
+        except (OSError, EOFError):
+            raise RuntimeError(f"the log writer for {self._init['path']} died") from None
+        if message == "encoded":
+            self._acked += 1
+        return message
 
     def close(self, metadata: dict) -> None:
-        """Send the rest and the metadata; wait for the writer to finish the file."""
+        """Hand over the rest and the metadata; wait for the writer to finish the file."""
         try:
-            self._send()
-            self._conn.send({"close": metadata})
-            error = self._conn.recv()
-        except (OSError, EOFError):
+            self._hand_over()
+            self._send(("close", metadata))
+            while (message := self._receive()) == "encoded":
+                pass
+            error = message[1]
+        except RuntimeError:
             error = "the writer process died"
         self._process.join()
         if error:
             raise RuntimeError(f"writing {self._init['path']} failed: {error}")
 
 
-def _serve(conn, init: dict) -> None:
-    """Writer process: encode every chunk it is sent into the MCAP file."""
+def _serve(conn, init: dict, ring: np.ndarray) -> None:
+    """Writer process: encode every chunk it is handed into the MCAP file."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's to handle
     from vic.logs.writer import LogWriter
 
@@ -100,45 +115,58 @@ def _serve(conn, init: dict) -> None:
     push_state = [False] * len(init["pushes"])
     while True:
         message = conn.recv()
-        if "close" in message:
-            metadata = message["close"]
+        if message[0] == "close":
+            metadata = message[1]
             break
-        if not error:  # after a failure keep draining, so the main process never blocks
+        _, start, slot, n = message
+        if not error:  # after a failure keep acknowledging, so the main process never blocks
             try:
-                _encode(writer, init, message, push_state)
+                _encode(writer, init, start, ring[slot, :n], push_state)
             except Exception as exc:  # reported to the main process, which raises it
                 error = repr(exc)
+        conn.send("encoded")
     writer.close(metadata)
-    conn.send(error)
+    conn.send(("closed", error))
 
 
-def _encode(writer, init: dict, chunk: dict, push_state: list) -> None:
+def _encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -> None:
+    """Encode rows (n, width) of steps start .. start + n - 1."""
     step_ns, step, mode = init["step_ns"], init["step"], init["mode"]
     names, links = init["obstacles"], init["links"]
-    sl = init["slices"]
-    frames = dict(chunk["frames"])
-    for i, row in enumerate(chunk["rows"]):
-        k = chunk["start"] + i
+    centres, active = init["centres"], init["active"]
+    sl = {name: slice(OUT + s.start, OUT + s.stop) for name, s in init["slices"].items()}
+    ee = slice(sl["ee_pos"].start, sl["ee_quat"].stop)  # position then quaternion: 7 floats
+    ref = slice(sl["ref_pos"].start, sl["ref_quat"].stop)
+    phase = sl["phase"].start
+    # /tf as robot_state_publisher makes it: the URDF's forward kinematics of the logged q
+    tf_rows = [i for i in range(len(rows)) if (start + i) % T.TF_EVERY == 0]
+    frames = _link_frames(init, rows[tf_rows, Q]) if tf_rows else []
+    frames = dict(zip(tf_rows, frames))
+    for i, row in enumerate(rows.tolist()):  # plain floats: far cheaper than numpy scalars
+        k = start + i
         ns, t = k * step_ns, k * step
-        out = row[OUT:]
         tau = row[TAU]
-        saturated, paused = bool(row[-2]), bool(row[-1])
-        writer.step(ns, row[Q], row[DQ], tau, out[sl["ee_pos"]], out[sl["ee_quat"]],
-                    out[sl["ref_pos"]], out[sl["ref_quat"]], {
-                        "time": t, "phase": float(out[sl["phase"]][0]), "mode": mode,
-                        "tau": tau.tolist(), "wrench": out[sl["wrench"]].tolist(),
-                        "tau_null": out[sl["tau_null"]].tolist(),
-                        "lambda": out[sl["lambda"]].tolist(), "alpha": out[sl["alpha"]].tolist(),
-                        "saturated": saturated, "paused": paused})
+        writer.step(ns, row[Q], row[DQ], tau, row[ee], row[ref], {
+            "time": t, "phase": row[phase], "mode": mode, "tau": tau,
+            "wrench": row[sl["wrench"]], "tau_null": row[sl["tau_null"]],
+            "lambda": row[sl["lambda"]], "alpha": row[sl["alpha"]],
+            "saturated": bool(row[-2]), "paused": bool(row[-1])})
         if k % T.STIFFNESS_EVERY == 0:
-            writer.stiffness(ns, t, out[sl["stiffness_pos"]], out[sl["stiffness_ori"]])
-        if k in frames:
-            writer.frames(ns, {name: (f[:3], f[3:]) for name, f in zip(links, frames[k])})
+            writer.stiffness(ns, t, row[sl["stiffness_pos"]], row[sl["stiffness_ori"]])
+        if i in frames:
+            writer.frames(ns, dict(zip(links, frames[i])))
         if names and k % T.OBSTACLES_EVERY == 0:
-            writer.obstacles(ns, [(name, chunk["centres"][i, j], radius, bool(chunk["active"][i, j]))
+            writer.obstacles(ns, [(name, centres[k, j], radius, bool(active[k, j]))
                                   for j, (name, radius) in enumerate(names)])
         for j, p in enumerate(init["pushes"]):
             now = p["start"] <= t < p["start"] + p["duration"]
             if now != push_state[j]:
                 writer.push(ns, t, p["link"], p["force"], p["torque"], now)
                 push_state[j] = now
+
+
+def _link_frames(init: dict, q: np.ndarray) -> list:
+    """Per row of q (n, 7): the links' frames, a list of L lists of 7 floats, in one call."""
+    n, links = len(q), len(init["links"])
+    frames = np.array(init["link_frames"].map(n)(q.T))  # (7, n L)
+    return frames.T.reshape(n, links, 7).tolist()

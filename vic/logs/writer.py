@@ -9,6 +9,7 @@ import foxglove
 import numpy as np
 import orjson
 from foxglove import messages as fm
+from foxglove.mcap import MCAPWriteOptions
 from foxglove.channels import (FrameTransformsChannel, JointStatesChannel, PoseInFrameChannel,
                                SceneUpdateChannel)
 
@@ -20,11 +21,11 @@ def _stamp(ns: int) -> fm.Timestamp:
     return fm.Timestamp(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000)
 
 
-def _pose(ns: int, pos, quat) -> fm.PoseInFrame:
-    return fm.PoseInFrame(timestamp=_stamp(ns), frame_id=T.FRAME, pose=fm.Pose(
-        position=fm.Vector3(x=float(pos[0]), y=float(pos[1]), z=float(pos[2])),
-        orientation=fm.Quaternion(w=float(quat[0]), x=float(quat[1]), y=float(quat[2]),
-                                  z=float(quat[3]))))
+def _pose(pose: list) -> fm.Pose:
+    """A Pose from 7 floats: position (m), then quaternion w, x, y, z."""
+    x, y, z, qw, qx, qy, qz = pose
+    return fm.Pose(position=fm.Vector3(x=x, y=y, z=z),
+                   orientation=fm.Quaternion(w=qw, x=qx, y=qy, z=qz))
 
 
 class LogWriter:
@@ -34,7 +35,11 @@ class LogWriter:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._context = foxglove.Context()
-        self._mcap = foxglove.open_mcap(self.path, allow_overwrite=True, context=self._context)
+        # zstd in this process's thread (more threads would take the control loop's core), at
+        # level 1: as small as the default level on these logs, and faster
+        options = MCAPWriteOptions(compression_threads=0, compression_level=1)
+        self._mcap = foxglove.open_mcap(self.path, allow_overwrite=True, context=self._context,
+                                        writer_options=options)
         ctx = self._context
         self._joints = JointStatesChannel(T.JOINT_STATES, context=ctx)
         self._ee = PoseInFrameChannel(T.EE_POSE, context=ctx)
@@ -54,13 +59,20 @@ class LogWriter:
         self._mcap.attach(log_time=0, create_time=0, name="wam7.urdf",
                           media_type="application/xml", data=urdf.encode())
 
-    def step(self, ns: int, q, dq, tau, ee_pos, ee_quat, ref_pos, ref_quat, controller: dict):
-        """The every-step topics."""
-        self._joints.log(fm.JointStates(timestamp=_stamp(ns), joints=[
-            fm.JointState(name=n, position=float(a), velocity=float(b), effort=float(c))
+    def step(self, ns: int, q: list, dq: list, tau: list, ee: list, ref: list,
+             controller: dict) -> None:
+        """The every-step topics. q, dq, tau: 7 floats; ee, ref: 7 floats (position, w x y z).
+
+        Plain lists of Python floats: this runs 1000 times a simulated second.
+        """
+        stamp = _stamp(ns)
+        self._joints.log(fm.JointStates(timestamp=stamp, joints=[
+            fm.JointState(name=n, position=a, velocity=b, effort=c)
             for n, a, b, c in zip(self._names, q, dq, tau)]), log_time=ns)
-        self._ee.log(_pose(ns, ee_pos, ee_quat), log_time=ns)
-        self._ref.log(_pose(ns, ref_pos, ref_quat), log_time=ns)
+        self._ee.log(fm.PoseInFrame(timestamp=stamp, frame_id=T.FRAME, pose=_pose(ee)),
+                     log_time=ns)
+        self._ref.log(fm.PoseInFrame(timestamp=stamp, frame_id=T.FRAME, pose=_pose(ref)),
+                      log_time=ns)
         self._json[T.CONTROLLER].log(orjson.dumps(controller), log_time=ns)
 
     def stiffness(self, ns: int, time: float, k_pos, k_ori) -> None:
@@ -70,14 +82,16 @@ class LogWriter:
             "position_column_norms": np.linalg.norm(k_pos, axis=0).tolist(),
             "orientation_column_norms": np.linalg.norm(k_ori, axis=0).tolist()}, log_time=ns)
 
-    def frames(self, ns: int, frames: dict[str, tuple]) -> None:
-        """Link frames: name -> (position (3,), quaternion (4,) w,x,y,z) in the base frame."""
-        self._tf.log(fm.FrameTransforms(transforms=[
-            fm.FrameTransform(timestamp=_stamp(ns), parent_frame_id=T.FRAME, child_frame_id=name,
-                              translation=fm.Vector3(x=float(p[0]), y=float(p[1]), z=float(p[2])),
-                              rotation=fm.Quaternion(w=float(r[0]), x=float(r[1]), y=float(r[2]),
-                                                     z=float(r[3])))
-            for name, (p, r) in frames.items()]), log_time=ns)
+    def frames(self, ns: int, frames: dict[str, list]) -> None:
+        """Link frames: name -> 7 floats (position, quaternion w,x,y,z) in the base frame."""
+        stamp = _stamp(ns)
+        transforms = []
+        for name, (x, y, z, qw, qx, qy, qz) in frames.items():
+            transforms.append(fm.FrameTransform(
+                timestamp=stamp, parent_frame_id=T.FRAME, child_frame_id=name,
+                translation=fm.Vector3(x=x, y=y, z=z),
+                rotation=fm.Quaternion(w=qw, x=qx, y=qy, z=qz)))
+        self._tf.log(fm.FrameTransforms(transforms=transforms), log_time=ns)
 
     def obstacles(self, ns: int, spheres: list[tuple[str, np.ndarray, float, bool]]) -> None:
         """Obstacles as spheres (diameter = 2 radius); inactive ones as deletions."""

@@ -35,6 +35,8 @@ class WamModel:
     gravity: ca.Function  # q -> g (7,) Nm, the torque that holds the arm still
     mass_matrix: ca.Function  # q -> M (7, 7) kg m^2
     quat_rate: ca.Function  # Q (4,) -> H (3, 4) of Eq. (30)
+    link_frames: ca.Function  # q -> (7, L): per link of `chain.joints` (child order) its
+    #                           origin (m) over its quaternion w,x,y,z, in the base frame
 
     @property
     def lower(self) -> np.ndarray:
@@ -101,4 +103,6 @@ def build_model(urdf: str | Path = plant.URDF_PATH, tip: str = plant.TOOL_LINK,
         gravity=ca.Function("wam_gravity", [q], [dense(ca.gradient(potential, q))], ["q"], ["g"]),
         mass_matrix=ca.Function("wam_mass_matrix", [q], [dense(mass)], ["q"], ["M"]),
         quat_rate=ca.Function("wam_quat_rate", [quat], [dense(quat_rate_matrix(quat))], ["Q"], ["H"]),
+        link_frames=ca.Function("wam_link_frames", [q], [dense(ca.horzcat(*(
+            ca.vertcat(pos, quat) for _, pos, quat, _ in frames.values())))], ["q"], ["frames"]),
     )
