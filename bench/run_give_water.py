@@ -5,7 +5,7 @@
 The run: scenarios/give_water.toml shortened to 10 s at 1 kHz, the FMU through FMPy, logging
 on. The bare loop: the same 10 000 steps of getJointStates, setJointMotorControlArray
 (TORQUE_CONTROL) and stepSimulation on plant/wam7.urdf, no controller and no log. Both are
-timed alternately, REPEATS times, and the medians are compared.
+timed alternately, REPEATS times; the ratio is the median of the per-pair ratios.
 """
 
 import dataclasses
@@ -19,6 +19,8 @@ import pybullet
 
 import plant
 from vic.cosim.runner import run
+from vic.demos.trajectory import load_folder
+from vic.learning.fit import FitOptions, fit_schedule
 from vic.scenario import load
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,27 +51,33 @@ def bare_loop() -> float:
     return elapsed
 
 
-def main(repeats: str = "5") -> None:
+def main(repeats: str = "7") -> None:
     scenario = load(ROOT / "scenarios" / "give_water.toml")
+    start = time.perf_counter()
+    fit_schedule(load_folder(scenario.demonstrations), FitOptions(period=scenario.period))
+    fit = time.perf_counter() - start
     with tempfile.TemporaryDirectory() as tmp:
         scenario = dataclasses.replace(scenario, duration=STEPS * scenario.step,
                                        output=Path(tmp) / "give_water.mcap")
-        run(scenario)  # warm up: fits, builds and caches the FMU
-        runs, bares, totals = [], [], []
-        for _ in range(int(repeats)):
+        run(scenario)  # warm up: fills the caches (fitted schedule, compiled FMU)
+        loops, bares, totals = [], [], []
+        for _ in range(int(repeats)):  # alternately, so both see the same machine
             start = time.perf_counter()
             summary = run(scenario)
             totals.append(time.perf_counter() - start)
-            runs.append(summary.wall_time)
+            loops.append(summary.wall_time)
             bares.append(bare_loop())
-    loop, bare, total = (statistics.median(x) for x in (runs, bares, totals))
+    ratios = [a / b for a, b in zip(loops, bares)]
+    loop, bare, total, ratio = (statistics.median(x) for x in (loops, bares, totals, ratios))
     print(f"| measure (median of {repeats}) | value |\n|---|---|")
-    print(f"| runner loop, 10 s at 1 kHz with logging | {loop:.3f} s ({1e6 * loop / STEPS:.1f} us/step) |")
-    print(f"| real-time factor of the loop | {STEPS * 1e-3 / loop:.1f} |")
-    print(f"| whole run incl. fit, IK, FMU load, log finish | {total:.3f} s (real-time factor "
-          f"{STEPS * 1e-3 / total:.1f}) |")
+    print(f"| runner loop, 10 s at 1 kHz, logging on | {loop:.3f} s ({1e6 * loop / STEPS:.1f} us/step), "
+          f"real-time factor {STEPS * 1e-3 / loop:.1f} |")
+    print(f"| whole run: schedule and FMU from the cache, IK, FMU load, loop, log finished | "
+          f"{total:.3f} s, real-time factor {STEPS * 1e-3 / total:.1f} |")
     print(f"| bare PyBullet torque loop | {bare:.3f} s ({1e6 * bare / STEPS:.1f} us/step) |")
-    print(f"| ratio runner / bare loop | {loop / bare:.2f} |")
+    print(f"| ratio runner loop / bare loop, per pair | {ratio:.2f} (range {min(ratios):.2f} to "
+          f"{max(ratios):.2f}) |")
+    print(f"| fitting the schedule from 20 demonstrations (first run only) | {fit:.3f} s |")
 
 
 if __name__ == "__main__":

@@ -14,6 +14,8 @@ from vic.learning import drpromp, orientation, promp, stiffness
 from vic.learning.fit import FitOptions, fit_schedule, learning_states
 from vic.learning.schedule import ScheduleError, load, save
 
+ROOT = Path(__file__).resolve().parents[1]
+
 
 @pytest.fixture(scope="module")
 def demos():
@@ -209,3 +211,23 @@ def test_fit_and_plot_commands(tmp_path):
 
 def test_fit_options_r_overrides_the_rule(demos):
     assert fit_schedule(demos, FitOptions(r=2)).r == 2
+
+
+def test_fitted_schedule_is_fitted_once_per_input(tmp_path, monkeypatch):
+    from vic.learning import fit
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    folder = tmp_path / "demos"
+    folder.mkdir()
+    for source in sorted((ROOT / "demos" / "give_water").glob("*.csv"))[:4]:
+        (folder / source.name).write_bytes(source.read_bytes())
+    fits = []
+    monkeypatch.setattr(fit, "fit_schedule", lambda demos, options: fits.append(1) or
+                        fit_schedule(demos, options))
+    first = fit.fitted_schedule(folder)
+    assert fit.fitted_schedule(folder) == first and len(fits) == 1  # the second from the cache
+    assert load(first).ref_pos.shape[1] == 3
+    assert fit.fitted_schedule(folder, FitOptions(period=0.05)) != first  # other options
+    demo = sorted(folder.glob("*.csv"))[0]
+    demo.write_text(demo.read_text().replace("0.4", "0.40", 1))  # the same numbers, other bytes
+    assert fit.fitted_schedule(folder) != first and len(fits) == 3

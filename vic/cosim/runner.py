@@ -9,6 +9,7 @@ the same log.
 from __future__ import annotations
 
 import hashlib
+import shutil
 import time as clock
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -21,9 +22,8 @@ from plant.wam import WamPlant
 from vic.controller.export import export
 from vic.controller.law import N_OBSTACLES
 from vic.cosim.fmu import ControllerError, FmuController, output_slices
-from vic.demos.trajectory import load_folder
-from vic.learning.fit import FitOptions, fit_schedule
-from vic.learning.schedule import Schedule, load, save
+from vic.learning.fit import FitOptions, fitted_schedule
+from vic.learning.schedule import Schedule, load
 from vic.logs import topics as T
 from vic.logs.recorder import OUT, Recorder
 from vic.model import ik
@@ -64,12 +64,14 @@ class Summary:
 
 
 def prepare_schedule(scenario: Scenario, out: Path) -> Path:
-    """The scenario's schedule: its file, or fitted from its demonstrations into `out`."""
+    """The scenario's schedule: its file, or fitted from its demonstrations (once: the fit
+    is cached) and copied to `out`."""
     if scenario.schedule is not None:
         load(scenario.schedule)  # checked, so a bad file fails before the run
         return scenario.schedule
-    schedule = fit_schedule(load_folder(scenario.demonstrations), FitOptions(period=scenario.period))
-    return save(schedule, out)
+    fitted = fitted_schedule(scenario.demonstrations, FitOptions(period=scenario.period))
+    shutil.copyfile(fitted, out)
+    return out
 
 
 def start_configuration(scenario: Scenario, schedule: Schedule, model: WamModel) -> np.ndarray:

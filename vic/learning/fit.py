@@ -8,15 +8,20 @@ a DR-ProMP over y - y_start gives the latent space Omega.
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
+import scipy
 from scipy.spatial.transform import Rotation
 
 import vic
+from vic import cache
+from vic.demos import trajectory
 from vic.demos.trajectory import Trajectory
 from vic.learning import drpromp, orientation, promp, stiffness
-from vic.learning.schedule import Schedule
+from vic.learning.schedule import Schedule, save
 
 
 @dataclass(frozen=True)
@@ -111,3 +116,21 @@ def fit_schedule(demos: list[Trajectory], options: FitOptions = FitOptions()) ->
         omega=omega, omega_pinv=np.linalg.pinv(omega),
         online=np.array([*lam_pos, *lam_ori, options.mass, options.inertia, options.zeta]),
         meta=meta)
+
+
+def fitted_schedule(folder: str | Path, options: FitOptions = FitOptions()) -> Path:
+    """The schedule file fitted from the demonstrations in `folder`, fitted once and then
+    taken from the cache. The key hashes every input of the fit: the demonstration files'
+    names and bytes, the options, the learning code and the numerical libraries' versions."""
+    folder = Path(folder)
+    digest = hashlib.sha256(f"{options!r} {np.__version__} {scipy.__version__}".encode())
+    for path in sorted(folder.glob("*.csv")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    for path in sorted(Path(__file__).parent.glob("*.py")) + [Path(trajectory.__file__)]:
+        digest.update(path.read_bytes())
+    out = cache.folder("schedules") / f"{digest.hexdigest()[:16]}.vics"
+    if not out.exists():
+        partial = out.with_name(out.name + ".partial")
+        save(fit_schedule(trajectory.load_folder(folder), options), partial)
+        partial.replace(out)  # never a half-written schedule under the final name
+    return out
