@@ -2,7 +2,7 @@
 
 A step costs four FMI calls: set the Float64 inputs, get the Float64 outputs, get
 `saturated`, and doStep; the Boolean inputs are set only when they change. The calls go
-straight to the ctypes functions FMPy loaded, on arrays allocated once. The inputs and
+straight to the FMU library FMPy loaded, on arrays allocated once. The inputs and
 outputs are contiguous in the FMU's value arrays (vic/controller/variables.py), so one call
 moves all of them.
 """
@@ -134,27 +134,39 @@ class FmuController:
         for name in REAL_INPUTS:
             self._in_index[name] = slice(start, start + COUNT[name])
             start += COUNT[name]
-        # The raw ctypes functions FMPy loaded (FMPy's wrappers cost a few us per call).
-        raw, c = self.fmu._functions, self.fmu.component
-        p = self._pending = (ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool(), ctypes.c_double())
-        refs = [ctypes.byref(x) for x in p]
-        n_in, n_out, n_b = len(self._in_vr), len(self._out_vr), len(self._b_vr)
+        # The step's calls go to fresh ctypes pointers into the FMU's library, without
+        # argtypes, on arguments converted to ctypes once here: that halves ctypes' cost per
+        # call (about 0.5 us instead of 1 us). Without argtypes ctypes checks nothing, so
+        # every argument below is already of the C type the FMI header declares.
+        def raw(name):
+            function = self.fmu.dll[name]  # indexing makes a new pointer; FMPy's keeps its argtypes
+            function.restype = ctypes.c_int
+            return function
+        c = ctypes.c_void_p(self.fmu.component)
+        size = ctypes.c_size_t
+        # FMI 3: a count of value references and a count of values (its arrays hold several);
+        # FMI 2: one value per reference
+        r_in, r_out, r_b = (size(len(a)) for a in (self._in_vr, self._out_vr, self._b_vr))
+        n_in, n_out, n_b, one = (size(len(a)) for a in (self._in, self._out, self._b, self._sat))
         if self.fmi == 3:
-            set_real, set_bool = raw["fmi3SetFloat64"], raw["fmi3SetBoolean"]
-            get_real, get_bool, do_step = raw["fmi3GetFloat64"], raw["fmi3GetBoolean"], raw["fmi3DoStep"]
-            self._set_real = lambda: set_real(c, self._in_vr, n_in, self._in, len(self._in))
-            self._set_bool = lambda: set_bool(c, self._b_vr, n_b, self._b, len(self._b))
-            self._get_real = lambda: get_real(c, self._out_vr, n_out, self._out, len(self._out))
-            self._get_sat = lambda: get_bool(c, self._sat_vr, 1, self._sat, 1)
-            self._do_step = lambda t, h: do_step(c, t, h, True, *refs)
+            set_real, set_bool = raw("fmi3SetFloat64"), raw("fmi3SetBoolean")
+            get_real, get_bool, do_step = raw("fmi3GetFloat64"), raw("fmi3GetBoolean"), raw("fmi3DoStep")
+            p = self._pending = (ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool(), ctypes.c_double())
+            step_args = (ctypes.c_bool(True), *[ctypes.byref(x) for x in p])
+            self._set_real = lambda: set_real(c, self._in_vr, r_in, self._in, n_in)
+            self._set_bool = lambda: set_bool(c, self._b_vr, r_b, self._b, n_b)
+            self._get_real = lambda: get_real(c, self._out_vr, r_out, self._out, n_out)
+            self._get_sat = lambda: get_bool(c, self._sat_vr, one, self._sat, one)
         else:
-            set_real, set_bool = raw["fmi2SetReal"], raw["fmi2SetBoolean"]
-            get_real, get_bool, do_step = raw["fmi2GetReal"], raw["fmi2GetBoolean"], raw["fmi2DoStep"]
-            self._set_real = lambda: set_real(c, self._in_vr, n_in, self._in)
-            self._set_bool = lambda: set_bool(c, self._b_vr, n_b, self._b)
-            self._get_real = lambda: get_real(c, self._out_vr, n_out, self._out)
-            self._get_sat = lambda: get_bool(c, self._sat_vr, 1, self._sat)
-            self._do_step = lambda t, h: do_step(c, t, h, True)
+            set_real, set_bool = raw("fmi2SetReal"), raw("fmi2SetBoolean")
+            get_real, get_bool, do_step = raw("fmi2GetReal"), raw("fmi2GetBoolean"), raw("fmi2DoStep")
+            step_args = (ctypes.c_int(1),)  # fmi2True
+            self._set_real = lambda: set_real(c, self._in_vr, r_in, self._in)
+            self._set_bool = lambda: set_bool(c, self._b_vr, r_b, self._b)
+            self._get_real = lambda: get_real(c, self._out_vr, r_out, self._out)
+            self._get_sat = lambda: get_bool(c, self._sat_vr, one, self._sat)
+        double = ctypes.c_double
+        self._do_step = lambda t, h: do_step(c, double(t), double(h), *step_args)
 
     def input(self, name: str) -> np.ndarray:
         """Writable view of a Float64 input in `inputs`."""
