@@ -12,16 +12,36 @@ Units: s, rad, rad/s, Nm, N, m. Quaternions are (w, x, y, z).
 
 from __future__ import annotations
 
+import ctypes
+import functools
+import math
+import os
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import functools
-import math
-
 import numpy as np
-import pybullet
 
 import plant
+
+
+def _import_pybullet_quietly():
+    """Import pybullet, whose C code prints "pybullet build time: ..." to stderr on import,
+    before every vic-run command's own output. An import error is still raised."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+            import pybullet
+            ctypes.CDLL(None).fflush(None)  # C's buffered output goes to /dev/null too
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+    return pybullet
+
+
+pybullet = _import_pybullet_quietly()
 
 LIMIT_TOLERANCE = 1e-3  # rad: a joint this close to (or past) a limit counts as at the limit
 

@@ -195,3 +195,13 @@ def test_bad_commands_are_rejected(wam):
         wam.set_state(np.zeros(3))
     with pytest.raises(ValueError, match="time_step must be > 0"):
         WamPlant(time_step=0.0)
+
+
+def test_importing_the_plant_prints_nothing():
+    # pybullet's C code announces its build time on import; vic's commands keep quiet
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", "import plant.wam"], capture_output=True,
+                          text=True, check=True)
+    assert done.stdout == "" and done.stderr == ""
