@@ -1,0 +1,80 @@
+"""The log recorder: its shared-memory ring, and a writer that is slow, fails or dies."""
+
+import os
+import signal
+import time
+
+import numpy as np
+import pytest
+
+import plant
+from vic.cosim.fmu import output_slices
+from vic.logs import recorder as R
+from vic.logs import topics as T
+from vic.logs.reader import read
+from vic.model.wam import build_model
+
+
+def _recorder(path, n):
+    model = build_model()
+    slices = output_slices()
+    return R.Recorder(path, {
+        "urdf": plant.URDF_PATH.read_text(), "step_ns": 1_000_000, "step": 1e-3, "mode": 1,
+        "links": [j.child for j in model.chain.joints], "link_frames": model.link_frames,
+        "slices": slices, "obstacles": [], "centres": np.zeros((n, 0, 3)),
+        "active": np.zeros((n, 0), bool), "pushes": []}, n_outputs=slices["alpha"].stop)
+
+
+def _fill(recorder, steps):
+    for k in range(steps):
+        row = recorder.row()
+        row[:] = 0.0
+        row[:7] = k * 1e-4  # q: each step's own value
+        row[R.OUT + output_slices()["ee_quat"].start] = 1.0
+        recorder.commit()
+
+
+def test_a_slow_writer_holds_the_loop_back_but_loses_nothing(tmp_path, monkeypatch):
+    encode = R._encode
+
+    def slow(*args):  # a writer far slower than the loop: the ring fills and the loop waits
+        time.sleep(0.05)
+        encode(*args)
+    monkeypatch.setattr(R, "_encode", slow)
+    steps = (R.RING + 3) * R.CHUNK + 123  # round the ring more than once, and a partial chunk
+    recorder = _recorder(tmp_path / "slow.mcap", steps)
+    _fill(recorder, steps)
+    assert np.array_equal(recorder.rows_done()[:, 0], np.arange(steps) * 1e-4)
+    recorder.close({"stop_reason": "completed"})
+    log = read(tmp_path / "slow.mcap")
+    assert log.counts[T.JOINT_STATES] == steps
+    assert np.array_equal(log.q[:, 0], np.arange(steps) * 1e-4)  # every step once, in order
+    assert np.allclose(log.t, np.arange(steps) * 1e-3, rtol=0, atol=1e-12)
+
+
+def test_an_encoding_error_is_raised_at_close_and_the_file_is_finished(tmp_path, monkeypatch):
+    encode = R._encode
+
+    def failing(writer, init, start, rows, push_state):
+        if start >= R.CHUNK:
+            raise ValueError("cannot encode this")
+        encode(writer, init, start, rows, push_state)
+    monkeypatch.setattr(R, "_encode", failing)
+    steps = R.RING * R.CHUNK * 2  # the writer keeps acknowledging, so the loop never blocks
+    recorder = _recorder(tmp_path / "bad.mcap", steps)
+    _fill(recorder, steps)
+    with pytest.raises(RuntimeError, match="bad.mcap.*cannot encode this"):
+        recorder.close({"stop_reason": "completed"})
+    log = read(tmp_path / "bad.mcap")  # what was encoded before the error, and the metadata
+    assert log.counts[T.JOINT_STATES] == R.CHUNK
+    assert log.metadata["stop_reason"] == "completed"
+
+
+def test_a_dead_writer_ends_the_run_with_a_message(tmp_path):
+    recorder = _recorder(tmp_path / "dead.mcap", 10 * R.CHUNK)
+    os.kill(recorder._process.pid, signal.SIGKILL)
+    recorder._process.join()
+    with pytest.raises(RuntimeError, match="dead.mcap died"):
+        _fill(recorder, 10 * R.CHUNK)
+    with pytest.raises(RuntimeError, match="writer process died"):
+        recorder.close({})
