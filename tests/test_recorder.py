@@ -15,14 +15,14 @@ from vic.logs.reader import read
 from vic.model.wam import build_model
 
 
-def _recorder(path, n):
+def _recorder(path, on_chunk=None):
     model = build_model()
     slices = output_slices()
     return R.Recorder(path, {
         "urdf": plant.URDF_PATH.read_text(), "step_ns": 1_000_000, "step": 1e-3, "mode": 1,
         "links": [j.child for j in model.chain.joints], "link_frames": model.link_frames,
-        "slices": slices, "obstacles": [], "centres": np.zeros((n, 0, 3)),
-        "active": np.zeros((n, 0), bool), "pushes": []}, n_outputs=slices["alpha"].stop)
+        "slices": slices, "obstacles": [], "script": None, "pushes": []},
+        n_outputs=slices["alpha"].stop, on_chunk=on_chunk)
 
 
 def _fill(recorder, steps):
@@ -42,10 +42,12 @@ def test_a_slow_writer_holds_the_loop_back_but_loses_nothing(tmp_path, monkeypat
         encode(*args)
     monkeypatch.setattr(R, "_encode", slow)
     steps = (R.RING + 3) * R.CHUNK + 123  # round the ring more than once, and a partial chunk
-    recorder = _recorder(tmp_path / "slow.mcap", steps)
+    seen = []
+    recorder = _recorder(tmp_path / "slow.mcap", lambda start, rows: seen.append((start, rows[:, 0].copy())))
     _fill(recorder, steps)
-    assert np.array_equal(recorder.rows_done()[:, 0], np.arange(steps) * 1e-4)
     recorder.close({"stop_reason": "completed"})
+    assert [start for start, _ in seen] == list(range(0, steps, R.CHUNK))
+    assert np.array_equal(np.concatenate([q for _, q in seen]), np.arange(steps) * 1e-4)
     log = read(tmp_path / "slow.mcap")
     assert log.counts[T.JOINT_STATES] == steps
     assert np.array_equal(log.q[:, 0], np.arange(steps) * 1e-4)  # every step once, in order
@@ -61,7 +63,7 @@ def test_an_encoding_error_is_raised_at_close_and_the_file_is_finished(tmp_path,
         encode(writer, init, start, rows, push_state)
     monkeypatch.setattr(R, "_encode", failing)
     steps = R.RING * R.CHUNK * 2  # the writer keeps acknowledging, so the loop never blocks
-    recorder = _recorder(tmp_path / "bad.mcap", steps)
+    recorder = _recorder(tmp_path / "bad.mcap")
     _fill(recorder, steps)
     with pytest.raises(RuntimeError, match="bad.mcap.*cannot encode this"):
         recorder.close({"stop_reason": "completed"})
@@ -71,7 +73,7 @@ def test_an_encoding_error_is_raised_at_close_and_the_file_is_finished(tmp_path,
 
 
 def test_a_dead_writer_ends_the_run_with_a_message(tmp_path):
-    recorder = _recorder(tmp_path / "dead.mcap", 10 * R.CHUNK)
+    recorder = _recorder(tmp_path / "dead.mcap")
     os.kill(recorder._process.pid, signal.SIGKILL)
     recorder._process.join()
     with pytest.raises(RuntimeError, match="dead.mcap died"):

@@ -20,12 +20,12 @@ import plant
 import vic
 from plant.wam import WamPlant
 from vic.controller.export import export
-from vic.controller.law import N_OBSTACLES
 from vic.cosim.fmu import ControllerError, FmuController, output_slices
 from vic.learning.fit import FitOptions, fitted_schedule
 from vic.learning.schedule import Schedule, load
 from vic.logs import topics as T
-from vic.logs.recorder import OUT, Recorder
+from vic.cosim.script import Script
+from vic.logs.recorder import CHUNK, OUT, Recorder
 from vic.model import ik
 from vic.model.wam import WamModel, build_model
 from vic.scenario import Scenario
@@ -97,23 +97,6 @@ def _plant(scenario: Scenario, q0: np.ndarray, gui: bool) -> WamPlant:
     return wam
 
 
-def _script(scenario: Scenario, n: int):
-    """Obstacle centres (n, N, 3), active flags (n, N) and pause flags (n,) per step."""
-    t = np.arange(n) * scenario.step
-    centres = np.zeros((n, N_OBSTACLES, 3))
-    active = np.zeros((n, N_OBSTACLES), bool)
-    radii = np.full(N_OBSTACLES, 0.05)
-    for k, ob in enumerate(scenario.obstacles):
-        for axis in range(3):
-            centres[:, k, axis] = np.interp(t, ob.waypoints[:, 0], ob.waypoints[:, axis + 1])
-        active[:, k] = (t >= ob.appear) & (t < ob.disappear)
-        radii[k] = ob.radius
-    paused = np.zeros(n, bool)
-    for p in scenario.pauses:
-        paused |= (t >= p.start) & (t < p.start + p.duration)
-    return centres, active, radii, paused
-
-
 def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, gui: bool = False,
         progress=None) -> Summary:
     """Run the scenario and write its log; `progress(steps_done)` is called now and then."""
@@ -125,65 +108,60 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
     model = build_model()
     q0 = start_configuration(scenario, schedule, model)
     n = int(round(scenario.duration / scenario.step))
-    step_ns = int(round(scenario.step * 1e9))
-    centres, active, radii, paused = _script(scenario, n)
-
-    links = [j.child for j in model.chain.joints]  # the /tf frames
+    script = Script(scenario)
     slices = output_slices()
+    tally = _Tally(scenario, script, slices)
     recorder = Recorder(output, {
-        "urdf": plant.URDF_PATH.read_text(), "step_ns": step_ns, "step": scenario.step,
-        "mode": scenario.mode, "links": links, "link_frames": model.link_frames,
-        "slices": slices,
-        "obstacles": [(ob.name, ob.radius) for ob in scenario.obstacles],
-        "centres": centres, "active": active,
+        "urdf": plant.URDF_PATH.read_text(), "step_ns": int(round(scenario.step * 1e9)),
+        "step": scenario.step, "mode": scenario.mode, "slices": slices,
+        "links": [j.child for j in model.chain.joints], "link_frames": model.link_frames,
+        "obstacles": [(ob.name, ob.radius) for ob in scenario.obstacles], "script": script.steps,
         "pushes": [{"link": p.link, "start": p.start, "duration": p.duration,
                     "force": p.force.tolist(), "torque": p.torque.tolist()}
                    for p in scenario.pushes]},
-        n_outputs=slices['alpha'].stop)
+        n_outputs=slices['alpha'].stop, on_chunk=tally.add)
     controller = wam = None
-    saturated_steps, steps, reason = 0, 0, "completed"
+    saturated_steps, reason = 0, "completed"
     started = clock.perf_counter()
     try:
         controller = FmuController(fmu_path, fmi, {"mode": scenario.mode, **scenario.parameters})
         wam = _plant(scenario, q0, gui)
-        controller.input("obstacle.radius")[:] = radii
+        controller.input("obstacle.radius")[:] = script.radii
         state_in = controller.joint_state
         ox, oy, oz = (controller.input(f"obstacle.{a}") for a in "xyz")
         outputs, bools = controller.outputs, controller.bools
         tau_out = controller.out("tau")
-        n_obs = len(scenario.obstacles)
-        step, pause_flags = scenario.step, paused.tolist()
-        # the Boolean inputs (pause, obstacle.active) are sent only at the steps they change
-        flags = np.column_stack([paused, active])
-        changed = np.ones(n, bool)
-        changed[1:] = np.any(flags[1:] != flags[:-1], axis=1)
-        changed = changed.tolist()
-        obstacles_every = T.OBSTACLES_EVERY
+        n_obs, step, obstacles_every = len(scenario.obstacles), scenario.step, T.OBSTACLES_EVERY
         started = clock.perf_counter()
-        for k in range(n):
-            qdq = wam.state_vector()
-            state_in[:] = qdq
-            if n_obs:
-                ox[:], oy[:], oz[:] = centres[k, :, 0], centres[k, :, 1], centres[k, :, 2]
-                bools[1:] = active[k]
-            bools[0] = pause_flags[k]
-            controller.evaluate(changed[k])
-            report = wam.step(tau_out)
-            controller.do_step(k * step, step)
-            sat = controller.saturated or report.any_saturated
-            saturated_steps += sat
-            row = recorder.row()
-            row[:14] = qdq
-            row[14:21] = report.applied
-            row[21:-2] = outputs
-            row[-2], row[-1] = sat, pause_flags[k]
-            if n_obs and k % obstacles_every == 0:
-                for i, ob in enumerate(scenario.obstacles):  # the plant's visual spheres
-                    wam.move_obstacle(ob.name, centres[k, i])
-            recorder.commit()
-            steps = k + 1
-            if progress is not None and k % 500 == 0:
-                progress(steps)
+        for block in range(0, n, CHUNK):  # the script a block of steps at a time
+            centres, active, paused = script.steps(block, min(n, block + CHUNK))
+            # the Boolean inputs (pause, obstacle.active) are sent only at the steps they change
+            changed = script.flag_changes(block, min(n, block + CHUNK)).tolist()
+            pause_flags = paused.tolist()
+            for i in range(len(pause_flags)):
+                k = block + i
+                qdq = wam.state_vector()
+                state_in[:] = qdq
+                if n_obs:
+                    ox[:], oy[:], oz[:] = centres[i, :, 0], centres[i, :, 1], centres[i, :, 2]
+                    bools[1:] = active[i]
+                bools[0] = pause_flags[i]
+                controller.evaluate(changed[i])
+                report = wam.step(tau_out)
+                controller.do_step(k * step, step)
+                sat = controller.saturated or report.any_saturated
+                saturated_steps += sat
+                row = recorder.row()
+                row[:14] = qdq
+                row[14:21] = report.applied
+                row[21:-2] = outputs
+                row[-2], row[-1] = sat, pause_flags[i]
+                if n_obs and k % obstacles_every == 0:
+                    for j, ob in enumerate(scenario.obstacles):  # the plant's visual spheres
+                        wam.move_obstacle(ob.name, centres[i, j])
+                recorder.commit()
+                if progress is not None and k % 500 == 0:
+                    progress(k + 1)
     except KeyboardInterrupt:
         reason = "interrupted"
     except (ControllerError, ValueError, RuntimeError) as exc:
@@ -193,10 +171,9 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
             wam.close()
         if controller is not None:
             controller.close()
-        rows = recorder.rows_done()
         wall = clock.perf_counter() - started
-        summary = _summarise(scenario, output, reason, steps, wall, rows, slices,
-                             centres[:steps], active[:steps], saturated_steps)
+        recorder.flush()  # the last steps reach the tally too
+        summary = tally.summary(output, reason, wall, saturated_steps)
         recorder.close({
             "scenario": scenario.text, "scenario_path": str(scenario.path),
             "vic_version": vic.__version__, "fmi_version": str(fmi),
@@ -206,24 +183,43 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
     return summary
 
 
-def _summarise(scenario, output, reason, steps, wall, rows, slices, centres, active,
-               saturated_steps) -> Summary:
-    out = rows[:, OUT:]
-    ee, ref = out[:, slices["ee_pos"]], out[:, slices["ref_pos"]]
-    dots = np.abs(np.sum(out[:, slices["ee_quat"]] * out[:, slices["ref_quat"]], axis=1))
-    ori_err = 2 * np.arccos(np.minimum(dots, 1.0))
-    err = np.linalg.norm(ee - ref, axis=1) if steps else np.zeros(1)
-    clearance = {}
-    for i, ob in enumerate(scenario.obstacles):
-        mask = active[:, i]
-        if mask.any():
-            d = np.linalg.norm(ee[mask] - centres[mask, i], axis=1) - ob.radius
-            clearance[ob.name] = float(d.min())
-    duration = steps * scenario.step
-    return Summary(
-        scenario=str(scenario.path), output=str(output), stop_reason=reason, steps=steps,
-        duration=duration, wall_time=wall, real_time_factor=duration / wall if wall > 0 else 0.0,
-        tracking_rms_pos=float(np.sqrt(np.mean(err**2))), tracking_max_pos=float(err.max()),
-        tracking_rms_ori=float(np.sqrt(np.mean(ori_err**2))) if steps else 0.0,
-        min_clearance=clearance, saturated_steps=int(saturated_steps),
-        phase_end=float(out[-1, slices["phase"]][0]) if steps else 0.0)
+class _Tally:
+    """The summary's numbers, gathered from the log's rows a chunk at a time as the recorder
+    hands them over: a run keeps none of its rows."""
+
+    def __init__(self, scenario: Scenario, script: Script, slices: dict):
+        self.scenario, self.script = scenario, script
+        self.sl = {name: slice(OUT + s.start, OUT + s.stop) for name, s in slices.items()}
+        self.steps, self.sq_pos, self.sq_ori, self.max_pos, self.phase = 0, 0.0, 0.0, 0.0, 0.0
+        self.clearance: dict[str, float] = {}
+
+    def add(self, start: int, rows: np.ndarray) -> None:
+        sl = self.sl
+        ee = rows[:, sl["ee_pos"]]
+        err = np.linalg.norm(ee - rows[:, sl["ref_pos"]], axis=1)
+        dots = np.abs(np.sum(rows[:, sl["ee_quat"]] * rows[:, sl["ref_quat"]], axis=1))
+        self.sq_pos += float(np.sum(err**2))
+        self.sq_ori += float(np.sum((2 * np.arccos(np.minimum(dots, 1.0)))**2))
+        self.max_pos = max(self.max_pos, float(err.max()))
+        if self.scenario.obstacles:
+            centres, active, _ = self.script.steps(start, start + len(rows))
+            for i, ob in enumerate(self.scenario.obstacles):
+                mask = active[:, i]
+                if mask.any():
+                    d = float(np.min(np.linalg.norm(ee[mask] - centres[mask, i], axis=1))) - ob.radius
+                    self.clearance[ob.name] = min(self.clearance.get(ob.name, np.inf), d)
+        self.steps += len(rows)
+        self.phase = float(rows[-1, sl["phase"].start])
+
+    def summary(self, output: Path, reason: str, wall: float, saturated_steps: int) -> Summary:
+        scenario, n = self.scenario, max(self.steps, 1)
+        duration = self.steps * scenario.step
+        return Summary(
+            scenario=str(scenario.path), output=str(output), stop_reason=reason,
+            steps=self.steps, duration=duration, wall_time=wall,
+            real_time_factor=duration / wall if wall > 0 else 0.0,
+            tracking_rms_pos=float(np.sqrt(self.sq_pos / n)), tracking_max_pos=self.max_pos,
+            tracking_rms_ori=float(np.sqrt(self.sq_ori / n)),
+            min_clearance={ob.name: self.clearance[ob.name] for ob in scenario.obstacles
+                           if ob.name in self.clearance},
+            saturated_steps=int(saturated_steps), phase_end=self.phase)

@@ -29,9 +29,10 @@ WIDTH_FLAGS = 2  # saturated, paused
 class Recorder:
     """Main-process side. `row()` is the (width,) buffer of the next step; fill it, then
     `commit()`. `init` carries what the writer needs besides the rows (vic/cosim/runner.py),
-    including the scripted obstacle `centres` (n, N, 3) and `active` (n, N) of every step."""
+    including `script(start, stop)`, the obstacles' centres and activity of those steps.
+    `on_chunk(start, rows)` sees every chunk of rows as it is handed over."""
 
-    def __init__(self, path: Path, init: dict, n_outputs: int):
+    def __init__(self, path: Path, init: dict, n_outputs: int, on_chunk=None):
         self.width = OUT + n_outputs + WIDTH_FLAGS
         self._init = dict(init, path=str(path), width=self.width, n_outputs=n_outputs)
         # Anonymous shared memory: the forked writer sees the same pages, and nothing is
@@ -46,14 +47,10 @@ class Recorder:
         self._process = ctx.Process(target=_serve, args=(child, self._init, self._ring),
                                     daemon=True)
         self._process.start()
-        self._done: list[np.ndarray] = []  # copies of the handed-over chunks, for the summary
+        self._on_chunk = on_chunk
         self._chunks = self._acked = 0  # chunks handed over / encoded by the writer
         self._start = self._count = 0
         self._rows = self._ring[0]
-
-    def rows_done(self) -> np.ndarray:
-        """All committed rows so far (n, width), for the run's summary."""
-        return np.vstack([*self._done, self._rows[:self._count]])
 
     def row(self) -> np.ndarray:
         return self._rows[self._count]
@@ -63,13 +60,22 @@ class Recorder:
         if self._count == CHUNK:
             self._hand_over()
 
+    def flush(self) -> None:
+        """Hand over the steps committed since the last full chunk (close() also does)."""
+        try:
+            self._hand_over()
+        except RuntimeError:
+            pass  # the writer died: close() says so
+
     def _hand_over(self) -> None:
         n = self._count
-        if n:
-            self._send(("chunk", self._start, self._chunks % RING, n))
-            self._done.append(self._rows[:n].copy())
+        if n:  # the counts move first: a chunk is never handed over twice
+            message = ("chunk", self._start, self._chunks % RING, n)
+            if self._on_chunk is not None:
+                self._on_chunk(self._start, self._rows[:n])
             self._chunks += 1
-        self._start, self._count = self._start + n, 0
+            self._start, self._count = self._start + n, 0
+            self._send(message)
         while self._chunks - self._acked >= RING:  # the next slot is still being encoded
             self._receive()
         self._rows = self._ring[self._chunks % RING]
@@ -133,7 +139,8 @@ def _encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) 
     """Encode rows (n, width) of steps start .. start + n - 1."""
     step_ns, step, mode = init["step_ns"], init["step"], init["mode"]
     names, links = init["obstacles"], init["links"]
-    centres, active = init["centres"], init["active"]
+    if names:
+        centres, active, _ = init["script"](start, start + len(rows))
     sl = {name: slice(OUT + s.start, OUT + s.stop) for name, s in init["slices"].items()}
     ee = slice(sl["ee_pos"].start, sl["ee_quat"].stop)  # position then quaternion: 7 floats
     ref = slice(sl["ref_pos"].start, sl["ref_quat"].stop)
@@ -156,7 +163,7 @@ def _encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) 
         if i in frames:
             writer.frames(ns, dict(zip(links, frames[i])))
         if names and k % T.OBSTACLES_EVERY == 0:
-            writer.obstacles(ns, [(name, centres[k, j], radius, bool(active[k, j]))
+            writer.obstacles(ns, [(name, centres[i, j], radius, bool(active[i, j]))
                                   for j, (name, radius) in enumerate(names)])
         for j, p in enumerate(init["pushes"]):
             now = p["start"] <= t < p["start"] + p["duration"]

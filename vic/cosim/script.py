@@ -1,0 +1,42 @@
+"""A scenario's scripted world, step by step: where the obstacles are, which are active, and
+when the reference is paused (docs/scenarios.md). Computed for a range of steps at a time,
+so a run keeps no per-step array of its whole length."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vic.controller.law import N_OBSTACLES
+from vic.scenario import Scenario
+
+
+class Script:
+    def __init__(self, scenario: Scenario):
+        self.step = scenario.step
+        self.obstacles = scenario.obstacles
+        self.pauses = scenario.pauses
+        self.radii = np.full(N_OBSTACLES, 0.05)  # m; the unused slots are never active
+        self.radii[:len(self.obstacles)] = [ob.radius for ob in self.obstacles]
+
+    def steps(self, start: int, stop: int):
+        """For steps start <= k < stop: obstacle centres (n, N_OBSTACLES, 3) m, active flags
+        (n, N_OBSTACLES) and pause flags (n,)."""
+        t = np.arange(start, stop) * self.step
+        centres = np.zeros((len(t), N_OBSTACLES, 3))
+        active = np.zeros((len(t), N_OBSTACLES), bool)
+        for k, ob in enumerate(self.obstacles):
+            for axis in range(3):
+                centres[:, k, axis] = np.interp(t, ob.waypoints[:, 0], ob.waypoints[:, axis + 1])
+            active[:, k] = (t >= ob.appear) & (t < ob.disappear)
+        paused = np.zeros(len(t), bool)
+        for p in self.pauses:
+            paused |= (t >= p.start) & (t < p.start + p.duration)
+        return centres, active, paused
+
+    def flag_changes(self, start: int, stop: int) -> np.ndarray:
+        """(n,) bool: at step k, a pause or activity flag differs from step k - 1 (or k = 0)."""
+        _, active, paused = self.steps(max(start - 1, 0), stop)
+        flags = np.column_stack([paused, active])
+        changed = np.ones(len(flags), bool)
+        changed[1:] = np.any(flags[1:] != flags[:-1], axis=1)
+        return changed[1:] if start > 0 else changed
