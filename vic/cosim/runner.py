@@ -21,11 +21,11 @@ import vic
 from plant.wam import WamPlant
 from vic.controller.export import export
 from vic.cosim.fmu import ControllerError, FmuController, output_slices
+from vic.cosim.script import Script
 from vic.learning.fit import FitOptions, fitted_schedule
 from vic.learning.schedule import Schedule, load
 from vic.logs import topics as T
-from vic.cosim.script import Script
-from vic.logs.recorder import CHUNK, OUT, Recorder
+from vic.logs.recorder import CHUNK, Recorder, row_slices
 from vic.model import ik
 from vic.model.wam import WamModel, build_model
 from vic.scenario import Scenario
@@ -134,9 +134,10 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
         n_obs, step, obstacles_every = len(scenario.obstacles), scenario.step, T.OBSTACLES_EVERY
         started = clock.perf_counter()
         for block in range(0, n, CHUNK):  # the script a block of steps at a time
-            centres, active, paused = script.steps(block, min(n, block + CHUNK))
+            stop = min(n, block + CHUNK)
+            centres, active, paused = script.steps(block, stop)
             # the Boolean inputs (pause, obstacle.active) are sent only at the steps they change
-            changed = script.flag_changes(block, min(n, block + CHUNK)).tolist()
+            changed = script.flag_changes(block, stop).tolist()
             pause_flags = paused.tolist()
             for i in range(len(pause_flags)):
                 k = block + i
@@ -189,7 +190,7 @@ class _Tally:
 
     def __init__(self, scenario: Scenario, script: Script, slices: dict):
         self.scenario, self.script = scenario, script
-        self.sl = {name: slice(OUT + s.start, OUT + s.stop) for name, s in slices.items()}
+        self.sl = row_slices(slices)
         self.steps, self.sq_pos, self.sq_ori, self.max_pos, self.phase = 0, 0.0, 0.0, 0.0, 0.0
         self.clearance: dict[str, float] = {}
 

@@ -26,6 +26,11 @@ OUT = 21  # the FMU's Float64 outputs follow, in vic.cosim.fmu.REAL_OUTPUTS orde
 WIDTH_FLAGS = 2  # saturated, paused
 
 
+def row_slices(slices: dict) -> dict:
+    """Where each FMU output sits in a row, from where it sits in the outputs (`slices`)."""
+    return {name: slice(OUT + s.start, OUT + s.stop) for name, s in slices.items()}
+
+
 class Recorder:
     """Main-process side. `row()` is the (width,) buffer of the next step; fill it, then
     `commit()`. `init` carries what the writer needs besides the rows (vic/cosim/runner.py),
@@ -141,7 +146,7 @@ def _encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) 
     names, links = init["obstacles"], init["links"]
     if names:
         centres, active, _ = init["script"](start, start + len(rows))
-    sl = {name: slice(OUT + s.start, OUT + s.stop) for name, s in init["slices"].items()}
+    sl = row_slices(init["slices"])
     ee = slice(sl["ee_pos"].start, sl["ee_quat"].stop)  # position then quaternion: 7 floats
     ref = slice(sl["ref_pos"].start, sl["ref_quat"].stop)
     phase = sl["phase"].start
