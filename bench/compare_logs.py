@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from vic.compare.tube import compare
-from vic.cosim.runner import run
+from vic.workflows.run import run
 from vic.logs.reader import read
 from vic.scenario import load
 

@@ -11,7 +11,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from vic.controller.export import CFLAGS, FMU_SRC, GENERATED, GENERATED_CFLAGS, HAND_WRITTEN
+from vic import resources
+from vic.controller.export import CFLAGS, GENERATED, GENERATED_CFLAGS, HAND_WRITTEN
 from vic.demos.trajectory import load_folder
 from vic.learning.fit import fit_schedule
 from vic.learning.schedule import save
@@ -20,15 +21,15 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def main(steps: str = "100000") -> None:
+    src = resources.fmu_sources()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        schedule = save(fit_schedule(load_folder(ROOT / "demos" / "give_water")), tmp / "s.vics")
+        schedule = save(fit_schedule(load_folder(ROOT / "scenarios" / "demos" / "give_water")), tmp / "s.vics")
         objects = []
-        for name in (*HAND_WRITTEN, *GENERATED, "../bench/fmu_step.c"):
-            obj = tmp / (Path(name).stem + ".o")
-            flags = GENERATED_CFLAGS if name in GENERATED else CFLAGS
-            subprocess.run(["cc", *flags, f"-I{FMU_SRC}", "-c", str(FMU_SRC / name), "-o",
-                            str(obj)], check=True)
+        for path in (*(src / n for n in (*HAND_WRITTEN, *GENERATED)), ROOT / "bench" / "fmu_step.c"):
+            obj = tmp / (path.stem + ".o")
+            flags = GENERATED_CFLAGS if path.name in [Path(g).name for g in GENERATED] else CFLAGS
+            subprocess.run(["cc", *flags, f"-I{src}", "-c", str(path), "-o", str(obj)], check=True)
             objects.append(str(obj))
         exe = tmp / "fmu_step"
         subprocess.run(["cc", "-o", str(exe), *objects, "-lm"], check=True)

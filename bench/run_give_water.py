@@ -17,8 +17,8 @@ from pathlib import Path
 
 import pybullet
 
-import plant
-from vic.cosim.runner import run
+from vic.model import robot as description
+from vic.workflows.run import run
 from vic.demos.trajectory import load_folder
 from vic.learning.fit import FitOptions, fit_schedule
 from vic.scenario import load
@@ -30,14 +30,14 @@ STEPS = 10_000
 def bare_loop() -> float:
     """Seconds for STEPS steps of a plain PyBullet torque loop."""
     client = pybullet.connect(pybullet.DIRECT)
-    robot = pybullet.loadURDF(str(plant.URDF_PATH), useFixedBase=True,
+    robot = pybullet.loadURDF(str(description.URDF_PATH), useFixedBase=True,
                               flags=pybullet.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
-    pybullet.setGravity(*plant.GRAVITY, physicsClientId=client)
+    pybullet.setGravity(*description.GRAVITY, physicsClientId=client)
     pybullet.setTimeStep(1e-3, physicsClientId=client)
     joints = list(range(7))
     pybullet.setJointMotorControlArray(robot, joints, pybullet.VELOCITY_CONTROL,
                                        forces=[0.0] * 7, physicsClientId=client)
-    for j, q in enumerate(plant.READY):
+    for j, q in enumerate(description.READY):
         pybullet.resetJointState(robot, j, q, physicsClientId=client)
     start = time.perf_counter()
     for _ in range(STEPS):

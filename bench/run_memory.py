@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CHILD = """
 import dataclasses, resource, sys, tempfile
 from pathlib import Path
-from vic.cosim.runner import run
+from vic.workflows.run import run
 from vic.scenario import load
 scenario = load(Path(sys.argv[1]))
 with tempfile.TemporaryDirectory() as tmp:

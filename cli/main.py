@@ -1,63 +1,124 @@
-"""vic-run: the command line of vic."""
+"""vic-run: the command line of vic (also `python -m vic`).
+
+Every error vic raises carries its exit code (vic.errors): 2 for bad input, 1 for a run, a
+build or a comparison that failed. They are printed here, in one place, as one line.
+"""
 
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import click
 
 import vic
+from vic.errors import InputError, Regression, RunError, VicError
 
-
-def fail(message: str, code: int = 2):
-    """Print an error (no traceback) and exit with `code`."""
-    click.echo(f"Error: {message}", err=True)
-    sys.exit(code)
-
-
-def _read_log(path: str):
-    from vic.logs.reader import LogError, read
-
-    try:
-        return read(path)
-    except LogError as exc:
-        fail(str(exc))
+CHECKOUT = click.option("--checkout", type=click.Path(file_okay=False), default=None,
+                        help="The vic checkout to write into (default: the one vic runs from).")
 
 
 class _Group(click.Group):
-    """Files that cannot be read or written end any command with a message, not a traceback."""
+    """vic's errors and files that cannot be written end any command with one line."""
 
     def invoke(self, ctx):
         try:
             return super().invoke(ctx)
-        except OSError as exc:
-            raise click.ClickException(f"{exc.filename or ''}: {exc.strerror or exc}") from None
+        except VicError as exc:
+            click.echo(f"Error: {exc}", err=True)
+            ctx.exit(exc.exit_code)
+        except OSError as exc:  # reading is checked where files are read: this is writing
+            click.echo(f"Error: {exc.filename or ''}: {exc.strerror or exc}", err=True)
+            ctx.exit(1)
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(vic.__version__, prog_name="vic-run")
 def main() -> None:
-    """Learn variable impedance from demonstration and test it in co-simulation."""
+    """Learn variable impedance from demonstration and test it in co-simulation.
+
+    Exit codes: 0 success, 1 a run, a build or a comparison failed, 2 bad input.
+    """
+
+
+def _scenario(name_or_path: str):
+    from vic.scenario import load
+
+    return load(name_or_path)
+
+
+def _log_path(name_or_path: str) -> str:
+    """A log file, or the default log of the shipped scenario of that name."""
+    from vic import resources
+
+    if not Path(name_or_path).exists() and name_or_path in resources.shipped_scenarios():
+        return str(_scenario(name_or_path).output)
+    return name_or_path
+
+
+def _read_log(name_or_path: str):
+    from vic.logs.reader import read
+
+    return read(_log_path(name_or_path))
 
 
 @main.command()
+@CHECKOUT
 @click.option("-o", "--out", type=click.Path(file_okay=False), default=None,
-              help="Folder to write into (default: fmu_src/generated of this checkout).")
+              help="Folder to write into (default: fmu_src/generated of the checkout).")
 @click.option("--check", is_flag=True, help="Only check that the folder is up to date.")
-def codegen(out: str | None, check: bool) -> None:
-    """Generate the WAM's kinematics, Jacobian, g(q) and H(Q) as C with CasADi."""
-    from vic.model import codegen as gen
+def codegen(checkout: str | None, out: str | None, check: bool) -> None:
+    """Generate the C of the WAM model, the torque laws and the contract with CasADi."""
+    from vic import checkout as repo
+    from vic.controller import codegen as gen
 
-    folder = gen.DEFAULT_OUT if out is None else out
+    folder = Path(out) if out else repo.find(checkout) / "fmu_src" / "generated"
     if check:
         stale = gen.stale_files(folder)
         if stale:
-            raise click.ClickException(
-                f"{folder}: out of date: {', '.join(stale)}; run `vic-run codegen`")
+            raise RunError(f"{folder}: out of date: {', '.join(stale)}; run `vic-run codegen`")
         click.echo(f"{folder}: up to date")
         return
     for path in gen.write(folder):
         click.echo(f"wrote {path}")
+
+
+@main.group(invoke_without_command=True)
+@click.pass_context
+def scenarios(ctx) -> None:
+    """List the shipped scenarios (or copy them: `scenarios copy DIR`)."""
+    if ctx.invoked_subcommand is None:
+        for name in _shipped():
+            click.echo(f"{name:<18} {_scenario(name).description}")
+
+
+def _shipped() -> dict:
+    from vic import resources
+
+    return resources.shipped_scenarios()
+
+
+@scenarios.command("copy")
+@click.argument("folder", type=click.Path(file_okay=False))
+@click.option("--force", is_flag=True, help="Overwrite files that exist already.")
+def scenarios_copy(folder: str, force: bool) -> None:
+    """Write editable copies of the shipped scenarios, with their demonstrations, to FOLDER."""
+    import shutil
+
+    from vic import resources
+
+    source, target = resources.scenarios(), Path(folder)
+    files = [p.relative_to(source) for p in sorted(source.rglob("*"))
+             if p.is_file() and (p.suffix in (".toml", ".csv"))]
+    existing = [str(target / f) for f in files if (target / f).exists()]
+    if existing and not force:
+        raise InputError(f"{existing[0]} exists already ({len(existing)} files would be "
+                         "overwritten); give --force to overwrite them")
+    for f in files:
+        (target / f).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(source / f, target / f)
+    click.echo(f"wrote {sum(f.suffix == '.toml' for f in files)} scenarios and "
+               f"{sum(f.suffix == '.csv' for f in files)} demonstrations to {target}")
 
 
 @main.group()
@@ -79,7 +140,7 @@ def demos_generate(out: str, count: int, seed: int) -> None:
 
 
 @demos.command("from-log")
-@click.argument("log_file", type=click.Path())
+@click.argument("log_file")
 @click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
               help="Demonstration CSV file to write.")
 @click.option("--every", type=click.IntRange(min=1), default=20, show_default=True,
@@ -92,7 +153,7 @@ def demos_from_log(log_file: str, out: str, every: int) -> None:
 
     log = _read_log(log_file)
     if len(log.t) < 10 * every:
-        fail(f"{log_file}: {len(log.t)} steps logged, too few for a demonstration")
+        raise InputError(f"{log_file}: {len(log.t)} steps logged, too few for a demonstration")
     keep = slice(0, None, every)
     quat = log.ee_quat[keep] / np.linalg.norm(log.ee_quat[keep], axis=1, keepdims=True)
     save(Trajectory(log.t[keep] - log.t[0], log.ee_pos[keep], quat), out)
@@ -102,23 +163,19 @@ def demos_from_log(log_file: str, out: str, every: int) -> None:
 
 def _demonstrations(source: str):
     """Trajectories from a demonstration folder, or from the demonstrations of a scenario."""
-    from vic.demos.trajectory import DemoError, load_folder
-    from vic.scenario import ScenarioError, load
+    from vic.demos.trajectory import load_folder
 
-    try:
-        if source.endswith(".toml"):
-            scenario = load(source)
-            if scenario.demonstrations is None:
-                fail(f"{source}: the scenario names a schedule ({scenario.schedule}), "
-                     "not demonstrations to fit")
-            return load_folder(scenario.demonstrations)
+    if Path(source).is_dir():
         return load_folder(source)
-    except (DemoError, ScenarioError) as exc:
-        fail(str(exc), 2 if isinstance(exc, ScenarioError) else 1)
+    scenario = _scenario(source)
+    if scenario.demonstrations is None:
+        raise InputError(f"{scenario.path}: the scenario names a schedule ({scenario.schedule}), "
+                         "not demonstrations to fit")
+    return load_folder(scenario.demonstrations)
 
 
 @main.command()
-@click.argument("source", type=click.Path())
+@click.argument("source")
 @click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
               help="Schedule file to write.")
 @click.option("--period", type=click.FloatRange(min=0, min_open=True), default=0.1,
@@ -133,7 +190,8 @@ def fit(source: str, out: str, period: float, latent: int | None, keep: float,
         scalar_samples: int) -> None:
     """Fit ProMP, DR-ProMP and the stiffness schedule to demonstrations.
 
-    SOURCE is a folder of demonstration files or a scenario file (its demonstrations).
+    SOURCE is a folder of demonstration files, a scenario file or a shipped scenario's name
+    (its demonstrations).
     """
     from vic.learning.fit import FitOptions, fit_schedule
     from vic.learning.schedule import save
@@ -149,7 +207,7 @@ def fit(source: str, out: str, period: float, latent: int | None, keep: float,
 
 
 @main.command()
-@click.argument("source", type=click.Path())
+@click.argument("source")
 @click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
               help="FMU file to write.")
 @click.option("--fmi", type=click.Choice(["3", "2"]), default="3", show_default=True,
@@ -157,31 +215,21 @@ def fit(source: str, out: str, period: float, latent: int | None, keep: float,
 def export(source: str, out: str, fmi: str) -> None:
     """Build the controller FMU with a schedule inside (resources/schedule.vics).
 
-    SOURCE is a schedule file or a scenario file (its schedule, fitted if it names
-    demonstrations).
+    SOURCE is a schedule file, or a scenario file or a shipped scenario's name (its
+    schedule, fitted if it names demonstrations).
     """
     import tempfile
-    from pathlib import Path
 
-    from vic.controller.export import ExportError
     from vic.controller.export import export as build
-    from vic.demos.trajectory import DemoError
-    from vic.learning.schedule import ScheduleError, load
-    from vic.scenario import ScenarioError
-    from vic.scenario import load as load_scenario
+    from vic.learning.schedule import load
 
-    try:
-        with tempfile.TemporaryDirectory() as tmp:
-            schedule_file = source
-            if source.endswith(".toml"):
-                from vic.cosim.runner import prepare_schedule
-                schedule_file = prepare_schedule(load_scenario(source), Path(tmp) / "s.vics")
-            load(schedule_file)
-            path = build(schedule_file, out, int(fmi))
-    except ScenarioError as exc:
-        fail(str(exc))
-    except (ScheduleError, ExportError, DemoError) as exc:
-        raise click.ClickException(str(exc)) from None
+    with tempfile.TemporaryDirectory() as tmp:
+        schedule_file = Path(source)
+        if not (schedule_file.is_file() and schedule_file.suffix != ".toml"):
+            from vic.cosim.runner import prepare_schedule
+            schedule_file = prepare_schedule(_scenario(source), Path(tmp) / "s.vics")
+        load(schedule_file)
+        path = build(schedule_file, out, int(fmi))
     click.echo(f"wrote {path} (FMI {fmi}.0 co-simulation)")
 
 
@@ -191,60 +239,45 @@ def export(source: str, out: str, fmi: str) -> None:
               help="PNG file to write.")
 def plot_stiffness(schedule_file: str, out: str) -> None:
     """Plot the column norms of K_P over time, as the paper's Fig. 5."""
-    from vic.learning.schedule import ScheduleError, load
+    from vic.learning.schedule import load
     from vic.plots import stiffness_norms
 
-    try:
-        schedule = load(schedule_file)
-    except ScheduleError as exc:
-        raise click.ClickException(str(exc)) from None
-    stiffness_norms(schedule, out)
+    stiffness_norms(load(schedule_file), out)
     click.echo(f"wrote {out}")
 
 
 @main.command()
-@click.argument("scenario_file", type=click.Path())
+@click.argument("scenario")
 @click.option("-o", "--out", type=click.Path(dir_okay=False), default=None,
-              help="MCAP log to write (default: the scenario's output).")
+              help="MCAP log to write (default: the scenario's output, runs/NAME.mcap).")
 @click.option("--fmi", type=click.Choice(["3", "2"]), default="3", show_default=True,
               help="FMI version of the controller FMU.")
 @click.option("--gui", is_flag=True, help="Show PyBullet's window.")
-def run(scenario_file: str, out: str | None, fmi: str, gui: bool) -> None:
-    """Run a scenario: the controller FMU and the PyBullet WAM, logged to MCAP."""
-    from vic.controller.export import ExportError
-    from vic.cosim.fmu import ControllerError
-    from vic.cosim.runner import run as run_scenario
-    from vic.demos.trajectory import DemoError
-    from vic.learning.schedule import ScheduleError
-    from vic.scenario import ScenarioError, load
+def run(scenario: str, out: str | None, fmi: str, gui: bool) -> None:
+    """Run a scenario (a file, or a shipped scenario's name): the controller FMU and the
+    PyBullet WAM, logged to MCAP."""
+    from vic.workflows.run import run as run_scenario
 
-    try:
-        scenario = load(scenario_file)
-    except ScenarioError as exc:
-        fail(str(exc))
-    n = int(round(scenario.duration / scenario.step))
-    with click.progressbar(length=n, label=f"{scenario.name}", file=sys.stderr) as bar:
+    loaded = _scenario(scenario)
+    n = int(round(loaded.duration / loaded.step))
+    with click.progressbar(length=n, label=f"{loaded.name}", file=sys.stderr) as bar:
         done = [0]
 
         def progress(steps: int) -> None:
             bar.update(steps - done[0])
             done[0] = steps
-        try:
-            summary = run_scenario(scenario, fmi=int(fmi), output=out, gui=gui, progress=progress)
-        except (DemoError, ScheduleError, ExportError, ControllerError, RuntimeError) as exc:
-            fail(str(exc), 1)
-        except OSError as exc:
-            fail(f"cannot write the run's files: {exc}", 1)
+        summary = run_scenario(loaded, fmi=int(fmi), output=out, gui=gui, progress=progress)
         progress(summary.steps)
     click.echo(summary.text())
     if summary.stop_reason != "completed":
-        fail(f"the run stopped early ({summary.stop_reason}); the log holds what ran", 1)
+        raise RunError(f"the run stopped early ({summary.stop_reason}); the log holds what ran")
 
 
 @main.command()
-@click.argument("log_file", type=click.Path())
+@click.argument("log_file")
 def info(log_file: str) -> None:
-    """Describe a run's MCAP log: topics, rates, metadata and the run's summary."""
+    """Describe a run's MCAP log (a file, or a shipped scenario's name for its default log):
+    topics, rates, metadata and the run's summary."""
     log = _read_log(log_file)
     meta = log.metadata
     click.echo(f"log        {log.path}")
@@ -265,15 +298,15 @@ def info(log_file: str) -> None:
 
 
 @main.command()
-@click.argument("log_file", type=click.Path())
+@click.argument("log_file")
 @click.option("-o", "--out", type=click.Path(file_okay=False), required=True,
               help="Folder for the PNG files.")
 def plot(log_file: str, out: str) -> None:
-    """Plot a run: stiffness (Fig. 5), TCP path against the reference (Figs. 6-7), torques."""
+    """Plot a run (a log file, or a shipped scenario's name for its default log): stiffness
+    (Fig. 5), TCP path against the reference (Figs. 6-7), torques."""
     from vic.plots import run_figures
 
-    log = _read_log(log_file)
-    for path in run_figures(log, out):
+    for path in run_figures(_read_log(log_file), out):
         click.echo(f"wrote {path}")
 
 
@@ -294,43 +327,68 @@ def compare(baseline: str, candidate: str, tolerances: str | None, patterns: tup
     Exit 0: all pass; 1: a regression; 2: unusable input.
     """
     from vic.compare import report as reports
-    from vic.compare.tube import InputError, Tolerances, load_tolerances
+    from vic.compare.tube import Tolerances, load_tolerances
     from vic.compare.tube import compare as tube_compare
 
     base, cand = _read_log(baseline), _read_log(candidate)
-    try:
-        tols = load_tolerances(tolerances) if tolerances else Tolerances()
-        result = tube_compare(base, cand, tols, list(patterns) or None)
-    except InputError as exc:
-        fail(str(exc))
+    tols = load_tolerances(tolerances) if tolerances else Tolerances()
+    result = tube_compare(base, cand, tols, list(patterns) or None)
     click.echo(reports.table(result, everything))
     if report:
         for path in reports.write(result, base, cand, report, (baseline, candidate)):
             click.echo(f"wrote {path}")
-    sys.exit(0 if result.passed else 1)
+    if not result.passed:
+        raise Regression(f"{len(result.failures)} of {len(result.verdicts)} signals left "
+                         "their tolerance tubes")
 
 
 @main.command()
+@CHECKOUT
 @click.option("-o", "--out", type=click.Path(file_okay=False), default=None,
-              help="Folder (default: tests/baselines of this checkout).")
-def baselines(out: str | None) -> None:
+              help="Folder (default: tests/baselines of the checkout).")
+def baselines(checkout: str | None, out: str | None) -> None:
     """Re-record the baselines: shortened runs of the shipped scenarios."""
-    from vic.compare import baselines as b
+    from vic import checkout as repo
+    from vic.workflows import baselines as b
 
-    for path in b.record(out or b.FOLDER):
+    folder = Path(out) if out else repo.find(checkout) / b.FOLDER
+    paths = b.record(folder)
+    if not paths:
+        raise RunError("no shipped scenario to record")
+    for path in paths:
         click.echo(f"wrote {path}")
 
 
 @main.command()
+@CHECKOUT
+@click.option("-o", "--out", type=click.Path(dir_okay=False), default=None,
+              help="File (default: docs/foxglove_layout.json of the checkout).")
+def layout(checkout: str | None, out: str | None) -> None:
+    """Write the Foxglove layout that shows a run (the arm, obstacles, stiffness, tracking)."""
+    from vic import checkout as repo
+    from vic.logs import layout as foxglove_layout
+
+    path = Path(out) if out else repo.find(checkout) / foxglove_layout.FILE
+    path.write_text(foxglove_layout.text())
+    click.echo(f"wrote {path}")
+
+
+@main.command()
+@CHECKOUT
 @click.option("-o", "--out", type=click.Path(file_okay=False), default="reproduction",
               show_default=True, help="Folder for the report and its figures.")
 @click.option("--report-name", default="report.md", show_default=True,
               help="File name of the report inside the folder.")
-def reproduce(out: str, report_name: str) -> None:
+@click.option("--docs", "into_docs", is_flag=True,
+              help="Write docs/reproduction.md and docs/figures/ of the checkout instead.")
+def reproduce(checkout: str | None, out: str, report_name: str, into_docs: bool) -> None:
     """Run the paper's experiments and write a report of every claim, measured."""
-    from vic.reproduce import reproduce as run_all
+    from vic import checkout as repo
+    from vic.workflows.reproduce import reproduce as run_all
 
+    if into_docs:
+        out, report_name = str(repo.find(checkout) / "docs"), "reproduction.md"
     report = run_all(out, report_name)
     for c in report.claims:
         click.echo(f"{'holds ' if c.holds else 'FAILS '} {c.claim}: {c.measured}")
-    click.echo(f"wrote {out}/{report_name}")
+    click.echo(f"wrote {Path(out) / report_name}")

@@ -10,24 +10,30 @@
 
 /* The CasADi-generated laws share one signature; pick them by mode. */
 typedef int (*LawFn)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
-static const LawFn LAWS[3] = {vic_law0, vic_law1, vic_law2};
-static const LawFn JACOBIANS[3] = {vic_law0_jac, vic_law1_jac, vic_law2_jac};
-#define LAW_ARGS 10
-#define LAW_RESULTS 8
+static const LawFn LAWS[N_MODES] = {vic_law0, vic_law1, vic_law2};
+static const LawFn JACOBIANS[N_MODES] = {vic_law0_jac, vic_law1_jac, vic_law2_jac};
 #define MAX2(a, b) ((a) > (b) ? (a) : (b))
 #define LAW_IW MAX2(MAX2(vic_law0_SZ_IW, vic_law1_SZ_IW), MAX2(vic_law2_SZ_IW, 1))
 #define LAW_W MAX2(MAX2(vic_law0_SZ_W, vic_law1_SZ_W), MAX2(vic_law2_SZ_W, 1))
 #define JAC_IW MAX2(MAX2(vic_law0_jac_SZ_IW, vic_law1_jac_SZ_IW), MAX2(vic_law2_jac_SZ_IW, 1))
 #define JAC_W MAX2(MAX2(vic_law0_jac_SZ_W, vic_law1_jac_SZ_W), MAX2(vic_law2_jac_SZ_W, 1))
-#define N_OBSTACLES 8
+#define N_CATEGORIES 3
+#define MESSAGE_SIZE 1024
+#define PATH_SIZE 2048
+#define JACOBI_SWEEPS 20
 
-static const char *const CATEGORIES[3] = {"logEvents", "logStatusWarning", "logStatusError"};
+/* The generated laws take and give what the contract says (a compile-time check). */
+typedef char law_args_match_the_contract[
+    vic_law0_SZ_ARG == LAW_ARGS && vic_law2_SZ_ARG == LAW_ARGS && vic_law0_SZ_RES == LAW_RESULTS &&
+    vic_law2_SZ_RES == LAW_RESULTS ? 1 : -1];
+
+static const char *const CATEGORIES[N_CATEGORIES] = {"logEvents", "logStatusWarning", "logStatusError"};
 
 void controller_log(const Controller *c, Status status, const char *format, ...) {
     unsigned category = status >= ST_ERROR ? LOG_ERROR : status == ST_WARNING ? LOG_WARNING
                                                                                : LOG_EVENTS;
     if (!c->logger || !(c->log_mask & category)) return;
-    char message[1024];
+    char message[MESSAGE_SIZE];
     va_list args;
     va_start(args, format);
     vsnprintf(message, sizeof message, format, args);
@@ -44,7 +50,7 @@ Status controller_set_logging(Controller *c, bool on, size_t n, const char *cons
     }
     for (size_t k = 0; k < n; k++) {
         unsigned bit = 0;
-        for (unsigned j = 0; j < 3; j++)
+        for (unsigned j = 0; j < N_CATEGORIES; j++)
             if (categories[k] && strcmp(categories[k], CATEGORIES[j]) == 0) bit = 1u << j;
         if (!bit) {
             controller_log(c, ST_ERROR, "unknown log category '%s' (logEvents, logStatusWarning, "
@@ -129,7 +135,7 @@ Status controller_set_real(Controller *c, const VarInfo *var, size_t first, cons
 Status controller_load_schedule(Controller *c) {
     if (c->schedule) return ST_OK;
     int mode = c->v.i[I_MODE];
-    if (mode < 0 || mode > 2) {
+    if (mode < 0 || mode >= N_MODES) {
         controller_log(c, ST_ERROR, "mode = %d: expected 0, 1 or 2", mode);
         return ST_ERROR;
     }
@@ -141,7 +147,7 @@ Status controller_load_schedule(Controller *c) {
                        "torque_rate_limit must be positive (and ranges ordered)");
         return ST_ERROR;
     }
-    char path[2048], error[2300];
+    char path[PATH_SIZE], error[PATH_SIZE + MESSAGE_SIZE];
     if (c->v.schedule[0]) snprintf(path, sizeof path, "%s", c->v.schedule);
     else snprintf(path, sizeof path, "%sschedule.vics", c->resources);
     c->schedule = schedule_load(path, error, sizeof error);
@@ -255,26 +261,28 @@ Status controller_deserialize_state(Controller *c, const unsigned char *in, size
 Status controller_torque_derivative(Controller *c, size_t tau_index, size_t known_offset,
                                     double *out) {
     size_t column;
-    if (known_offset >= R_Q && known_offset < R_Q + 7) column = known_offset - R_Q;
-    else if (known_offset >= R_DQ && known_offset < R_DQ + 7) column = 7 + known_offset - R_DQ;
+    if (known_offset >= R_Q && known_offset < R_Q + N_JOINTS) column = known_offset - R_Q;
+    else if (known_offset >= R_DQ && known_offset < R_DQ + N_JOINTS)
+        column = N_JOINTS + known_offset - R_DQ;
     else {
         controller_log(c, ST_ERROR, "directional derivatives are provided of tau with respect "
                        "to q and dq only");
         return ST_ERROR;
     }
-    *out = c->dtau[7 * column + tau_index];
+    *out = c->dtau[N_JOINTS * column + tau_index];
     return ST_OK;
 }
 
 /* Eigendecomposition of a symmetric 3x3 matrix by cyclic Jacobi rotations:
  * a = V diag(d) V^T, V column-major in v[3 * col + row]. */
 static void eigen3(const double *a_in, double *d, double *v) {
-    double a[9];
+    double a[3 * 3];
     memcpy(a, a_in, sizeof a);
-    for (int k = 0; k < 9; k++) v[k] = (k % 4 == 0);
-    for (int sweep = 0; sweep < 20; sweep++) {
-        double off = a[1] * a[1] + a[2] * a[2] + a[5] * a[5];
-        if (off < 1e-30 * (a[0] * a[0] + a[4] * a[4] + a[8] * a[8]) + 1e-300) break;
+    for (int k = 0; k < 3 * 3; k++) v[k] = (k % 4 == 0);  /* the identity */
+    for (int sweep = 0; sweep < JACOBI_SWEEPS; sweep++) {
+        double off = a[1] * a[1] + a[2] * a[2] + a[3 + 2] * a[3 + 2];
+        double diag = a[0] * a[0] + a[3 + 1] * a[3 + 1] + a[2 * 3 + 2] * a[2 * 3 + 2];
+        if (off < 1e-30 * diag + 1e-300) break;
         for (int p = 0; p < 2; p++)
             for (int q = p + 1; q < 3; q++) {
                 double apq = a[3 * p + q];
@@ -303,11 +311,11 @@ static void eigen3(const double *a_in, double *d, double *v) {
 }
 
 /* K_P and K_D blocks from a covariance block: Eqs. (12)-(13) and critical damping. */
-static void online_block(const double *cov, const double *lam_range, double k_min, double k_max,
-                         double mass, double zeta, double *kp, double *kd) {
-    double var[3], v[9], d[3], dd[3];
+static void online_block(const double *cov, double lam_min, double lam_max, double k_min,
+                         double k_max, double mass, double zeta, double *kp, double *kd) {
+    double var[3], v[3 * 3], d[3], dd[3];
     eigen3(cov, var, v);
-    double lo = log(lam_range[0]), hi = log(lam_range[1]);
+    double lo = log(lam_min), hi = log(lam_max);
     for (int k = 0; k < 3; k++) {
         double lam = 1.0 / fmax(var[k], 1e-300);
         double s = hi > lo ? (log(lam) - lo) / (hi - lo) : 1.0;
@@ -326,32 +334,36 @@ static void online_block(const double *cov, const double *lam_range, double k_mi
         }
 }
 
-/* The gains in use at the current phase, row-major 6x6 (block diagonal). */
+/* The gains in use at the current phase, row-major N_TWIST x N_TWIST (block diagonal). */
 static void gains(const Controller *c, const Sample *s, double *kp, double *kd) {
     if (!c->v.b[B_ONLINE_STIFFNESS]) {
-        memcpy(kp, s->kp, 36 * sizeof *kp);
-        memcpy(kd, s->kd, 36 * sizeof *kd);
+        memcpy(kp, s->kp, sizeof s->kp);
+        memcpy(kd, s->kd, sizeof s->kd);
         return;
     }
-    const double *r = c->v.r, *on = c->schedule->online;
-    double kpp[9], kdp[9], kpo[9], kdo[9];
-    online_block(s->cov_pos, on, r[R_K_POS_MIN], r[R_K_POS_MAX], on[4], on[6], kpp, kdp);
-    online_block(s->cov_ori, on + 2, r[R_K_ORI_MIN], r[R_K_ORI_MAX], on[5], on[6], kpo, kdo);
-    memset(kp, 0, 36 * sizeof *kp);
-    memset(kd, 0, 36 * sizeof *kd);
+    const double *r = c->v.r;
+    const Online *on = &c->schedule->online;
+    double kpp[3 * 3], kdp[3 * 3], kpo[3 * 3], kdo[3 * 3];
+    online_block(s->cov_pos, on->lambda_pos_min, on->lambda_pos_max, r[R_K_POS_MIN],
+                 r[R_K_POS_MAX], on->mass, on->zeta, kpp, kdp);
+    online_block(s->cov_ori, on->lambda_ori_min, on->lambda_ori_max, r[R_K_ORI_MIN],
+                 r[R_K_ORI_MAX], on->inertia, on->zeta, kpo, kdo);
+    memset(kp, 0, sizeof s->kp);
+    memset(kd, 0, sizeof s->kd);
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {
-            kp[6 * i + j] = kpp[3 * i + j];
-            kd[6 * i + j] = kdp[3 * i + j];
-            kp[6 * (i + 3) + j + 3] = kpo[3 * i + j];
-            kd[6 * (i + 3) + j + 3] = kdo[3 * i + j];
+            kp[N_TWIST * i + j] = kpp[3 * i + j];
+            kd[N_TWIST * i + j] = kdp[3 * i + j];
+            kp[N_TWIST * (i + 3) + j + 3] = kpo[3 * i + j];
+            kd[N_TWIST * (i + 3) + j + 3] = kdo[3 * i + j];
         }
 }
 
-/* The law's inputs at the current phase; params in the order of vic/controller/law.py. */
+/* The law's inputs at the current phase, in the contract's order. */
 typedef struct {
     Sample s;
-    double kp[36], kd[36], obstacles[5 * N_OBSTACLES], params[N_LAW_PARAMS];
+    double kp[N_TWIST * N_TWIST], kd[N_TWIST * N_TWIST];
+    double obstacles[OBSTACLE_ROW * N_OBSTACLES], params[N_LAW_PARAMS];
     const double *arg[LAW_ARGS];
 } LawInput;
 
@@ -359,21 +371,29 @@ static void law_input(Controller *c, LawInput *in) {
     const double *r = c->v.r;
     schedule_sample(c->schedule, c->v.phase, &in->s);
     gains(c, &in->s, in->kp, in->kd);
-    for (int k = 0; k < 6; k++) in->s.ref_vel[k] *= c->v.phase_rate;  /* d x_d/dt = rate dx_d/dt_k */
+    for (int k = 0; k < N_TWIST; k++)
+        in->s.ref_vel[k] *= c->v.phase_rate;  /* d x_d/dt = rate dx_d/dt_k */
     for (int k = 0; k < N_OBSTACLES; k++) {
-        in->obstacles[5 * k + 0] = r[R_OBSTACLE_X + k];
-        in->obstacles[5 * k + 1] = r[R_OBSTACLE_Y + k];
-        in->obstacles[5 * k + 2] = r[R_OBSTACLE_Z + k];
-        in->obstacles[5 * k + 3] = r[R_OBSTACLE_RADIUS + k];
-        in->obstacles[5 * k + 4] = c->v.b[B_OBSTACLE_ACTIVE + k] ? 1.0 : 0.0;
+        double *column = &in->obstacles[OBSTACLE_ROW * k];
+        column[OBSTACLE_X] = r[R_OBSTACLE_X + k];
+        column[OBSTACLE_Y] = r[R_OBSTACLE_Y + k];
+        column[OBSTACLE_Z] = r[R_OBSTACLE_Z + k];
+        column[OBSTACLE_RADIUS] = r[R_OBSTACLE_RADIUS + k];
+        column[OBSTACLE_ACTIVE] = c->v.b[B_OBSTACLE_ACTIVE + k] ? 1.0 : 0.0;
     }
     for (int k = 0; k < N_LAW_PARAMS; k++) in->params[k] = r[LAW_PARAMS[k]];
     /* kp, kd are symmetric, so row-major equals CasADi's column-major; so is the projector
      * (Omega has orthonormal columns: Omega Omega^+ = Omega Omega^T). */
-    const double *arg[LAW_ARGS] = {&r[R_Q], &r[R_DQ], in->s.ref_pos, in->s.ref_quat,
-                                   in->s.ref_vel, in->kp, in->kd, c->schedule->projector,
-                                   in->obstacles, in->params};
-    memcpy(in->arg, arg, sizeof arg);
+    in->arg[LAW_ARG_Q] = &r[R_Q];
+    in->arg[LAW_ARG_DQ] = &r[R_DQ];
+    in->arg[LAW_ARG_REF_POS] = in->s.ref_pos;
+    in->arg[LAW_ARG_REF_QUAT] = in->s.ref_quat;
+    in->arg[LAW_ARG_REF_VEL] = in->s.ref_vel;
+    in->arg[LAW_ARG_KP] = in->kp;
+    in->arg[LAW_ARG_KD] = in->kd;
+    in->arg[LAW_ARG_PROJECTOR] = c->schedule->projector;
+    in->arg[LAW_ARG_OBSTACLES] = in->obstacles;
+    in->arg[LAW_ARG_PARAMS] = in->params;
 }
 
 Status controller_outputs(Controller *c) {
@@ -383,15 +403,22 @@ Status controller_outputs(Controller *c) {
     double *r = c->v.r;
     LawInput in;
     law_input(c, &in);
-    double tau[7];
-    double *res[LAW_RESULTS] = {tau, &r[R_WRENCH], &r[R_TAU_NULL], &r[R_LAMBDA], &r[R_ALPHA],
-                                &r[R_EE_POS], &r[R_EE_QUAT], c->error};
+    double tau[N_JOINTS];
+    double *res[LAW_RESULTS];
+    res[LAW_RES_TAU] = tau;
+    res[LAW_RES_WRENCH] = &r[R_WRENCH];
+    res[LAW_RES_TAU_NULL] = &r[R_TAU_NULL];
+    res[LAW_RES_LAMBDA] = &r[R_LAMBDA];
+    res[LAW_RES_ALPHA] = &r[R_ALPHA];
+    res[LAW_RES_EE_POS] = &r[R_EE_POS];
+    res[LAW_RES_EE_QUAT] = &r[R_EE_QUAT];
+    res[LAW_RES_ERROR] = c->error;
     casadi_int iw[LAW_IW];
     double w[LAW_W];
     LAWS[c->v.i[I_MODE]](in.arg, res, iw, w, 0);
 
     bool saturated = false;
-    for (int j = 0; j < 7; j++) {
+    for (int j = 0; j < N_JOINTS; j++) {
         double t = tau[j], limit = r[R_TORQUE_LIMIT + j];
         if (c->v.last_step > 0) {
             double band = r[R_TORQUE_RATE_LIMIT] * c->v.last_step;
@@ -409,8 +436,8 @@ Status controller_outputs(Controller *c) {
     r[R_PHASE] = c->v.phase;
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {
-            r[R_STIFFNESS_POS + 3 * i + j] = in.kp[6 * i + j];
-            r[R_STIFFNESS_ORI + 3 * i + j] = in.kp[6 * (i + 3) + j + 3];
+            r[R_STIFFNESS_POS + 3 * i + j] = in.kp[N_TWIST * i + j];
+            r[R_STIFFNESS_ORI + 3 * i + j] = in.kp[N_TWIST * (i + 3) + j + 3];
         }
     c->outputs_valid = true;
     return ST_OK;
@@ -425,9 +452,9 @@ Status controller_torque_jacobian(Controller *c) {
     double w[JAC_W];
     double *res[1] = {c->dtau};
     JACOBIANS[c->v.i[I_MODE]](in.arg, res, iw, w, 0);
-    for (int j = 0; j < 7; j++)  /* a clamped torque does not move with the inputs */
+    for (int j = 0; j < N_JOINTS; j++)  /* a clamped torque does not move with the inputs */
         if (c->clamped[j])
-            for (int k = 0; k < 14; k++) c->dtau[7 * k + j] = 0.0;
+            for (int k = 0; k < 2 * N_JOINTS; k++) c->dtau[N_JOINTS * k + j] = 0.0;
     return ST_OK;
 }
 

@@ -7,12 +7,14 @@
 #include <stdbool.h>
 #include <stddef.h>
 
-#include "generated/variables.h"
-#include "schedule.h"
+#include "schedule.h"  /* and generated/contract.h */
+
+#define SCHEDULE_PATH_SIZE 1024
 
 typedef enum { ST_OK, ST_WARNING, ST_DISCARD, ST_ERROR, ST_FATAL } Status;  /* = fmi2/3 order */
 
-typedef enum { LOG_EVENTS = 1, LOG_WARNING = 2, LOG_ERROR = 4, LOG_ALL = 7 } LogCategory;
+typedef enum { LOG_EVENTS = 1, LOG_WARNING = 2, LOG_ERROR = 4,
+               LOG_ALL = LOG_EVENTS | LOG_WARNING | LOG_ERROR } LogCategory;
 
 typedef enum { M_INSTANTIATED = 1, M_INIT = 2, M_STEP = 4, M_TERMINATED = 8 } Machine;
 
@@ -25,11 +27,11 @@ typedef struct {
     double r[N_REAL];
     int i[N_INTEGER];
     bool b[N_BOOLEAN];
-    char schedule[1024];
+    char schedule[SCHEDULE_PATH_SIZE];
     double time;          /* s, communication time */
     double phase;         /* s, t_k of Eq. (14) */
     double phase_rate;    /* dt_k/dt of the last step (1 before the first, 0 when waiting) */
-    double tau_prev[7];   /* the torque of the last step, for the rate limit */
+    double tau_prev[N_JOINTS];   /* the torque of the last step, for the rate limit */
     double last_step;     /* s, the last communication step (0 before the first) */
     Machine machine;
 } Values;
@@ -37,14 +39,14 @@ typedef struct {
 typedef struct {
     Values v;
     Schedule *schedule;
-    char resources[1024];
+    char resources[SCHEDULE_PATH_SIZE];
     Logger logger;
     void *logger_env;
     unsigned log_mask;
     bool outputs_valid;
-    double error[6];         /* pose error of the last output evaluation */
-    double dtau[7 * 14];     /* d tau / d (q, dq), see controller_torque_jacobian */
-    bool clamped[7];
+    double error[N_TWIST];   /* pose error of the last output evaluation */
+    double dtau[N_JOINTS * 2 * N_JOINTS];  /* d tau / d (q, dq), see controller_torque_jacobian */
+    bool clamped[N_JOINTS];
 } Controller;
 
 /* resources: the FMU's resources folder (with a trailing separator), or NULL. */
@@ -64,7 +66,7 @@ Status controller_load_schedule(Controller *c);
 Status controller_exit_initialization(Controller *c);
 Status controller_outputs(Controller *c);              /* evaluates outputs if inputs changed */
 Status controller_step(Controller *c, double time, double step);
-/* Fills dtau = d tau / d (q, dq) (7 x 14, column-major) at the current inputs; zero rows for
+/* Fills dtau = d tau / d (q, dq) (N_JOINTS x 2 N_JOINTS, column-major) at the current inputs; zero rows for
  * joints whose torque a limit clamped. */
 Status controller_torque_jacobian(Controller *c);
 

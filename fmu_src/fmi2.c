@@ -50,7 +50,7 @@ static void uri_to_path(const char *uri, char *out, size_t size) {
     out[0] = '\0';
     if (!uri) return;
     const char *p = uri;
-    if (strncmp(p, "file://", 7) == 0) p += 7;
+    if (strncmp(p, "file://", sizeof "file://" - 1) == 0) p += sizeof "file://" - 1;
     else if (strncmp(p, "file:", 5) == 0) p += 5;
     if (strncmp(p, "localhost/", 10) == 0) p += 9;
     size_t k = 0;
@@ -270,7 +270,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
     CHECK(M_INIT | M_STEP, "fmi2GetDirectionalDerivative");
     if (controller_torque_jacobian(C) != ST_OK) return fmi2Error;
     for (size_t u = 0; u < nUnknown; u++) {
-        if (unknown[u] < R_TAU || unknown[u] >= R_TAU + 7) {
+        if (unknown[u] < R_TAU || unknown[u] >= R_TAU + N_JOINTS) {
             controller_log(C, ST_ERROR, "directional derivatives are provided of tau only");
             return fmi2Error;
         }

@@ -39,8 +39,8 @@ Schedule *schedule_load(const char *path, char *error, size_t size) {
     }
     Schedule *s = calloc(1, sizeof(Schedule));
     int version = 0, rows = 0, cols = 0, prows = 0, pcols = 0;
-    double omega[36], pinv[36];
-    size_t n = 0;
+    double omega[N_TWIST * N_TWIST], pinv[N_TWIST * N_TWIST], online[N_ONLINE];
+    size_t n = 0, k = 0;
     if (!s) goto oom;
     if (!expect_word(f, "vic-schedule") || fscanf(f, "%d", &version) != 1 || version != 1) {
         fail(error, size, "%s: line 1: not a version 1 vic schedule", path);
@@ -51,52 +51,51 @@ Schedule *schedule_load(const char *path, char *error, size_t size) {
         fail(error, size, "%s: line 2: expected 'meta'", path);
         goto bad;
     }
-    if (!expect_word(f, "omega") || fscanf(f, "%d %d", &rows, &cols) != 2 || rows != 6 ||
-        cols < 1 || cols > 6 || !read_numbers(f, omega, (size_t)(rows * cols))) {
-        fail(error, size, "%s: line 3: expected 'omega 6 R' and 6 R numbers (R in 1..6)", path);
+    if (!expect_word(f, "omega") || fscanf(f, "%d %d", &rows, &cols) != 2 || rows != N_TWIST ||
+        cols < 1 || cols > N_TWIST || !read_numbers(f, omega, (size_t)(rows * cols))) {
+        fail(error, size, "%s: line 3: expected 'omega %d R' and %d R numbers (R in 1..%d)", path,
+             N_TWIST, N_TWIST, N_TWIST);
         goto bad;
     }
     if (!expect_word(f, "omega_pinv") || fscanf(f, "%d %d", &prows, &pcols) != 2 ||
-        prows != cols || pcols != 6 || !read_numbers(f, pinv, (size_t)(prows * pcols))) {
-        fail(error, size, "%s: line 4: expected 'omega_pinv %d 6' and its numbers", path, cols);
+        prows != cols || pcols != N_TWIST || !read_numbers(f, pinv, (size_t)(prows * pcols))) {
+        fail(error, size, "%s: line 4: expected 'omega_pinv %d %d' and its numbers", path, cols,
+             N_TWIST);
         goto bad;
     }
-    if (!expect_word(f, "online") || !read_numbers(f, s->online, 7)) {
-        fail(error, size, "%s: line 5: expected 'online' and 7 numbers", path);
+    if (!expect_word(f, "online") || !read_numbers(f, online, N_ONLINE)) {
+        fail(error, size, "%s: line 5: expected 'online' and %d numbers", path, N_ONLINE);
         goto bad;
     }
+#define TAKE_ONLINE(name) s->online.name = online[k++];
+    SCHEDULE_ONLINE(TAKE_ONLINE)
     if (!expect_word(f, "columns") || !skip_line(f) || !expect_word(f, "samples") ||
         fscanf(f, "%zu", &n) != 1 || n < 2) {
         fail(error, size, "%s: lines 6-7: expected 'columns ...' and 'samples N' (N >= 2)", path);
         goto bad;
     }
     s->r = cols;
-    for (int i = 0; i < 6; i++)
-        for (int j = 0; j < 6; j++) {
+    for (int i = 0; i < N_TWIST; i++)
+        for (int j = 0; j < N_TWIST; j++) {
             double sum = 0;
-            for (int k = 0; k < cols; k++) sum += omega[i * cols + k] * pinv[k * 6 + j];
-            s->projector[i * 6 + j] = sum;
+            for (int m = 0; m < cols; m++) sum += omega[i * cols + m] * pinv[m * N_TWIST + j];
+            s->projector[i * N_TWIST + j] = sum;
         }
     s->samples = calloc(n, sizeof(Sample));
     if (!s->samples) goto oom;
-    for (size_t k = 0; k < n; k++) {
+    for (k = 0; k < n; k++) {
         double row[SCHEDULE_WIDTH];
+        size_t line = k + SCHEDULE_HEADER_LINES + 1;
         if (!read_numbers(f, row, SCHEDULE_WIDTH)) {
-            fail(error, size, "%s: line %zu: expected %d finite numbers", path, k + 8,
+            fail(error, size, "%s: line %zu: expected %d finite numbers", path, line,
                  SCHEDULE_WIDTH);
             goto bad;
         }
         Sample *p = &s->samples[k];
-        p->t = row[0];
-        memcpy(p->ref_pos, row + 1, sizeof p->ref_pos);
-        memcpy(p->ref_quat, row + 4, sizeof p->ref_quat);
-        memcpy(p->ref_vel, row + 8, sizeof p->ref_vel);
-        memcpy(p->kp, row + 14, sizeof p->kp);
-        memcpy(p->kd, row + 50, sizeof p->kd);
-        memcpy(p->cov_pos, row + 86, sizeof p->cov_pos);
-        memcpy(p->cov_ori, row + 95, sizeof p->cov_ori);
+#define TAKE_COLUMN(name, first, count) memcpy(&p->name, row + (first), (count) * sizeof(double));
+        SCHEDULE_COLUMNS(TAKE_COLUMN)
         if (k > 0 && !(p->t > s->samples[k - 1].t)) {
-            fail(error, size, "%s: line %zu: times must increase", path, k + 8);
+            fail(error, size, "%s: line %zu: times must increase", path, line);
             goto bad;
         }
     }
@@ -132,13 +131,11 @@ void schedule_sample(const Schedule *s, double t, Sample *out) {
     }
     const Sample *a = &s->samples[lo], *b = &s->samples[hi];
     double w = (t - a->t) / (b->t - a->t);
+#define LERP_COLUMN(name, first, count) \
+    lerp((const double *)&a->name, (const double *)&b->name, w, (count), (double *)&out->name);
+    SCHEDULE_COLUMNS(LERP_COLUMN)
     out->t = t;
-    lerp(a->ref_pos, b->ref_pos, w, 3, out->ref_pos);
-    lerp(a->ref_vel, b->ref_vel, w, 6, out->ref_vel);
-    lerp(a->kp, b->kp, w, 36, out->kp);
-    lerp(a->kd, b->kd, w, 36, out->kd);
-    lerp(a->cov_pos, b->cov_pos, w, 9, out->cov_pos);
-    lerp(a->cov_ori, b->cov_ori, w, 9, out->cov_ori);
+    /* the quaternion on the nearer cover, normalised */
     double dot = 0, qb[4], norm = 0;
     for (int i = 0; i < 4; i++) dot += a->ref_quat[i] * b->ref_quat[i];
     for (int i = 0; i < 4; i++) qb[i] = dot < 0 ? -b->ref_quat[i] : b->ref_quat[i];

@@ -1,24 +1,18 @@
 /* The stiffness schedule: read from the file vic/learning/schedule.py writes, interpolated
- * in time. See docs/learning.md for the format and docs/fmu.md for its use. */
+ * in time. See docs/learning.md for the format and docs/fmu.md for its use. Its columns
+ * (Sample) and its online block (Online) are in generated/contract.h. */
 #ifndef VIC_SCHEDULE_H
 #define VIC_SCHEDULE_H
 
 #include <stddef.h>
 
-#define SCHEDULE_WIDTH 104 /* numbers per sample: t ref_pos ref_quat ref_vel kp kd cov_pos cov_ori */
-
-typedef struct {
-    double t;
-    double ref_pos[3], ref_quat[4], ref_vel[6];
-    double kp[36], kd[36];   /* row-major 6x6 */
-    double cov_pos[9], cov_ori[9];
-} Sample;
+#include "generated/contract.h"
 
 typedef struct {
     size_t n;              /* samples */
     int r;                 /* latent dimension */
-    double projector[36];  /* Omega Omega^+, row-major 6x6 */
-    double online[7];      /* lambda_pos range, lambda_ori range, mass, inertia, zeta */
+    double projector[N_TWIST * N_TWIST];  /* Omega Omega^+, row-major */
+    Online online;         /* what Eqs. (12)-(13) need to recompute K_P and K_D */
     Sample *samples;
 } Schedule;
 

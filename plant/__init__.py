@@ -1,21 +1,3 @@
-"""The Barrett WAM plant: its URDF and a PyBullet simulation of it (`plant.wam.WamPlant`).
-
-The constants here are imported without PyBullet, so the symbolic model (vic.model) can
-read the same robot description and world the plant simulates.
-"""
-
-from pathlib import Path
-
-URDF_PATH = Path(__file__).with_name("wam7.urdf")
-BASE_LINK = "wam_base"
-TOOL_LINK = "wam_tool"
-JOINT_NAMES = tuple(f"wam_j{i}" for i in range(1, 8))
-GRAVITY = (0.0, 0.0, -9.81)  # m/s^2, base frame = world frame, z up
-
-# Barrett's "Standard" home pose (0, -1.9, 0, 3.14, 0, 0, 0) with J4 clamped to the
-# manual's 3.1 rad limit. It is wrist-singular (theta_6 = 0).
-HOME = (0.0, -1.9, 0.0, 3.1, 0.0, 0.0, 0.0)
-
-# A posture near the start of the give-water task (tool forward, elbow bent, wrist clear of
-# its singularity): the seed from which a run's start configuration is solved by IK.
-READY = (0.0, 0.4, 0.0, 2.2, 0.0, -1.0, 0.0)
+"""The simulated Barrett WAM (installed as vic.plant): wam7.urdf, the robot description that
+vic.model.robot shares with the symbolic model, and vic.plant.wam.WamPlant, a PyBullet
+simulation of it under torque control."""

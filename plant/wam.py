@@ -22,12 +22,14 @@ from pathlib import Path
 
 import numpy as np
 
-import plant
+from vic.model import robot
 
 
-def _import_pybullet_quietly():
+@functools.cache
+def _pybullet():
     """Import pybullet, whose C code prints "pybullet build time: ..." to stderr on import,
-    before every vic-run command's own output. An import error is still raised."""
+    before every vic-run command's own output. An import error is still raised. Done when
+    the first plant is made, not when this module is imported."""
     sys.stderr.flush()
     saved = os.dup(2)
     try:
@@ -40,8 +42,6 @@ def _import_pybullet_quietly():
         os.close(saved)
     return pybullet
 
-
-pybullet = _import_pybullet_quietly()
 
 LIMIT_TOLERANCE = 1e-3  # rad: a joint this close to (or past) a limit counts as at the limit
 
@@ -100,39 +100,43 @@ class Sphere:
 class _Client:
     """PyBullet's module functions bound to one physics client (no global default client)."""
 
-    def __init__(self, mode: int):
-        self.id = pybullet.connect(mode)
+    def __init__(self, gui: bool):
+        self.module = _pybullet()
+        self.id = self.module.connect(self.module.GUI if gui else self.module.DIRECT)
 
     def __getattr__(self, name: str):
-        bound = functools.partial(getattr(pybullet, name), physicsClientId=self.id)
-        setattr(self, name, bound)  # found directly from now on
-        return bound
+        """A function bound to this client, or one of pybullet's constants."""
+        value = getattr(self.module, name)
+        if callable(value):
+            value = functools.partial(value, physicsClientId=self.id)
+        setattr(self, name, value)  # found directly from now on
+        return value
 
 
 class WamPlant:
     """The WAM in its own PyBullet world (one physics client per plant)."""
 
     def __init__(self, *, time_step: float = 1e-3, gui: bool = False, joint_damping=0.0,
-                 q0=plant.HOME, urdf: str | Path = plant.URDF_PATH):
+                 q0=robot.HOME, urdf: str | Path = robot.URDF_PATH):
         if time_step <= 0:
             raise ValueError(f"time_step must be > 0 s, got {time_step}")
-        self._p = _Client(pybullet.GUI if gui else pybullet.DIRECT)
+        self._p = _Client(gui)
         self._p.setPhysicsEngineParameter(fixedTimeStep=time_step, deterministicOverlappingPairs=1)
-        self._p.setGravity(*plant.GRAVITY)
+        self._p.setGravity(*robot.GRAVITY)
         self.time_step = time_step
         self._steps = 0
         self.robot = self._p.loadURDF(str(urdf), useFixedBase=True,
-                                      flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
-        self.link_index = {plant.BASE_LINK: -1}
+                                      flags=self._p.URDF_USE_INERTIA_FROM_FILE)
+        self.link_index = {robot.BASE_LINK: -1}
         joints = []
         for j in range(self._p.getNumJoints(self.robot)):
             info = self._p.getJointInfo(self.robot, j)
             self.link_index[info[12].decode()] = j
-            if info[2] == pybullet.JOINT_REVOLUTE:
+            if info[2] == self._p.JOINT_REVOLUTE:
                 joints.append(info)
         self.joint_names = tuple(info[1].decode() for info in joints)
-        if self.joint_names != plant.JOINT_NAMES:
-            raise ValueError(f"{urdf}: revolute joints {self.joint_names}, expected {plant.JOINT_NAMES}")
+        if self.joint_names != robot.JOINT_NAMES:
+            raise ValueError(f"{urdf}: revolute joints {self.joint_names}, expected {robot.JOINT_NAMES}")
         self._joints = [info[0] for info in joints]
         self.lower = np.array([info[8] for info in joints])
         self.upper = np.array([info[9] for info in joints])
@@ -140,12 +144,12 @@ class WamPlant:
         self.joint_damping = np.broadcast_to(np.asarray(joint_damping, float), (7,)).copy()
         self._damped = bool(self.joint_damping.any())
         self._peak = self.peak_torque.tolist()
-        self._tool = self.link_index[plant.TOOL_LINK]
+        self._tool = self.link_index[robot.TOOL_LINK]
         for link in self.link_index.values():
             self._p.changeDynamics(self.robot, link, linearDamping=0.0, angularDamping=0.0,
                                    jointDamping=0.0)
         # Velocity motors are on by default and would fight the torque command.
-        self._p.setJointMotorControlArray(self.robot, self._joints, pybullet.VELOCITY_CONTROL,
+        self._p.setJointMotorControlArray(self.robot, self._joints, self._p.VELOCITY_CONTROL,
                                           forces=[0.0] * 7)
         self.pushes: list[Push] = []
         self.obstacles: dict[str, Sphere] = {}
@@ -196,7 +200,7 @@ class WamPlant:
 
     def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """TCP (link wam_tool) position (3,) m and quaternion (4,) w,x,y,z."""
-        return self.link_pose(plant.TOOL_LINK)
+        return self.link_pose(robot.TOOL_LINK)
 
     # -- stepping ------------------------------------------------------------------------
     def step(self, tau) -> StepReport:
@@ -210,7 +214,7 @@ class WamPlant:
         total = applied
         if self._damped:
             total = (np.array(applied) - self.joint_damping * self.state()[1]).tolist()
-        self._p.setJointMotorControlArray(self.robot, self._joints, pybullet.TORQUE_CONTROL,
+        self._p.setJointMotorControlArray(self.robot, self._joints, self._p.TORQUE_CONTROL,
                                           forces=total)
         if self.pushes:
             self._apply_pushes()
@@ -246,8 +250,8 @@ class WamPlant:
             index = self._link(push.link)
             origin, _ = self.link_pose(push.link)
             self._p.applyExternalForce(self.robot, index, push.force.tolist(), origin.tolist(),
-                                       pybullet.WORLD_FRAME)
-            self._p.applyExternalTorque(self.robot, index, push.torque.tolist(), pybullet.WORLD_FRAME)
+                                       self._p.WORLD_FRAME)
+            self._p.applyExternalTorque(self.robot, index, push.torque.tolist(), self._p.WORLD_FRAME)
 
     # -- obstacles and the give-water scene ---------------------------------------------
     def add_obstacle(self, name: str, centre, radius: float, *, collides: bool = False,
@@ -258,8 +262,8 @@ class WamPlant:
         if not radius > 0:
             raise ValueError(f"obstacle {name!r}: radius must be > 0 m, got {radius}")
         centre = np.asarray(centre, float)
-        visual = self._p.createVisualShape(pybullet.GEOM_SPHERE, radius=radius, rgbaColor=rgba)
-        shape = self._p.createCollisionShape(pybullet.GEOM_SPHERE, radius=radius) if collides else -1
+        visual = self._p.createVisualShape(self._p.GEOM_SPHERE, radius=radius, rgbaColor=rgba)
+        shape = self._p.createCollisionShape(self._p.GEOM_SPHERE, radius=radius) if collides else -1
         body = self._p.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape,
                                        baseVisualShapeIndex=visual, basePosition=centre.tolist())
         self.obstacles[name] = Sphere(centre, float(radius), collides, body)
@@ -289,8 +293,8 @@ class WamPlant:
         away = away / np.linalg.norm(away) if np.linalg.norm(away) > 0 else np.array([1.0, 0, 0])
         centre = mouth + radius * away + np.array([0, 0, 0.3 * radius])
         skin = (0.93, 0.76, 0.62, 1.0)
-        head = self._p.createVisualShape(pybullet.GEOM_SPHERE, radius=radius, rgbaColor=skin)
-        neck = self._p.createVisualShape(pybullet.GEOM_CYLINDER, radius=0.4 * radius,
+        head = self._p.createVisualShape(self._p.GEOM_SPHERE, radius=radius, rgbaColor=skin)
+        neck = self._p.createVisualShape(self._p.GEOM_CYLINDER, radius=0.4 * radius,
                                          length=2 * radius, rgbaColor=skin)
         self._p.createMultiBody(baseMass=0, baseVisualShapeIndex=head, basePosition=centre.tolist())
         self._p.createMultiBody(baseMass=0, baseVisualShapeIndex=neck,
@@ -300,7 +304,7 @@ class WamPlant:
     def attach_glass(self, offset=(0.0, 0.0, 0.05), radius: float = 0.035,
                      height: float = 0.11) -> None:
         """Show a glass of water held at the TCP (visual only, no mass), `offset` in the tool frame."""
-        visual = self._p.createVisualShape(pybullet.GEOM_CYLINDER, radius=radius, length=height,
+        visual = self._p.createVisualShape(self._p.GEOM_CYLINDER, radius=radius, length=height,
                                            rgbaColor=(0.6, 0.8, 1.0, 0.5))
         body = self._p.createMultiBody(baseMass=0, baseVisualShapeIndex=visual)
         self._glass = (body, [float(v) for v in offset])

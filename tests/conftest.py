@@ -2,7 +2,7 @@ import numpy as np
 import pybullet
 import pytest
 
-import plant
+from vic.model import robot as description
 from vic.model.wam import build_model
 
 
@@ -22,8 +22,8 @@ def random_configs(model):
 def bullet():
     """PyBullet's own model of plant/wam7.urdf: (client, robot, tool link index)."""
     client = pybullet.connect(pybullet.DIRECT)
-    pybullet.setGravity(*plant.GRAVITY, physicsClientId=client)
-    robot = pybullet.loadURDF(str(plant.URDF_PATH), useFixedBase=True,
+    pybullet.setGravity(*description.GRAVITY, physicsClientId=client)
+    robot = pybullet.loadURDF(str(description.URDF_PATH), useFixedBase=True,
                               flags=pybullet.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
     tool = [pybullet.getJointInfo(robot, j, physicsClientId=client)[12]
             for j in range(pybullet.getNumJoints(robot, physicsClientId=client))].index(b"wam_tool")

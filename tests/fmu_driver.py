@@ -7,10 +7,10 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback
 
-from vic.controller.variables import VARIABLES
+from vic.controller.contract import variables
 
-COUNT = {v.name: v.count for v in VARIABLES}
-TYPE = {v.name: v.type for v in VARIABLES}
+COUNT = {v.name: v.count for v in variables()}
+TYPE = {v.name: v.type for v in variables()}
 
 
 class Driver:
@@ -47,7 +47,7 @@ class Driver:
     def _vrs(self, name):
         if self.fmi == 3:
             return [self.vr[name]]
-        var = next(v for v in VARIABLES if v.name == name)
+        var = next(v for v in variables() if v.name == name)
         return [self.vr[n] for n in var.fmi2_names()]
 
     def set(self, name, values):

@@ -1,18 +1,22 @@
 """CI: the shipped scenarios' short runs against the committed baselines (tests/baselines/)."""
 
+from pathlib import Path
+
 import pytest
 
-from vic.compare import baselines
+from vic.workflows import baselines
 from vic.compare.tube import compare, load_tolerances
-from vic.cosim.runner import run
+from vic.workflows.run import run
 from vic.logs.reader import read
+
+FOLDER = Path(__file__).resolve().parents[1] / baselines.FOLDER
 
 
 @pytest.mark.parametrize("name", baselines.names())
 def test_short_run_matches_its_baseline(name, tmp_path):
-    baseline = baselines.FOLDER / f"{name}.mcap"
+    baseline = FOLDER / f"{name}.mcap"
     assert baseline.exists(), f"no baseline for {name}: run `vic-run baselines`"
     run(baselines.short(name, tmp_path / f"{name}.mcap"))
     result = compare(read(baseline), read(tmp_path / f"{name}.mcap"),
-                     load_tolerances(baselines.FOLDER / "tolerances.toml"))
+                     load_tolerances(FOLDER / "tolerances.toml"))
     assert result.passed, [(v.signal, v.violation, v.violation_time) for v in result.failures][:5]

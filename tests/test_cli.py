@@ -37,7 +37,7 @@ def test_export_command(tmp_path):
     from click.testing import CliRunner
     from fmpy.validation import validate_fmu
 
-    from cli.main import main
+    from vic.cli.main import main
     from vic.demos.give_water import demonstrations
     from vic.learning.fit import fit_schedule
     from vic.learning.schedule import save
@@ -52,7 +52,7 @@ def test_export_command(tmp_path):
     bad = tmp_path / "bad.vics"
     bad.write_text("not a schedule\n")
     result = runner.invoke(main, ["export", str(bad), "-o", str(tmp_path / "x.fmu")])
-    assert result.exit_code == 1 and "not a vic schedule" in result.output
+    assert result.exit_code == 2 and "not a vic schedule" in result.output
     assert not (tmp_path / "x.fmu").exists()
 
 
@@ -61,8 +61,8 @@ def test_fit_and_export_take_a_scenario_and_a_log_becomes_a_demonstration(tmp_pa
 
     from click.testing import CliRunner
 
-    from cli.main import main
-    from vic.cosim.runner import run
+    from vic.cli.main import main
+    from vic.workflows.run import run
     from vic.demos.trajectory import load
     from vic.learning.schedule import load as load_schedule
     from vic.scenario import load as load_scenario
@@ -105,7 +105,7 @@ def test_unwritable_outputs_give_a_message_not_a_traceback(tmp_path):
     blocker.write_text("not a folder")
     root = Path(__file__).resolve().parents[1]
     for args in (["demos", "generate", "-o", str(blocker / "d")],
-                 ["fit", str(root / "demos" / "give_water"), "-o", str(blocker / "s.vics")],
+                 ["fit", str(root / "scenarios" / "demos" / "give_water"), "-o", str(blocker / "s.vics")],
                  ["plot", str(root / "tests" / "baselines" / "push.mcap"), "-o",
                   str(blocker / "p")]):
         result = _vic_run(*args)

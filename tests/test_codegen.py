@@ -3,13 +3,16 @@
 import ctypes
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cli.main import main
-from vic.model import codegen
+from vic.cli.main import main
+from vic.controller import codegen
+
+ROOT = Path(__file__).resolve().parents[1]
 
 FUNCTIONS = ("tcp_pose", "jacobian", "gravity", "quat_rate")
 # CasADi leaves the work-array parameters of small functions unused; everything else is an error.
@@ -59,7 +62,8 @@ def test_compiled_c_matches_casadi(library, model, random_configs):
 
 
 def test_committed_generated_code_is_fresh():
-    assert codegen.stale_files() == [], "run `vic-run codegen` and commit fmu_src/generated"
+    assert codegen.stale_files(ROOT / "fmu_src" / "generated") == [], \
+        "run `vic-run codegen` and commit fmu_src/generated"
 
 
 def test_codegen_command_writes_and_checks(tmp_path):

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vic.compare.tube import InputError, Tolerances, compare, load_tolerances
-from vic.cosim.runner import run
+from vic.compare.tube import CompareError, Tolerances, compare, load_tolerances
+from vic.workflows.run import run
 from vic.logs import topics as T
 from vic.logs.reader import read
 
@@ -100,7 +100,7 @@ def test_tolerance_file_overrides_by_pattern(tmp_path, base):
     cand.q[:, 3] += 1e-3
     assert compare(base, cand, tols).passed
     path.write_text("[default]\nabs = -1\n")
-    with pytest.raises(InputError, match="default.abs: expected a number >= 0"):
+    with pytest.raises(CompareError, match="default.abs: expected a number >= 0"):
         load_tolerances(path)
 
 
@@ -109,7 +109,7 @@ def test_signal_selection(base):
     cand.q[:, 3] += 1e-3
     result = compare(base, cand, patterns=["/ee/*"])
     assert result.passed and all(v.signal.startswith("/ee/") for v in result.verdicts)
-    with pytest.raises(InputError, match="no signal matches /nothing"):
+    with pytest.raises(CompareError, match="no signal matches /nothing"):
         compare(base, cand, patterns=["/nothing"])
 
 
@@ -137,7 +137,7 @@ def test_exit_codes_and_reports(tmp_path):
 
 
 def test_a_changed_controller_gain_makes_compare_exit_1(tmp_path):
-    from vic.compare.baselines import short
+    from vic.workflows.baselines import short
 
     scenario = short("give_water", tmp_path / "gain.mcap")
     params = dict(scenario.parameters, online_stiffness=True, k_pos_max=500.0)

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cli.main import main
+from vic.cli.main import main
 from vic.demos import give_water
 from vic.demos.trajectory import DemoError, Trajectory, load, load_folder, save
 
-SHIPPED = Path(__file__).resolve().parents[1] / "demos" / "give_water"
+SHIPPED = Path(__file__).resolve().parents[1] / "scenarios" / "demos" / "give_water"
 
 
 def test_shipped_set_is_the_generators_output():
@@ -78,7 +78,7 @@ def test_bad_folder_and_cli_errors(tmp_path):
         load_folder(tmp_path)
     (tmp_path / "bad.csv").write_text(GOOD.replace("0.2,0,0,0,1,0,0,0", "0.2,0,0,0,2,0,0,0"))
     result = CliRunner().invoke(main, ["fit", str(tmp_path), "-o", str(tmp_path / "s.txt")])
-    assert result.exit_code == 1
+    assert result.exit_code == 2
     assert "bad.csv: line 4: quaternion norm" in result.output
     assert "Traceback" not in result.output and not (tmp_path / "s.txt").exists()
 

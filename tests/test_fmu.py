@@ -9,7 +9,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 from scipy.spatial.transform import Rotation
 
-import plant
+from vic.model import robot as description
 from fmu_driver import Driver
 from vic.controller.export import export
 from vic.demos.give_water import demonstrations
@@ -66,8 +66,8 @@ def test_mode0_is_pybullet_inverse_dynamics(files, fmi, bullet):
 
 
 def plant_limits():
-    from vic.controller.variables import PEAK_TORQUE
-    return np.array(PEAK_TORQUE)
+    from vic.controller.contract import by_name
+    return np.array(by_name()["torque_limit"].start)
 
 
 @pytest.mark.parametrize("fmi", FMI)
@@ -111,7 +111,8 @@ def paper_law(model, schedule, t, q, dq, obstacles, par):
     ref_pos, ref_quat, ref_vel, kp, kd = _interpolate(schedule, t)
     pos, quat = (np.array(v).ravel() for v in model.tcp_pose(q))
     jac, g = np.array(model.jacobian(q)), np.array(model.gravity(q)).ravel()
-    err_rot = Rotation.from_quat(ref_quat[[1, 2, 3, 0]]) * Rotation.from_quat(quat[[1, 2, 3, 0]]).inv()
+    err_rot = (Rotation.from_quat(ref_quat, scalar_first=True)
+               * Rotation.from_quat(quat, scalar_first=True).inv())
     xyzw = err_rot.as_quat()  # scipy returns w >= 0 ... up to sign: fix it here
     xyzw = -xyzw if xyzw[3] < 0 else xyzw
     e = np.concatenate([ref_pos - pos, 2 * xyzw[:3]])
@@ -212,7 +213,7 @@ def _trace(fmu, steps, rng_seed):
     rng = np.random.default_rng(rng_seed)
     out = []
     for _ in range(steps):
-        fmu.set("q", np.array(plant.HOME) + rng.normal(0, 0.05, 7))
+        fmu.set("q", np.array(description.HOME) + rng.normal(0, 0.05, 7))
         fmu.set("dq", rng.normal(0, 0.1, 7))
         out.append(np.concatenate([fmu.get("tau"), fmu.get("phase"), fmu.get("wrench")]))
         fmu.step(0.001)
@@ -261,7 +262,7 @@ def test_two_instances_with_different_schedules_do_not_interfere(files, fmi):
     rng_a, rng_b = np.random.default_rng(3), np.random.default_rng(3)
     for _ in range(200):  # interleaved, step by step
         for fmu, rng, rows in ((a, rng_a, rows_a), (b, rng_b, rows_b)):
-            fmu.set("q", np.array(plant.HOME) + rng.normal(0, 0.05, 7))
+            fmu.set("q", np.array(description.HOME) + rng.normal(0, 0.05, 7))
             fmu.set("dq", rng.normal(0, 0.1, 7))
             rows.append(np.concatenate([fmu.get("tau"), fmu.get("phase"), fmu.get("wrench")]))
             fmu.step(0.001)
@@ -274,9 +275,9 @@ def test_two_instances_with_different_schedules_do_not_interfere(files, fmi):
 @pytest.mark.parametrize("fmi", FMI)
 def test_a_nan_input_gives_an_error_status(files, fmi):
     fmu = Driver(files[fmi], fmi).initialize(mode=1)
-    fmu.set("q", plant.HOME)
+    fmu.set("q", description.HOME)
     before = fmu.get("tau")
-    q = np.array(plant.HOME)
+    q = np.array(description.HOME)
     q[2] = np.nan
     with pytest.raises(FMICallException):
         fmu.set("q", q)
@@ -332,11 +333,11 @@ def test_log_categories_are_honoured(files, fmi):
 def test_saturation_and_rate_limit(files, fmi):
     fmu = Driver(files[fmi], fmi).initialize(mode=1, torque_limit=[5.0] * 7,
                                              torque_rate_limit=100.0)
-    fmu.set("q", np.array(plant.HOME) + 0.3)  # far from the reference: large torques
+    fmu.set("q", np.array(description.HOME) + 0.3)  # far from the reference: large torques
     tau = fmu.get("tau")
     assert np.all(np.abs(tau) <= 5.0) and fmu.get("saturated")[0]
     fmu.step(0.001)
-    fmu.set("q", np.array(plant.HOME) - 0.3)
+    fmu.set("q", np.array(description.HOME) - 0.3)
     assert np.all(np.abs(fmu.get("tau") - tau) <= 100.0 * 0.001 + 1e-12)
     fmu.free()
 
@@ -344,7 +345,7 @@ def test_saturation_and_rate_limit(files, fmi):
 @pytest.mark.parametrize("fmi", FMI)
 def test_time_scaling_and_pause(files, fmi):
     fmu = Driver(files[fmi], fmi).initialize(mode=1)
-    fmu.set("q", plant.HOME)  # far from the schedule's start: large error, slow phase
+    fmu.set("q", description.HOME)  # far from the schedule's start: large error, slow phase
     for _ in range(100):
         fmu.step(0.001)
     slow = fmu.get("phase")[0]
@@ -355,7 +356,7 @@ def test_time_scaling_and_pause(files, fmi):
     assert fmu.get("phase")[0] == slow
     fmu.free()
     off = Driver(files[fmi], fmi).initialize(mode=1, time_scaling=False)
-    off.set("q", plant.HOME)
+    off.set("q", description.HOME)
     for _ in range(100):
         off.step(0.001)
     assert off.get("phase")[0] == pytest.approx(0.1)
@@ -368,7 +369,7 @@ def test_online_stiffness_equals_the_schedules_at_the_samples(files, fmi):
     for online in (False, True):
         fmu = Driver(files[fmi], fmi).initialize(mode=1, online_stiffness=online,
                                                  time_scaling=False)
-        fmu.set("q", plant.HOME)
+        fmu.set("q", description.HOME)
         for _ in range(3):
             for _ in range(100):  # to the next sample, t = 0.1 s apart
                 fmu.step(0.001)
@@ -386,7 +387,7 @@ def test_libcosim_runs_the_fmi2_fmu(files):
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy.CosimSlave import CosimLocalSlave
 
-    from vic.controller.variables import offsets
+    from vic.controller.contract import offsets
     from vic.model.wam import build_model
 
     off = offsets()
@@ -448,7 +449,7 @@ def test_the_binary_does_not_depend_on_the_schedule(files, tmp_path):
 def test_a_waiting_reference_has_no_velocity(files, fmi, model):
     """Eq. (14)'s rate scales the reference velocity: paused, the K_D term sees v_d = 0."""
     schedule = load(files["schedule"])
-    q = np.array(plant.READY) + 0.05
+    q = np.array(description.READY) + 0.05
     dq = np.full(7, 0.1)
     for pause in (True, False):
         fmu = Driver(files[fmi], fmi).initialize(mode=1, time_scaling=False, **NO_LIMITS)
@@ -458,8 +459,8 @@ def test_a_waiting_reference_has_no_velocity(files, fmi, model):
         fmu.step(0.2)  # phase: 0 when paused, 0.2 s otherwise
         ref_pos, ref_quat, ref_vel, kp, kd = _interpolate(schedule, fmu.get("phase")[0])
         pos, quat = (np.array(v).ravel() for v in model.tcp_pose(q))
-        xyzw = (Rotation.from_quat(ref_quat[[1, 2, 3, 0]])
-                * Rotation.from_quat(quat[[1, 2, 3, 0]]).inv()).as_quat()
+        xyzw = (Rotation.from_quat(ref_quat, scalar_first=True)
+                * Rotation.from_quat(quat, scalar_first=True).inv()).as_quat()
         xyzw = -xyzw if xyzw[3] < 0 else xyzw
         e = np.concatenate([ref_pos - pos, 2 * xyzw[:3]])
         twist = np.array(model.jacobian(q)) @ dq

@@ -8,7 +8,7 @@ from click.testing import CliRunner
 from scipy.linalg import subspace_angles
 from scipy.spatial.transform import Rotation
 
-from cli.main import main
+from vic.cli.main import main
 from vic.demos.give_water import demonstrations
 from vic.learning import drpromp, orientation, promp, stiffness
 from vic.learning.fit import FitOptions, fit_schedule, learning_states
@@ -133,7 +133,7 @@ def test_orientation_covariance_against_sampling():
     a = rng.normal(size=(3, 3)) * 0.01
     cov_eps = a @ a.T
     eps = rng.multivariate_normal(mean_eps, cov_eps, size=200_000)
-    mean_rot = Rotation.from_quat(orientation.absolute_quat(mean_eps, r0)[[1, 2, 3, 0]])
+    mean_rot = Rotation.from_quat(orientation.absolute_quat(mean_eps, r0), scalar_first=True)
     samples = orientation.to_rotation(orientation.absolute_quat(eps, r0))
     rotvec = (samples * mean_rot.inv()).as_rotvec()  # base-frame perturbations
     reference = np.cov(rotvec, rowvar=False)
@@ -193,7 +193,7 @@ def test_a_non_spd_stiffness_is_rejected(schedule, tmp_path):
 
 
 def test_fit_and_plot_commands(tmp_path):
-    demos = Path(__file__).resolve().parents[1] / "demos" / "give_water"
+    demos = Path(__file__).resolve().parents[1] / "scenarios" / "demos" / "give_water"
     out = tmp_path / "give_water.vics"
     runner = CliRunner()
     result = runner.invoke(main, ["fit", str(demos), "-o", str(out), "--period", "0.05"])
@@ -206,7 +206,7 @@ def test_fit_and_plot_commands(tmp_path):
     assert result.exit_code == 0, result.output
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     result = runner.invoke(main, ["plot-stiffness", str(tmp_path / "none.vics"), "-o", str(png)])
-    assert result.exit_code == 1 and "cannot read" in result.output
+    assert result.exit_code == 2 and "cannot read" in result.output
 
 
 def test_fit_options_r_overrides_the_rule(demos):
@@ -214,20 +214,20 @@ def test_fit_options_r_overrides_the_rule(demos):
 
 
 def test_fitted_schedule_is_fitted_once_per_input(tmp_path, monkeypatch):
-    from vic.learning import fit
+    from vic.learning import fit, fitted
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     folder = tmp_path / "demos"
     folder.mkdir()
-    for source in sorted((ROOT / "demos" / "give_water").glob("*.csv"))[:4]:
+    for source in sorted((ROOT / "scenarios" / "demos" / "give_water").glob("*.csv"))[:4]:
         (folder / source.name).write_bytes(source.read_bytes())
     fits = []
     monkeypatch.setattr(fit, "fit_schedule", lambda demos, options: fits.append(1) or
                         fit_schedule(demos, options))
-    first = fit.fitted_schedule(folder)
-    assert fit.fitted_schedule(folder) == first and len(fits) == 1  # the second from the cache
+    first = fitted.fitted_schedule(folder)
+    assert fitted.fitted_schedule(folder) == first and len(fits) == 1  # the second from the cache
     assert load(first).ref_pos.shape[1] == 3
-    assert fit.fitted_schedule(folder, FitOptions(period=0.05)) != first  # other options
+    assert fitted.fitted_schedule(folder, FitOptions(period=0.05)) != first  # other options
     demo = sorted(folder.glob("*.csv"))[0]
     demo.write_text(demo.read_text().replace("0.4", "0.40", 1))  # the same numbers, other bytes
-    assert fit.fitted_schedule(folder) != first and len(fits) == 3
+    assert fitted.fitted_schedule(folder) != first and len(fits) == 3

@@ -3,7 +3,7 @@
 import numpy as np
 import pybullet
 
-import plant
+from vic.model import robot as description
 
 
 def _set(bullet, q):
@@ -33,7 +33,7 @@ def test_link_frames_match_getlinkstate(model, random_configs, bullet):
     index = {pybullet.getJointInfo(robot, j, physicsClientId=client)[12].decode(): j
              for j in range(pybullet.getNumJoints(robot, physicsClientId=client))}
     links = [j.child for j in model.chain.joints]
-    assert len(links) == 8 and links[-1] == plant.TOOL_LINK
+    assert len(links) == 8 and links[-1] == description.TOOL_LINK
     for q in random_configs[:30]:
         _set(bullet, q)
         frames = np.array(model.link_frames(q))
@@ -83,10 +83,10 @@ def test_tool_height_at_zero(model):
 
 def test_wrist_singular_null_space_is_j5_j7_counter_rotation(model, random_configs):
     expected = np.array([0, 0, 0, 0, -1, 0, 1]) / np.sqrt(2)
-    for q in [np.array(plant.HOME), *random_configs[:20]]:
+    for q in [np.array(description.HOME), *random_configs[:20]]:
         q = q.copy()
         q[5] = 0.0
         _, s, vt = np.linalg.svd(np.array(model.jacobian(q)))
         assert s[-1] > 1e-6  # still rank 6: one null direction
         assert abs(abs(vt[-1] @ expected) - 1.0) < 1e-9
-    assert np.linalg.svd(np.array(model.jacobian(plant.HOME)), compute_uv=False)[-1] > 0.05
+    assert np.linalg.svd(np.array(model.jacobian(description.HOME)), compute_uv=False)[-1] > 0.05

@@ -4,8 +4,8 @@ import numpy as np
 import pybullet
 import pytest
 
-import plant
-from plant.wam import WamPlant
+from vic.model import robot as description
+from vic.plant.wam import WamPlant
 
 
 @pytest.fixture
@@ -20,7 +20,7 @@ def _gravity(model, q):
 
 def test_gravity_compensation_holds_home_for_five_seconds(wam, model):
     q0, _ = wam.state()
-    assert np.array_equal(q0, plant.HOME)
+    assert np.array_equal(q0, description.HOME)
     for _ in range(5000):
         q, _ = wam.state()
         report = wam.step(_gravity(model, q))
@@ -84,7 +84,7 @@ def test_joint_damping_is_an_explicit_viscous_torque(model):
 
 
 def test_a_push_accelerates_the_arm_by_inverse_mass_times_jacobian_transpose(model):
-    q = np.array(plant.HOME) + np.array([0.2, 0.3, -0.1, -0.4, 0.3, 0.6, 0.1])
+    q = np.array(description.HOME) + np.array([0.2, 0.3, -0.1, -0.4, 0.3, 0.6, 0.1])
     wrench = np.array([5.0, -3.0, 8.0, 0.4, 0.2, -0.3])
     with WamPlant(q0=q) as wam:
         wam.push("wam_tool", wrench[:3], wrench[3:], start=0.0, duration=0.002)
@@ -202,6 +202,6 @@ def test_importing_the_plant_prints_nothing():
     import subprocess
     import sys
 
-    done = subprocess.run([sys.executable, "-c", "import plant.wam"], capture_output=True,
+    done = subprocess.run([sys.executable, "-c", "import vic.plant.wam"], capture_output=True,
                           text=True, check=True)
     assert done.stdout == "" and done.stderr == ""

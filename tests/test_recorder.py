@@ -7,30 +7,28 @@ import time
 import numpy as np
 import pytest
 
-import plant
-from vic.cosim.fmu import output_slices
+from vic.cosim.row import layout
 from vic.logs import recorder as R
 from vic.logs import topics as T
 from vic.logs.reader import read
+from vic.model import robot as description
 from vic.model.wam import build_model
 
 
 def _recorder(path, on_chunk=None):
     model = build_model()
-    slices = output_slices()
     return R.Recorder(path, {
-        "urdf": plant.URDF_PATH.read_text(), "step_ns": 1_000_000, "step": 1e-3, "mode": 1,
+        "urdf": description.URDF_PATH.read_text(), "step_ns": 1_000_000, "step": 1e-3, "mode": 1,
         "links": [j.child for j in model.chain.joints], "link_frames": model.link_frames,
-        "slices": slices, "obstacles": [], "script": None, "pushes": []},
-        n_outputs=slices["alpha"].stop, on_chunk=on_chunk)
+        "obstacles": [], "script": None, "pushes": []}, on_chunk=on_chunk)
 
 
 def _fill(recorder, steps):
     for k in range(steps):
         row = recorder.row()
         row[:] = 0.0
-        row[:7] = k * 1e-4  # q: each step's own value
-        row[R.OUT + output_slices()["ee_quat"].start] = 1.0
+        row[layout()["q"]] = k * 1e-4  # q: each step's own value
+        row[layout()["ee_quat"].start] = 1.0
         recorder.commit()
 
 
@@ -65,7 +63,7 @@ def test_an_encoding_error_is_raised_at_close_and_the_file_is_finished(tmp_path,
     steps = R.RING * R.CHUNK * 2  # the writer keeps acknowledging, so the loop never blocks
     recorder = _recorder(tmp_path / "bad.mcap")
     _fill(recorder, steps)
-    with pytest.raises(RuntimeError, match="bad.mcap.*cannot encode this"):
+    with pytest.raises(R.LogWriteError, match="bad.mcap.*cannot encode this"):
         recorder.close({"stop_reason": "completed"})
     log = read(tmp_path / "bad.mcap")  # what was encoded before the error, and the metadata
     assert log.counts[T.JOINT_STATES] == R.CHUNK
@@ -76,7 +74,7 @@ def test_a_dead_writer_ends_the_run_with_a_message(tmp_path):
     recorder = _recorder(tmp_path / "dead.mcap")
     os.kill(recorder._process.pid, signal.SIGKILL)
     recorder._process.join()
-    with pytest.raises(RuntimeError, match="dead.mcap died"):
+    with pytest.raises(R.LogWriteError, match="dead.mcap died"):
         _fill(recorder, 10 * R.CHUNK)
-    with pytest.raises(RuntimeError, match="writer process died"):
+    with pytest.raises(R.LogWriteError, match="writer process died"):
         recorder.close({})

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from vic.reproduce import reproduce
+from vic.workflows.reproduce import reproduce
 
 ROOT = Path(__file__).resolve().parents[1]
 

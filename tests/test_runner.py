@@ -6,7 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vic.cosim.runner import run
+from vic.errors import RunError
+from vic.workflows.run import run
 from vic.learning.schedule import load as load_schedule
 from vic.logs import topics as T
 from vic.logs.reader import payloads, read
@@ -71,7 +72,7 @@ def test_fmi2_run_matches_fmi3(tmp_path):
 
 
 @pytest.mark.parametrize("exc, reason", [(KeyboardInterrupt, "interrupted"),
-                                         (RuntimeError, "error: stop here")])
+                                         (RunError, "error: stop here")])
 def test_an_interrupted_run_leaves_a_finished_log(tmp_path, exc, reason):
     scenario = _short("give_water", tmp_path, 3.0)
 
@@ -126,7 +127,8 @@ def test_the_foxglove_layout_is_fresh_and_names_logged_topics():
 
     from vic.logs import layout
 
-    assert layout.OUT.read_text() == layout.text(), "run python -m vic.logs.layout"
-    text = json.dumps(json.loads(layout.OUT.read_text()))
+    committed = (ROOT / layout.FILE).read_text()
+    assert committed == layout.text(), "run vic-run layout"
+    text = json.dumps(json.loads(committed))
     for topic in (T.ROBOT_DESCRIPTION, T.EE_POSE, T.EE_REFERENCE, T.OBSTACLES, T.STIFFNESS):
         assert topic in text

@@ -37,7 +37,7 @@ def test_the_shipped_scenarios_load():
 
 def _write(tmp_path, text):
     path = tmp_path / "bad.toml"
-    path.write_text(text.replace("{demos}", str(ROOT / "demos" / "give_water")))
+    path.write_text(text.replace("{demos}", str(ROOT / "scenarios" / "demos" / "give_water")))
     return path
 
 

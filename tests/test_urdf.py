@@ -4,7 +4,7 @@ shared/wam7-parameters.md, and the URDF reader's errors."""
 import numpy as np
 import pytest
 
-import plant
+from vic.model import robot as description
 from vic.model.urdf import UrdfError, read_chain
 
 PI2 = np.pi / 2
@@ -44,14 +44,14 @@ def _rx(angle):
 
 @pytest.fixture(scope="module")
 def chain():
-    return read_chain(plant.URDF_PATH, plant.TOOL_LINK)
+    return read_chain(description.URDF_PATH, description.TOOL_LINK)
 
 
 def test_chain_is_base_to_tool_with_seven_revolute_joints(chain):
-    assert chain.root == plant.BASE_LINK
-    assert tuple(j.name for j in chain.revolute) == plant.JOINT_NAMES
+    assert chain.root == description.BASE_LINK
+    assert tuple(j.name for j in chain.revolute) == description.JOINT_NAMES
     assert [j.type for j in chain.joints] == ["revolute"] * 7 + ["fixed"]
-    assert chain.joints[-1].child == plant.TOOL_LINK
+    assert chain.joints[-1].child == description.TOOL_LINK
 
 
 def test_joint_origins_follow_the_dh_table(chain):
@@ -69,7 +69,7 @@ def test_limits_and_peak_torques(chain):
         assert (joint.lower, joint.upper, joint.effort) == (lower, upper, peak)
     lower = np.array([j.lower for j in chain.revolute])
     upper = np.array([j.upper for j in chain.revolute])
-    assert np.all((lower <= plant.HOME) & (np.array(plant.HOME) <= upper))
+    assert np.all((lower <= description.HOME) & (np.array(description.HOME) <= upper))
 
 
 def test_inertials_are_barretts_moved_into_the_link_frame(chain):
@@ -81,7 +81,7 @@ def test_inertials_are_barretts_moved_into_the_link_frame(chain):
         ixx, iyy, izz, ixy, ixz, iyz = inertia
         assert np.allclose(inertial.inertia, [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]],
                            atol=1e-15)
-    assert chain.inertials[plant.TOOL_LINK].mass <= 1e-6
+    assert chain.inertials[description.TOOL_LINK].mass <= 1e-6
 
 
 URDF_HEAD = '<?xml version="1.0"?><robot name="r"><link name="base"/>'
@@ -115,4 +115,4 @@ def test_unreadable_urdf_and_unknown_tip(tmp_path):
     with pytest.raises(UrdfError, match="cannot read URDF"):
         read_chain(path, "l1")
     with pytest.raises(UrdfError, match="no link named 'nowhere'"):
-        read_chain(plant.URDF_PATH, "nowhere")
+        read_chain(description.URDF_PATH, "nowhere")

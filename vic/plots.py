@@ -4,19 +4,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+from matplotlib.figure import Figure
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from vic.learning.schedule import Schedule  # noqa: E402
+from vic.learning.schedule import Schedule
 
 
 def stiffness_norms(schedule: Schedule, out: str | Path) -> Path:
     """The paper's Fig. 5: Euclidean norm of each column of K_P over time,
     position (N/m) and orientation (Nm/rad) side by side."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), constrained_layout=True)
+    fig = Figure(figsize=(11, 3.8), constrained_layout=True)
+    axes = fig.subplots(1, 2)
     for ax, block, unit, title in ((axes[0], slice(0, 3), "N/m", "position"),
                                    (axes[1], slice(3, 6), "Nm/rad", "orientation")):
         norms = np.linalg.norm(schedule.kp[:, block, block], axis=1)
@@ -26,7 +24,6 @@ def stiffness_norms(schedule: Schedule, out: str | Path) -> Path:
         ax.grid(alpha=0.3)
         ax.legend()
     fig.savefig(out, dpi=120)
-    plt.close(fig)
     return Path(out)
 
 
@@ -48,7 +45,8 @@ def run_figures(run, folder: str | Path) -> list[Path]:
     obstacles = _obstacle_tracks(run)
 
     if run.stiffness:
-        fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), constrained_layout=True)
+        fig = Figure(figsize=(11, 3.8), constrained_layout=True)
+        axes = fig.subplots(1, 2)
         t = run.stiffness["time"]
         for ax, key, unit in ((axes[0], "position_column_norms", "N/m"),
                               (axes[1], "orientation_column_norms", "Nm/rad")):
@@ -60,9 +58,8 @@ def run_figures(run, folder: str | Path) -> list[Path]:
             ax.legend()
         paths.append(folder / "stiffness.png")
         fig.savefig(paths[-1], dpi=120)
-        plt.close(fig)
 
-    fig = plt.figure(figsize=(12, 4.5), constrained_layout=True)
+    fig = Figure(figsize=(12, 4.5), constrained_layout=True)
     ax3 = fig.add_subplot(1, 2, 1, projection="3d")
     ax3.plot(*run.ref_pos.T, "k-", lw=1, label="reference")
     ax3.plot(*run.ee_pos.T, "b-", lw=1, label="performed")
@@ -90,10 +87,10 @@ def run_figures(run, folder: str | Path) -> list[Path]:
     ax.set_xlabel("t (s)")
     paths.append(folder / "path.png")
     fig.savefig(paths[-1], dpi=120)
-    plt.close(fig)
 
     if obstacles:
-        fig, ax = plt.subplots(figsize=(8, 3.2), constrained_layout=True)
+        fig = Figure(figsize=(8, 3.2), constrained_layout=True)
+        ax = fig.subplots()
         for name, (times, centres, radius) in obstacles.items():
             ee = np.array([np.interp(times, run.t, run.ee_pos[:, i]) for i in range(3)]).T
             ax.plot(times, np.linalg.norm(ee - centres, axis=1) - radius, label=name)
@@ -103,9 +100,9 @@ def run_figures(run, folder: str | Path) -> list[Path]:
         ax.legend()
         paths.append(folder / "clearance.png")
         fig.savefig(paths[-1], dpi=120)
-        plt.close(fig)
 
-    fig, ax = plt.subplots(figsize=(8, 3.5), constrained_layout=True)
+    fig = Figure(figsize=(8, 3.5), constrained_layout=True)
+    ax = fig.subplots()
     for j in range(7):
         ax.plot(run.t, run.tau[:, j], lw=0.8, label=f"J{j + 1}")
     ax.set(xlabel="t (s)", ylabel="torque (N m)", title="Applied joint torques")
@@ -113,5 +110,4 @@ def run_figures(run, folder: str | Path) -> list[Path]:
     ax.legend(ncol=7, fontsize=7)
     paths.append(folder / "torques.png")
     fig.savefig(paths[-1], dpi=120)
-    plt.close(fig)
     return paths

@@ -13,17 +13,21 @@ from pathlib import Path
 
 import numpy as np
 
-import plant
-from vic.controller.law import N_OBSTACLES
-from vic.controller.variables import VARIABLES
+from vic import resources
+from vic.controller import contract
+from vic.errors import InputError
+from vic.model import robot
 from vic.model.urdf import read_chain
 
-# FMU parameters a scenario may set in [controller] (mode and the schedule have keys of their own).
-FMU_PARAMETERS = {v.name: v for v in VARIABLES if v.causality == "parameter"
-                  and v.name not in ("mode", "schedule")}
+
+def fmu_parameters() -> dict:
+    """FMU parameters a scenario may set in [controller] (mode and the schedule have keys of
+    their own)."""
+    return {v.name: v for v in contract.variables() if v.causality == "parameter"
+            and v.name not in ("mode", "schedule")}
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputError):
     """A scenario that cannot be run."""
 
 
@@ -63,6 +67,7 @@ class Scenario:
     path: Path
     text: str
     name: str
+    description: str
     duration: float  # s
     step: float  # s
     seed: int
@@ -189,19 +194,32 @@ class _Checker:
         return resolved
 
 
-TOP = {"name", "duration", "step", "seed", "output", "robot", "controller", "obstacles",
-       "pushes", "pauses", "scene"}
+TOP = {"name", "description", "duration", "step", "seed", "output", "robot", "controller",
+       "obstacles", "pushes", "pauses", "scene"}
 ROBOT = {"start", "joint_damping"}
-CONTROLLER = {"mode", "schedule", "demonstrations", "period", *FMU_PARAMETERS}
+CONTROLLER = {"mode", "schedule", "demonstrations", "period"}  # and the FMU's parameters
 OBSTACLE = {"name", "radius", "position", "velocity", "waypoints", "appear", "disappear"}
 PUSH = {"link", "force", "torque", "start", "duration"}
 PAUSE = {"start", "duration"}
 SCENE = {"mouth", "glass"}
 
 
-def load(path: str | Path) -> Scenario:
-    """Read and check a scenario file."""
-    path = Path(path)
+def find(name_or_path: str | Path) -> Path:
+    """The file of a scenario given by path or by the name of a shipped one."""
+    path = Path(name_or_path)
+    if path.exists() or len(path.parts) > 1:
+        return path
+    shipped = resources.shipped_scenarios()
+    name = path.stem if path.suffix == ".toml" else path.name
+    if name in shipped:
+        return shipped[name]
+    raise ScenarioError(f"{name_or_path}: no such file, and not a shipped scenario (shipped: "
+                        f"{', '.join(shipped)}; `vic-run scenarios` lists them)")
+
+
+def load(name_or_path: str | Path) -> Scenario:
+    """Read and check a scenario file, given by path or by the name of a shipped one."""
+    path = find(name_or_path)
     try:
         text = path.read_text()
     except (OSError, UnicodeDecodeError) as exc:
@@ -212,27 +230,30 @@ def load(path: str | Path) -> Scenario:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
     c = _Checker(path, text)
     c.table(data, (), TOP)
-    chain = read_chain(plant.URDF_PATH, plant.TOOL_LINK).revolute
-    lower, upper = np.array([j.lower for j in chain]), np.array([j.upper for j in chain])
+    parameters_allowed = fmu_parameters()
+    chain = read_chain(robot.URDF_PATH, robot.TOOL_LINK)
+    lower = np.array([j.lower for j in chain.revolute])
+    upper = np.array([j.upper for j in chain.revolute])
 
-    robot = c.table(data.get("robot", {}), ("robot",), ROBOT)
+    arm = c.table(data.get("robot", {}), ("robot",), ROBOT)
     start = None
-    if "start" in robot:
-        if robot["start"] != "reference":
-            start = c.vector(robot, ("robot", "start"), 7)
+    if "start" in arm:
+        if arm["start"] != "reference":
+            start = c.vector(arm, ("robot", "start"), contract.N_JOINTS)
             bad = np.flatnonzero((start < lower) | (start > upper))
             if bad.size:
                 j = bad[0]
                 c.fail(("robot", "start"), f"joint {j + 1} = {start[j]:g} rad is outside its "
                        f"limits [{lower[j]:g}, {upper[j]:g}]")
 
-    ctrl = c.table(data.get("controller", {}), ("controller",), CONTROLLER)
+    ctrl = c.table(data.get("controller", {}), ("controller",),
+                   CONTROLLER | set(parameters_allowed))
     if ("schedule" in ctrl) == ("demonstrations" in ctrl):
         c.fail(("controller",), "give exactly one of 'schedule' (a file) or 'demonstrations' "
                "(a folder to fit)")
     parameters = {}
-    for key in sorted(set(ctrl) & set(FMU_PARAMETERS)):
-        var = FMU_PARAMETERS[key]
+    for key in sorted(set(ctrl) & set(parameters_allowed)):
+        var = parameters_allowed[key]
         keys = ("controller", key)
         if var.type == "Boolean":
             parameters[key] = c.boolean(ctrl, keys, False)
@@ -251,9 +272,9 @@ def load(path: str | Path) -> Scenario:
     obstacles_data = data.get("obstacles", [])
     if not isinstance(obstacles_data, list):
         c.fail(("obstacles",), "expected an array of tables ([[obstacles]])")
-    if len(obstacles_data) > N_OBSTACLES:
+    if len(obstacles_data) > contract.N_OBSTACLES:
         c.fail(("obstacles",), f"{len(obstacles_data)} obstacles, the FMU takes at most "
-               f"{N_OBSTACLES}")
+               f"{contract.N_OBSTACLES}")
     obstacles, names = [], set()
     for k, ob in enumerate(obstacles_data):
         keys = ("obstacles", k)
@@ -286,12 +307,12 @@ def load(path: str | Path) -> Scenario:
             c.fail(keys + ("disappear",), f"must be later than appear ({appear:g} s)")
         obstacles.append(Obstacle(name, radius, waypoints, appear, disappear))
 
-    links = {j.child for j in read_chain(plant.URDF_PATH, plant.TOOL_LINK).joints}
+    links = {j.child for j in chain.joints}
     pushes = []
     for k, p in enumerate(_array(c, data, "pushes")):
         keys = ("pushes", k)
         c.table(p, keys, PUSH)
-        link = c.string(p, keys + ("link",), plant.TOOL_LINK)
+        link = c.string(p, keys + ("link",), robot.TOOL_LINK)
         if link not in links:
             c.fail(keys + ("link",), f"unknown link {link!r} (links: {', '.join(sorted(links))})")
         pushes.append(Push(link, c.vector(p, keys + ("force",), 3, (0.0, 0.0, 0.0)),
@@ -307,12 +328,14 @@ def load(path: str | Path) -> Scenario:
 
     scene = c.table(data.get("scene", {}), ("scene",), SCENE)
     name = c.string(data, ("name",), path.stem)
-    output = c.string(data, ("output",), f"runs/{name}.mcap")
+    # the default log goes under the current directory; a given one is beside the scenario
+    output = (path.parent / c.string(data, ("output",))).resolve() if "output" in data \
+        else Path.cwd() / "runs" / f"{name}.mcap"
     return Scenario(
-        path=path, text=text, name=name, duration=duration, step=step,
-        seed=c.integer(data, ("seed",), 0), output=(path.parent / output).resolve(),
-        start=start, joint_damping=c.number(robot, ("robot", "joint_damping"), 0.0, low=0.0),
-        mode=c.integer(ctrl, ("controller", "mode"), 1, choices=(0, 1, 2)),
+        path=path, text=text, name=name, description=c.string(data, ("description",), ""),
+        duration=duration, step=step, seed=c.integer(data, ("seed",), 0), output=output,
+        start=start, joint_damping=c.number(arm, ("robot", "joint_damping"), 0.0, low=0.0),
+        mode=c.integer(ctrl, ("controller", "mode"), 1, choices=tuple(range(len(contract.MODES)))),
         schedule=c.file(ctrl, ("controller", "schedule")) if "schedule" in ctrl else None,
         demonstrations=(c.file(ctrl, ("controller", "demonstrations"))
                         if "demonstrations" in ctrl else None),

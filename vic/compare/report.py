@@ -9,14 +9,11 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
-import matplotlib
+from matplotlib.figure import Figure
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from vic.compare.signals import groups  # noqa: E402
-from vic.compare.tube import Result  # noqa: E402
+from vic.compare.signals import groups
+from vic.compare.tube import Result
 
 
 def table(result: Result, everything: bool = False) -> str:
@@ -50,8 +47,8 @@ def _figure(name, baseline, candidate, tolerance) -> str:
     tb, b = find(baseline)
     tc, c = find(candidate)
     width = np.maximum(tolerance.abs, tolerance.rel * np.abs(b))
-    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(8, 4.2), sharex=True,
-                                     constrained_layout=True, height_ratios=(2, 1))
+    fig = Figure(figsize=(8, 4.2), constrained_layout=True)
+    (ax, ax_err) = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
     ax.fill_between(tb, b - width, b + width, color="0.8", label="baseline tube")
     ax.plot(tb, b, "k-", lw=0.8, label="baseline")
     ax.plot(tc, c, "r-", lw=0.8, label="candidate")
@@ -66,7 +63,6 @@ def _figure(name, baseline, candidate, tolerance) -> str:
         a.grid(alpha=0.3)
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=100)
-    plt.close(fig)
     return base64.b64encode(buffer.getvalue()).decode()
 
 

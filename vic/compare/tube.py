@@ -18,12 +18,13 @@ import numpy as np
 from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
 from vic.compare.signals import Group, groups
+from vic.errors import InputError
 from vic.logs.reader import Run
 
 DEFAULTS = {"abs": 1e-6, "rel": 1e-3, "time": 0.002}
 
 
-class InputError(ValueError):
+class CompareError(InputError):
     """Inputs that cannot be compared (exit 2)."""
 
 
@@ -53,31 +54,31 @@ def load_tolerances(path: str | Path) -> Tolerances:
     try:
         data = tomllib.loads(path.read_text())
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise InputError(f"{path}: cannot read tolerances: {exc}") from None
+        raise CompareError(f"{path}: cannot read tolerances: {exc}") from None
 
     def tolerance(table: dict, where: str, base: dict) -> Tolerance:
         unknown = set(table) - {"abs", "rel", "time", "match"}
         if unknown:
-            raise InputError(f"{path}: {where}.{sorted(unknown)[0]}: unknown key "
+            raise CompareError(f"{path}: {where}.{sorted(unknown)[0]}: unknown key "
                              "(abs, rel, time, match)")
         values = dict(base)
         for key in ("abs", "rel", "time"):
             if key in table:
                 v = table[key]
                 if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0:
-                    raise InputError(f"{path}: {where}.{key}: expected a number >= 0, got {v!r}")
+                    raise CompareError(f"{path}: {where}.{key}: expected a number >= 0, got {v!r}")
                 values[key] = float(v)
         return Tolerance(**values)
 
     unknown = set(data) - {"default", "signals"}
     if unknown:
-        raise InputError(f"{path}: {sorted(unknown)[0]}: unknown key (default, signals)")
+        raise CompareError(f"{path}: {sorted(unknown)[0]}: unknown key (default, signals)")
     default = tolerance(data.get("default", {}), "default", DEFAULTS)
     base = {"abs": default.abs, "rel": default.rel, "time": default.time}
     overrides = []
     for k, table in enumerate(data.get("signals", [])):
         if not isinstance(table, dict) or not isinstance(table.get("match"), str):
-            raise InputError(f"{path}: signals[{k}]: needs match = \"glob\"")
+            raise CompareError(f"{path}: signals[{k}]: needs match = \"glob\"")
         overrides.append((table["match"], tolerance(table, f"signals[{k}]", base)))
     return Tolerances(default, overrides)
 
@@ -176,22 +177,24 @@ def compare(baseline: Run, candidate: Run, tolerances: Tolerances = Tolerances()
     missing = sorted(set(base) ^ set(cand))
     if missing:
         side = "candidate" if missing[0] in base else "baseline"
-        raise InputError(f"topic {missing[0]} is missing in the {side}")
+        raise CompareError(f"topic {missing[0]} is missing in the {side}")
     verdicts = []
     for topic, b in base.items():
         c = cand[topic]
-        if b.names != c.names:
+        if set(b.names) != set(c.names):
             extra = sorted(set(b.names) ^ set(c.names))
-            raise InputError(f"signal {extra[0]} is in only one of the logs")
+            raise CompareError(f"signal {extra[0]} is in only one of the logs")
         chosen = [j for j, n in enumerate(b.names)
                   if not patterns or any(fnmatch.fnmatchcase(n, p) for p in patterns)]
         if not chosen:
             continue
-        b_sel = Group(topic, b.t, [b.names[j] for j in chosen], b.values[:, chosen])
-        c_sel = Group(topic, c.t, [c.names[j] for j in chosen], c.values[:, chosen])
+        names = [b.names[j] for j in chosen]
+        column = {n: j for j, n in enumerate(c.names)}  # signals are matched by name
+        b_sel = Group(topic, b.t, names, b.values[:, chosen])
+        c_sel = Group(topic, c.t, names, c.values[:, [column[n] for n in names]])
         verdicts += _compare_group(b_sel, c_sel, [tolerances.of(n) for n in b_sel.names])
     if patterns and not verdicts:
-        raise InputError(f"no signal matches {', '.join(patterns)}")
+        raise CompareError(f"no signal matches {', '.join(patterns)}")
     span = lambda run: (float(run.t[0]), float(run.t[-1])) if len(run.t) else (0.0, 0.0)  # noqa: E731
     result = Result(verdicts, span(baseline), span(candidate))
     b_span, c_span = result.baseline_span, result.candidate_span

@@ -1,15 +1,15 @@
-"""Build the controller FMU (FMI 3.0 or 2.0) from fmu_src/ and pack it with a schedule.
+"""Build the controller FMU (FMI 3.0 or 2.0) from its C sources and pack it with a schedule.
 
 The binary depends only on the C sources, never on the scenario: it is compiled once per
 FMI version and cached (by a hash of sources and flags); the schedule goes into resources/.
-The C sources travel in sources/ so that `fmpy compile` can rebuild the binary.
+The C sources travel in sources/ so that `fmpy compile` can rebuild the binary. The sources
+are vic's own (vic.fmu_src, fmu_src/ of the checkout) unless a folder is given.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
-import platform
 import shutil
 import subprocess
 import tempfile
@@ -20,13 +20,13 @@ from pathlib import Path
 import fmpy
 
 import vic
-from vic import cache
-from vic.controller import variables as V
+from vic import cache, resources
+from vic.controller import contract as V
+from vic.errors import RunError
 
 MODEL_IDENTIFIER = "vic_controller"
-FMU_SRC = Path(__file__).resolve().parents[2] / "fmu_src"
 HAND_WRITTEN = ("controller.c", "schedule.c")
-HEADERS = ("controller.h", "schedule.h", "generated/variables.h", "generated/vic_law.h")
+HEADERS = ("controller.h", "schedule.h", "generated/contract.h", "generated/vic_law.h")
 GENERATED = ("generated/vic_law.c",)
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 # CasADi's generated C leaves work-array parameters unused; everything else stays an error.
@@ -34,7 +34,7 @@ GENERATED_CFLAGS = CFLAGS + ["-Wno-unused-parameter"]
 FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
 
 
-class ExportError(RuntimeError):
+class ExportError(RunError):
     """The FMU could not be built; the message says why."""
 
 
@@ -43,28 +43,30 @@ def sources(fmi: int) -> list[str]:
     return [*HAND_WRITTEN, f"fmi{fmi}.c", *GENERATED]
 
 
-def _platform_dir(fmi: int) -> str:
-    machine = platform.machine().lower().replace("amd64", "x86_64")
-    system = platform.system().lower()
-    if fmi == 2:
-        return {"linux": "linux64", "darwin": "darwin64", "windows": "win64"}[system]
-    return f"{machine}-{system}"
+def binary_path(fmi: int) -> str:
+    """Where the binary sits in the FMU: the platform folder and suffix FMPy knows for
+    this machine (FMI 3: x86_64-linux, FMI 2: linux64)."""
+    folder = fmpy.platform_tuple if fmi == 3 else fmpy.platform
+    return f"binaries/{folder}/{MODEL_IDENTIFIER}{fmpy.sharedLibraryExtension}"
 
 
-def build_binary(fmi: int) -> Path:
-    """Compile (or reuse) the shared library for FMI version `fmi`; return its path."""
+def build_binary(fmi: int, src: Path | None = None) -> Path:
+    """Compile (or reuse) the shared library for FMI version `fmi` from the C sources in
+    `src` (default: vic's own); return its path."""
     if fmi not in (2, 3):
         raise ExportError(f"FMI version {fmi}: expected 3 or 2")
-    if not FMU_SRC.is_dir():
-        raise ExportError(f"{FMU_SRC}: the C sources are missing (install vic from a checkout, "
-                          "as the README says)")
+    src = resources.fmu_sources() if src is None else Path(src)
+    missing = [name for name in (*sources(fmi), *HEADERS) if not (src / name).is_file()]
+    if missing:
+        raise ExportError(f"{src}: C sources missing: {', '.join(missing)}")
     cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
     if not cc:
         raise ExportError("no C compiler found (cc or gcc, or set CC)")
     digest = hashlib.sha256(f"{fmi} {cc} {CFLAGS} {GENERATED_CFLAGS}".encode())
     for name in (*sources(fmi), *HEADERS):
-        digest.update((FMU_SRC / name).read_bytes())
-    out = cache.folder("fmu") / f"{MODEL_IDENTIFIER}-fmi{fmi}-{digest.hexdigest()[:16]}.so"
+        digest.update((src / name).read_bytes())
+    suffix = fmpy.sharedLibraryExtension
+    out = cache.folder("fmu") / f"{MODEL_IDENTIFIER}-fmi{fmi}-{digest.hexdigest()[:16]}{suffix}"
     if out.exists():
         return out
     with tempfile.TemporaryDirectory() as tmp:
@@ -72,7 +74,7 @@ def build_binary(fmi: int) -> Path:
         for name in sources(fmi):
             obj = Path(tmp) / (Path(name).stem + ".o")
             flags = GENERATED_CFLAGS if name in GENERATED else CFLAGS
-            _run([cc, *flags, f"-I{FMU_SRC}", f"-I{FMI_HEADERS}", "-c", str(FMU_SRC / name),
+            _run([cc, *flags, f"-I{src}", f"-I{FMI_HEADERS}", "-c", str(src / name),
                   "-o", str(obj)])
             objects.append(str(obj))
         partial = Path(tmp) / out.name
@@ -89,7 +91,7 @@ def _run(command: list[str]) -> None:
 
 # -- model descriptions --------------------------------------------------------------
 def _units() -> list[str]:
-    return sorted({v.unit for v in V.VARIABLES if v.unit})
+    return sorted({v.unit for v in V.variables() if v.unit})
 
 
 def _start(v: V.Var, value) -> str:
@@ -122,7 +124,7 @@ def model_description_fmi3() -> str:
     variables = ET.SubElement(root, "ModelVariables")
     ET.SubElement(variables, "Float64", name="time", valueReference="0",
                   causality="independent", variability="continuous")
-    for k, v in enumerate(V.VARIABLES):
+    for k, v in enumerate(V.variables()):
         attrs = {"name": v.name, "valueReference": str(V.fmi3_value_reference(k)),
                  "causality": v.causality, "variability": v.variability,
                  "description": v.description}
@@ -136,7 +138,7 @@ def model_description_fmi3() -> str:
         if v.count > 1:
             ET.SubElement(elem, "Dimension", start=str(v.count))
     structure = ET.SubElement(root, "ModelStructure")
-    outputs = [str(V.fmi3_value_reference(k)) for k, v in enumerate(V.VARIABLES)
+    outputs = [str(V.fmi3_value_reference(k)) for k, v in enumerate(V.variables())
                if v.causality == "output"]
     for tag in ("Output", "InitialUnknown"):
         for vr in outputs:
@@ -159,7 +161,7 @@ def model_description_fmi2() -> str:
     _common(root)
     variables = ET.SubElement(root, "ModelVariables")
     off, outputs, index = V.offsets(), [], 0
-    for v in V.VARIABLES:
+    for v in V.variables():
         for e, name in enumerate(v.fmi2_names()):
             index += 1
             elem = ET.SubElement(variables, "ScalarVariable", name=name,
@@ -196,17 +198,19 @@ def _xml(root: ET.Element) -> str:
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
 
-def export(schedule: str | Path, out: str | Path, fmi: int = 3) -> Path:
-    """Write the controller FMU with `schedule` as its resource; return its path."""
-    binary = build_binary(fmi)
+def export(schedule: str | Path, out: str | Path, fmi: int = 3, src: Path | None = None) -> Path:
+    """Write the controller FMU with `schedule` as its resource, built from the C sources in
+    `src` (default: vic's own); return its path."""
+    src = resources.fmu_sources() if src is None else Path(src)
+    binary = build_binary(fmi, src)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     description = model_description_fmi3() if fmi == 3 else model_description_fmi2()
     partial = out.with_name(out.name + ".partial")
     files = {"modelDescription.xml": description.encode(),
-             f"binaries/{_platform_dir(fmi)}/{MODEL_IDENTIFIER}.so": binary.read_bytes(),
+             binary_path(fmi): binary.read_bytes(),
              "resources/schedule.vics": Path(schedule).read_bytes()}
-    files.update({f"sources/{name}": (FMU_SRC / name).read_bytes()
+    files.update({f"sources/{name}": (src / name).read_bytes()
                   for name in (*sources(fmi), *HEADERS)})
     if fmi == 3:
         files["sources/buildDescription.xml"] = build_description().encode()

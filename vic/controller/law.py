@@ -14,16 +14,9 @@ from __future__ import annotations
 
 import casadi as ca
 
-from vic.model.quaternion import quat_multiply
+from vic.controller import contract
+from vic.model.quaternion import pose_error
 from vic.model.wam import WamModel, build_model
-
-N_OBSTACLES = 8
-# The law's parameter vector, in order.
-PARAMS = ("null_stiffness_pos", "null_stiffness_ori", "null_damping_pos", "null_damping_ori",
-          "k_avoid", "avoid_distance", "wrist_damping", "self_motion_damping")
-INPUTS = ("q", "dq", "ref_pos", "ref_quat", "ref_vel", "kp", "kd", "projector", "obstacles",
-          "params")
-OUTPUTS = ("tau", "wrench", "tau_null", "lambda", "alpha", "ee_pos", "ee_quat", "error")
 
 
 def _chol_solve(a, b):
@@ -49,30 +42,25 @@ def smoothstep(s):
     return 10 * s**3 - 15 * s**4 + 6 * s**5
 
 
-def pose_error(pos, quat, ref_pos, ref_quat):
-    """(6,) error (p_d - p, 2 s vec(Q_d Q^-1)), s = +1 if the scalar part is >= 0 else -1."""
-    conj = ca.vertcat(quat[0], -quat[1], -quat[2], -quat[3])
-    q_err = quat_multiply(ref_quat, conj)
-    sign = ca.if_else(q_err[0] >= 0, 1, -1)
-    return ca.vertcat(ref_pos - pos, 2 * sign * q_err[1:])
-
-
 def _symbols():
+    """The law's inputs (contract.LAW_INPUTS) as CasADi symbols."""
+    n = contract.N_JOINTS
     return {
-        "q": ca.SX.sym("q", 7), "dq": ca.SX.sym("dq", 7), "ref_pos": ca.SX.sym("ref_pos", 3),
+        "q": ca.SX.sym("q", n), "dq": ca.SX.sym("dq", n), "ref_pos": ca.SX.sym("ref_pos", 3),
         "ref_quat": ca.SX.sym("ref_quat", 4), "ref_vel": ca.SX.sym("ref_vel", 6),
         "kp": ca.SX.sym("kp", 6, 6), "kd": ca.SX.sym("kd", 6, 6),
         "projector": ca.SX.sym("projector", 6, 6),
-        "obstacles": ca.SX.sym("obstacles", 5, N_OBSTACLES),  # rows x, y, z, radius, active
-        "params": ca.SX.sym("params", len(PARAMS)),
+        "obstacles": ca.SX.sym("obstacles", len(contract.OBSTACLE_FIELDS), contract.N_OBSTACLES),
+        "params": ca.SX.sym("params", len(contract.LAW_PARAMS)),
     }
 
 
 def laws(model: WamModel | None = None) -> dict[int, ca.Function]:
-    """The three torque laws, by mode. Each maps INPUTS to OUTPUTS (dense)."""
+    """The three torque laws, by mode. Each maps contract.LAW_INPUTS to LAW_OUTPUTS (dense)."""
     model = build_model() if model is None else model
     x = _symbols()
-    par = dict(zip(PARAMS, ca.vertsplit(x["params"])))
+    par = dict(zip(contract.LAW_PARAMS, ca.vertsplit(x["params"])))
+    field = {name: k for k, (name, *_) in enumerate(contract.OBSTACLE_FIELDS)}
     q, dq = x["q"], x["dq"]
     pos, quat = model.tcp_pose(q)
     jac = model.jacobian(q)
@@ -97,12 +85,13 @@ def laws(model: WamModel | None = None) -> dict[int, ca.Function]:
                         par["null_stiffness_ori"] * err[3:] + par["null_damping_ori"] * derr[3:])
     keep, push = 1, ca.SX.zeros(3)
     lambdas, alphas = [], []
-    for k in range(N_OBSTACLES):
+    for k in range(contract.N_OBSTACLES):
         ob = x["obstacles"][:, k]
-        r = pos - ob[:3]
+        r = pos - ca.vertcat(ob[field["x"]], ob[field["y"]], ob[field["z"]])
         dist = ca.fmax(ca.norm_2(r), 1e-9)
-        active = ca.if_else(ob[4] > 0.5, 1, 0)
-        lam = active * (1 - smoothstep((dist - ob[3]) / par["avoid_distance"]))  # Eq. (22)
+        active = ca.if_else(ob[field["active"]] > 0.5, 1, 0)
+        surface = dist - ob[field["radius"]]
+        lam = active * (1 - smoothstep(surface / par["avoid_distance"]))  # Eq. (22)
         alpha = active * ca.if_else(ca.dot(twist[:3], r) <= 0, 1, 0)  # Eqs. (24)-(25)
         push += par["k_avoid"] * r / dist * lam * alpha  # Eq. (21)
         keep *= 1 - lam
@@ -111,7 +100,8 @@ def laws(model: WamModel | None = None) -> dict[int, ca.Function]:
     f_null = ca.vertcat(f_comp[:3] * keep + push, f_comp[3:])  # Eqs. (23), (26)
     f_latent = f_lat + (ca.SX.eye(6) - p) @ f_null  # Eqs. (18)-(19)
 
-    zeros6, zeros7, zeros8 = ca.SX.zeros(6), ca.SX.zeros(7), ca.SX.zeros(N_OBSTACLES)
+    zeros6, zeros7 = ca.SX.zeros(6), ca.SX.zeros(contract.N_JOINTS)
+    zeros8 = ca.SX.zeros(contract.N_OBSTACLES)
     cases = {
         0: (grav, zeros6, zeros7, zeros8, zeros8),
         1: (grav + jac.T @ f_cart + tau_null, f_cart, tau_null, zeros8, zeros8),
@@ -121,10 +111,11 @@ def laws(model: WamModel | None = None) -> dict[int, ca.Function]:
     # The error that slows the phase (Eq. 14): in mode 2 only its task part P e, since the
     # null-space deviation (avoiding an obstacle) is wanted.
     errors = {0: err, 1: err, 2: p @ err}
-    inputs = [x[name] for name in INPUTS]
+    assert len(cases) == len(contract.MODES)
+    inputs = [x[name] for name in contract.LAW_INPUTS]
     return {mode: ca.Function(f"vic_law{mode}", inputs,
-                              [ca.densify(v) for v in (*out, pos, quat, errors[mode])], INPUTS,
-                              OUTPUTS)
+                              [ca.densify(v) for v in (*out, pos, quat, errors[mode])],
+                              contract.LAW_INPUTS, contract.LAW_OUTPUTS)
             for mode, out in cases.items()}
 
 
@@ -133,9 +124,9 @@ def torque_jacobians(law_functions: dict[int, ca.Function]) -> dict[int, ca.Func
     out = {}
     for mode, law in law_functions.items():
         x = _symbols()
-        inputs = [x[name] for name in INPUTS]
+        inputs = [x[name] for name in contract.LAW_INPUTS]
         tau = law(*inputs)[0]
         jac = ca.jacobian(tau, ca.vertcat(x["q"], x["dq"]))
-        out[mode] = ca.Function(f"vic_law{mode}_jac", inputs, [ca.densify(jac)], INPUTS,
-                                ["dtau"])
+        out[mode] = ca.Function(f"vic_law{mode}_jac", inputs, [ca.densify(jac)],
+                                contract.LAW_INPUTS, ["dtau"])
     return out

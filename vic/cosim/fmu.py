@@ -3,12 +3,13 @@
 A step costs four FMI calls: set the Float64 inputs, get the Float64 outputs, get
 `saturated`, and doStep; the Boolean inputs are set only when they change. The calls go
 straight to the FMU library FMPy loaded, on arrays allocated once. The inputs and
-outputs are contiguous in the FMU's value arrays (vic/controller/variables.py), so one call
-moves all of them.
+outputs of each type are contiguous in the FMU's value arrays (vic/controller/contract.py),
+so one call moves all of them.
 """
 
 from __future__ import annotations
 
+import collections
 import ctypes
 import shutil
 import tempfile
@@ -19,34 +20,47 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback
 
-from vic.controller import variables as V
+from vic.controller import contract
+from vic.errors import RunError
 
-OFF = V.offsets()
-COUNT = {v.name: v.count for v in V.VARIABLES}
-REAL_INPUTS = ("q", "dq", "obstacle.x", "obstacle.y", "obstacle.z", "obstacle.radius")
-BOOL_INPUTS = ("pause", "obstacle.active")
-REAL_OUTPUTS = ("tau", "ee_pos", "ee_quat", "ref_pos", "ref_quat", "wrench", "tau_null",
-                "phase", "stiffness_pos", "stiffness_ori", "lambda", "alpha")
+MESSAGES_KEPT = 100  # the FMU's latest log messages; older ones are counted, not kept
+
+
+def _names(causality: str, kind: str) -> tuple[str, ...]:
+    return tuple(v.name for v in contract.variables() if v.causality == causality
+                 and v.type == kind)
 
 
 def _span(names) -> tuple[int, int]:
-    start = OFF[names[0]]
-    end = start + sum(COUNT[n] for n in names)
-    assert end == OFF[names[-1]] + COUNT[names[-1]], "variables must be contiguous"
+    off, count = contract.offsets(), contract.by_name()
+    start = off[names[0]]
+    end = start + sum(count[n].count for n in names)
+    assert end == off[names[-1]] + count[names[-1]].count, "variables must be contiguous"
     return start, end
 
 
-def output_slices() -> dict[str, slice]:
-    """Where each Float64 output sits in the array one get call fills."""
-    out, start = {}, 0
-    for name in REAL_OUTPUTS:
-        out[name] = slice(start, start + COUNT[name])
-        start += COUNT[name]
+def _slices(names) -> dict[str, slice]:
+    count, out, start = contract.by_name(), {}, 0
+    for name in names:
+        out[name] = slice(start, start + count[name].count)
+        start += count[name].count
     return out
 
 
-class ControllerError(RuntimeError):
+class ControllerError(RunError):
     """The FMU refused a call; the message holds what it logged."""
+
+
+class Messages(collections.deque):
+    """The FMU's log messages: the latest MESSAGES_KEPT, and a count of the older ones."""
+
+    def __init__(self):
+        super().__init__(maxlen=MESSAGES_KEPT)
+        self.dropped = 0
+
+    def append(self, message: str) -> None:
+        self.dropped += len(self) == self.maxlen
+        super().append(message)
 
 
 class FmuController:
@@ -55,7 +69,7 @@ class FmuController:
 
     def __init__(self, path, fmi: int, parameters: dict):
         self.fmi = fmi
-        self.messages: list[str] = []
+        self.messages = Messages()
         self._dir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="vic-fmu-"))
         md = read_model_description(str(path))
         vr = {v.name: v.valueReference for v in md.modelVariables}
@@ -88,7 +102,7 @@ class FmuController:
         self._calls(names, vr)
 
     def _set_parameters(self, vr, parameters: dict) -> None:
-        kinds = {v.name: v for v in V.VARIABLES}
+        kinds = contract.by_name()
         for name, value in parameters.items():
             var = kinds[name]
             values = list(np.atleast_1d(value)) if var.type != "String" else [value]
@@ -104,6 +118,8 @@ class FmuController:
             setter(refs, [cast(v) for v in values])
 
     def _calls(self, names, vr) -> None:
+        REAL_INPUTS, BOOL_INPUTS = _names("input", "Float64"), _names("input", "Boolean")
+        REAL_OUTPUTS = _names("output", "Float64")
         in_lo, in_hi = _span(REAL_INPUTS)
         out_lo, out_hi = _span(REAL_OUTPUTS)
         b_lo, b_hi = _span(BOOL_INPUTS)
@@ -117,7 +133,7 @@ class FmuController:
         self._in_vr, self._out_vr = array(vr_type, refs(REAL_INPUTS)), array(vr_type,
                                                                              refs(REAL_OUTPUTS))
         self._b_vr = array(vr_type, refs(BOOL_INPUTS))
-        self._sat_vr = array(vr_type, refs(("saturated",)))
+        self._sat_vr = array(vr_type, refs(_names("output", "Boolean")))
         self._in = (ctypes.c_double * (in_hi - in_lo))()
         self._out = (ctypes.c_double * (out_hi - out_lo))()
         bool_type = ctypes.c_bool if self.fmi == 3 else ctypes.c_int
@@ -128,12 +144,9 @@ class FmuController:
         self.joint_state = self.inputs[lo - in_lo:hi - in_lo]  # (14,) q then dq, one copy a step
         self.outputs = np.ctypeslib.as_array(self._out)
         self.bools = np.ctypeslib.as_array(self._b)
-        self._slices = output_slices()
-        self._in_index = {}
-        start = 0
-        for name in REAL_INPUTS:
-            self._in_index[name] = slice(start, start + COUNT[name])
-            start += COUNT[name]
+        self._slices = _slices(REAL_OUTPUTS)
+        self._in_index = _slices(REAL_INPUTS)
+        self._b_index = _slices(BOOL_INPUTS)
         # The step's calls go to fresh ctypes pointers into the FMU's library, without
         # argtypes, on arguments converted to ctypes once here: that halves ctypes' cost per
         # call (about 0.5 us instead of 1 us). Without argtypes ctypes checks nothing, so
@@ -172,6 +185,10 @@ class FmuController:
         """Writable view of a Float64 input in `inputs`."""
         return self.inputs[self._in_index[name]]
 
+    def flag(self, name: str) -> np.ndarray:
+        """Writable view of a Boolean input in `bools`."""
+        return self.bools[self._b_index[name]]
+
     def out(self, name: str) -> np.ndarray:
         return self.outputs[self._slices[name]]
 
@@ -190,7 +207,7 @@ class FmuController:
             self._fail("doStep")
 
     def _fail(self, what: str):
-        raise ControllerError("; ".join(self.messages[-3:]) or f"{what} failed")
+        raise ControllerError("; ".join(list(self.messages)[-3:]) or f"{what} failed")
 
     def close(self) -> None:
         try:

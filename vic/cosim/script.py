@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vic.controller.law import N_OBSTACLES
+from vic.controller.contract import N_OBSTACLES
 from vic.scenario import Scenario
 
 

@@ -82,8 +82,8 @@ def demonstration(task: GiveWater, rng: np.random.Generator, source: str = "") -
     rotvec[m, 1] = tilt * np.sin(np.pi * u) ** 2
 
     # rotvec is a base-frame rotation applied to the rest orientation
-    xyzw = (Rotation.from_rotvec(rotvec) * Rotation.from_rotvec(task.orientation)).as_quat()
-    quat = np.column_stack([xyzw[:, 3], xyzw[:, :3]])
+    rotation = Rotation.from_rotvec(rotvec) * Rotation.from_rotvec(task.orientation)
+    quat = rotation.as_quat(scalar_first=True)
     return Trajectory(t, position, quat, source=source)
 
 

@@ -13,12 +13,14 @@ from pathlib import Path
 
 import numpy as np
 
+from vic.errors import InputError
+
 HEADER = ("t", "x", "y", "z", "qw", "qx", "qy", "qz")
 MIN_SAMPLES = 10
 UNIT_TOLERANCE = 1e-6
 
 
-class DemoError(ValueError):
+class DemoError(InputError):
     """A demonstration file that cannot be used; the message names the file and the reason."""
 
 

@@ -8,34 +8,14 @@ a DR-ProMP over y - y_start gives the latent space Omega.
 
 from __future__ import annotations
 
-import hashlib
-from dataclasses import dataclass
-from pathlib import Path
-
 import numpy as np
-import scipy
 from scipy.spatial.transform import Rotation
 
 import vic
-from vic import cache
-from vic.demos import trajectory
 from vic.demos.trajectory import Trajectory
 from vic.learning import drpromp, orientation, promp, stiffness
-from vic.learning.schedule import Schedule, save
-
-
-@dataclass(frozen=True)
-class FitOptions:
-    period: float = 0.1  # s, the schedule's sample time (paper: T = 0.1 s)
-    n_basis: int = 25  # basis functions per DoF
-    r: int | None = None  # latent dimension; None: the 95 % singular-value rule
-    keep: float = 0.95  # information kept by the rule
-    position_range: tuple = stiffness.POSITION_RANGE
-    orientation_range: tuple = stiffness.ORIENTATION_RANGE
-    scalar_samples: int = 0  # 0: linearised Eq. (28); > 0: the paper's sampling
-    mass: float = 3.0  # kg, point mass for the position damping
-    inertia: float = 0.0005  # kg m^2, for the orientation damping (see docs/learning.md)
-    zeta: float = 1.0  # damping ratio
+from vic.learning.options import FitOptions
+from vic.learning.schedule import Schedule
 
 
 def learning_states(demos: list[Trajectory], r0: Rotation):
@@ -66,7 +46,7 @@ def fit_schedule(demos: list[Trajectory], options: FitOptions = FitOptions()) ->
     """Learn the controller's schedule from demonstrations."""
     if len(demos) < 2:
         raise ValueError(f"need at least 2 demonstrations, got {len(demos)}")
-    r0 = Rotation.from_quat([d.quat[0, [1, 2, 3, 0]] for d in demos]).mean()
+    r0 = orientation.to_rotation([d.quat[0] for d in demos]).mean()
     phases, ys = learning_states(demos, r0)
     durations = [d.duration for d in demos]
     prior = promp.fit(phases, ys, options.n_basis, durations)
@@ -116,21 +96,3 @@ def fit_schedule(demos: list[Trajectory], options: FitOptions = FitOptions()) ->
         omega=omega, omega_pinv=np.linalg.pinv(omega),
         online=np.array([*lam_pos, *lam_ori, options.mass, options.inertia, options.zeta]),
         meta=meta)
-
-
-def fitted_schedule(folder: str | Path, options: FitOptions = FitOptions()) -> Path:
-    """The schedule file fitted from the demonstrations in `folder`, fitted once and then
-    taken from the cache. The key hashes every input of the fit: the demonstration files'
-    names and bytes, the options, the learning code and the numerical libraries' versions."""
-    folder = Path(folder)
-    digest = hashlib.sha256(f"{options!r} {np.__version__} {scipy.__version__}".encode())
-    for path in sorted(folder.glob("*.csv")):
-        digest.update(path.name.encode() + b"\0" + path.read_bytes())
-    for path in sorted(Path(__file__).parent.glob("*.py")) + [Path(trajectory.__file__)]:
-        digest.update(path.read_bytes())
-    out = cache.folder("schedules") / f"{digest.hexdigest()[:16]}.vics"
-    if not out.exists():
-        partial = out.with_name(out.name + ".partial")
-        save(fit_schedule(trajectory.load_folder(folder), options), partial)
-        partial.replace(out)  # never a half-written schedule under the final name
-    return out

@@ -15,14 +15,12 @@ from vic.model import quaternion as symbolic
 
 def to_rotation(quat: np.ndarray) -> Rotation:
     """scipy Rotation of (..., 4) quaternions (w, x, y, z)."""
-    quat = np.asarray(quat, float)
-    return Rotation.from_quat(np.concatenate([quat[..., 1:], quat[..., :1]], axis=-1))
+    return Rotation.from_quat(np.asarray(quat, float), scalar_first=True)
 
 
 def to_quat(rot: Rotation) -> np.ndarray:
     """(..., 4) quaternions (w, x, y, z) of a scipy Rotation, on the w >= 0 cover."""
-    xyzw = rot.as_quat()
-    quat = np.concatenate([xyzw[..., 3:], xyzw[..., :3]], axis=-1)
+    quat = rot.as_quat(scalar_first=True)
     return np.where(quat[..., :1] < 0, -quat, quat)
 
 

@@ -27,13 +27,15 @@ from pathlib import Path
 
 import numpy as np
 
+from vic.controller.contract import SCHEDULE_COLUMNS as COLUMNS
+from vic.controller.contract import SCHEDULE_HEADER_LINES, SCHEDULE_ONLINE
+from vic.controller.contract import SCHEDULE_WIDTH as WIDTH
+from vic.errors import InputError
+
 MAGIC, VERSION = "vic-schedule", 1
-COLUMNS = (("t", ()), ("ref_pos", (3,)), ("ref_quat", (4,)), ("ref_vel", (6,)),
-           ("kp", (6, 6)), ("kd", (6, 6)), ("cov_pos", (3, 3)), ("cov_ori", (3, 3)))
-WIDTH = sum(int(np.prod(shape)) for _, shape in COLUMNS)
 
 
-class ScheduleError(ValueError):
+class ScheduleError(InputError):
     """A schedule file that cannot be used; the message names the file, line and reason."""
 
 
@@ -49,7 +51,7 @@ class Schedule:
     cov_ori: np.ndarray  # (P, 3, 3) geometric orientation block, base frame (Eqs. 29-31)
     omega: np.ndarray  # (6, r), Cartesian (position, rotation) coordinates
     omega_pinv: np.ndarray  # (r, 6)
-    online: np.ndarray  # (7,) lambda_pos range, lambda_ori range, mass, inertia, zeta
+    online: np.ndarray  # (7,) the contract's SCHEDULE_ONLINE: lambda ranges, mass, inertia, zeta
     meta: dict = field(default_factory=dict)
 
     @property
@@ -119,18 +121,21 @@ def load(path: str | Path) -> Schedule:
         online = np.array([float(v) for v in words[1:]])
     except ValueError:
         online = np.array([])
-    if words[:1] != ["online"] or online.shape != (7,):
-        raise ScheduleError(f"{path}: line 5: expected 'online' and 7 numbers")
+    if words[:1] != ["online"] or online.shape != (len(SCHEDULE_ONLINE),):
+        raise ScheduleError(f"{path}: line 5: expected 'online' and {len(SCHEDULE_ONLINE)} "
+                            f"numbers ({' '.join(SCHEDULE_ONLINE)})")
     if np.any(online <= 0):
         raise ScheduleError(f"{path}: line 5: online values must all be > 0")
     words = lines[6].split()
     if len(words) != 2 or words[0] != "samples" or not words[1].isdigit():
         raise ScheduleError(f"{path}: line 7: expected 'samples COUNT'")
     samples = int(words[1])
-    if len(lines) - 7 != samples:
-        raise ScheduleError(f"{path}: {len(lines) - 7} sample lines, 'samples' says {samples}")
+    header = SCHEDULE_HEADER_LINES
+    if len(lines) - header != samples:
+        raise ScheduleError(f"{path}: {len(lines) - header} sample lines, 'samples' says "
+                            f"{samples}")
     rows = []
-    for n, line in enumerate(lines[7:], start=8):
+    for n, line in enumerate(lines[header:], start=header + 1):
         try:
             rows.append([float(v) for v in line.split()])
         except ValueError:

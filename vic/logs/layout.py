@@ -1,6 +1,6 @@
 """The Foxglove layout shipped with vic (docs/foxglove_layout.json), built with foxglove.layouts.
 
-    python -m vic.logs.layout        rewrites docs/foxglove_layout.json
+    vic-run layout        rewrites docs/foxglove_layout.json of the checkout
 
 It shows the arm (the URDF from /robot_description, posed by /tf), the TCP and reference
 poses and the obstacles in 3D, the stiffness column norms (Fig. 5), the TCP against the
@@ -10,14 +10,13 @@ reference per axis, and the obstacle activations.
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import foxglove.layouts as fl
 
 from vic.logs import topics as T
 
-OUT = Path(__file__).resolve().parents[2] / "docs" / "foxglove_layout.json"
+FILE = Path("docs") / "foxglove_layout.json"  # in the checkout
 
 
 def _plot(title: str, series: list[tuple[str, str]]) -> fl.PlotPanel:
@@ -60,8 +59,3 @@ def layout() -> fl.Layout:
 def text() -> str:
     return json.dumps(json.loads(layout().to_json()), indent=2) + "\n"
 
-
-if __name__ == "__main__":
-    path = Path(sys.argv[1]) if len(sys.argv) > 1 else OUT
-    path.write_text(text())
-    print(f"wrote {path}")

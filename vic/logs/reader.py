@@ -14,10 +14,11 @@ from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 
+from vic.errors import InputError
 from vic.logs import topics as T
 
 
-class LogError(ValueError):
+class LogError(InputError):
     """A file that is not a readable vic log."""
 
 

@@ -17,29 +17,28 @@ from pathlib import Path
 
 import numpy as np
 
+from vic.cosim.row import layout
+from vic.errors import RunError
 from vic.logs import topics as T
 
 CHUNK = 500  # steps per hand-over to the writer process
 RING = 8  # chunks the loop may be ahead of the writer
-Q, DQ, TAU = slice(0, 7), slice(7, 14), slice(14, 21)
-OUT = 21  # the FMU's Float64 outputs follow, in vic.cosim.fmu.REAL_OUTPUTS order
-WIDTH_FLAGS = 2  # saturated, paused
 
 
-def row_slices(slices: dict) -> dict:
-    """Where each FMU output sits in a row, from where it sits in the outputs (`slices`)."""
-    return {name: slice(OUT + s.start, OUT + s.stop) for name, s in slices.items()}
+class LogWriteError(RunError):
+    """The log could not be written; the message names the file and the cause."""
 
 
 class Recorder:
-    """Main-process side. `row()` is the (width,) buffer of the next step; fill it, then
-    `commit()`. `init` carries what the writer needs besides the rows (vic/cosim/runner.py),
-    including `script(start, stop)`, the obstacles' centres and activity of those steps.
-    `on_chunk(start, rows)` sees every chunk of rows as it is handed over."""
+    """Main-process side, a sink for vic.cosim.runner.simulate: `row()` is the row
+    (vic.cosim.row) of the next step; fill it, then `commit()`. `init` carries what the writer
+    needs besides the rows (vic/workflows/run.py), including `script(start, stop)`, the
+    obstacles' centres and activity of those steps. `on_chunk(start, rows)` sees every
+    chunk of rows as it is handed over."""
 
-    def __init__(self, path: Path, init: dict, n_outputs: int, on_chunk=None):
-        self.width = OUT + n_outputs + WIDTH_FLAGS
-        self._init = dict(init, path=str(path), width=self.width, n_outputs=n_outputs)
+    def __init__(self, path: Path, init: dict, on_chunk=None):
+        self.width = layout().width
+        self._init = dict(init, path=str(path))
         # Anonymous shared memory: the forked writer sees the same pages, and nothing is
         # left behind to clean up, whatever way the run ends.
         self._memory = mmap.mmap(-1, RING * CHUNK * self.width * 8)
@@ -69,7 +68,7 @@ class Recorder:
         """Hand over the steps committed since the last full chunk (close() also does)."""
         try:
             self._hand_over()
-        except RuntimeError:
+        except LogWriteError:
             pass  # the writer died: close() says so
 
     def _hand_over(self) -> None:
@@ -89,13 +88,13 @@ class Recorder:
         try:
             self._conn.send(message)
         except OSError:
-            raise RuntimeError(f"the log writer for {self._init['path']} died") from None
+            raise LogWriteError(f"the log writer for {self._init['path']} died") from None
 
     def _receive(self):
         try:
             message = self._conn.recv()
         except (OSError, EOFError):
-            raise RuntimeError(f"the log writer for {self._init['path']} died") from None
+            raise LogWriteError(f"the log writer for {self._init['path']} died") from None
         if message == "encoded":
             self._acked += 1
         return message
@@ -108,11 +107,11 @@ class Recorder:
             while (message := self._receive()) == "encoded":
                 pass
             error = message[1]
-        except RuntimeError:
+        except LogWriteError:
             error = "the writer process died"
         self._process.join()
         if error:
-            raise RuntimeError(f"writing {self._init['path']} failed: {error}")
+            raise LogWriteError(f"writing {self._init['path']} failed: {error}")
 
 
 def _serve(conn, init: dict, ring: np.ndarray) -> None:
@@ -146,25 +145,27 @@ def _encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) 
     names, links = init["obstacles"], init["links"]
     if names:
         centres, active, _ = init["script"](start, start + len(rows))
-    sl = row_slices(init["slices"])
-    ee = slice(sl["ee_pos"].start, sl["ee_quat"].stop)  # position then quaternion: 7 floats
-    ref = slice(sl["ref_pos"].start, sl["ref_quat"].stop)
-    phase = sl["phase"].start
+    sl = layout()
+    q, dq, applied = sl["q"], sl["dq"], sl["applied"]
+    ee, ref = sl.span("ee_pos", "ee_quat"), sl.span("ref_pos", "ref_quat")  # 7 floats each
+    saturated, paused = sl["saturated"].start, sl["paused"].start
+    stiffness_pos, stiffness_ori = sl["stiffness_pos"], sl["stiffness_ori"]
+    controller = [(name, sl[name] if count > 1 else sl[name].start)
+                  for name, count in T.controller_fields()]
     # /tf as robot_state_publisher makes it: the URDF's forward kinematics of the logged q
     tf_rows = [i for i in range(len(rows)) if (start + i) % T.TF_EVERY == 0]
-    frames = _link_frames(init, rows[tf_rows, Q]) if tf_rows else []
+    frames = _link_frames(init, rows[tf_rows, q]) if tf_rows else []
     frames = dict(zip(tf_rows, frames))
     for i, row in enumerate(rows.tolist()):  # plain floats: far cheaper than numpy scalars
         k = start + i
         ns, t = k * step_ns, k * step
-        tau = row[TAU]
-        writer.step(ns, row[Q], row[DQ], tau, row[ee], row[ref], {
-            "time": t, "phase": row[phase], "mode": mode, "tau": tau,
-            "wrench": row[sl["wrench"]], "tau_null": row[sl["tau_null"]],
-            "lambda": row[sl["lambda"]], "alpha": row[sl["alpha"]],
-            "saturated": bool(row[-2]), "paused": bool(row[-1])})
+        tau = row[applied]
+        message = {"time": t, "mode": mode, "tau": tau}
+        message.update((name, row[at]) for name, at in controller)
+        message["saturated"], message["paused"] = bool(row[saturated]), bool(row[paused])
+        writer.step(ns, row[q], row[dq], tau, row[ee], row[ref], message)
         if k % T.STIFFNESS_EVERY == 0:
-            writer.stiffness(ns, t, row[sl["stiffness_pos"]], row[sl["stiffness_ori"]])
+            writer.stiffness(ns, t, row[stiffness_pos], row[stiffness_ori])
         if i in frames:
             writer.frames(ns, dict(zip(links, frames[i])))
         if names and k % T.OBSTACLES_EVERY == 0:

@@ -1,5 +1,7 @@
 """The log's topics, their schemas and rates (docs/log.md), shared by writer and reader."""
 
+from vic.controller import contract
+
 JOINT_STATES = "/joint_states"  # foxglove.JointStates, every control step
 EE_POSE = "/ee/pose"  # foxglove.PoseInFrame, every control step
 EE_REFERENCE = "/ee/reference"  # foxglove.PoseInFrame, every control step
@@ -17,21 +19,30 @@ OBSTACLES_EVERY = 20  # 50 Hz at 1 ms
 FRAME = "wam_base"
 METADATA = "vic"  # the metadata record: scenario, versions, hashes, stop reason, summary
 
-CONTROLLER_SCHEMA = {
-    "type": "object",
-    "properties": {
-        "time": {"type": "number", "description": "s"},
-        "phase": {"type": "number", "description": "reference time t_k of Eq. (14), s"},
-        "mode": {"type": "integer"},
-        "tau": {"type": "array", "items": {"type": "number"}, "description": "N m, applied"},
-        "wrench": {"type": "array", "items": {"type": "number"}},
-        "tau_null": {"type": "array", "items": {"type": "number"}},
-        "lambda": {"type": "array", "items": {"type": "number"}},
-        "alpha": {"type": "array", "items": {"type": "number"}},
-        "saturated": {"type": "boolean"},
-        "paused": {"type": "boolean"},
-    },
-}
+# FMU outputs with a topic of their own; every other Float64 output goes to /controller.
+# (The FMU's tau is logged as the torque the plant applied: /joint_states effort and
+# /controller tau.)
+ROUTED = {"tau": JOINT_STATES, "ee_pos": EE_POSE, "ee_quat": EE_POSE, "ref_pos": EE_REFERENCE,
+          "ref_quat": EE_REFERENCE, "stiffness_pos": STIFFNESS, "stiffness_ori": STIFFNESS}
+
+
+def controller_fields() -> list[tuple[str, int]]:
+    """(name, count) of the FMU outputs that /controller carries, in the table's order."""
+    return [(v.name, v.count) for v in contract.outputs("Float64") if v.name not in ROUTED]
+
+
+def controller_schema() -> dict:
+    numbers = {"type": "array", "items": {"type": "number"}}
+    properties = {"time": {"type": "number", "description": "s"}, "mode": {"type": "integer"},
+                  "tau": dict(numbers, description="applied joint torques, N m")}
+    for v in contract.outputs("Float64"):
+        if v.name not in ROUTED:
+            kind = numbers if v.count > 1 else {"type": "number"}
+            properties[v.name] = dict(kind, description=", ".join(filter(None, (v.description,
+                                                                             v.unit))))
+    properties["saturated"] = {"type": "boolean"}
+    properties["paused"] = {"type": "boolean"}
+    return {"type": "object", "properties": properties}
 STIFFNESS_SCHEMA = {
     "type": "object",
     "properties": {

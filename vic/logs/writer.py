@@ -13,7 +13,7 @@ from foxglove.mcap import MCAPWriteOptions
 from foxglove.channels import (FrameTransformsChannel, JointStatesChannel, PoseInFrameChannel,
                                SceneUpdateChannel)
 
-import plant
+from vic.model import robot
 from vic.logs import topics as T
 
 
@@ -48,11 +48,11 @@ class LogWriter:
         self._obstacles = SceneUpdateChannel(T.OBSTACLES, context=ctx)
         self._json = {topic: foxglove.Channel(topic, schema=schema, message_encoding="json",
                                               context=ctx)
-                      for topic, schema in ((T.CONTROLLER, T.CONTROLLER_SCHEMA),
+                      for topic, schema in ((T.CONTROLLER, T.controller_schema()),
                                             (T.STIFFNESS, T.STIFFNESS_SCHEMA),
                                             (T.PUSHES, T.PUSH_SCHEMA),
                                             (T.ROBOT_DESCRIPTION, T.ROBOT_DESCRIPTION_SCHEMA))}
-        self._names = list(plant.JOINT_NAMES)
+        self._names = list(robot.JOINT_NAMES)
 
     def robot_description(self, urdf: str) -> None:
         self._json[T.ROBOT_DESCRIPTION].log({"data": urdf}, log_time=0)

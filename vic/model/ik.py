@@ -5,7 +5,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from vic.controller.law import pose_error
+from vic.model.quaternion import pose_error
 from vic.model.wam import WamModel
 
 

@@ -65,3 +65,12 @@ def quat_rate_matrix(quat):
         ca.horzcat(-y, z, w, -x),
         ca.horzcat(-z, -y, x, w),
     )
+
+
+def pose_error(pos, quat, ref_pos, ref_quat):
+    """(6,) error (p_d - p, 2 s vec(Q_d Q^-1)), s = +1 if the scalar part is >= 0 else -1
+    (the shorter way round)."""
+    conj = ca.vertcat(quat[0], -quat[1], -quat[2], -quat[3])
+    q_err = quat_multiply(ref_quat, conj)
+    sign = ca.if_else(q_err[0] >= 0, 1, -1)
+    return ca.vertcat(ref_pos - pos, 2 * sign * q_err[1:])

@@ -13,8 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
+from vic.errors import InputError
 
-class UrdfError(ValueError):
+
+class UrdfError(InputError):
     """A URDF file that cannot describe a serial chain; the message names file and element."""
 
 

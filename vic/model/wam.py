@@ -13,7 +13,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-import plant
+from vic.model import robot
 from vic.model.quaternion import (
     quat_from_axis_angle,
     quat_from_rpy,
@@ -69,8 +69,8 @@ def _links(chain: Chain, q: ca.SX):
     return frames
 
 
-def build_model(urdf: str | Path = plant.URDF_PATH, tip: str = plant.TOOL_LINK,
-                gravity=plant.GRAVITY) -> WamModel:
+def build_model(urdf: str | Path = robot.URDF_PATH, tip: str = robot.TOOL_LINK,
+                gravity=robot.GRAVITY) -> WamModel:
     """Build the symbolic model of the chain from the URDF's root to link `tip`."""
     chain = read_chain(urdf, tip)
     n = len(chain.revolute)

@@ -13,22 +13,19 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from vic import resources
+from vic.demos.trajectory import load_folder
+from vic.learning import drpromp, orientation, stiffness
+from vic.learning.fit import fit_schedule, learning_states
+from vic.learning.schedule import Schedule, load as load_schedule
+from vic.logs.reader import Run, read
+from vic.plots import run_figures
+from vic.scenario import Pause, Push, Scenario, load
+from vic.workflows.run import run
 
-from vic.cosim.runner import run  # noqa: E402
-from vic.demos.trajectory import load_folder  # noqa: E402
-from vic.learning import drpromp, stiffness  # noqa: E402
-from vic.learning.fit import fit_schedule, learning_states  # noqa: E402
-from vic.learning.schedule import Schedule, load as load_schedule  # noqa: E402
-from vic.logs.reader import Run, read  # noqa: E402
-from vic.plots import run_figures  # noqa: E402
-from vic.scenario import Pause, Push, Scenario, load  # noqa: E402
-
-ROOT = Path(__file__).resolve().parents[1]
 PHASES = ((0.0, 0.4, "approach"), (0.4, 0.7, "drinking"), (0.7, 1.0, "back-off"))
 
 
@@ -51,7 +48,7 @@ class Report:
 
 
 def _scenario(name: str, out: Path, **changes) -> Scenario:
-    scenario = load(ROOT / "scenarios" / f"{name}.toml")
+    scenario = load(name)
     return dataclasses.replace(scenario, output=out / "runs" / f"{changes.pop('tag', name)}.mcap",
                                **changes)
 
@@ -69,7 +66,8 @@ def _shade(ax, duration):
 
 def _stiffness(report: Report, schedule: Schedule, figures: Path) -> None:
     duration = schedule.t[-1]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), constrained_layout=True)
+    fig = Figure(figsize=(11, 3.8), constrained_layout=True)
+    axes = fig.subplots(1, 2)
     for ax, block, unit, title in ((axes[0], slice(0, 3), "N/m", "position"),
                                    (axes[1], slice(3, 6), "N m/rad", "orientation")):
         _shade(ax, duration)
@@ -80,7 +78,6 @@ def _stiffness(report: Report, schedule: Schedule, figures: Path) -> None:
         ax.legend(fontsize=8)
     report.figures.append(figures / "fig5_stiffness.png")
     fig.savefig(report.figures[-1], dpi=110)
-    plt.close(fig)
 
     eig_pos = np.linalg.eigvalsh(schedule.kp[:, :3, :3])
     eig_ori = np.linalg.eigvalsh(schedule.kp[:, 3:, 3:])
@@ -108,14 +105,13 @@ def _stiffness(report: Report, schedule: Schedule, figures: Path) -> None:
 
 
 def _information(report: Report, demos, figures: Path) -> None:
-    from scipy.spatial.transform import Rotation
-
-    r0 = Rotation.from_quat([d.quat[0, [1, 2, 3, 0]] for d in demos]).mean()
+    r0 = orientation.to_rotation([d.quat[0] for d in demos]).mean()
     _, ys = learning_states(demos, r0)
     start = np.mean([y[0] for y in ys], axis=0)
     ratio = drpromp.information_ratio(np.vstack([y - start for y in ys]))
     r = drpromp.choose_r(np.vstack([y - start for y in ys]))
-    fig, ax = plt.subplots(figsize=(5, 3.2), constrained_layout=True)
+    fig = Figure(figsize=(5, 3.2), constrained_layout=True)
+    ax = fig.subplots()
     ax.plot(range(1, 7), ratio, "o-")
     ax.axhline(0.95, color="r", lw=0.8, ls="--")
     ax.axvline(r, color="k", lw=0.8)
@@ -124,7 +120,6 @@ def _information(report: Report, demos, figures: Path) -> None:
     ax.grid(alpha=0.3)
     report.figures.append(figures / "information.png")
     fig.savefig(report.figures[-1], dpi=110)
-    plt.close(fig)
     report.add("3 latent DoF hold 95 % of the information", "r = 3",
                f"r = {r}: {100 * ratio[r - 1]:.1f} % (r = 2: {100 * ratio[1]:.1f} %)", r == 3)
     report.numbers.update(r=r, ratio=ratio.tolist())
@@ -181,7 +176,8 @@ def _displacement(pushed: Run, push: Push, settle: float = 0.5) -> float:
 
 
 def _compliance(report: Report, logs: dict, scenario: Scenario, figures: Path) -> None:
-    fig, ax = plt.subplots(figsize=(9, 3.4), constrained_layout=True)
+    fig = Figure(figsize=(9, 3.4), constrained_layout=True)
+    ax = fig.subplots()
     result = {}
     for mode, pushed in logs.items():
         d = np.linalg.norm(pushed.ee_pos - pushed.ref_pos, axis=1)
@@ -195,7 +191,6 @@ def _compliance(report: Report, logs: dict, scenario: Scenario, figures: Path) -
     ax.legend()
     report.figures.append(figures / "compliance.png")
     fig.savefig(report.figures[-1], dpi=110)
-    plt.close(fig)
     for mode, (approach, drinking) in result.items():
         report.add(f"mode {mode}: compliant where the demonstrations varied",
                    "Sec. IV: compliant approaching, rigid drinking",
@@ -219,7 +214,8 @@ def _tracking(report: Report, logs: dict) -> None:
 
 
 def _time_scaling(report: Report, blocked: Run, paused: Run, hold: tuple, figures: Path) -> None:
-    fig, ax = plt.subplots(figsize=(8, 3.2), constrained_layout=True)
+    fig = Figure(figsize=(8, 3.2), constrained_layout=True)
+    ax = fig.subplots()
     ax.plot(blocked.t, blocked.controller["phase"], label="arm held by a 60 N push")
     ax.plot(paused.t, paused.controller["phase"], label="pause flag set")
     ax.plot(blocked.t, blocked.t, "k:", lw=0.8, label="time")
@@ -229,7 +225,6 @@ def _time_scaling(report: Report, blocked: Run, paused: Run, hold: tuple, figure
     ax.legend(fontsize=8)
     report.figures.append(figures / "time_scaling.png")
     fig.savefig(report.figures[-1], dpi=110)
-    plt.close(fig)
     inside = (blocked.t >= hold[0] + 0.2) & (blocked.t < hold[1])
     advance = np.ptp(blocked.controller["phase"][inside]) / np.ptp(blocked.t[inside])
     paused_in = (paused.t >= hold[0] + 0.01) & (paused.t < hold[1])
@@ -261,7 +256,7 @@ def reproduce(out: str | Path, report_name: str = "report.md") -> Report:
     figures = out / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     report = Report()
-    demos = load_folder(ROOT / "demos" / "give_water")
+    demos = load_folder(resources.scenarios() / "demos" / "give_water")
     schedule = fit_schedule(demos)
     _stiffness(report, schedule, figures)
     _information(report, demos, figures)

@@ -1,4 +1,4 @@
-"""Baselines: shortened runs of the shipped scenarios, kept in tests/baselines/.
+"""Baselines: shortened runs of the shipped scenarios, kept in tests/baselines/ of the checkout.
 
     vic-run baselines            re-records them (after a change that is meant to alter them)
 
@@ -11,28 +11,27 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from vic.cosim.runner import run
+from vic import resources
 from vic.scenario import Scenario, load
+from vic.workflows.run import run
 
-ROOT = Path(__file__).resolve().parents[2]
-SCENARIOS = ROOT / "scenarios"
-FOLDER = ROOT / "tests" / "baselines"
+FOLDER = Path("tests") / "baselines"  # in the checkout
 DURATION = {"push": 2.4}  # long enough for the first push (2.0 to 2.3 s)
 DEFAULT_DURATION = 1.5  # s
 
 
 def short(name: str, output: Path) -> Scenario:
     """The shipped scenario `name`, shortened, logging to `output`."""
-    scenario = load(SCENARIOS / f"{name}.toml")
+    scenario = load(resources.shipped_scenarios()[name])
     return dataclasses.replace(scenario, duration=DURATION.get(name, DEFAULT_DURATION),
                                output=output)
 
 
 def names() -> list[str]:
-    return sorted(p.stem for p in SCENARIOS.glob("*.toml"))
+    return list(resources.shipped_scenarios())
 
 
-def record(folder: str | Path = FOLDER, fmi: int = 3) -> list[Path]:
+def record(folder: str | Path, fmi: int = 3) -> list[Path]:
     """Run every shipped scenario shortened; write NAME.mcap into `folder`."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,263 @@
+"""The contract between the controller's Python and its C: everything both sides must agree
+on, written once here and generated into fmu_src/generated/contract.h by `vic-run codegen`
+(no such number is typed in fmu_src/*.c; a test checks).
+
+- the FMU's variables (`variables()`): one table that also makes both modelDescription.xml
+  files. Values live in the C instance in one array per type (r: Float64, i: Int32, b:
+  Boolean) at the offsets the header gives; the schedule path is the one String. FMI 3 gives
+  each variable (array or scalar) one value reference; FMI 2 gives each scalar element its
+  own, numbered per type by its offset;
+- the obstacle count and the fields of an obstacle (a column of the law's obstacle matrix);
+- the torque law's inputs, outputs and parameter vector (vic/controller/law.py);
+- the schedule file's sample columns and its `online` block (vic/learning/schedule.py writes
+  them, fmu_src/schedule.c reads them).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import math
+import uuid
+from dataclasses import dataclass
+
+N_JOINTS = 7
+MODES = ("gravity compensation", "Cartesian impedance", "latent-space impedance")  # by number
+N_OBSTACLES = 8  # obstacle inputs of the FMU; unused ones stay inactive
+# An obstacle, as FMU inputs obstacle.NAME[N_OBSTACLES] and as a column of the law's
+# (len(OBSTACLE_FIELDS), N_OBSTACLES) matrix: name, FMU type, start, description, unit.
+OBSTACLE_FIELDS = (
+    ("x", "Float64", 0.0, "obstacle centre", "m"),
+    ("y", "Float64", 0.0, "obstacle centre", "m"),
+    ("z", "Float64", 0.0, "obstacle centre", "m"),
+    ("radius", "Float64", 0.05, "obstacle safety radius", "m"),
+    ("active", "Boolean", False, "obstacle present", ""),
+)
+
+# The torque law (vic/controller/law.py): its inputs and outputs in order, and the FMU
+# parameters that make up its parameter vector, in order.
+LAW_INPUTS = ("q", "dq", "ref_pos", "ref_quat", "ref_vel", "kp", "kd", "projector", "obstacles",
+              "params")
+LAW_OUTPUTS = ("tau", "wrench", "tau_null", "lambda", "alpha", "ee_pos", "ee_quat", "error")
+LAW_PARAMS = ("null_stiffness_pos", "null_stiffness_ori", "null_damping_pos", "null_damping_ori",
+              "k_avoid", "avoid_distance", "wrist_damping", "self_motion_damping")
+
+# The schedule file: each sample is a line of these columns (name, shape; matrices
+# row-major), and the `online` line holds these numbers (Eqs. 12-13 recomputed in the FMU:
+# the precision ranges of the position and orientation covariance blocks, and the damping
+# design: mass kg, inertia kg m^2, damping ratio).
+SCHEDULE_COLUMNS = (("t", ()), ("ref_pos", (3,)), ("ref_quat", (4,)), ("ref_vel", (6,)),
+                    ("kp", (6, 6)), ("kd", (6, 6)), ("cov_pos", (3, 3)), ("cov_ori", (3, 3)))
+SCHEDULE_WIDTH = sum(math.prod(shape) for _, shape in SCHEDULE_COLUMNS)
+SCHEDULE_ONLINE = ("lambda_pos_min", "lambda_pos_max", "lambda_ori_min", "lambda_ori_max",
+                   "mass", "inertia", "zeta")
+SCHEDULE_HEADER_LINES = 7  # lines before the first sample
+
+
+@dataclass(frozen=True)
+class Var:
+    name: str  # FMI 3 name (an array for count > 1)
+    type: str  # "Float64", "Int32", "Boolean" or "String"
+    causality: str  # "parameter", "input" or "output"
+    start: tuple | float | int | bool | str | None
+    description: str
+    unit: str = ""
+    count: int = 1
+
+    @property
+    def variability(self) -> str:
+        if self.causality == "parameter":
+            return "fixed"
+        return "discrete" if self.type in ("Boolean", "Int32") else "continuous"
+
+    def starts(self) -> list:
+        if self.start is None:
+            return []
+        return list(self.start) if isinstance(self.start, tuple) else [self.start] * self.count
+
+    def fmi2_names(self) -> list[str]:
+        if self.count == 1:
+            return [self.name]
+        if self.name.startswith("obstacle."):
+            return [f"obstacle[{k}].{self.name[9:]}" for k in range(1, self.count + 1)]
+        return [f"{self.name}[{k}]" for k in range(1, self.count + 1)]
+
+
+@functools.cache
+def variables() -> tuple[Var, ...]:
+    """The FMU's variables, in value-reference order."""
+    from vic.model import robot
+    from vic.model.urdf import read_chain
+
+    # the default torque limits are the URDF's peak torques (Barrett's)
+    peak_torque = tuple(j.effort for j in read_chain(robot.URDF_PATH, robot.TOOL_LINK).revolute)
+    return (
+        # parameters
+        Var("mode", "Int32", "parameter", 1, "0 gravity compensation, 1 Cartesian impedance, 2 latent"),
+        Var("online_stiffness", "Boolean", "parameter", False,
+            "compute K_P and K_D every step from the covariance (Eqs. 12-13)"),
+        Var("time_scaling", "Boolean", "parameter", True, "slow the phase with the error (Eq. 14)"),
+        Var("k_pos_min", "Float64", "parameter", 150.0, "position stiffness range (online)", "N/m"),
+        Var("k_pos_max", "Float64", "parameter", 1000.0, "position stiffness range (online)", "N/m"),
+        Var("k_ori_min", "Float64", "parameter", 0.5, "orientation stiffness range (online)", "N.m/rad"),
+        Var("k_ori_max", "Float64", "parameter", 6.0, "orientation stiffness range (online)", "N.m/rad"),
+        Var("null_stiffness_pos", "Float64", "parameter", 100.0,
+            "latent null-space stiffness, position (Eq. 20)", "N/m"),
+        Var("null_stiffness_ori", "Float64", "parameter", 0.5,
+            "latent null-space stiffness, orientation (Eq. 20)", "N.m/rad"),
+        Var("null_damping_pos", "Float64", "parameter", 35.0,
+            "latent null-space damping, position (added to Eq. 20)", "N.s/m"),
+        Var("null_damping_ori", "Float64", "parameter", 0.03,
+            "latent null-space damping, orientation (added to Eq. 20)", "N.m.s/rad"),
+        Var("k_avoid", "Float64", "parameter", 5.0, "obstacle repulsion force (Eq. 21)", "N"),
+        Var("avoid_distance", "Float64", "parameter", 0.05,
+            "avoidance starts this far from an obstacle's surface (Eq. 22)", "m"),
+        Var("wrist_damping", "Float64", "parameter", 0.02, "gain of the wrist term (Eq. 10)",
+            "N.m.s/rad"),
+        Var("self_motion_damping", "Float64", "parameter", 0.05, "joint damping in the null space of J",
+            "N.m.s/rad"),
+        Var("error_scale", "Float64", "parameter", 0.02,
+            "position error that halves the phase rate (Eq. 14)", "m"),
+        Var("torque_limit", "Float64", "parameter", peak_torque, "torque saturation", "N.m", N_JOINTS),
+        Var("torque_rate_limit", "Float64", "parameter", 5000.0, "torque rate limit", "N.m/s"),
+        Var("schedule", "String", "parameter", "",
+            "schedule file; empty: resources/schedule.vics of the FMU"),
+        # inputs
+        Var("q", "Float64", "input", 0.0, "joint positions", "rad", N_JOINTS),
+        Var("dq", "Float64", "input", 0.0, "joint velocities", "rad/s", N_JOINTS),
+        Var("pause", "Boolean", "input", False, "hold the phase (Eq. 14)"),
+        *(Var(f"obstacle.{name}", kind, "input", start, text, unit, N_OBSTACLES)
+          for name, kind, start, text, unit in OBSTACLE_FIELDS),
+        # outputs
+        Var("tau", "Float64", "output", None, "joint torques after saturation", "N.m", N_JOINTS),
+        Var("ee_pos", "Float64", "output", None, "TCP position", "m", 3),
+        Var("ee_quat", "Float64", "output", None, "TCP quaternion (w, x, y, z)", "", 4),
+        Var("ref_pos", "Float64", "output", None, "reference position", "m", 3),
+        Var("ref_quat", "Float64", "output", None, "reference quaternion (w, x, y, z)", "", 4),
+        Var("wrench", "Float64", "output", None, "Cartesian force and moment at the TCP", "", 6),
+        Var("tau_null", "Float64", "output", None, "joint-space null-space torque", "N.m", N_JOINTS),
+        Var("phase", "Float64", "output", None, "reference time t_k (Eq. 14)", "s"),
+        Var("stiffness_pos", "Float64", "output", None, "K_P position block, row-major", "N/m", 9),
+        Var("stiffness_ori", "Float64", "output", None, "K_P orientation block, row-major",
+            "N.m/rad", 9),
+        Var("lambda", "Float64", "output", None, "obstacle activation (Eq. 22)", "", N_OBSTACLES),
+        Var("alpha", "Float64", "output", None, "obstacle deactivation (Eq. 24)", "", N_OBSTACLES),
+        Var("saturated", "Boolean", "output", None, "a torque or torque-rate limit acted"),
+    )
+
+
+TYPE_ARRAY = {"Float64": "r", "Int32": "i", "Boolean": "b", "String": "s"}
+
+
+def by_name() -> dict[str, Var]:
+    return {v.name: v for v in variables()}
+
+
+@functools.cache
+def offsets() -> dict[str, int]:
+    """Offset of each variable in its type's value array."""
+    out, used = {}, {}
+    for v in variables():
+        out[v.name] = used.get(v.type, 0)
+        used[v.type] = out[v.name] + v.count
+    return out
+
+
+def outputs(kind: str = "Float64") -> tuple[Var, ...]:
+    """The FMU's outputs of one type, in order (contiguous in their value array)."""
+    return tuple(v for v in variables() if v.causality == "output" and v.type == kind)
+
+
+def token() -> str:
+    """Instantiation token (FMI 3) and GUID (FMI 2): a hash of the interface, so the binary
+    and the model description always agree and no scenario or schedule enters it."""
+    digest = hashlib.sha256(repr(variables()).encode()).digest()
+    return "{" + str(uuid.UUID(bytes=digest[:16], version=5)) + "}"
+
+
+def fmi3_value_reference(index: int) -> int:
+    return index + 1  # 0 is the independent variable `time`
+
+
+def _c_name(name: str) -> str:
+    return name.replace(".", "_").upper()
+
+
+def _enum(prefix: str, names) -> list[str]:
+    return [f"#define {prefix}_{_c_name(n)} {k}" for k, n in enumerate(names)]
+
+
+def _c_variables() -> list[str]:
+    off = offsets()
+    sizes = {t: 0 for t in TYPE_ARRAY}
+    for v in variables():
+        sizes[v.type] += v.count
+    lines = [f'#define VIC_TOKEN "{token()}"', ""]
+    for v in variables():
+        define = f"#define {TYPE_ARRAY[v.type].upper()}_{_c_name(v.name)} {off[v.name]}"
+        lines.append(define + (f"  /* {v.name}[{v.count}] */" if v.count > 1 else ""))
+    lines += ["", f"#define N_REAL {sizes['Float64']}", f"#define N_INTEGER {sizes['Int32']}",
+              f"#define N_BOOLEAN {sizes['Boolean']}", "",
+              "typedef enum { T_FLOAT64, T_INT32, T_BOOLEAN, T_STRING } VarType;",
+              "typedef enum { C_PARAMETER, C_INPUT, C_OUTPUT } Causality;",
+              "typedef struct { unsigned vr3; VarType type; unsigned offset; unsigned count;",
+              "                 Causality causality; const char *name; } VarInfo;", "",
+              f"#define N_VARIABLES {len(variables())}",
+              "static const VarInfo VARIABLES[N_VARIABLES] = {"]
+    for k, v in enumerate(variables()):
+        lines.append(f"    {{{fmi3_value_reference(k)}, T_{v.type.upper()}, {off[v.name]}, "
+                     f"{v.count}, C_{v.causality.upper()}, \"{v.name}\"}},")
+    lines += ["};", ""]
+    for kind, ctype in (("Float64", "double"), ("Int32", "int"), ("Boolean", "bool")):
+        starts = []
+        for v in variables():
+            if v.type == kind:
+                vals = v.starts() or [False if kind == "Boolean" else 0] * v.count
+                starts += [str(x).lower() if kind == "Boolean" else repr(float(x)) if
+                           kind == "Float64" else str(int(x)) for x in vals]
+        lines.append(f"static const {ctype} START_{TYPE_ARRAY[kind].upper()}[] = "
+                     f"{{{', '.join(starts)}}};")
+    return lines
+
+
+def _c_law() -> list[str]:
+    params = ", ".join(f"R_{_c_name(name)}" for name in LAW_PARAMS)
+    return ["/* The torque law's arguments and results, in order (vic/controller/law.py), and",
+            " * the offsets of its parameter vector in the real array. */",
+            f"#define LAW_ARGS {len(LAW_INPUTS)}", *_enum("LAW_ARG", LAW_INPUTS),
+            f"#define LAW_RESULTS {len(LAW_OUTPUTS)}", *_enum("LAW_RES", LAW_OUTPUTS),
+            f"#define N_LAW_PARAMS {len(LAW_PARAMS)}",
+            f"static const unsigned LAW_PARAMS[N_LAW_PARAMS] = {{{params}}};"]
+
+
+def _c_schedule() -> list[str]:
+    lines = ["/* A schedule sample: the columns of a sample line, as a struct and as an X-macro",
+             " * X(name, first column, count) over them. */", "typedef struct {"]
+    columns, start = [], 0
+    for name, shape in SCHEDULE_COLUMNS:
+        size = math.prod(shape)
+        lines.append(f"    double {name}" + (f"[{size}];" if shape else ";")
+                     + (f"  /* {'x'.join(map(str, shape))}, row-major */" if len(shape) > 1 else ""))
+        columns.append(f"X({name}, {start}, {size})")
+        start += size
+    lines += ["} Sample;", f"#define SCHEDULE_WIDTH {SCHEDULE_WIDTH}",
+              f"#define SCHEDULE_COLUMNS(X) {' '.join(columns)}",
+              f"#define SCHEDULE_HEADER_LINES {SCHEDULE_HEADER_LINES}", "",
+              "/* The schedule's `online` line, as a struct and as an X-macro X(name). */",
+              "typedef struct {", *(f"    double {name};" for name in SCHEDULE_ONLINE),
+              "} Online;", f"#define N_ONLINE {len(SCHEDULE_ONLINE)}",
+              f"#define SCHEDULE_ONLINE(X) {' '.join(f'X({n})' for n in SCHEDULE_ONLINE)}"]
+    return lines
+
+
+def c_header() -> str:
+    """fmu_src/generated/contract.h."""
+    obstacle = [name for name, *_ in OBSTACLE_FIELDS]
+    lines = ["/* Generated from vic/controller/contract.py by `vic-run codegen`; do not edit. */",
+             "#ifndef VIC_CONTRACT_H", "#define VIC_CONTRACT_H", "", "#include <stdbool.h>", "",
+             f"#define N_JOINTS {N_JOINTS}", f"#define N_MODES {len(MODES)}", "#define N_TWIST (2 * 3)  /* linear over angular */",
+             f"#define N_OBSTACLES {N_OBSTACLES}",
+             "/* An obstacle: a column of the law's obstacle matrix. */",
+             f"#define OBSTACLE_ROW {len(obstacle)}", *_enum("OBSTACLE", obstacle), "",
+             *_c_variables(), "", *_c_law(), "", *_c_schedule(), "", "#endif", ""]
+    return "\n".join(lines)

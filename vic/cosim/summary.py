@@ -1,0 +1,88 @@
+"""A run's summary (tracking, clearance, saturation), tallied from its rows a chunk at a time,
+so a run keeps none of its rows."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from vic.cosim.row import layout
+from vic.cosim.script import Script
+from vic.scenario import Scenario
+
+
+@dataclass
+class Summary:
+    scenario: str
+    output: str
+    stop_reason: str  # "completed", "interrupted" or the error
+    steps: int
+    duration: float  # s simulated
+    wall_time: float  # s
+    real_time_factor: float
+    tracking_rms_pos: float  # m
+    tracking_max_pos: float  # m
+    tracking_rms_ori: float  # rad
+    min_clearance: dict = field(default_factory=dict)  # obstacle -> m (distance - radius)
+    saturated_steps: int = 0
+    phase_end: float = 0.0  # s
+
+    def text(self) -> str:
+        lines = [f"scenario        {self.scenario}",
+                 f"log             {self.output}",
+                 f"stopped         {self.stop_reason}",
+                 f"simulated       {self.duration:.3f} s in {self.steps} steps",
+                 f"wall time       {self.wall_time:.2f} s (real-time factor {self.real_time_factor:.1f})",
+                 f"tracking        position RMS {1e3 * self.tracking_rms_pos:.2f} mm, max "
+                 f"{1e3 * self.tracking_max_pos:.2f} mm; orientation RMS "
+                 f"{np.degrees(self.tracking_rms_ori):.2f} deg",
+                 f"reference phase {self.phase_end:.3f} s at the end"]
+        for name, clearance in self.min_clearance.items():
+            lines.append(f"obstacle {name:<7} minimum clearance {1e3 * clearance:.1f} mm")
+        lines.append(f"saturation      {self.saturated_steps} steps")
+        return "\n".join(lines)
+
+
+class Tally:
+    """The summary's numbers, gathered from rows (vic.cosim.row) a chunk at a time."""
+
+    def __init__(self, scenario: Scenario, script: Script):
+        self.scenario, self.script = scenario, script
+        self.steps, self.sq_pos, self.sq_ori, self.max_pos, self.phase = 0, 0.0, 0.0, 0.0, 0.0
+        self.saturated = 0
+        self.clearance: dict[str, float] = {}
+
+    def add(self, start: int, rows: np.ndarray) -> None:
+        """Rows (n, width) of steps start .. start + n - 1."""
+        row = layout()
+        ee = rows[:, row["ee_pos"]]
+        err = np.linalg.norm(ee - rows[:, row["ref_pos"]], axis=1)
+        dots = np.abs(np.sum(rows[:, row["ee_quat"]] * rows[:, row["ref_quat"]], axis=1))
+        self.sq_pos += float(np.sum(err**2))
+        self.sq_ori += float(np.sum((2 * np.arccos(np.minimum(dots, 1.0)))**2))
+        self.max_pos = max(self.max_pos, float(err.max()))
+        self.saturated += int(np.count_nonzero(rows[:, row["saturated"]]))
+        if self.scenario.obstacles:
+            centres, active, _ = self.script.steps(start, start + len(rows))
+            for i, ob in enumerate(self.scenario.obstacles):
+                mask = active[:, i]
+                if mask.any():
+                    d = float(np.min(np.linalg.norm(ee[mask] - centres[mask, i], axis=1))) - ob.radius
+                    self.clearance[ob.name] = min(self.clearance.get(ob.name, np.inf), d)
+        self.steps += len(rows)
+        self.phase = float(rows[-1, row["phase"].start])
+
+    def summary(self, output: Path, reason: str, wall: float) -> Summary:
+        scenario, n = self.scenario, max(self.steps, 1)
+        duration = self.steps * scenario.step
+        return Summary(
+            scenario=str(scenario.path), output=str(output), stop_reason=reason,
+            steps=self.steps, duration=duration, wall_time=wall,
+            real_time_factor=duration / wall if wall > 0 else 0.0,
+            tracking_rms_pos=float(np.sqrt(self.sq_pos / n)), tracking_max_pos=self.max_pos,
+            tracking_rms_ori=float(np.sqrt(self.sq_ori / n)),
+            min_clearance={ob.name: self.clearance[ob.name] for ob in scenario.obstacles
+                           if ob.name in self.clearance},
+            saturated_steps=self.saturated, phase_end=self.phase)

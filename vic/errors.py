@@ -1,0 +1,27 @@
+"""vic's errors: one base class that carries the exit code vic-run ends with.
+
+    VicError            exit 1
+      InputError        exit 2: bad input (a scenario, demonstrations, a schedule, a log,
+                        tolerances, a URDF, an option or a file that cannot be used)
+      RunError          exit 1: a run, a build or the FMU failed
+      Regression        exit 1: a comparison found signals outside their tolerances
+
+Each message names the file, the field and what was expected. A bug raises something
+else, and vic-run shows its traceback.
+"""
+
+
+class VicError(Exception):
+    exit_code = 1
+
+
+class InputError(VicError):
+    exit_code = 2
+
+
+class RunError(VicError):
+    exit_code = 1
+
+
+class Regression(VicError):
+    exit_code = 1

@@ -1,0 +1,21 @@
+"""The options of a fit (vic.learning.fit), importable without the numerical libraries."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from vic.learning import stiffness
+
+
+@dataclass(frozen=True)
+class FitOptions:
+    period: float = 0.1  # s, the schedule's sample time (paper: T = 0.1 s)
+    n_basis: int = 25  # basis functions per DoF
+    r: int | None = None  # latent dimension; None: the 95 % singular-value rule
+    keep: float = 0.95  # information kept by the rule
+    position_range: tuple = stiffness.POSITION_RANGE
+    orientation_range: tuple = stiffness.ORIENTATION_RANGE
+    scalar_samples: int = 0  # 0: linearised Eq. (28); > 0: the paper's sampling
+    mass: float = 3.0  # kg, point mass for the position damping
+    inertia: float = 0.0005  # kg m^2, for the orientation damping (see docs/learning.md)
+    zeta: float = 1.0  # damping ratio

@@ -1,0 +1,2 @@
+"""Workflows built from the layers below: a logged run of a scenario, the baselines, the
+paper's reproduction."""

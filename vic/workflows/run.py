@@ -1,0 +1,59 @@
+"""A logged run of a scenario: prepare it (fit the schedule, build the FMU, solve the start
+configuration), co-simulate it (vic.cosim.runner) and record every step to MCAP
+(vic.logs.recorder), with the run's summary and stop reason in the log's metadata."""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import asdict
+from pathlib import Path
+
+import vic
+from vic.cosim import runner
+from vic.cosim.script import Script
+from vic.cosim.summary import Summary, Tally
+from vic.errors import RunError
+from vic.logs.recorder import Recorder
+from vic.model import robot
+from vic.model.wam import build_model
+from vic.scenario import Scenario
+
+
+def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, gui: bool = False,
+        progress=None) -> Summary:
+    """Run the scenario and write its log (default: the scenario's output); return its
+    summary. `progress(steps_done)` is called now and then."""
+    output = Path(output) if output else scenario.output
+    try:
+        output.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RunError(f"{output}: cannot write the run's files: {exc.filename}: "
+                       f"{exc.strerror}") from None
+    model = build_model()
+    setup = runner.prepare(scenario, fmi, output, model)
+    script = Script(scenario)
+    tally = Tally(scenario, script)
+    # The recorder forks its writer now, before the FMU and PyBullet are loaded.
+    recorder = Recorder(output, {
+        "urdf": robot.URDF_PATH.read_text(), "step_ns": int(round(scenario.step * 1e9)),
+        "step": scenario.step, "mode": scenario.mode,
+        "links": [j.child for j in model.chain.joints], "link_frames": model.link_frames,
+        "obstacles": [(ob.name, ob.radius) for ob in scenario.obstacles], "script": script.steps,
+        "pushes": [{"link": p.link, "start": p.start, "duration": p.duration,
+                    "force": p.force.tolist(), "torque": p.torque.tolist()}
+                   for p in scenario.pushes]},
+        on_chunk=tally.add)
+    outcome = runner.Outcome("crashed", 0, 0.0)  # what the log says if the loop itself fails
+    try:
+        outcome = runner.simulate(setup, recorder, gui=gui, progress=progress)
+    finally:
+        recorder.flush()  # the last steps reach the tally too
+        summary = tally.summary(output, outcome.stop_reason, outcome.wall_time)
+        recorder.close({
+            "scenario": scenario.text, "scenario_path": str(scenario.path),
+            "vic_version": vic.__version__, "fmi_version": str(fmi),
+            "fmu_sha256": hashlib.sha256(setup.fmu.read_bytes()).hexdigest(),
+            "schedule_sha256": hashlib.sha256(setup.schedule.read_bytes()).hexdigest(),
+            "stop_reason": outcome.stop_reason, "step": repr(scenario.step),
+            "summary": asdict(summary)})
+    return summary
