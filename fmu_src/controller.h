@@ -16,7 +16,7 @@ typedef enum { ST_OK, ST_WARNING, ST_DISCARD, ST_ERROR, ST_FATAL } Status;  /* =
 typedef enum { LOG_EVENTS = 1, LOG_WARNING = 2, LOG_ERROR = 4,
                LOG_ALL = LOG_EVENTS | LOG_WARNING | LOG_ERROR } LogCategory;
 
-typedef enum { M_INSTANTIATED = 1, M_INIT = 2, M_STEP = 4, M_TERMINATED = 8 } Machine;
+typedef enum { M_INSTANTIATED = 1, M_INIT = 1 << 1, M_STEP = 1 << 2, M_TERMINATED = 1 << 3 } Machine;
 
 /* Called for every message that passes the category filter. */
 typedef void (*Logger)(void *env, Status status, const char *category, const char *message);

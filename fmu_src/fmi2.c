@@ -17,14 +17,17 @@
 #define ANY (M_INSTANTIATED | M_INIT | M_STEP | M_TERMINATED)
 #define SETTABLE (M_INSTANTIATED | M_INIT | M_STEP)
 
+#define NAME_SIZE 256
+#define MESSAGE_SIZE 2048
+
 typedef struct {
     fmi2CallbackFunctions functions;
-    char name[256];
+    char name[NAME_SIZE];
 } Callbacks;
 
 static void log_fmi2(void *env, Status status, const char *category, const char *message) {
     Callbacks *cb = env;
-    char escaped[2048];  /* the FMI 2 logger takes a format string: escape '%' */
+    char escaped[MESSAGE_SIZE];  /* the FMI 2 logger takes a format string: escape '%' */
     size_t k = 0;
     for (const char *p = message; *p && k + 2 < sizeof escaped; p++) {
         if (*p == '%') escaped[k++] = '%';

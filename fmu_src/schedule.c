@@ -20,8 +20,10 @@ static int read_numbers(FILE *f, double *out, size_t count) {
     return 1;
 }
 
+#define WORD_SIZE 32  /* a keyword and its terminator: read with %31s */
+
 static int expect_word(FILE *f, const char *word) {
-    char buf[32];
+    char buf[WORD_SIZE];
     return fscanf(f, "%31s", buf) == 1 && strcmp(buf, word) == 0;
 }
 

@@ -59,9 +59,11 @@ def build_binary(fmi: int, src: Path | None = None) -> Path:
     missing = [name for name in (*sources(fmi), *HEADERS) if not (src / name).is_file()]
     if missing:
         raise ExportError(f"{src}: C sources missing: {', '.join(missing)}")
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    given = os.environ.get("CC")
+    cc = shutil.which(given) if given else shutil.which("cc") or shutil.which("gcc")
     if not cc:
-        raise ExportError("no C compiler found (cc or gcc, or set CC)")
+        raise ExportError(f"no C compiler found ({f'CC={given}' if given else 'cc or gcc'}; "
+                          "install one or set CC)")
     digest = hashlib.sha256(f"{fmi} {cc} {CFLAGS} {GENERATED_CFLAGS}".encode())
     for name in (*sources(fmi), *HEADERS):
         digest.update((src / name).read_bytes())
