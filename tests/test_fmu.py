@@ -468,3 +468,24 @@ def test_a_waiting_reference_has_no_velocity(files, fmi, model):
         assert fmu.get("phase")[0] == (0.0 if pause else pytest.approx(0.2))
         assert np.allclose(fmu.get("wrench"), expected, atol=1e-9), pause
         fmu.free()
+
+
+@pytest.mark.parametrize("fmi", FMI)
+def test_the_runners_fmu_keeps_a_bounded_log(files, fmi):
+    """A run that saturates every step logs a message every step: the runner keeps the latest
+    MESSAGES_KEPT and counts the rest."""
+    from vic.cosim.fmu import MESSAGES_KEPT, FmuController
+
+    controller = FmuController(files[fmi], fmi, {"torque_limit": [0.01] * 7})
+    try:
+        controller.joint_state[:] = np.r_[0.0, 0.4, 0.0, 2.2, 0.0, -1.0, 0.0, np.zeros(7)]
+        steps = 3 * MESSAGES_KEPT
+        for k in range(steps):
+            controller.evaluate()
+            assert controller.saturated
+            controller.do_step(k * 1e-3, 1e-3)
+        assert len(controller.messages) == MESSAGES_KEPT
+        assert controller.messages.dropped >= steps - MESSAGES_KEPT
+        assert "torque limited" in controller.messages[-1]
+    finally:
+        controller.close()
