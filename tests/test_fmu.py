@@ -39,7 +39,14 @@ def _random_state(rng):
 
 @pytest.mark.parametrize("fmi", FMI)
 def test_fmpy_validate_reports_nothing(files, fmi):
+    import zipfile
+
+    import fmpy
+
     assert validate_fmu(str(files[fmi])) == []
+    folder = fmpy.platform_tuple if fmi == 3 else fmpy.platform  # FMPy names the platform
+    binary = f"binaries/{folder}/vic_controller{fmpy.sharedLibraryExtension}"
+    assert binary in zipfile.ZipFile(files[fmi]).namelist()
 
 
 @pytest.mark.parametrize("fmi", FMI)

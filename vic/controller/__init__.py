@@ -1,1 +1,1 @@
-"""The controller: its torque law (CasADi), its FMI variables, and the FMU export."""
+"""The controller: the contract with its C (the FMU's variables and shared numbers), its torque laws (CasADi), the code generator and the FMU export."""

@@ -1,1 +1,1 @@
-"""Co-simulation: the controller FMU and the PyBullet plant coupled step by step."""
+"""Co-simulation: the controller FMU and the PyBullet plant coupled step by step, a row per step."""

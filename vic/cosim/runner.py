@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from vic.controller.export import export
-from vic.cosim.fmu import ControllerError, FmuController
+from vic.cosim.fmu import FmuController
 from vic.cosim.row import layout
 from vic.cosim.script import Script
 from vic.errors import RunError

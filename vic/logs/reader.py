@@ -14,6 +14,7 @@ from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 
+from vic.controller.contract import N_JOINTS
 from vic.errors import InputError
 from vic.logs import topics as T
 
@@ -33,7 +34,7 @@ class Run:
     metadata: dict
     counts: dict  # topic -> number of messages
     times: dict  # topic -> (n,) log times, s
-    q: np.ndarray = field(repr=False, default=None)  # (n, 7)
+    q: np.ndarray = field(repr=False, default=None)  # (n, N_JOINTS)
     dq: np.ndarray = field(repr=False, default=None)
     tau: np.ndarray = field(repr=False, default=None)
     ee_pos: np.ndarray = field(repr=False, default=None)  # (n, 3)
@@ -81,10 +82,10 @@ def read(path: str | Path) -> Run:
             metadata[key] = json.loads(metadata[key])
     run = Run(path, metadata, {k: len(v) for k, v in raw.items()},
               {k: np.array(v) for k, v in times.items()})
-    js = raw.get(T.JOINT_STATES, [])
-    run.q = np.array([[j.position for j in m.joints] for m in js]).reshape(-1, 7)
-    run.dq = np.array([[j.velocity for j in m.joints] for m in js]).reshape(-1, 7)
-    run.tau = np.array([[j.effort for j in m.joints] for m in js]).reshape(-1, 7)
+    js, n = raw.get(T.JOINT_STATES, []), N_JOINTS
+    run.q = np.array([[j.position for j in m.joints] for m in js]).reshape(-1, n)
+    run.dq = np.array([[j.velocity for j in m.joints] for m in js]).reshape(-1, n)
+    run.tau = np.array([[j.effort for j in m.joints] for m in js]).reshape(-1, n)
     for topic, pos, quat in ((T.EE_POSE, "ee_pos", "ee_quat"),
                              (T.EE_REFERENCE, "ref_pos", "ref_quat")):
         poses = [_pose(m) for m in raw.get(topic, [])]

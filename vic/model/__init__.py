@@ -1,1 +1,1 @@
-"""The symbolic Barrett WAM: the URDF parsed into a chain, CasADi functions built from it."""
+"""The WAM as vic models it: its robot description (robot.py, the URDF), the URDF parsed into a chain, and CasADi functions built from it."""
