@@ -15,9 +15,9 @@ import time
 from pathlib import Path
 
 from vic.compare.tube import compare
-from vic.workflows.run import run
 from vic.logs.reader import read
 from vic.scenario import load
+from vic.workflows.run import run
 
 ROOT = Path(__file__).resolve().parents[1]
 

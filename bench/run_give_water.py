@@ -17,11 +17,11 @@ from pathlib import Path
 
 import pybullet
 
-from vic.model import robot as description
-from vic.workflows.run import run
 from vic.demos.trajectory import load_folder
 from vic.learning.fit import FitOptions, fit_schedule
+from vic.model import robot as description
 from vic.scenario import load
+from vic.workflows.run import run
 
 ROOT = Path(__file__).resolve().parents[1]
 STEPS = 10_000

@@ -4,10 +4,10 @@ from pathlib import Path
 
 import pytest
 
-from vic.workflows import baselines
 from vic.compare.tube import compare, load_tolerances
-from vic.workflows.run import run
 from vic.logs.reader import read
+from vic.workflows import baselines
+from vic.workflows.run import run
 
 FOLDER = Path(__file__).resolve().parents[1] / baselines.FOLDER
 

@@ -62,10 +62,10 @@ def test_fit_and_export_take_a_scenario_and_a_log_becomes_a_demonstration(tmp_pa
     from click.testing import CliRunner
 
     from vic.cli.main import main
-    from vic.workflows.run import run
     from vic.demos.trajectory import load
     from vic.learning.schedule import load as load_schedule
     from vic.scenario import load as load_scenario
+    from vic.workflows.run import run
 
     root = Path(__file__).resolve().parents[1]
     runner = CliRunner()

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from vic.compare.tube import CompareError, Tolerances, compare, load_tolerances
-from vic.workflows.run import run
 from vic.logs import topics as T
 from vic.logs.reader import read
+from vic.workflows.run import run
 
 ROOT = Path(__file__).resolve().parents[1]
 BASELINES = ROOT / "tests" / "baselines"

@@ -128,8 +128,8 @@ def test_each_error_class_exits_with_its_code_and_one_line(name, tmp_path, monke
 
 def test_codes_follow_the_hierarchy():
     assert InputError.exit_code == 2 and RunError.exit_code == 1 and Regression.exit_code == 1
-    from vic.scenario import ScenarioError
     from vic.cosim.fmu import ControllerError
+    from vic.scenario import ScenarioError
 
     assert issubclass(ScenarioError, InputError) and issubclass(ControllerError, RunError)
     assert not issubclass(ScenarioError, ValueError)  # so a ValueError bug is not bad input

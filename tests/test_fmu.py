@@ -7,14 +7,14 @@ import pybullet
 import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
+from fmu_driver import Driver
 from scipy.spatial.transform import Rotation
 
-from vic.model import robot as description
-from fmu_driver import Driver
 from vic.controller.export import export
 from vic.demos.give_water import demonstrations
 from vic.learning.fit import FitOptions, fit_schedule
 from vic.learning.schedule import load, save
+from vic.model import robot as description
 
 FMI = (3, 2)
 NO_LIMITS = {"torque_limit": [1e6] * 7, "torque_rate_limit": 1e9}

@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from vic.cosim.row import layout
-from vic.logs import recorder as R
-from vic.logs import topics as T
+from vic.logs import recorder as R, topics as T
 from vic.logs.reader import read
 from vic.model import robot as description
 from vic.model.wam import build_model

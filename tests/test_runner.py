@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from vic.errors import RunError
-from vic.workflows.run import run
 from vic.learning.schedule import load as load_schedule
 from vic.logs import topics as T
 from vic.logs.reader import payloads, read
 from vic.scenario import load
+from vic.workflows.run import run
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ["give_water", "give_water_latent", "one_obstacle", "two_obstacles",

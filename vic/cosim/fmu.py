@@ -118,11 +118,11 @@ class FmuController:
             setter(refs, [cast(v) for v in values])
 
     def _calls(self, names, vr) -> None:
-        REAL_INPUTS, BOOL_INPUTS = _names("input", "Float64"), _names("input", "Boolean")
-        REAL_OUTPUTS = _names("output", "Float64")
-        in_lo, in_hi = _span(REAL_INPUTS)
-        out_lo, out_hi = _span(REAL_OUTPUTS)
-        b_lo, b_hi = _span(BOOL_INPUTS)
+        real_in, bool_in = _names("input", "Float64"), _names("input", "Boolean")
+        real_out = _names("output", "Float64")
+        in_lo, in_hi = _span(real_in)
+        out_lo, out_hi = _span(real_out)
+        b_lo, b_hi = _span(bool_in)
         if self.fmi == 3:
             refs = lambda group: names(group)  # noqa: E731
         else:
@@ -130,9 +130,8 @@ class FmuController:
         vr_type = ctypes.c_uint32
         def array(kind, values):  # noqa: E306
             return (kind * len(values))(*values)
-        self._in_vr, self._out_vr = array(vr_type, refs(REAL_INPUTS)), array(vr_type,
-                                                                             refs(REAL_OUTPUTS))
-        self._b_vr = array(vr_type, refs(BOOL_INPUTS))
+        self._in_vr, self._out_vr = array(vr_type, refs(real_in)), array(vr_type, refs(real_out))
+        self._b_vr = array(vr_type, refs(bool_in))
         self._sat_vr = array(vr_type, refs(_names("output", "Boolean")))
         self._in = (ctypes.c_double * (in_hi - in_lo))()
         self._out = (ctypes.c_double * (out_hi - out_lo))()
@@ -144,9 +143,9 @@ class FmuController:
         self.joint_state = self.inputs[lo - in_lo:hi - in_lo]  # (14,) q then dq, one copy a step
         self.outputs = np.ctypeslib.as_array(self._out)
         self.bools = np.ctypeslib.as_array(self._b)
-        self._slices = _slices(REAL_OUTPUTS)
-        self._in_index = _slices(REAL_INPUTS)
-        self._b_index = _slices(BOOL_INPUTS)
+        self._slices = _slices(real_out)
+        self._in_index = _slices(real_in)
+        self._b_index = _slices(bool_in)
         # The step's calls go to fresh ctypes pointers into the FMU's library, without
         # argtypes, on arguments converted to ctypes once here: that halves ctypes' cost per
         # call (about 0.5 us instead of 1 us). Without argtypes ctypes checks nothing, so

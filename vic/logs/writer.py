@@ -9,12 +9,12 @@ import foxglove
 import numpy as np
 import orjson
 from foxglove import messages as fm
-from foxglove.mcap import MCAPWriteOptions
 from foxglove.channels import (FrameTransformsChannel, JointStatesChannel, PoseInFrameChannel,
                                SceneUpdateChannel)
+from foxglove.mcap import MCAPWriteOptions
 
-from vic.model import robot
 from vic.logs import topics as T
+from vic.model import robot
 
 
 def _stamp(ns: int) -> fm.Timestamp:
