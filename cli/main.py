@@ -12,7 +12,8 @@ from pathlib import Path
 import click
 
 import vic
-from vic.errors import InputError, Regression, RunError, VicError
+from vic.errors import InputError, Interrupted, Regression, RunError, VicError
+from vic.stop import Stopped
 
 CHECKOUT = click.option("--checkout", type=click.Path(file_okay=False), default=None,
                         help="The vic checkout to write into (default: the one vic runs from).")
@@ -27,6 +28,11 @@ class _Group(click.Group):
         except VicError as exc:
             click.echo(f"Error: {exc}", err=True)
             ctx.exit(exc.exit_code)
+        except Stopped as exc:  # a signal before a run's loop began: nothing was logged
+            click.echo(f"Error: {exc}", err=True)
+            ctx.exit(128 + exc.signum)
+        except BrokenPipeError:  # the reader of our output went away (`| head`): stop quietly
+            ctx.exit(1)
         except OSError as exc:  # reading is checked where files are read: this is writing
             click.echo(f"Error: {exc.filename or ''}: {exc.strerror or exc}", err=True)
             ctx.exit(1)
@@ -37,7 +43,8 @@ class _Group(click.Group):
 def main() -> None:
     """Learn variable impedance from demonstration and test it in co-simulation.
 
-    Exit codes: 0 success, 1 a run, a build or a comparison failed, 2 bad input.
+    Exit codes: 0 success, 1 a run, a build or a comparison failed, 2 bad input,
+    128 + N a signal N stopped a run (SIGINT 130, SIGTERM 143, SIGHUP 129).
     """
 
 
@@ -256,21 +263,27 @@ def plot_stiffness(schedule_file: str, out: str) -> None:
 def run(scenario: str, out: str | None, fmi: str, gui: bool) -> None:
     """Run a scenario (a file, or a shipped scenario's name): the controller FMU and the
     PyBullet WAM, logged to MCAP."""
+    from vic.stop import stop_on_signals
     from vic.workflows.run import run as run_scenario
 
     loaded = _scenario(scenario)
     n = int(round(loaded.duration / loaded.step))
-    with click.progressbar(length=n, label=f"{loaded.name}", file=sys.stderr) as bar:
+    with stop_on_signals() as stop, click.progressbar(length=n, label=f"{loaded.name}",
+                                                      file=sys.stderr) as bar:
         done = [0]
 
         def progress(steps: int) -> None:
             bar.update(steps - done[0])
             done[0] = steps
-        summary = run_scenario(loaded, fmi=int(fmi), output=out, gui=gui, progress=progress)
+        summary = run_scenario(loaded, fmi=int(fmi), output=out, gui=gui, progress=progress,
+                               stop=stop)
         progress(summary.steps)
     click.echo(summary.text())
+    held = f"the log holds the {summary.steps} steps that ran ({summary.duration:.3f} s)"
+    if stop.signum:
+        raise Interrupted(f"{summary.output}: interrupted by {stop.name}; {held}", stop.signum)
     if summary.stop_reason != "completed":
-        raise RunError(f"the run stopped early ({summary.stop_reason}); the log holds what ran")
+        raise RunError(f"{summary.output}: the run stopped early ({summary.stop_reason}); {held}")
 
 
 @main.command()
@@ -285,6 +298,9 @@ def info(log_file: str) -> None:
     click.echo(f"vic        {meta.get('vic_version', '?')}, FMI {meta.get('fmi_version', '?')}, "
                f"FMU sha256 {meta.get('fmu_sha256', '?')[:16]}")
     click.echo(f"stopped    {meta.get('stop_reason', '?')}")
+    if "complete_steps" in meta:
+        recovered = ", recovered" if meta.get("recovered") == "true" else ""
+        click.echo(f"complete   {meta['complete_steps']} steps{recovered}")
     click.echo("topics")
     for topic, count in sorted(log.counts.items()):
         times = log.times[topic]
@@ -295,6 +311,21 @@ def info(log_file: str) -> None:
                 "tracking_rms_ori", "saturated_steps", "min_clearance"):
         if key in summary:
             click.echo(f"{key:<18} {summary[key]}")
+
+
+@main.command()
+@click.argument("broken", type=click.Path())
+@click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
+              help="The finished log to write.")
+def recover(broken: str, out: str) -> None:
+    """Finish an unfinished log (a killed run, a full disk): every whole message kept."""
+    from vic.logs.recover import recover as rebuild
+
+    if Path(out).resolve() == Path(broken).resolve():
+        raise InputError(f"{out}: write the recovered log to another file")
+    vic = rebuild(broken, out)
+    click.echo(f"wrote {out}: {vic['complete_steps']} steps, {float(vic['complete_until']):.3f} s "
+               f"of the run (stopped: {vic['stop_reason']})")
 
 
 @main.command()

@@ -15,7 +15,7 @@ from vic.errors import InputError, Regression, RunError, VicError
 
 ROOT = Path(__file__).resolve().parents[1]
 BASELINES = ROOT / "tests" / "baselines"
-MODULES = ("vic.scenario", "vic.demos.trajectory", "vic.learning.schedule", "vic.model.urdf",
+MODULES = ("vic.logs.recover", "vic.scenario", "vic.demos.trajectory", "vic.learning.schedule", "vic.model.urdf",
            "vic.logs.reader", "vic.logs.recorder", "vic.compare.tube", "vic.controller.export",
            "vic.cosim.fmu")
 
@@ -81,11 +81,35 @@ def _controller_error(tmp, mp):
 def _log_write_error(tmp, mp):
     from vic.logs import writer
 
-    def full(*args, **kwargs):
+    def no_space(data):
         raise OSError(28, "No space left on device")
-    mp.setattr(writer.LogWriter, "step", full)  # in the forked writer process too
+
+    def full(self, data):  # every write the SDK makes fails, as on a full disk
+        return self._guard(no_space, data)
+    mp.setattr(writer.File, "write", full)  # in the forked writer process too
     return ["run", "give_water", "-o", str(tmp / "r.mcap")], 1, \
-        "r.mcap failed: OSError(28, 'No space left on device')"
+        "r.mcap: writing the log failed: no space left on device"
+
+
+def _recover_error(tmp, mp):
+    (tmp / "junk.mcap").write_bytes(b"not an mcap file")
+    return ["recover", str(tmp / "junk.mcap"), "-o", str(tmp / "fixed.mcap")], 2, \
+        "junk.mcap: not an MCAP log"
+
+
+def _interrupted(tmp, mp):
+    import signal
+
+    from vic.cosim import runner
+
+    simulate = runner.simulate
+
+    def signalled(setup, sink, **kwargs):  # SIGTERM arrives while the loop runs
+        kwargs["progress"] = lambda steps: steps > 1000 and signal.raise_signal(signal.SIGTERM)
+        return simulate(setup, sink, **kwargs)
+    mp.setattr(runner, "simulate", signalled)
+    return ["run", "give_water", "-o", str(tmp / "r.mcap")], 143, \
+        "r.mcap: interrupted by SIGTERM; the log holds the 1001 steps that ran (1.001 s)"
 
 
 def _run_error(tmp, mp):
@@ -101,7 +125,8 @@ CASES = {"ScenarioError": _scenario_error, "DemoError": _demo_error,
          "ScheduleError": _schedule_error, "UrdfError": _urdf_error, "LogError": _log_error,
          "CompareError": _compare_error, "InputError": _input_error,
          "ExportError": _export_error, "ControllerError": _controller_error,
-         "LogWriteError": _log_write_error, "RunError": _run_error, "Regression": _regression}
+         "LogWriteError": _log_write_error, "RunError": _run_error, "Regression": _regression,
+         "RecoverError": _recover_error, "Interrupted": _interrupted}
 
 
 def _subclasses(cls):

@@ -19,7 +19,7 @@ def _recorder(path, on_chunk=None):
     return R.Recorder(path, {
         "urdf": description.URDF_PATH.read_text(), "step_ns": 1_000_000, "step": 1e-3, "mode": 1,
         "links": [j.child for j in model.chain.joints], "link_frames": model.link_frames,
-        "obstacles": [], "script": None, "pushes": []}, on_chunk=on_chunk)
+        "obstacles": [], "script": None, "pushes": []}, {"step": "0.001"}, on_chunk=on_chunk)
 
 
 def _fill(recorder, steps):
@@ -59,21 +59,24 @@ def test_an_encoding_error_is_raised_at_close_and_the_file_is_finished(tmp_path,
             raise ValueError("cannot encode this")
         encode(writer, init, start, rows, push_state)
     monkeypatch.setattr(R, "_encode", failing)
-    steps = R.RING * R.CHUNK * 2  # the writer keeps acknowledging, so the loop never blocks
     recorder = _recorder(tmp_path / "bad.mcap")
-    _fill(recorder, steps)
-    with pytest.raises(R.LogWriteError, match="bad.mcap.*cannot encode this"):
+    with pytest.raises(R.LogWriteError, match="cannot encode this"):
+        _fill(recorder, R.RING * R.CHUNK * 2)  # the loop hears of it within a ring of steps
+    assert recorder._start <= (R.RING + 2) * R.CHUNK
+    with pytest.raises(R.LogWriteError, match="bad.mcap: encoding step 500 and on failed: "
+                       "ValueError.*cannot encode this"):
         recorder.close({"stop_reason": "completed"})
     log = read(tmp_path / "bad.mcap")  # what was encoded before the error, and the metadata
     assert log.counts[T.JOINT_STATES] == R.CHUNK
     assert log.metadata["stop_reason"] == "completed"
+    assert log.metadata["complete_steps"] == str(R.CHUNK)
 
 
 def test_a_dead_writer_ends_the_run_with_a_message(tmp_path):
     recorder = _recorder(tmp_path / "dead.mcap")
     os.kill(recorder._process.pid, signal.SIGKILL)
     recorder._process.join()
-    with pytest.raises(R.LogWriteError, match="dead.mcap died"):
+    with pytest.raises(R.LogWriteError, match="dead.mcap: the log writer died"):
         _fill(recorder, 10 * R.CHUNK)
-    with pytest.raises(R.LogWriteError, match="writer process died"):
+    with pytest.raises(R.LogWriteError, match="dead.mcap: the log writer died"):
         recorder.close({})

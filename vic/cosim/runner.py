@@ -10,6 +10,7 @@ only controller; the runner scripts the world and writes every step as a row
 from __future__ import annotations
 
 import shutil
+import signal
 import time as clock
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,6 +28,7 @@ from vic.learning.schedule import load
 from vic.model import ik, robot
 from vic.model.wam import WamModel
 from vic.scenario import Scenario
+from vic.stop import Stopped, StopRequest
 
 CHUNK = 500  # steps the script is computed for at a time
 OBSTACLES_EVERY = 20  # steps between moves of the plant's (visual) obstacle spheres
@@ -94,15 +96,18 @@ def _plant(scenario: Scenario, q0: np.ndarray, gui: bool):
     return wam
 
 
-def simulate(setup: Setup, sink, *, gui: bool = False, progress=None) -> Outcome:
+def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
+             stop: StopRequest | None = None) -> Outcome:
     """Run the loop, a row per step into `sink`; `progress(steps_done)` is called now and
-    then. Ctrl-C and errors of the FMU or the plant stop the loop (the rows so far stay)."""
+    then. A signal in `stop` (seen at the next step boundary), Ctrl-C and errors of the FMU,
+    the log or the plant stop the loop (the rows so far stay)."""
     scenario = setup.scenario
     n = int(round(scenario.duration / scenario.step))
     script = Script(scenario)
     row_of = layout()
     state, applied, outputs = row_of.span("q", "dq"), row_of["applied"], row_of.outputs
     saturated, paused = row_of["saturated"].start, row_of["paused"].start
+    stopping = stop if stop is not None else StopRequest()
     controller = wam = None
     steps, reason = 0, "completed"
     started = clock.perf_counter()
@@ -124,6 +129,8 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None) -> Outcome
             changed = script.flag_changes(block, stop).tolist()
             pause_flags = pauses.tolist()
             for i in range(len(pause_flags)):
+                if stopping.signum:  # at a step boundary: every logged step is whole
+                    raise Stopped(stopping.signum)
                 k = block + i
                 qdq = wam.state_vector()
                 state_in[:] = qdq
@@ -147,6 +154,8 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None) -> Outcome
                 steps = k + 1
                 if progress is not None and k % 500 == 0:
                     progress(steps)
+    except Stopped as exc:
+        reason = f"interrupted by {signal.Signals(exc.signum).name}"
     except KeyboardInterrupt:
         reason = "interrupted"
     except (RunError, ValueError) as exc:  # the FMU or the log refused, or the plant (bad torque)

@@ -17,6 +17,7 @@ from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 from vic.controller.contract import N_JOINTS
 from vic.errors import InputError
 from vic.logs import topics as T
+from vic.logs.recover import state
 
 
 class LogError(InputError):
@@ -59,17 +60,21 @@ def _pose(msg):
 
 
 def read(path: str | Path) -> Run:
-    """Read a vic log; LogError if the file is missing, not MCAP, or not a vic log."""
+    """Read a vic log; LogError if the file is missing, unfinished, not MCAP, or not a vic
+    log."""
     path = Path(path)
     raw: dict[str, list] = {}
     times: dict[str, list] = {}
     try:
+        if state(path) == "unfinished":
+            raise LogError(f"{path}: an unfinished log (its run was killed, or a write "
+                           f"failed): `vic-run recover {path} -o FIXED.mcap` finishes it")
         with path.open("rb") as f:
             reader = make_reader(f, decoder_factories=[ProtobufDecoderFactory(), _Json()])
             metadata = {}
-            for record in reader.iter_metadata():
+            for record in reader.iter_metadata():  # the last record has the last word
                 if record.name == T.METADATA:
-                    metadata = dict(record.metadata)
+                    metadata.update(record.metadata)
             for _, channel, message, decoded in reader.iter_decoded_messages(log_time_order=False):
                 raw.setdefault(channel.topic, []).append(decoded)
                 times.setdefault(channel.topic, []).append(message.log_time * 1e-9)

@@ -4,15 +4,28 @@ The loop only copies each step's numbers into a row of a ring of chunks in memor
 with a second process, forked before the FMU and PyBullet are loaded, which encodes them
 on the other core. Handing over a chunk is a short message naming its slot, so the loop
 never waits for the encoding unless the writer falls a whole ring (RING * CHUNK steps)
-behind. Closing (also after Ctrl-C or an error) hands over what is left and the metadata,
-and waits until the file is finished.
+behind. Closing (also after a signal or an error) hands over what is left and the
+metadata, and waits until the file is finished.
+
+The writer never outlives the runner. It ignores the signals that stop a run (they are the
+runner's to handle), does not hold the caller's stdin, stdout or stderr, and notices the
+runner's death by EOF on the pipe that only the runner holds open (and, on Linux, by
+PR_SET_PDEATHSIG). It then finishes the file with every chunk that was handed over, the
+metadata saying that the runner died and how many steps are complete, and exits: a killed
+run loses at most the steps of its last, partial chunk (CHUNK - 1). A failed write (disk
+full, I/O error, file size limit) stops the writer at once; the runner learns of it at its
+next wait for a slot, so within one ring of steps, and the error names the file, the cause
+and how much of the run the file holds (`vic-run recover` finishes it).
 """
 
 from __future__ import annotations
 
+import ctypes
 import mmap
 import multiprocessing
+import os
 import signal
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,9 +33,13 @@ import numpy as np
 from vic.cosim.row import layout
 from vic.errors import RunError
 from vic.logs import topics as T
+from vic.logs.recover import UNFINISHED
 
 CHUNK = 500  # steps per hand-over to the writer process
 RING = 8  # chunks the loop may be ahead of the writer
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+RUNNER_DIED = "the runner died: its log writer finished the log with the steps handed over"
+
 
 
 class LogWriteError(RunError):
@@ -33,12 +50,13 @@ class Recorder:
     """Main-process side, a sink for vic.cosim.runner.simulate: `row()` is the row
     (vic.cosim.row) of the next step; fill it, then `commit()`. `init` carries what the writer
     needs besides the rows (vic/workflows/run.py), including `script(start, stop)`, the
-    obstacles' centres and activity of those steps. `on_chunk(start, rows)` sees every
-    chunk of rows as it is handed over."""
+    obstacles' centres and activity of those steps; `metadata` is what the log's metadata
+    holds however the run ends. `on_chunk(start, rows)` sees every chunk of rows as it is
+    handed over."""
 
-    def __init__(self, path: Path, init: dict, on_chunk=None):
+    def __init__(self, path: Path, init: dict, metadata: dict, on_chunk=None):
         self.width = layout().width
-        self._init = dict(init, path=str(path))
+        self._init = dict(init, path=str(path), metadata=metadata)
         # Anonymous shared memory: the forked writer sees the same pages, and nothing is
         # left behind to clean up, whatever way the run ends.
         self._memory = mmap.mmap(-1, RING * CHUNK * self.width * 8)
@@ -48,13 +66,15 @@ class Recorder:
         # inherits no simulation state.
         ctx = multiprocessing.get_context("fork")
         self._conn, child = ctx.Pipe()
-        self._process = ctx.Process(target=_serve, args=(child, self._init, self._ring),
-                                    daemon=True)
+        self._process = ctx.Process(target=_serve, args=(child, self._conn, self._init,
+                                                         self._ring), daemon=True)
         self._process.start()
+        child.close()  # the writer's end: the writer alone holds it, so it sees our death
         self._on_chunk = on_chunk
         self._chunks = self._acked = 0  # chunks handed over / encoded by the writer
         self._start = self._count = 0
         self._rows = self._ring[0]
+        self._failure = ""  # the writer's report of a failed write
 
     def row(self) -> np.ndarray:
         return self._rows[self._count]
@@ -69,7 +89,7 @@ class Recorder:
         try:
             self._hand_over()
         except LogWriteError:
-            pass  # the writer died: close() says so
+            pass  # close() says why
 
     def _hand_over(self) -> None:
         n = self._count
@@ -80,63 +100,148 @@ class Recorder:
             self._chunks += 1
             self._start, self._count = self._start + n, 0
             self._send(message)
-        while self._chunks - self._acked >= RING:  # the next slot is still being encoded
+        while self._chunks - self._acked >= RING or self._poll():  # replies; a slot to use
             self._receive()
+        if self._failure:
+            raise LogWriteError(self._failure)
         self._rows = self._ring[self._chunks % RING]
+
+    def _died(self) -> LogWriteError:
+        return LogWriteError(f"{self._init['path']}: the log writer died")
+
+    def _poll(self) -> bool:
+        try:
+            return self._conn.poll()
+        except OSError:
+            raise self._died() from None
 
     def _send(self, message) -> None:
         try:
             self._conn.send(message)
         except OSError:
-            raise LogWriteError(f"the log writer for {self._init['path']} died") from None
+            raise self._died() from None
 
     def _receive(self):
+        """The writer's next reply: "encoded", ("failed", why) or ("closed", why, steps)."""
         try:
             message = self._conn.recv()
         except (OSError, EOFError):
-            raise LogWriteError(f"the log writer for {self._init['path']} died") from None
-        if message == "encoded":
+            raise self._died() from None
+        if message == "encoded" or message[0] == "failed":
             self._acked += 1
+        if message[0] == "failed":
+            self._failure = message[1]
         return message
 
-    def close(self, metadata: dict) -> None:
-        """Hand over the rest and the metadata; wait for the writer to finish the file."""
+    def close(self, metadata: dict) -> int:
+        """Hand over the rest and the metadata, wait for the writer to finish the file, and
+        return the number of steps it holds. LogWriteError if a write failed."""
         try:
             self._hand_over()
-            self._send(("close", metadata))
-            while (message := self._receive()) == "encoded":
-                pass
-            error = message[1]
         except LogWriteError:
-            error = "the writer process died"
+            pass  # the writer's last reply says it again
+        error, steps = "", 0
+        try:
+            self._send(("close", metadata))
+            while (message := self._receive()) == "encoded" or message[0] != "closed":
+                pass
+            _, error, steps = message
+        except LogWriteError as exc:
+            error = str(exc)
         self._process.join()
+        self._conn.close()
         if error:
-            raise LogWriteError(f"writing {self._init['path']} failed: {error}")
+            raise LogWriteError(error)
+        return steps
 
 
-def _serve(conn, init: dict, ring: np.ndarray) -> None:
+def _serve(conn, runner_end, init: dict, ring: np.ndarray) -> None:
     """Writer process: encode every chunk it is handed into the MCAP file."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's to handle
+    runner_end.close()  # inherited by the fork; the runner's alone, so its death gives EOF
+    _detach()
     from vic.logs.writer import LogWriter
 
-    error, metadata = "", {}
-    writer = LogWriter(init["path"])
-    writer.robot_description(init["urdf"])
+    path, runner = init["path"], os.getppid()
+    writer, failure = None, ""
+    try:
+        writer = LogWriter(path)
+        writer.robot_description(init["urdf"])
+        # at the start too: a log cut short by a crash still says what ran
+        writer.metadata(dict(init["metadata"], stop_reason=UNFINISHED))
+    except (OSError, RuntimeError) as exc:  # the SDK reports a failed first write as either
+        error = writer.failure if writer is not None and writer.failure else exc
+        failure = f"{path}: writing the log failed: {_cause(error)}"
     push_state = [False] * len(init["pushes"])
+    metadata, steps = dict(init["metadata"]), 0
     while True:
-        message = conn.recv()
+        if not conn.poll(0.5):
+            if os.getppid() != runner:  # the runner is gone and nothing more is coming
+                metadata["stop_reason"] = RUNNER_DIED
+                break
+            continue
+        try:
+            message = conn.recv()
+        except (EOFError, OSError):  # the runner died
+            metadata["stop_reason"] = RUNNER_DIED
+            break
         if message[0] == "close":
-            metadata = message[1]
+            metadata.update(message[1])
             break
         _, start, slot, n = message
-        if not error:  # after a failure keep acknowledging, so the main process never blocks
+        if not failure:
             try:
                 _encode(writer, init, start, ring[slot, :n], push_state)
-            except Exception as exc:  # reported to the main process, which raises it
-                error = repr(exc)
-        conn.send("encoded")
-    writer.close(metadata)
-    conn.send(("closed", error))
+            except Exception as exc:  # a bug: the steps before it still make a finished log
+                failure = f"{path}: encoding step {start} and on failed: {exc!r}"
+            if writer.failure is not None:
+                failure = f"{path}: writing the log failed: {_cause(writer.failure)}"
+            elif not failure:
+                steps += n
+        _reply(conn, ("failed", failure) if failure else "encoded")
+    metadata["complete_steps"] = str(steps)
+    if writer is not None:
+        writer.close(metadata)
+        if writer.failure is not None:
+            failure = f"{path}: writing the log failed: {_cause(writer.failure)}; {_held(init)}"
+    _reply(conn, ("closed", failure, steps))
+
+
+def _detach() -> None:
+    """The writer process: ignore the signals that stop a run (the runner's to handle: it
+    finishes the log), learn of the runner's death from the kernel, and hold none of the
+    caller's terminal or pipes."""
+    for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(s, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        signal.signal(signal.SIGUSR1, lambda *_: None)  # wakes the writer's poll
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGUSR1)
+    with open(os.devnull, "r+b") as null:
+        for fd in (0, 1, 2):
+            os.dup2(null.fileno(), fd)
+
+
+def _cause(error: Exception) -> str:
+    return (getattr(error, "strerror", None) or str(error)).lower()
+
+
+def _held(init: dict) -> str:
+    """How much of the run a file whose write failed holds, and how to finish it."""
+    from vic.logs.recover import salvage
+
+    path = init["path"]
+    try:
+        steps = salvage(path).count(T.JOINT_STATES)
+    except Exception:  # noqa: BLE001 - a file with nothing readable holds nothing
+        steps = 0
+    return (f"the file holds {steps * init['step']:.3f} s of the run ({steps} steps): "
+            f"`vic-run recover {path} -o FIXED.mcap` finishes it")
+
+
+def _reply(conn, message) -> None:
+    try:
+        conn.send(message)
+    except OSError:
+        pass  # the runner is gone: the file is finished all the same
 
 
 def _encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -> None:

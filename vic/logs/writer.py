@@ -28,17 +28,51 @@ def _pose(pose: list) -> fm.Pose:
                    orientation=fm.Quaternion(w=qw, x=qx, y=qy, z=qz))
 
 
+class File:
+    """The MCAP file as the SDK writes it. The SDK only logs a failed write and goes on, so
+    this keeps the first failure (`error`) for the writer to stop at."""
+
+    def __init__(self, path: Path):
+        self._file = path.open("wb", buffering=1 << 20)
+        self.error: OSError | None = None
+
+    def _guard(self, call, *args):
+        try:
+            return call(*args)
+        except OSError as exc:
+            if self.error is None:
+                self.error = exc
+            raise
+
+    def write(self, data) -> int:
+        return self._guard(self._file.write, data)
+
+    def flush(self) -> None:
+        self._guard(self._file.flush)
+
+    def seek(self, offset: int, whence: int = 0) -> int:
+        return self._guard(self._file.seek, offset, whence)
+
+    def close(self) -> None:
+        try:
+            self._guard(self._file.close)
+        except OSError:
+            pass  # kept in `error`
+
+
 class LogWriter:
-    """One MCAP file. Call the topic methods with integer log times in ns, then close()."""
+    """One MCAP file. Call the topic methods with integer log times in ns, then close().
+    `failure` is the first write that failed (the file then holds what came before)."""
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._context = foxglove.Context()
+        self._file = File(self.path)
         # zstd in this process's thread (more threads would take the control loop's core), at
         # level 1: as small as the default level on these logs, and faster
         options = MCAPWriteOptions(compression_threads=0, compression_level=1)
-        self._mcap = foxglove.open_mcap(self.path, allow_overwrite=True, context=self._context,
+        self._mcap = foxglove.open_mcap(self._file, context=self._context,
                                         writer_options=options)
         ctx = self._context
         self._joints = JointStatesChannel(T.JOINT_STATES, context=ctx)
@@ -116,8 +150,24 @@ class LogWriter:
                                   "force": list(map(float, force)),
                                   "torque": list(map(float, torque))}, log_time=ns)
 
-    def close(self, metadata: dict) -> None:
-        """Record the metadata (strings, or JSON for anything else) and finish the file."""
+    def metadata(self, metadata: dict) -> None:
+        """A `vic` metadata record (strings, or JSON for anything else); a later one adds to
+        and overrides an earlier one (vic.logs.reader)."""
         self._mcap.write_metadata(T.METADATA, {k: v if isinstance(v, str) else json.dumps(v)
                                               for k, v in metadata.items()})
-        self._mcap.close()
+
+    @property
+    def failure(self) -> OSError | None:
+        return self._file.error
+
+    def close(self, metadata: dict) -> None:
+        """Record the metadata (strings, or JSON for anything else) and finish the file. After
+        a failed write only the file is closed: what it holds stays recoverable."""
+        try:
+            if self.failure is None:
+                self.metadata(metadata)
+            self._mcap.close()
+        except RuntimeError:  # the SDK's report of a failed write, kept in `failure`
+            if self.failure is None:
+                raise
+        self._file.close()

@@ -17,12 +17,14 @@ from vic.logs.recorder import Recorder
 from vic.model import robot
 from vic.model.wam import build_model
 from vic.scenario import Scenario
+from vic.stop import StopRequest
 
 
 def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, gui: bool = False,
-        progress=None) -> Summary:
+        progress=None, stop: StopRequest | None = None) -> Summary:
     """Run the scenario and write its log (default: the scenario's output); return its
-    summary. `progress(steps_done)` is called now and then."""
+    summary. `progress(steps_done)` is called now and then; a signal in `stop`
+    (vic.stop.stop_on_signals) ends the loop at a step boundary, and the log is finished."""
     output = Path(output) if output else scenario.output
     try:
         output.parent.mkdir(parents=True, exist_ok=True)
@@ -34,6 +36,12 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
     script = Script(scenario)
     tally = Tally(scenario, script)
     # The recorder forks its writer now, before the FMU and PyBullet are loaded.
+    metadata = {
+        "scenario": scenario.text, "scenario_path": str(scenario.path),
+        "vic_version": vic.__version__, "fmi_version": str(fmi),
+        "fmu_sha256": hashlib.sha256(setup.fmu.read_bytes()).hexdigest(),
+        "schedule_sha256": hashlib.sha256(setup.schedule.read_bytes()).hexdigest(),
+        "step": repr(scenario.step)}
     recorder = Recorder(output, {
         "urdf": robot.URDF_PATH.read_text(), "step_ns": int(round(scenario.step * 1e9)),
         "step": scenario.step, "mode": scenario.mode,
@@ -42,18 +50,14 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
         "pushes": [{"link": p.link, "start": p.start, "duration": p.duration,
                     "force": p.force.tolist(), "torque": p.torque.tolist()}
                    for p in scenario.pushes]},
-        on_chunk=tally.add)
+        metadata, on_chunk=tally.add)
+    if stop is not None:
+        stop.deferred = True  # from now on a signal ends the loop, and the log is finished
     outcome = runner.Outcome("crashed", 0, 0.0)  # what the log says if the loop itself fails
     try:
-        outcome = runner.simulate(setup, recorder, gui=gui, progress=progress)
+        outcome = runner.simulate(setup, recorder, gui=gui, progress=progress, stop=stop)
     finally:
         recorder.flush()  # the last steps reach the tally too
         summary = tally.summary(output, outcome.stop_reason, outcome.wall_time)
-        recorder.close({
-            "scenario": scenario.text, "scenario_path": str(scenario.path),
-            "vic_version": vic.__version__, "fmi_version": str(fmi),
-            "fmu_sha256": hashlib.sha256(setup.fmu.read_bytes()).hexdigest(),
-            "schedule_sha256": hashlib.sha256(setup.schedule.read_bytes()).hexdigest(),
-            "stop_reason": outcome.stop_reason, "step": repr(scenario.step),
-            "summary": asdict(summary)})
+        recorder.close({"stop_reason": outcome.stop_reason, "summary": asdict(summary)})
     return summary

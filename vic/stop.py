@@ -1,0 +1,59 @@
+"""Stopping a run by signal: SIGINT, SIGTERM and SIGHUP all stop it the same way.
+
+`timeout`, CI cancellation, systemd, `docker stop`, batch schedulers and Dask's nanny send
+SIGTERM, a closed terminal SIGHUP, Ctrl-C SIGINT. Inside `stop_on_signals()` the first of
+them raises Stopped at once, unless a run's loop is under way (`request.deferred`): then the
+loop sees `request.signum` at its next step boundary, so every step either is logged whole
+or did not happen, and the log is finished. Later signals are ignored while the log is
+being finished. vic-run then exits with 128 + the signal's number (130, 143, 129).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+
+SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+class Stopped(BaseException):
+    """A signal stopped the run (a BaseException, as KeyboardInterrupt: no `except
+    Exception` swallows it)."""
+
+    def __init__(self, signum: int):
+        super().__init__(f"stopped by {signal.Signals(signum).name}")
+        self.signum = signum
+
+
+class StopRequest:
+    def __init__(self):
+        self.signum = 0  # the first stopping signal received, or 0
+        self.deferred = False  # a loop polls `signum`: do not raise from the handler
+
+    @property
+    def name(self) -> str:
+        return signal.Signals(self.signum).name
+
+    def handle(self, signum, frame) -> None:
+        if self.signum:
+            return  # stopping already
+        self.signum = signum
+        if not self.deferred:
+            raise Stopped(signum)
+
+
+@contextlib.contextmanager
+def stop_on_signals():
+    """Handle SIGINT, SIGTERM and SIGHUP as a request to stop (main thread only; elsewhere
+    the request is never set). Yields the StopRequest."""
+    request = StopRequest()
+    if threading.current_thread() is not threading.main_thread():
+        yield request
+        return
+    previous = {s: signal.signal(s, request.handle) for s in SIGNALS}
+    try:
+        yield request
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
