@@ -32,7 +32,8 @@ static const char *const CATEGORIES[N_CATEGORIES] = {"logEvents", "logStatusWarn
 void controller_log(const Controller *c, Status status, const char *format, ...) {
     unsigned category = status >= ST_ERROR ? LOG_ERROR : status == ST_WARNING ? LOG_WARNING
                                                                                : LOG_EVENTS;
-    if (!c->logger || !(c->log_mask & category)) return;
+    /* errors are logged whatever loggingOn says */
+    if (!c->logger || !(c->log_mask & category || category == LOG_ERROR)) return;
     char message[MESSAGE_SIZE];
     va_list args;
     va_start(args, format);
@@ -44,6 +45,10 @@ void controller_log(const Controller *c, Status status, const char *format, ...)
 }
 
 Status controller_set_logging(Controller *c, bool on, size_t n, const char *const categories[]) {
+    if (n > 0 && !categories) {
+        controller_log(c, ST_ERROR, "%zu log categories, but no array of them", n);
+        return ST_ERROR;
+    }
     if (n == 0) {
         c->log_mask = on ? LOG_ALL : 0;
         return ST_OK;
@@ -132,13 +137,29 @@ Status controller_set_real(Controller *c, const VarInfo *var, size_t first, cons
     return ST_OK;
 }
 
+Status controller_set_integer(Controller *c, const VarInfo *var, size_t element, int value) {
+    if (value < var->min || value > var->max) {
+        controller_log(c, ST_ERROR, "%s = %d refused: expected %d to %d", var->name, value,
+                       var->min, var->max);
+        return ST_ERROR;
+    }
+    c->v.i[var->offset + element] = value;
+    c->outputs_valid = false;
+    return ST_OK;
+}
+
+/* The mode, checked where it indexes the laws (a state set or deserialized is checked too). */
+static Status check_mode(const Controller *c) {
+    int mode = c->v.i[I_MODE];
+    if (mode >= 0 && mode < N_MODES) return ST_OK;
+    controller_log(c, ST_ERROR, "mode = %d: expected 0 to %d", mode, N_MODES - 1);
+    return ST_ERROR;
+}
+
 Status controller_load_schedule(Controller *c) {
     if (c->schedule) return ST_OK;
     int mode = c->v.i[I_MODE];
-    if (mode < 0 || mode >= N_MODES) {
-        controller_log(c, ST_ERROR, "mode = %d: expected 0, 1 or 2", mode);
-        return ST_ERROR;
-    }
+    if (check_mode(c) != ST_OK) return ST_ERROR;
     const double *r = c->v.r;
     if (!(r[R_K_POS_MIN] > 0 && r[R_K_POS_MAX] >= r[R_K_POS_MIN] && r[R_K_ORI_MIN] > 0 &&
           r[R_K_ORI_MAX] >= r[R_K_ORI_MIN] && r[R_AVOID_DISTANCE] > 0 && r[R_ERROR_SCALE] > 0 &&
@@ -155,8 +176,7 @@ Status controller_load_schedule(Controller *c) {
         controller_log(c, ST_ERROR, "%s", error);
         return ST_ERROR;
     }
-    c->v.phase = c->schedule->samples[0].t;
-    c->outputs_valid = false;
+    c->outputs_valid = false;  /* the phase is the state's: a restored state keeps its own */
     controller_log(c, ST_OK, "schedule %s: %zu samples, r = %d, mode %d", path, c->schedule->n,
                    c->schedule->r, mode);
     return ST_OK;
@@ -164,8 +184,11 @@ Status controller_load_schedule(Controller *c) {
 
 Status controller_exit_initialization(Controller *c) {
     Status status = controller_load_schedule(c);
-    if (status == ST_OK) c->v.machine = M_STEP;
-    return status;
+    if (status != ST_OK) return status;
+    c->v.phase = c->schedule->samples[0].t;  /* the reference starts at its first sample */
+    c->outputs_valid = false;
+    c->v.machine = M_STEP;
+    return ST_OK;
 }
 
 Status controller_set_schedule(Controller *c, const char *path) {
@@ -207,11 +230,35 @@ Status controller_get_state(Controller *c, void **state) {
     return ST_OK;
 }
 
+/* A state's values, from whatever bytes: each Boolean 0 or 1, a known machine state, the
+ * mode in range, a terminated schedule path, finite times. */
+static Status check_values(const Controller *c, const unsigned char *bytes) {
+    const unsigned char *flags = bytes + offsetof(Values, b);
+    for (size_t k = 0; k < N_BOOLEAN; k++)
+        if (flags[k] > 1) {
+            controller_log(c, ST_ERROR, "not a state of this FMU: Boolean %zu is %u", k, flags[k]);
+            return ST_ERROR;
+        }
+    Values v;
+    memcpy(&v, bytes, sizeof v);
+    bool machine = v.machine == M_INSTANTIATED || v.machine == M_INIT || v.machine == M_STEP ||
+                   v.machine == M_TERMINATED;
+    if (!machine || v.i[I_MODE] < 0 || v.i[I_MODE] >= N_MODES ||
+        !memchr(v.schedule, '\0', sizeof v.schedule) || !isfinite(v.time) ||
+        !isfinite(v.phase) || !isfinite(v.phase_rate) || !isfinite(v.last_step)) {
+        controller_log(c, ST_ERROR, "not a state of this FMU: machine, mode, schedule path or "
+                       "times out of range");
+        return ST_ERROR;
+    }
+    return ST_OK;
+}
+
 Status controller_set_state(Controller *c, const void *state) {
     if (!state) {
         controller_log(c, ST_ERROR, "no FMU state given");
         return ST_ERROR;
     }
+    if (check_values(c, state) != ST_OK) return ST_ERROR;
     const Values *v = state;
     bool same_schedule = strcmp(v->schedule, c->v.schedule) == 0;
     c->v = *v;
@@ -233,7 +280,7 @@ size_t controller_state_size(void) { return sizeof STATE_MAGIC - 1 + sizeof(Valu
 
 Status controller_serialize_state(Controller *c, const void *state, unsigned char *out,
                                   size_t size) {
-    if (!state || size != controller_state_size()) {
+    if (!state || !out || size != controller_state_size()) {
         controller_log(c, ST_ERROR, "serialize: no state, or a buffer of %zu bytes, not %zu",
                        size, controller_state_size());
         return ST_ERROR;
@@ -245,10 +292,12 @@ Status controller_serialize_state(Controller *c, const void *state, unsigned cha
 
 Status controller_deserialize_state(Controller *c, const unsigned char *in, size_t size,
                                     void **state) {
-    if (size != controller_state_size() || memcmp(in, STATE_MAGIC, sizeof STATE_MAGIC - 1)) {
+    if (!in || !state || size != controller_state_size() ||
+        memcmp(in, STATE_MAGIC, sizeof STATE_MAGIC - 1)) {
         controller_log(c, ST_ERROR, "not a serialized state of this FMU (%zu bytes)", size);
         return ST_ERROR;
     }
+    if (check_values(c, in + sizeof STATE_MAGIC - 1) != ST_OK) return ST_ERROR;
     Values v;
     memcpy(&v, in + sizeof STATE_MAGIC - 1, sizeof v);
     Values *copy = *state ? *state : malloc(sizeof(Values));
@@ -399,6 +448,7 @@ static void law_input(Controller *c, LawInput *in) {
 Status controller_outputs(Controller *c) {
     if (c->outputs_valid) return ST_OK;
     Status status = controller_load_schedule(c);
+    if (status == ST_OK) status = check_mode(c);
     if (status != ST_OK) return status;
     double *r = c->v.r;
     LawInput in;
@@ -445,6 +495,7 @@ Status controller_outputs(Controller *c) {
 
 Status controller_torque_jacobian(Controller *c) {
     Status status = controller_outputs(c);
+    if (status == ST_OK) status = check_mode(c);
     if (status != ST_OK) return status;
     LawInput in;
     law_input(c, &in);

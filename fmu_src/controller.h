@@ -75,6 +75,8 @@ const VarInfo *controller_variable_fmi3(unsigned vr);
 Status controller_check_set(Controller *c, const VarInfo *var);
 Status controller_set_real(Controller *c, const VarInfo *var, size_t first, const double *x,
                            size_t n);
+/* Set element `element` of an Int32 variable, within its range (min, max). */
+Status controller_set_integer(Controller *c, const VarInfo *var, size_t element, int value);
 Status controller_set_schedule(Controller *c, const char *path);
 /* Copy the values of `var` from element `first` on into x (n elements); outputs are
  * evaluated first. */

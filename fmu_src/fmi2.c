@@ -38,6 +38,11 @@ static void log_fmi2(void *env, Status status, const char *category, const char 
                          category, escaped);
 }
 
+static fmi2Status null_array(Controller *c) {
+    controller_log(c, ST_ERROR, "a value reference or value array is NULL");
+    return fmi2Error;
+}
+
 /* The variable of `type` whose elements include offset `vr`, or NULL (logged). */
 static const VarInfo *lookup(Controller *c, fmi2ValueReference vr, VarType type) {
     for (size_t k = 0; k < N_VARIABLES; k++) {
@@ -48,14 +53,19 @@ static const VarInfo *lookup(Controller *c, fmi2ValueReference vr, VarType type)
     return NULL;
 }
 
+/* p past `prefix` if it starts with it, else p. */
+static const char *skip(const char *p, const char *prefix) {
+    size_t n = strlen(prefix);
+    return strncmp(p, prefix, n) == 0 ? p + n : p;
+}
+
 /* A file: URI (FMI 2 resource location) as a path with a trailing '/'. */
 static void uri_to_path(const char *uri, char *out, size_t size) {
     out[0] = '\0';
     if (!uri) return;
-    const char *p = uri;
-    if (strncmp(p, "file://", sizeof "file://" - 1) == 0) p += sizeof "file://" - 1;
-    else if (strncmp(p, "file:", 5) == 0) p += 5;
-    if (strncmp(p, "localhost/", 10) == 0) p += 9;
+    const char *p = skip(uri, "file://");
+    if (p == uri) p = skip(uri, "file:");
+    if (strncmp(p, "localhost/", strlen("localhost/")) == 0) p += strlen("localhost");
     size_t k = 0;
     for (; *p && k + 2 < size; p++) {
         unsigned hex;
@@ -93,7 +103,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     if (!cb) return NULL;
     cb->functions = *functions;
     snprintf(cb->name, sizeof cb->name, "%s", name ? name : "");
-    char path[1024];
+    char path[SCHEDULE_PATH_SIZE];
     uri_to_path(resources, path, sizeof path);
     Controller *ctl = controller_new(path, log_fmi2, cb, loggingOn);
     if (!ctl) free(cb);
@@ -142,6 +152,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                        fmi2Real value[]) {
     CHECK(ANY, "fmi2GetReal");
+    if (nvr && (!vr || !value)) return null_array(C);
     for (size_t n = 0; n < nvr; n++) {
         const VarInfo *var = lookup(C, vr[n], T_FLOAT64);
         if (!var || controller_get_real(C, var, vr[n] - var->offset, &value[n], 1) != ST_OK)
@@ -153,6 +164,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                        const fmi2Real value[]) {
     CHECK(SETTABLE, "fmi2SetReal");
+    if (nvr && (!vr || !value)) return null_array(C);
     for (size_t n = 0; n < nvr; n++) {
         const VarInfo *var = lookup(C, vr[n], T_FLOAT64);
         if (!var || controller_check_set(C, var) != ST_OK ||
@@ -165,6 +177,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Integer value[]) {
     CHECK(ANY, "fmi2GetInteger");
+    if (nvr && (!vr || !value)) return null_array(C);
     for (size_t n = 0; n < nvr; n++) {
         if (!lookup(C, vr[n], T_INT32)) return fmi2Error;
         value[n] = C->v.i[vr[n]];
@@ -175,11 +188,12 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Integer value[]) {
     CHECK(SETTABLE, "fmi2SetInteger");
+    if (nvr && (!vr || !value)) return null_array(C);
     for (size_t n = 0; n < nvr; n++) {
         const VarInfo *var = lookup(C, vr[n], T_INT32);
-        if (!var || controller_check_set(C, var) != ST_OK) return fmi2Error;
-        C->v.i[vr[n]] = value[n];
-        C->outputs_valid = false;
+        if (!var || controller_check_set(C, var) != ST_OK ||
+            controller_set_integer(C, var, vr[n] - var->offset, value[n]) != ST_OK)
+            return fmi2Error;
     }
     return fmi2OK;
 }
@@ -187,6 +201,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Boolean value[]) {
     CHECK(ANY, "fmi2GetBoolean");
+    if (nvr && (!vr || !value)) return null_array(C);
     for (size_t n = 0; n < nvr; n++) {
         const VarInfo *var = lookup(C, vr[n], T_BOOLEAN);
         if (!var) return fmi2Error;
@@ -201,6 +216,7 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[]) {
     CHECK(SETTABLE, "fmi2SetBoolean");
+    if (nvr && (!vr || !value)) return null_array(C);
     for (size_t n = 0; n < nvr; n++) {
         const VarInfo *var = lookup(C, vr[n], T_BOOLEAN);
         if (!var || controller_check_set(C, var) != ST_OK) return fmi2Error;
@@ -213,6 +229,7 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          fmi2String value[]) {
     CHECK(ANY, "fmi2GetString");
+    if (nvr && (!vr || !value)) return null_array(C);
     for (size_t n = 0; n < nvr; n++) {
         if (!lookup(C, vr[n], T_STRING)) return fmi2Error;
         value[n] = C->v.schedule;
@@ -223,6 +240,7 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          const fmi2String value[]) {
     CHECK(M_INSTANTIATED | M_INIT, "fmi2SetString");
+    if (nvr && (!vr || !value)) return null_array(C);
     for (size_t n = 0; n < nvr; n++) {
         const VarInfo *var = lookup(C, vr[n], T_STRING);
         if (!var || controller_check_set(C, var) != ST_OK ||
@@ -233,12 +251,13 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    CHECK(M_INIT | M_STEP | M_TERMINATED, "fmi2GetFMUstate");
+    CHECK(ANY, "fmi2GetFMUstate");
+    if (!state) return null_array(C);
     return (fmi2Status)controller_get_state(C, state);
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
-    CHECK(M_INIT | M_STEP | M_TERMINATED, "fmi2SetFMUstate");
+    CHECK(ANY, "fmi2SetFMUstate");
     return (fmi2Status)controller_set_state(C, state);
 }
 
@@ -251,6 +270,7 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
     (void)state;
     CHECK(ANY, "fmi2SerializedFMUstateSize");
+    if (!size) return null_array(C);
     *size = controller_state_size();
     return fmi2OK;
 }
@@ -271,6 +291,8 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
                                         size_t nKnown, const fmi2Real dvKnown[],
                                         fmi2Real dvUnknown[]) {
     CHECK(M_INIT | M_STEP, "fmi2GetDirectionalDerivative");
+    if ((nUnknown && (!unknown || !dvUnknown)) || (nKnown && (!known || !dvKnown)))
+        return null_array(C);
     if (controller_torque_jacobian(C) != ST_OK) return fmi2Error;
     for (size_t u = 0; u < nUnknown; u++) {
         if (unknown[u] < R_TAU || unknown[u] >= R_TAU + N_JOINTS) {

@@ -130,6 +130,11 @@ static const VarInfo *lookup(Controller *c, fmi3ValueReference vr, VarType type)
     return var;
 }
 
+static fmi3Status null_array(Controller *c) {
+    controller_log(c, ST_ERROR, "a value reference or value array is NULL");
+    return fmi3Error;
+}
+
 static fmi3Status too_few(Controller *c) {
     controller_log(c, ST_ERROR, "nValues does not match the variables' sizes");
     return fmi3Error;
@@ -138,6 +143,7 @@ static fmi3Status too_few(Controller *c) {
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                           fmi3Float64 values[], size_t nValues) {
     CHECK(ANY, "fmi3GetFloat64");
+    if ((nvr && !vr) || (nValues && !values)) return null_array(C);
     size_t k = 0;
     for (size_t n = 0; n < nvr; n++) {
         if (vr[n] == 0) {  /* time */
@@ -157,6 +163,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                           const fmi3Float64 values[], size_t nValues) {
     CHECK(M_INSTANTIATED | M_INIT | M_STEP, "fmi3SetFloat64");
+    if ((nvr && !vr) || (nValues && !values)) return null_array(C);
     size_t k = 0;
     for (size_t n = 0; n < nvr; n++) {
         const VarInfo *var = lookup(C, vr[n], T_FLOAT64);
@@ -171,6 +178,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
 fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                         fmi3Int32 values[], size_t nValues) {
     CHECK(ANY, "fmi3GetInt32");
+    if ((nvr && !vr) || (nValues && !values)) return null_array(C);
     if (nvr != nValues) return too_few(C);
     for (size_t n = 0; n < nvr; n++) {
         const VarInfo *var = lookup(C, vr[n], T_INT32);
@@ -183,12 +191,13 @@ fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference vr[], si
 fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                         const fmi3Int32 values[], size_t nValues) {
     CHECK(M_INSTANTIATED | M_INIT | M_STEP, "fmi3SetInt32");
+    if ((nvr && !vr) || (nValues && !values)) return null_array(C);
     if (nvr != nValues) return too_few(C);
     for (size_t n = 0; n < nvr; n++) {
         const VarInfo *var = lookup(C, vr[n], T_INT32);
-        if (!var || controller_check_set(C, var) != ST_OK) return fmi3Error;
-        C->v.i[var->offset] = values[n];
-        C->outputs_valid = false;
+        if (!var || controller_check_set(C, var) != ST_OK ||
+            controller_set_integer(C, var, 0, values[n]) != ST_OK)
+            return fmi3Error;
     }
     return fmi3OK;
 }
@@ -196,6 +205,7 @@ fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference vr[], si
 fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                           fmi3Boolean values[], size_t nValues) {
     CHECK(ANY, "fmi3GetBoolean");
+    if ((nvr && !vr) || (nValues && !values)) return null_array(C);
     size_t k = 0;
     for (size_t n = 0; n < nvr; n++) {
         const VarInfo *var = lookup(C, vr[n], T_BOOLEAN);
@@ -212,6 +222,7 @@ fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], 
 fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                           const fmi3Boolean values[], size_t nValues) {
     CHECK(M_INSTANTIATED | M_INIT | M_STEP, "fmi3SetBoolean");
+    if ((nvr && !vr) || (nValues && !values)) return null_array(C);
     size_t k = 0;
     for (size_t n = 0; n < nvr; n++) {
         const VarInfo *var = lookup(C, vr[n], T_BOOLEAN);
@@ -226,6 +237,7 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], 
 fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                          fmi3String values[], size_t nValues) {
     CHECK(ANY, "fmi3GetString");
+    if ((nvr && !vr) || (nValues && !values)) return null_array(C);
     if (nvr != nValues) return too_few(C);
     for (size_t n = 0; n < nvr; n++) {
         if (!lookup(C, vr[n], T_STRING)) return fmi3Error;
@@ -237,6 +249,7 @@ fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference vr[], s
 fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                          const fmi3String values[], size_t nValues) {
     CHECK(M_INSTANTIATED | M_INIT, "fmi3SetString");
+    if ((nvr && !vr) || (nValues && !values)) return null_array(C);
     if (nvr != nValues) return too_few(C);
     for (size_t n = 0; n < nvr; n++) {
         const VarInfo *var = lookup(C, vr[n], T_STRING);
@@ -309,12 +322,13 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
 }
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *state) {
-    CHECK(M_INIT | M_STEP | M_TERMINATED, "fmi3GetFMUState");
+    CHECK(ANY, "fmi3GetFMUState");
+    if (!state) return null_array(C);
     return (fmi3Status)controller_get_state(C, state);
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState state) {
-    CHECK(M_INIT | M_STEP | M_TERMINATED, "fmi3SetFMUState");
+    CHECK(ANY, "fmi3SetFMUState");
     return (fmi3Status)controller_set_state(C, state);
 }
 
@@ -327,6 +341,7 @@ fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *state) {
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState state, size_t *size) {
     (void)state;
     CHECK(ANY, "fmi3SerializedFMUStateSize");
+    if (!size) return null_array(C);
     *size = controller_state_size();
     return fmi3OK;
 }
@@ -347,6 +362,9 @@ fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueRe
                                         size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
                                         fmi3Float64 sensitivity[], size_t nSensitivity) {
     CHECK(M_INIT | M_STEP, "fmi3GetDirectionalDerivative");
+    if ((nUnknowns && !unknowns) || (nKnowns && !knowns) || (nSeed && !seed) ||
+        (nSensitivity && !sensitivity))
+        return null_array(C);
     if (controller_torque_jacobian(C) != ST_OK) return fmi3Error;
     size_t out = 0;
     for (size_t u = 0; u < nUnknowns; u++) {

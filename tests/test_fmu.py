@@ -496,3 +496,58 @@ def test_the_runners_fmu_keeps_a_bounded_log(files, fmi):
         assert "torque limited" in controller.messages[-1]
     finally:
         controller.close()
+
+
+@pytest.mark.parametrize("fmi", FMI)
+def test_a_state_set_right_after_instantiation_continues_bit_identically(files, fmi):
+    """As fmusim does with an initial state file: instantiate, set the state, step on."""
+    first = Driver(files[fmi], fmi).initialize(mode=2)
+    _trace(first, 30, 1)
+    state = first.fmu.getFMUState() if fmi == 3 else first.fmu.getFMUstate()
+    blob = first.fmu.serializeFMUState(state) if fmi == 3 else first.fmu.serializeFMUstate(state)
+    time = first.time
+    expected = _trace(first, 30, 2)
+    fresh = Driver(files[fmi], fmi)  # instantiated, nothing else
+    restored = (fresh.fmu.deserializeFMUState(blob) if fmi == 3
+                else fresh.fmu.deSerializeFMUstate(blob))
+    if fmi == 3:
+        fresh.fmu.setFMUState(restored)
+    else:
+        fresh.fmu.setFMUstate(restored)
+    fresh.time = time
+    assert _trace(fresh, 30, 2).tobytes() == expected.tobytes()
+    first.free()
+    fresh.free()
+
+
+@pytest.mark.parametrize("fmi", FMI)
+def test_an_out_of_range_mode_is_refused_when_set(files, fmi):
+    fmu = Driver(files[fmi], fmi)
+    fmu.fmu.enterInitializationMode() if fmi == 3 else (fmu.fmu.setupExperiment(startTime=0.0),
+                                                      fmu.fmu.enterInitializationMode())
+    for bad in (5, -1, 3):
+        with pytest.raises(FMICallException):
+            fmu.set("mode", bad)
+        assert fmu.messages[-1][2] == f"mode = {bad} refused: expected 0 to 2"
+    assert fmu.get("mode")[0] == 1  # unchanged
+    fmu.get("tau")  # the outputs still evaluate (this crashed with mode = -1)
+    fmu.fmu.exitInitializationMode()
+    fmu.free()
+
+
+@pytest.mark.parametrize("fmi", FMI)
+def test_a_damaged_serialized_state_is_refused(files, fmi):
+    fmu = Driver(files[fmi], fmi).initialize(mode=1)
+    state = fmu.fmu.getFMUState() if fmi == 3 else fmu.fmu.getFMUstate()
+    blob = bytes(fmu.fmu.serializeFMUState(state) if fmi == 3
+                 else fmu.fmu.serializeFMUstate(state))
+    deserialize = fmu.fmu.deserializeFMUState if fmi == 3 else fmu.fmu.deSerializeFMUstate
+    for bad in (blob[:-1], blob[:20], b"x" + blob[1:], blob + b"\0"):
+        with pytest.raises(FMICallException):
+            deserialize(bad)
+    flipped = bytearray(blob)
+    flipped[-8:] = b"\xff" * 8  # the machine state (and what follows it) garbled
+    with pytest.raises(FMICallException):
+        deserialize(bytes(flipped))
+    assert "not a state of this FMU" in fmu.messages[-1][2]
+    fmu.free()

@@ -16,7 +16,7 @@
 #define OBSTACLE_RADIUS 3
 #define OBSTACLE_ACTIVE 4
 
-#define VIC_TOKEN "{e53214ca-505e-5126-a18e-a573480891b7}"
+#define VIC_TOKEN "{471fe3dd-574d-5a50-b3d6-767173dac128}"
 
 #define I_MODE 0
 #define B_ONLINE_STIFFNESS 0
@@ -66,50 +66,50 @@
 typedef enum { T_FLOAT64, T_INT32, T_BOOLEAN, T_STRING } VarType;
 typedef enum { C_PARAMETER, C_INPUT, C_OUTPUT } Causality;
 typedef struct { unsigned vr3; VarType type; unsigned offset; unsigned count;
-                 Causality causality; const char *name; } VarInfo;
+                 Causality causality; const char *name; int min, max; } VarInfo;
 
 #define N_VARIABLES 40
 static const VarInfo VARIABLES[N_VARIABLES] = {
-    {1, T_INT32, 0, 1, C_PARAMETER, "mode"},
-    {2, T_BOOLEAN, 0, 1, C_PARAMETER, "online_stiffness"},
-    {3, T_BOOLEAN, 1, 1, C_PARAMETER, "time_scaling"},
-    {4, T_FLOAT64, 0, 1, C_PARAMETER, "k_pos_min"},
-    {5, T_FLOAT64, 1, 1, C_PARAMETER, "k_pos_max"},
-    {6, T_FLOAT64, 2, 1, C_PARAMETER, "k_ori_min"},
-    {7, T_FLOAT64, 3, 1, C_PARAMETER, "k_ori_max"},
-    {8, T_FLOAT64, 4, 1, C_PARAMETER, "null_stiffness_pos"},
-    {9, T_FLOAT64, 5, 1, C_PARAMETER, "null_stiffness_ori"},
-    {10, T_FLOAT64, 6, 1, C_PARAMETER, "null_damping_pos"},
-    {11, T_FLOAT64, 7, 1, C_PARAMETER, "null_damping_ori"},
-    {12, T_FLOAT64, 8, 1, C_PARAMETER, "k_avoid"},
-    {13, T_FLOAT64, 9, 1, C_PARAMETER, "avoid_distance"},
-    {14, T_FLOAT64, 10, 1, C_PARAMETER, "wrist_damping"},
-    {15, T_FLOAT64, 11, 1, C_PARAMETER, "self_motion_damping"},
-    {16, T_FLOAT64, 12, 1, C_PARAMETER, "error_scale"},
-    {17, T_FLOAT64, 13, 7, C_PARAMETER, "torque_limit"},
-    {18, T_FLOAT64, 20, 1, C_PARAMETER, "torque_rate_limit"},
-    {19, T_STRING, 0, 1, C_PARAMETER, "schedule"},
-    {20, T_FLOAT64, 21, 7, C_INPUT, "q"},
-    {21, T_FLOAT64, 28, 7, C_INPUT, "dq"},
-    {22, T_BOOLEAN, 2, 1, C_INPUT, "pause"},
-    {23, T_FLOAT64, 35, 8, C_INPUT, "obstacle.x"},
-    {24, T_FLOAT64, 43, 8, C_INPUT, "obstacle.y"},
-    {25, T_FLOAT64, 51, 8, C_INPUT, "obstacle.z"},
-    {26, T_FLOAT64, 59, 8, C_INPUT, "obstacle.radius"},
-    {27, T_BOOLEAN, 3, 8, C_INPUT, "obstacle.active"},
-    {28, T_FLOAT64, 67, 7, C_OUTPUT, "tau"},
-    {29, T_FLOAT64, 74, 3, C_OUTPUT, "ee_pos"},
-    {30, T_FLOAT64, 77, 4, C_OUTPUT, "ee_quat"},
-    {31, T_FLOAT64, 81, 3, C_OUTPUT, "ref_pos"},
-    {32, T_FLOAT64, 84, 4, C_OUTPUT, "ref_quat"},
-    {33, T_FLOAT64, 88, 6, C_OUTPUT, "wrench"},
-    {34, T_FLOAT64, 94, 7, C_OUTPUT, "tau_null"},
-    {35, T_FLOAT64, 101, 1, C_OUTPUT, "phase"},
-    {36, T_FLOAT64, 102, 9, C_OUTPUT, "stiffness_pos"},
-    {37, T_FLOAT64, 111, 9, C_OUTPUT, "stiffness_ori"},
-    {38, T_FLOAT64, 120, 8, C_OUTPUT, "lambda"},
-    {39, T_FLOAT64, 128, 8, C_OUTPUT, "alpha"},
-    {40, T_BOOLEAN, 11, 1, C_OUTPUT, "saturated"},
+    {1, T_INT32, 0, 1, C_PARAMETER, "mode", 0, 2},
+    {2, T_BOOLEAN, 0, 1, C_PARAMETER, "online_stiffness", 0, 0},
+    {3, T_BOOLEAN, 1, 1, C_PARAMETER, "time_scaling", 0, 0},
+    {4, T_FLOAT64, 0, 1, C_PARAMETER, "k_pos_min", 0, 0},
+    {5, T_FLOAT64, 1, 1, C_PARAMETER, "k_pos_max", 0, 0},
+    {6, T_FLOAT64, 2, 1, C_PARAMETER, "k_ori_min", 0, 0},
+    {7, T_FLOAT64, 3, 1, C_PARAMETER, "k_ori_max", 0, 0},
+    {8, T_FLOAT64, 4, 1, C_PARAMETER, "null_stiffness_pos", 0, 0},
+    {9, T_FLOAT64, 5, 1, C_PARAMETER, "null_stiffness_ori", 0, 0},
+    {10, T_FLOAT64, 6, 1, C_PARAMETER, "null_damping_pos", 0, 0},
+    {11, T_FLOAT64, 7, 1, C_PARAMETER, "null_damping_ori", 0, 0},
+    {12, T_FLOAT64, 8, 1, C_PARAMETER, "k_avoid", 0, 0},
+    {13, T_FLOAT64, 9, 1, C_PARAMETER, "avoid_distance", 0, 0},
+    {14, T_FLOAT64, 10, 1, C_PARAMETER, "wrist_damping", 0, 0},
+    {15, T_FLOAT64, 11, 1, C_PARAMETER, "self_motion_damping", 0, 0},
+    {16, T_FLOAT64, 12, 1, C_PARAMETER, "error_scale", 0, 0},
+    {17, T_FLOAT64, 13, 7, C_PARAMETER, "torque_limit", 0, 0},
+    {18, T_FLOAT64, 20, 1, C_PARAMETER, "torque_rate_limit", 0, 0},
+    {19, T_STRING, 0, 1, C_PARAMETER, "schedule", 0, 0},
+    {20, T_FLOAT64, 21, 7, C_INPUT, "q", 0, 0},
+    {21, T_FLOAT64, 28, 7, C_INPUT, "dq", 0, 0},
+    {22, T_BOOLEAN, 2, 1, C_INPUT, "pause", 0, 0},
+    {23, T_FLOAT64, 35, 8, C_INPUT, "obstacle.x", 0, 0},
+    {24, T_FLOAT64, 43, 8, C_INPUT, "obstacle.y", 0, 0},
+    {25, T_FLOAT64, 51, 8, C_INPUT, "obstacle.z", 0, 0},
+    {26, T_FLOAT64, 59, 8, C_INPUT, "obstacle.radius", 0, 0},
+    {27, T_BOOLEAN, 3, 8, C_INPUT, "obstacle.active", 0, 0},
+    {28, T_FLOAT64, 67, 7, C_OUTPUT, "tau", 0, 0},
+    {29, T_FLOAT64, 74, 3, C_OUTPUT, "ee_pos", 0, 0},
+    {30, T_FLOAT64, 77, 4, C_OUTPUT, "ee_quat", 0, 0},
+    {31, T_FLOAT64, 81, 3, C_OUTPUT, "ref_pos", 0, 0},
+    {32, T_FLOAT64, 84, 4, C_OUTPUT, "ref_quat", 0, 0},
+    {33, T_FLOAT64, 88, 6, C_OUTPUT, "wrench", 0, 0},
+    {34, T_FLOAT64, 94, 7, C_OUTPUT, "tau_null", 0, 0},
+    {35, T_FLOAT64, 101, 1, C_OUTPUT, "phase", 0, 0},
+    {36, T_FLOAT64, 102, 9, C_OUTPUT, "stiffness_pos", 0, 0},
+    {37, T_FLOAT64, 111, 9, C_OUTPUT, "stiffness_ori", 0, 0},
+    {38, T_FLOAT64, 120, 8, C_OUTPUT, "lambda", 0, 0},
+    {39, T_FLOAT64, 128, 8, C_OUTPUT, "alpha", 0, 0},
+    {40, T_BOOLEAN, 11, 1, C_OUTPUT, "saturated", 0, 0},
 };
 
 static const double START_R[] = {150.0, 1000.0, 0.5, 6.0, 100.0, 0.5, 35.0, 0.03, 5.0, 0.05, 0.02, 0.05, 0.02, 82.1, 109.5, 65.2, 31.2, 12.4, 12.4, 2.2, 5000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};

@@ -63,6 +63,8 @@ class Var:
     description: str
     unit: str = ""
     count: int = 1
+    min: int | None = None  # the range of an Int32 (checked by the FMU when it is set)
+    max: int | None = None
 
     @property
     def variability(self) -> str:
@@ -93,7 +95,8 @@ def variables() -> tuple[Var, ...]:
     peak_torque = tuple(j.effort for j in read_chain(robot.URDF_PATH, robot.TOOL_LINK).revolute)
     return (
         # parameters
-        Var("mode", "Int32", "parameter", 1, "0 gravity compensation, 1 Cartesian impedance, 2 latent"),
+        Var("mode", "Int32", "parameter", 1, "0 gravity compensation, 1 Cartesian impedance, 2 latent",
+            min=0, max=len(MODES) - 1),
         Var("online_stiffness", "Boolean", "parameter", False,
             "compute K_P and K_D every step from the covariance (Eqs. 12-13)"),
         Var("time_scaling", "Boolean", "parameter", True, "slow the phase with the error (Eq. 14)"),
@@ -201,12 +204,14 @@ def _c_variables() -> list[str]:
               "typedef enum { T_FLOAT64, T_INT32, T_BOOLEAN, T_STRING } VarType;",
               "typedef enum { C_PARAMETER, C_INPUT, C_OUTPUT } Causality;",
               "typedef struct { unsigned vr3; VarType type; unsigned offset; unsigned count;",
-              "                 Causality causality; const char *name; } VarInfo;", "",
+              "                 Causality causality; const char *name; int min, max; } VarInfo;",
+              "",
               f"#define N_VARIABLES {len(variables())}",
               "static const VarInfo VARIABLES[N_VARIABLES] = {"]
     for k, v in enumerate(variables()):
         lines.append(f"    {{{fmi3_value_reference(k)}, T_{v.type.upper()}, {off[v.name]}, "
-                     f"{v.count}, C_{v.causality.upper()}, \"{v.name}\"}},")
+                     f"{v.count}, C_{v.causality.upper()}, \"{v.name}\", {v.min or 0}, "
+                     f"{v.max or 0}}},")
     lines += ["};", ""]
     for kind, ctype in (("Float64", "double"), ("Int32", "int"), ("Boolean", "bool")):
         starts = []

@@ -102,6 +102,11 @@ def _start(v: V.Var, value) -> str:
     return repr(float(value)) if v.type == "Float64" else str(value)
 
 
+def _range(v: V.Var) -> dict:
+    return {key: str(value) for key, value in (("min", v.min), ("max", v.max))
+            if value is not None}
+
+
 def _common(root: ET.Element) -> None:
     units = ET.SubElement(root, "UnitDefinitions")
     for unit in _units():
@@ -134,6 +139,7 @@ def model_description_fmi3() -> str:
             attrs["unit"] = v.unit
         if v.starts() and v.type != "String":
             attrs["start"] = " ".join(_start(v, x) for x in v.starts())
+        attrs.update(_range(v))
         elem = ET.SubElement(variables, v.type, attrs)
         if v.type == "String":
             ET.SubElement(elem, "Start", value=str(v.start))
@@ -174,6 +180,7 @@ def model_description_fmi2() -> str:
                 attrs["start"] = str(v.start) if v.type == "String" else _start(v, v.starts()[e])
             if v.unit and v.type == "Float64":
                 attrs["unit"] = v.unit
+            attrs.update(_range(v))
             ET.SubElement(elem, {"Float64": "Real", "Int32": "Integer"}.get(v.type, v.type),
                           attrs)
             if v.causality == "output":
