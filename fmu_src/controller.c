@@ -22,6 +22,9 @@ static const LawFn JACOBIANS[N_MODES] = {vic_law0_jac, vic_law1_jac, vic_law2_ja
 #define PATH_SIZE 2048
 #define JACOBI_SWEEPS 20
 
+/* The law's wrench fills force and moment, which sit one after the other. */
+typedef char force_then_moment[R_MOMENT == R_FORCE + 3 ? 1 : -1];
+
 /* The generated laws take and give what the contract says (a compile-time check). */
 typedef char law_args_match_the_contract[
     vic_law0_SZ_ARG == LAW_ARGS && vic_law2_SZ_ARG == LAW_ARGS && vic_law0_SZ_RES == LAW_RESULTS &&
@@ -456,7 +459,7 @@ Status controller_outputs(Controller *c) {
     double tau[N_JOINTS];
     double *res[LAW_RESULTS];
     res[LAW_RES_TAU] = tau;
-    res[LAW_RES_WRENCH] = &r[R_WRENCH];
+    res[LAW_RES_WRENCH] = &r[R_FORCE];  /* force then moment */
     res[LAW_RES_TAU_NULL] = &r[R_TAU_NULL];
     res[LAW_RES_LAMBDA] = &r[R_LAMBDA];
     res[LAW_RES_ALPHA] = &r[R_ALPHA];

@@ -68,6 +68,8 @@ class Driver:
         setter(self._vrs(name), values)
 
     def get(self, name) -> np.ndarray:
+        if name == "wrench":  # the law's wrench: the outputs force, then moment
+            return np.concatenate([self.get("force"), self.get("moment")])
         kind = TYPE[name]
         if self.fmi == 3:
             getter = {"Float64": self.fmu.getFloat64, "Int32": self.fmu.getInt32,

@@ -551,3 +551,27 @@ def test_a_damaged_serialized_state_is_refused(files, fmi):
         deserialize(bytes(flipped))
     assert "not a state of this FMU" in fmu.messages[-1][2]
     fmu.free()
+
+
+@pytest.mark.parametrize("fmi", FMI)
+def test_model_description_units_ranges_and_experiment(files, fmi):
+    """Every physical variable has a unit whose BaseUnit is in SI; the mode has its range;
+    the default experiment ends with the schedule."""
+    import xml.etree.ElementTree as ET
+    import zipfile
+
+    root = ET.fromstring(zipfile.ZipFile(files[fmi]).read("modelDescription.xml"))
+    units = {u.get("name"): u.find("BaseUnit").attrib for u in root.iter("Unit")}
+    assert units["N"] == {"kg": "1", "m": "1", "s": "-2"}
+    assert units["N.m/rad"] == {"kg": "1", "m": "2", "s": "-2", "rad": "-1"}
+    real = "Float64" if fmi == 3 else "Real"
+    assert {e.get("unit") for e in root.iter(real)} - {None} <= set(units)
+    names = ({v.get("name"): v.find(real) for v in root.iter("ScalarVariable")} if fmi == 2
+             else {v.get("name"): v for v in root.iter(real)})
+    for name in ("force", "moment") if fmi == 3 else ("force[1]", "moment[3]"):
+        assert names[name].get("unit") == ("N" if name.startswith("force") else "N.m")
+    mode = (next(v for v in root.iter("Int32") if v.get("name") == "mode") if fmi == 3 else
+            next(v for v in root.iter("ScalarVariable") if v.get("name") == "mode").find("Integer"))
+    assert (mode.get("min"), mode.get("max")) == ("0", "2")
+    experiment = root.find("DefaultExperiment")
+    assert float(experiment.get("stopTime")) == pytest.approx(load(files["schedule"]).t[-1])

@@ -16,7 +16,7 @@
 #define OBSTACLE_RADIUS 3
 #define OBSTACLE_ACTIVE 4
 
-#define VIC_TOKEN "{471fe3dd-574d-5a50-b3d6-767173dac128}"
+#define VIC_TOKEN "{59f8df4e-c9b9-505f-9da7-383910e55ac4}"
 
 #define I_MODE 0
 #define B_ONLINE_STIFFNESS 0
@@ -50,7 +50,8 @@
 #define R_EE_QUAT 77  /* ee_quat[4] */
 #define R_REF_POS 81  /* ref_pos[3] */
 #define R_REF_QUAT 84  /* ref_quat[4] */
-#define R_WRENCH 88  /* wrench[6] */
+#define R_FORCE 88  /* force[3] */
+#define R_MOMENT 91  /* moment[3] */
 #define R_TAU_NULL 94  /* tau_null[7] */
 #define R_PHASE 101
 #define R_STIFFNESS_POS 102  /* stiffness_pos[9] */
@@ -68,7 +69,7 @@ typedef enum { C_PARAMETER, C_INPUT, C_OUTPUT } Causality;
 typedef struct { unsigned vr3; VarType type; unsigned offset; unsigned count;
                  Causality causality; const char *name; int min, max; } VarInfo;
 
-#define N_VARIABLES 40
+#define N_VARIABLES 41
 static const VarInfo VARIABLES[N_VARIABLES] = {
     {1, T_INT32, 0, 1, C_PARAMETER, "mode", 0, 2},
     {2, T_BOOLEAN, 0, 1, C_PARAMETER, "online_stiffness", 0, 0},
@@ -102,14 +103,15 @@ static const VarInfo VARIABLES[N_VARIABLES] = {
     {30, T_FLOAT64, 77, 4, C_OUTPUT, "ee_quat", 0, 0},
     {31, T_FLOAT64, 81, 3, C_OUTPUT, "ref_pos", 0, 0},
     {32, T_FLOAT64, 84, 4, C_OUTPUT, "ref_quat", 0, 0},
-    {33, T_FLOAT64, 88, 6, C_OUTPUT, "wrench", 0, 0},
-    {34, T_FLOAT64, 94, 7, C_OUTPUT, "tau_null", 0, 0},
-    {35, T_FLOAT64, 101, 1, C_OUTPUT, "phase", 0, 0},
-    {36, T_FLOAT64, 102, 9, C_OUTPUT, "stiffness_pos", 0, 0},
-    {37, T_FLOAT64, 111, 9, C_OUTPUT, "stiffness_ori", 0, 0},
-    {38, T_FLOAT64, 120, 8, C_OUTPUT, "lambda", 0, 0},
-    {39, T_FLOAT64, 128, 8, C_OUTPUT, "alpha", 0, 0},
-    {40, T_BOOLEAN, 11, 1, C_OUTPUT, "saturated", 0, 0},
+    {33, T_FLOAT64, 88, 3, C_OUTPUT, "force", 0, 0},
+    {34, T_FLOAT64, 91, 3, C_OUTPUT, "moment", 0, 0},
+    {35, T_FLOAT64, 94, 7, C_OUTPUT, "tau_null", 0, 0},
+    {36, T_FLOAT64, 101, 1, C_OUTPUT, "phase", 0, 0},
+    {37, T_FLOAT64, 102, 9, C_OUTPUT, "stiffness_pos", 0, 0},
+    {38, T_FLOAT64, 111, 9, C_OUTPUT, "stiffness_ori", 0, 0},
+    {39, T_FLOAT64, 120, 8, C_OUTPUT, "lambda", 0, 0},
+    {40, T_FLOAT64, 128, 8, C_OUTPUT, "alpha", 0, 0},
+    {41, T_BOOLEAN, 11, 1, C_OUTPUT, "saturated", 0, 0},
 };
 
 static const double START_R[] = {150.0, 1000.0, 0.5, 6.0, 100.0, 0.5, 35.0, 0.03, 5.0, 0.05, 0.02, 0.05, 0.02, 82.1, 109.5, 65.2, 31.2, 12.4, 12.4, 2.2, 5000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};

@@ -137,7 +137,10 @@ def variables() -> tuple[Var, ...]:
         Var("ee_quat", "Float64", "output", None, "TCP quaternion (w, x, y, z)", "", 4),
         Var("ref_pos", "Float64", "output", None, "reference position", "m", 3),
         Var("ref_quat", "Float64", "output", None, "reference quaternion (w, x, y, z)", "", 4),
-        Var("wrench", "Float64", "output", None, "Cartesian force and moment at the TCP", "", 6),
+        # force then moment: together the law's wrench output (6,)
+        Var("force", "Float64", "output", None, "Cartesian force at the TCP, base frame", "N", 3),
+        Var("moment", "Float64", "output", None, "Cartesian moment at the TCP, base frame",
+            "N.m", 3),
         Var("tau_null", "Float64", "output", None, "joint-space null-space torque", "N.m", N_JOINTS),
         Var("phase", "Float64", "output", None, "reference time t_k (Eq. 14)", "s"),
         Var("stiffness_pos", "Float64", "output", None, "K_P position block, row-major", "N/m", 9),

@@ -107,18 +107,32 @@ def _range(v: V.Var) -> dict:
             if value is not None}
 
 
-def _common(root: ET.Element) -> None:
+# SI base units of every unit the variables use (exponents, as FMI's BaseUnit).
+BASE_UNITS = {
+    "m": {"m": 1}, "s": {"s": 1}, "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1},
+    "N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N/m": {"kg": 1, "s": -2}, "N.s/m": {"kg": 1, "s": -1},
+    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+    "N.m/s": {"kg": 1, "m": 2, "s": -3},
+}
+
+
+def _common(root: ET.Element, stop_time: float) -> None:
     units = ET.SubElement(root, "UnitDefinitions")
     for unit in _units():
-        ET.SubElement(units, "Unit", name=unit)
+        element = ET.SubElement(units, "Unit", name=unit)
+        ET.SubElement(element, "BaseUnit", {k: str(v) for k, v in BASE_UNITS[unit].items()})
     categories = ET.SubElement(root, "LogCategories")
     for name, text in (("logEvents", "schedule loading, torque limits"),
                        ("logStatusWarning", "warnings"), ("logStatusError", "errors")):
         ET.SubElement(categories, "Category", name=name, description=text)
-    ET.SubElement(root, "DefaultExperiment", startTime="0", stepSize="0.001")
+    ET.SubElement(root, "DefaultExperiment", startTime="0", stopTime=repr(stop_time),
+                  stepSize="0.001")
 
 
-def model_description_fmi3() -> str:
+def model_description_fmi3(stop_time: float) -> str:
+    """modelDescription.xml of FMI 3.0; `stop_time` (s) is the schedule's end."""
     root = ET.Element("fmiModelDescription", fmiVersion="3.0", modelName=MODEL_IDENTIFIER,
                       instantiationToken=V.token(), generationTool=f"vic {vic.__version__}",
                       variableNamingConvention="structured",
@@ -127,7 +141,7 @@ def model_description_fmi3() -> str:
                   canHandleVariableCommunicationStepSize="true", canGetAndSetFMUState="true",
                   canSerializeFMUState="true", providesDirectionalDerivatives="true",
                   hasEventMode="false")
-    _common(root)
+    _common(root, stop_time)
     variables = ET.SubElement(root, "ModelVariables")
     ET.SubElement(variables, "Float64", name="time", valueReference="0",
                   causality="independent", variability="continuous")
@@ -154,7 +168,8 @@ def model_description_fmi3() -> str:
     return _xml(root)
 
 
-def model_description_fmi2() -> str:
+def model_description_fmi2(stop_time: float) -> str:
+    """modelDescription.xml of FMI 2.0; `stop_time` (s) is the schedule's end."""
     root = ET.Element("fmiModelDescription", fmiVersion="2.0", modelName=MODEL_IDENTIFIER,
                       guid=V.token(), generationTool=f"vic {vic.__version__}",
                       variableNamingConvention="structured", numberOfEventIndicators="0",
@@ -166,7 +181,7 @@ def model_description_fmi2() -> str:
     files = ET.SubElement(cs, "SourceFiles")
     for name in sources(2):
         ET.SubElement(files, "File", name=name)
-    _common(root)
+    _common(root, stop_time)
     variables = ET.SubElement(root, "ModelVariables")
     off, outputs, index = V.offsets(), [], 0
     for v in V.variables():
@@ -207,6 +222,15 @@ def _xml(root: ET.Element) -> str:
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
 
+def _schedule_end(schedule: Path) -> float:
+    """The last sample time of a schedule file (its last line's first number), s."""
+    last = schedule.read_text().rstrip("\n").rsplit("\n", 1)[-1]
+    try:
+        return float(last.split()[0])
+    except (IndexError, ValueError):
+        raise ExportError(f"{schedule}: its last line holds no sample time") from None
+
+
 def export(schedule: str | Path, out: str | Path, fmi: int = 3, src: Path | None = None) -> Path:
     """Write the controller FMU with `schedule` as its resource, built from the C sources in
     `src` (default: vic's own); return its path."""
@@ -214,7 +238,8 @@ def export(schedule: str | Path, out: str | Path, fmi: int = 3, src: Path | None
     binary = build_binary(fmi, src)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    description = model_description_fmi3() if fmi == 3 else model_description_fmi2()
+    stop_time = _schedule_end(Path(schedule))
+    description = model_description_fmi3(stop_time) if fmi == 3 else model_description_fmi2(stop_time)
     partial = out.with_name(out.name + ".partial")
     files = {"modelDescription.xml": description.encode(),
              binary_path(fmi): binary.read_bytes(),
