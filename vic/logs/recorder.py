@@ -244,6 +244,23 @@ def _reply(conn, message) -> None:
         pass  # the runner is gone: the file is finished all the same
 
 
+def _json_columns() -> tuple[list, list]:
+    """The row's columns that /controller and /stiffness carry, and per field its name and
+    where it sits among those columns (an int for a scalar, a slice for an array)."""
+    sl = layout()
+    fields = [("tau", sl["applied"]), *((name, sl[name]) for name, _ in T.controller_fields()),
+              ("saturated", sl["saturated"]), ("paused", sl["paused"]),
+              ("stiffness_pos", sl["stiffness_pos"]), ("stiffness_ori", sl["stiffness_ori"])]
+    columns, places = [], []
+    for name, part in fields:
+        first = len(columns)
+        columns += range(part.start, part.stop)
+        width = part.stop - part.start
+        places.append((name, slice(first, first + width) if width > 1 or name == "tau"
+                       else first))
+    return columns, places
+
+
 def _encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -> None:
     """Encode rows (n, width) of steps start .. start + n - 1."""
     step_ns, step, mode = init["step_ns"], init["step"], init["mode"]
@@ -251,26 +268,27 @@ def _encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) 
     if names:
         centres, active, _ = init["script"](start, start + len(rows))
     sl = layout()
-    q, dq, applied = sl["q"], sl["dq"], sl["applied"]
-    ee, ref = sl.span("ee_pos", "ee_quat"), sl.span("ref_pos", "ref_quat")  # 7 floats each
-    saturated, paused = sl["saturated"].start, sl["paused"].start
-    stiffness_pos, stiffness_ori = sl["stiffness_pos"], sl["stiffness_ori"]
-    controller = [(name, sl[name] if count > 1 else sl[name].start)
-                  for name, count in T.controller_fields()]
+    q = sl["q"]
     # /tf as robot_state_publisher makes it: the URDF's forward kinematics of the logged q
     tf_rows = [i for i in range(len(rows)) if (start + i) % T.TF_EVERY == 0]
     frames = _link_frames(init, rows[tf_rows, q]) if tf_rows else []
     frames = dict(zip(tf_rows, frames))
-    for i, row in enumerate(rows.tolist()):  # plain floats: far cheaper than numpy scalars
+    joints, ee_poses, references = writer.encode(
+        rows[:, q], rows[:, sl["dq"]], rows[:, sl["applied"]],
+        rows[:, sl.span("ee_pos", "ee_quat")], rows[:, sl.span("ref_pos", "ref_quat")])
+    columns, places = _json_columns()
+    *fields, (_, saturated), (_, paused), (_, k_pos), (_, k_ori) = places
+    # plain floats for the JSON, of the columns it needs only: far cheaper than numpy scalars
+    for i, row in enumerate(rows[:, columns].tolist()):
         k = start + i
         ns, t = k * step_ns, k * step
-        tau = row[applied]
-        message = {"time": t, "mode": mode, "tau": tau}
-        message.update((name, row[at]) for name, at in controller)
+        message = {"time": t, "mode": mode}
+        for name, at in fields:
+            message[name] = row[at]
         message["saturated"], message["paused"] = bool(row[saturated]), bool(row[paused])
-        writer.step(ns, row[q], row[dq], tau, row[ee], row[ref], message)
+        writer.step(ns, joints[i], ee_poses[i], references[i], message)
         if k % T.STIFFNESS_EVERY == 0:
-            writer.stiffness(ns, t, row[stiffness_pos], row[stiffness_ori])
+            writer.stiffness(ns, t, row[k_pos], row[k_ori])
         if i in frames:
             writer.frames(ns, dict(zip(links, frames[i])))
         if names and k % T.OBSTACLES_EVERY == 0:

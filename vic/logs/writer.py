@@ -9,23 +9,16 @@ import foxglove
 import numpy as np
 import orjson
 from foxglove import messages as fm
-from foxglove.channels import (FrameTransformsChannel, JointStatesChannel, PoseInFrameChannel,
-                               SceneUpdateChannel)
+from foxglove.channels import FrameTransformsChannel, SceneUpdateChannel
 from foxglove.mcap import MCAPWriteOptions
 
+from vic.logs import protobuf
 from vic.logs import topics as T
 from vic.model import robot
 
 
 def _stamp(ns: int) -> fm.Timestamp:
     return fm.Timestamp(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000)
-
-
-def _pose(pose: list) -> fm.Pose:
-    """A Pose from 7 floats: position (m), then quaternion w, x, y, z."""
-    x, y, z, qw, qx, qy, qz = pose
-    return fm.Pose(position=fm.Vector3(x=x, y=y, z=z),
-                   orientation=fm.Quaternion(w=qw, x=qx, y=qy, z=qz))
 
 
 class File:
@@ -75,9 +68,16 @@ class LogWriter:
         self._mcap = foxglove.open_mcap(self._file, context=self._context,
                                         writer_options=options)
         ctx = self._context
-        self._joints = JointStatesChannel(T.JOINT_STATES, context=ctx)
-        self._ee = PoseInFrameChannel(T.EE_POSE, context=ctx)
-        self._ref = PoseInFrameChannel(T.EE_REFERENCE, context=ctx)
+        # the every-step topics are encoded a chunk at a time (vic.logs.protobuf)
+        self._joints, self._ee, self._ref = (
+            foxglove.Channel(topic, schema=kind.get_schema(), message_encoding="protobuf",
+                             context=ctx)
+            for topic, kind in ((T.JOINT_STATES, fm.JointStates), (T.EE_POSE, fm.PoseInFrame),
+                                (T.EE_REFERENCE, fm.PoseInFrame)))
+        # the SDK's own log calls, past its Python wrapper's type checks (bytes are given)
+        self._log_step = [channel.base.log for channel in (self._joints, self._ee, self._ref)]
+        self._joint_layout = protobuf.joint_states(list(robot.JOINT_NAMES))
+        self._pose_layout = protobuf.pose_in_frame(T.FRAME)
         self._tf = FrameTransformsChannel(T.TF, context=ctx)
         self._obstacles = SceneUpdateChannel(T.OBSTACLES, context=ctx)
         self._json = {topic: foxglove.Channel(topic, schema=schema, message_encoding="json",
@@ -86,35 +86,39 @@ class LogWriter:
                                             (T.STIFFNESS, T.STIFFNESS_SCHEMA),
                                             (T.PUSHES, T.PUSH_SCHEMA),
                                             (T.ROBOT_DESCRIPTION, T.ROBOT_DESCRIPTION_SCHEMA))}
-        self._names = list(robot.JOINT_NAMES)
+        self._log_step.append(self._json[T.CONTROLLER].base.log)
 
     def robot_description(self, urdf: str) -> None:
         self._json[T.ROBOT_DESCRIPTION].log({"data": urdf}, log_time=0)
         self._mcap.attach(log_time=0, create_time=0, name="wam7.urdf",
                           media_type="application/xml", data=urdf.encode())
 
-    def step(self, ns: int, q: list, dq: list, tau: list, ee: list, ref: list,
-             controller: dict) -> None:
-        """The every-step topics. q, dq, tau: 7 floats; ee, ref: 7 floats (position, w x y z).
+    def encode(self, q, dq, tau, ee, ref) -> tuple[list, list, list]:
+        """The bodies (all but the timestamp) of a chunk's /joint_states, /ee/pose and
+        /ee/reference messages: q, dq, tau (n, 7); ee, ref (n, 7) position then w, x, y, z."""
+        joints = {f"{name}{j}": values[:, j] for name, values in (("q", q), ("dq", dq),
+                                                                  ("tau", tau))
+                  for j in range(q.shape[1])}
+        poses = [self._pose_layout.rows(dict(zip(("x", "y", "z", "qw", "qx", "qy", "qz"),
+                                                 pose.T))) for pose in (ee, ref)]
+        return self._joint_layout.rows(joints), *poses
 
-        Plain lists of Python floats: this runs 1000 times a simulated second.
-        """
-        stamp = _stamp(ns)
-        self._joints.log(fm.JointStates(timestamp=stamp, joints=[
-            fm.JointState(name=n, position=a, velocity=b, effort=c)
-            for n, a, b, c in zip(self._names, q, dq, tau)]), log_time=ns)
-        self._ee.log(fm.PoseInFrame(timestamp=stamp, frame_id=T.FRAME, pose=_pose(ee)),
-                     log_time=ns)
-        self._ref.log(fm.PoseInFrame(timestamp=stamp, frame_id=T.FRAME, pose=_pose(ref)),
-                      log_time=ns)
-        self._json[T.CONTROLLER].log(orjson.dumps(controller), log_time=ns)
+    def step(self, ns: int, joints: bytes, ee: bytes, ref: bytes, controller: dict) -> None:
+        """The every-step topics, from the bodies `encode` made. This runs 1000 times a
+        simulated second."""
+        stamp = protobuf.timestamp_field(ns)
+        log_joints, log_ee, log_ref, log_controller = self._log_step
+        log_joints(stamp + joints, ns)
+        log_ee(stamp + ee, ns)
+        log_ref(stamp + ref, ns)
+        log_controller(orjson.dumps(controller), ns)
 
     def stiffness(self, ns: int, time: float, k_pos, k_ori) -> None:
         k_pos, k_ori = np.asarray(k_pos).reshape(3, 3), np.asarray(k_ori).reshape(3, 3)
-        self._json[T.STIFFNESS].log({
+        self._json[T.STIFFNESS].log(orjson.dumps({
             "time": time, "position": k_pos.ravel().tolist(), "orientation": k_ori.ravel().tolist(),
             "position_column_norms": np.linalg.norm(k_pos, axis=0).tolist(),
-            "orientation_column_norms": np.linalg.norm(k_ori, axis=0).tolist()}, log_time=ns)
+            "orientation_column_norms": np.linalg.norm(k_ori, axis=0).tolist()}), log_time=ns)
 
     def frames(self, ns: int, frames: dict[str, list]) -> None:
         """Link frames: name -> 7 floats (position, quaternion w,x,y,z) in the base frame."""

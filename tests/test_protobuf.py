@@ -1,0 +1,46 @@
+"""The hand-made protobuf encoding of the every-step messages (vic/logs/protobuf.py) against
+the Foxglove SDK's own encoding of the same messages: the same bytes."""
+
+import numpy as np
+import pytest
+from foxglove import messages as fm
+
+from vic.logs import protobuf
+from vic.model import robot
+
+NAMES = list(robot.JOINT_NAMES)
+TIMES = [0, 7, 999_999_999, 1_000_000_000, 1_000_000_001, 120_000_000_000, 123_456_789_012]
+
+
+def _stamp(ns):
+    return fm.Timestamp(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_joint_states_are_the_sdks_bytes(seed):
+    rng = np.random.default_rng(seed)
+    q, dq, tau = rng.normal(size=(3, len(TIMES), 7)) * 10.0 ** rng.integers(-5, 5, (3, 1, 7))
+    q[0] = 0.0  # zeros are written, as the SDK writes them
+    dq[1, 3] = -0.0
+    rows = protobuf.joint_states(NAMES).rows(
+        {f"{name}{j}": values[:, j] for name, values in (("q", q), ("dq", dq), ("tau", tau))
+         for j in range(7)})
+    for i, ns in enumerate(TIMES):
+        sdk = fm.JointStates(timestamp=_stamp(ns), joints=[
+            fm.JointState(name=n, position=a, velocity=b, effort=c)
+            for n, a, b, c in zip(NAMES, q[i], dq[i], tau[i])]).encode()
+        assert protobuf.timestamp_field(ns) + rows[i] == sdk
+
+
+def test_poses_are_the_sdks_bytes():
+    rng = np.random.default_rng(5)
+    values = rng.normal(size=(len(TIMES), 7))
+    values[2] = 0.0
+    rows = protobuf.pose_in_frame("wam_base").rows(
+        dict(zip(("x", "y", "z", "qw", "qx", "qy", "qz"), values.T)))
+    for i, ns in enumerate(TIMES):
+        x, y, z, qw, qx, qy, qz = values[i]
+        sdk = fm.PoseInFrame(timestamp=_stamp(ns), frame_id="wam_base", pose=fm.Pose(
+            position=fm.Vector3(x=x, y=y, z=z),
+            orientation=fm.Quaternion(w=qw, x=qx, y=qy, z=qz))).encode()
+        assert protobuf.timestamp_field(ns) + rows[i] == sdk
