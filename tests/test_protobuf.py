@@ -4,6 +4,7 @@ the Foxglove SDK's own encoding of the same messages: the same bytes."""
 import numpy as np
 import pytest
 from foxglove import messages as fm
+from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 
 from vic.logs import protobuf
 from vic.model import robot
@@ -32,7 +33,19 @@ def test_joint_states_are_the_sdks_bytes(seed):
         assert protobuf.timestamp_field(ns) + rows[i] == sdk
 
 
-def test_poses_are_the_sdks_bytes():
+def _message_class(schema):
+    """A protobuf message class from a schema's FileDescriptorSet (Google's protobuf)."""
+    files = descriptor_pb2.FileDescriptorSet.FromString(schema.data)
+    pool = descriptor_pool.DescriptorPool()
+    for f in files.file:
+        pool.Add(f)
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name))
+
+
+def test_poses_are_the_sdks_bytes_or_decode_equal():
+    """The SDK leaves zero components of a Vector3 or Quaternion out (they are not optional
+    fields); writing them decodes to the same message."""
+    decode = _message_class(fm.PoseInFrame.get_schema()).FromString
     rng = np.random.default_rng(5)
     values = rng.normal(size=(len(TIMES), 7))
     values[2] = 0.0
@@ -43,4 +56,6 @@ def test_poses_are_the_sdks_bytes():
         sdk = fm.PoseInFrame(timestamp=_stamp(ns), frame_id="wam_base", pose=fm.Pose(
             position=fm.Vector3(x=x, y=y, z=z),
             orientation=fm.Quaternion(w=qw, x=qx, y=qy, z=qz))).encode()
-        assert protobuf.timestamp_field(ns) + rows[i] == sdk
+        mine = protobuf.timestamp_field(ns) + rows[i]
+        assert decode(mine) == decode(sdk)
+        assert (mine == sdk) == bool(np.all(values[i] != 0))

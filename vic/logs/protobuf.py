@@ -4,8 +4,9 @@ The Foxglove SDK builds a Python object per message, field and joint: about half
 writer's time. These messages have a fixed layout but for the timestamp (doubles are fixed
 64-bit fields; names and frame ids are constant), so a chunk of them is one numpy
 structured array whose double columns are filled at once, cut into rows, each behind its
-timestamp field. The bytes equal the SDK's own encoding (tested), and the SDK's schemas
-describe them (foxglove.messages.X.get_schema()).
+timestamp field. The bytes equal the SDK's own encoding, except that a pose component that
+is exactly zero is written where the SDK leaves it out (it decodes the same; tested), and
+the SDK's schemas describe them (foxglove.messages.X.get_schema()).
 
 Wire format: a field is a tag, (number << 3) | type, then its value: type 0 a varint, 1 a
 64-bit little-endian double, 2 a varint length and that many bytes (a string or a message).
