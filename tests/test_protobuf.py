@@ -59,3 +59,23 @@ def test_poses_are_the_sdks_bytes_or_decode_equal():
         mine = protobuf.timestamp_field(ns) + rows[i]
         assert decode(mine) == decode(sdk)
         assert (mine == sdk) == bool(np.all(values[i] != 0))
+
+
+def test_frame_transforms_decode_as_the_sdks():
+    decode = _message_class(fm.FrameTransforms.get_schema()).FromString
+    rng = np.random.default_rng(9)
+    links = ["wam_link1", "wam_link2", "wam_tool"]
+    frames = rng.normal(size=(len(TIMES), len(links), 7))
+    frames[1, 0, :3] = 0.0  # a frame at the origin: the SDK leaves its zeros out
+    bodies = [protobuf.frame_transform("wam_base", link).rows(dict(zip(
+        ("x", "y", "z", "qw", "qx", "qy", "qz"), frames[:, j, :].T))) for j, link in
+        enumerate(links)]
+    for i, ns in enumerate(TIMES):
+        mine = protobuf.frame_transforms(protobuf.timestamp_field(ns), [b[i] for b in bodies])
+        sdk = fm.FrameTransforms(transforms=[fm.FrameTransform(
+            timestamp=_stamp(ns), parent_frame_id="wam_base", child_frame_id=link,
+            translation=fm.Vector3(x=f[0], y=f[1], z=f[2]),
+            rotation=fm.Quaternion(w=f[3], x=f[4], y=f[5], z=f[6]))
+            for link, f in zip(links, frames[i])]).encode()
+        assert decode(mine) == decode(sdk)
+        assert (mine == sdk) == (i != 1)

@@ -113,6 +113,20 @@ def joint_states(names: list[str]) -> Layout:
     return Layout(_merge(parts))
 
 
+def frame_transform(parent: str, child: str) -> Layout:
+    """foxglove.FrameTransform without its timestamp: parent (2) and child (3) frame ids,
+    translation (4) and rotation (5), columns x, y, z and qx, qy, qz, qw."""
+    translation = [*_double(1, "x"), *_double(2, "y"), *_double(3, "z")]
+    rotation = [*_double(1, "qx"), *_double(2, "qy"), *_double(3, "qz"), *_double(4, "qw")]
+    return Layout(_merge([_string(2, parent), _string(3, child), _length(4, 3 * 9),
+                          *translation, _length(5, 4 * 9), *rotation]))
+
+
+def frame_transforms(stamp: bytes, bodies: list[bytes]) -> bytes:
+    """foxglove.FrameTransforms: one transform (field 1) per body, each behind `stamp`."""
+    return b"".join(_length(1, len(stamp) + len(body)) + stamp + body for body in bodies)
+
+
 def pose_in_frame(frame: str) -> Layout:
     """foxglove.PoseInFrame without its timestamp: frame id (2) and pose (3), columns
     x, y, z (position) and qx, qy, qz, qw (orientation)."""

@@ -271,8 +271,13 @@ def _encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) 
     q = sl["q"]
     # /tf as robot_state_publisher makes it: the URDF's forward kinematics of the logged q
     tf_rows = [i for i in range(len(rows)) if (start + i) % T.TF_EVERY == 0]
-    frames = _link_frames(init, rows[tf_rows, q]) if tf_rows else []
+    frames = writer.encode_frames(links, _link_frames(init, rows[tf_rows, q])) if tf_rows else []
     frames = dict(zip(tf_rows, frames))
+    # the stiffness's column norms, for the rows that log it, at once
+    k_rows = [i for i in range(len(rows)) if (start + i) % T.STIFFNESS_EVERY == 0]
+    norms = {i: (a, b) for i, a, b in zip(k_rows, *(
+        np.linalg.norm(rows[k_rows, sl[block]].reshape(-1, 3, 3), axis=1).tolist()
+        for block in ("stiffness_pos", "stiffness_ori")))}
     joints, ee_poses, references = writer.encode(
         rows[:, q], rows[:, sl["dq"]], rows[:, sl["applied"]],
         rows[:, sl.span("ee_pos", "ee_quat")], rows[:, sl.span("ref_pos", "ref_quat")])
@@ -287,10 +292,10 @@ def _encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) 
             message[name] = row[at]
         message["saturated"], message["paused"] = bool(row[saturated]), bool(row[paused])
         writer.step(ns, joints[i], ee_poses[i], references[i], message)
-        if k % T.STIFFNESS_EVERY == 0:
-            writer.stiffness(ns, t, row[k_pos], row[k_ori])
+        if i in norms:
+            writer.stiffness(ns, t, row[k_pos], row[k_ori], *norms[i])
         if i in frames:
-            writer.frames(ns, dict(zip(links, frames[i])))
+            writer.frames(ns, frames[i])
         if names and k % T.OBSTACLES_EVERY == 0:
             writer.obstacles(ns, [(name, centres[i, j], radius, bool(active[i, j]))
                                   for j, (name, radius) in enumerate(names)])
@@ -301,8 +306,8 @@ def _encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) 
                 push_state[j] = now
 
 
-def _link_frames(init: dict, q: np.ndarray) -> list:
-    """Per row of q (n, 7): the links' frames, a list of L lists of 7 floats, in one call."""
+def _link_frames(init: dict, q: np.ndarray) -> np.ndarray:
+    """Per row of q (n, 7): the links' frames (n, L, 7), in one call."""
     n, links = len(q), len(init["links"])
     frames = np.array(init["link_frames"].map(n)(q.T))  # (7, n L)
-    return frames.T.reshape(n, links, 7).tolist()
+    return frames.T.reshape(n, links, 7)

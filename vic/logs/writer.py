@@ -9,7 +9,7 @@ import foxglove
 import numpy as np
 import orjson
 from foxglove import messages as fm
-from foxglove.channels import FrameTransformsChannel, SceneUpdateChannel
+from foxglove.channels import SceneUpdateChannel
 from foxglove.mcap import MCAPWriteOptions
 
 from vic.logs import protobuf
@@ -78,7 +78,9 @@ class LogWriter:
         self._log_step = [channel.base.log for channel in (self._joints, self._ee, self._ref)]
         self._joint_layout = protobuf.joint_states(list(robot.JOINT_NAMES))
         self._pose_layout = protobuf.pose_in_frame(T.FRAME)
-        self._tf = FrameTransformsChannel(T.TF, context=ctx)
+        self._tf = foxglove.Channel(T.TF, schema=fm.FrameTransforms.get_schema(),
+                                    message_encoding="protobuf", context=ctx)
+        self._log_tf, self._tf_layouts = self._tf.base.log, {}
         self._obstacles = SceneUpdateChannel(T.OBSTACLES, context=ctx)
         self._json = {topic: foxglove.Channel(topic, schema=schema, message_encoding="json",
                                               context=ctx)
@@ -113,23 +115,28 @@ class LogWriter:
         log_ref(stamp + ref, ns)
         log_controller(orjson.dumps(controller), ns)
 
-    def stiffness(self, ns: int, time: float, k_pos, k_ori) -> None:
-        k_pos, k_ori = np.asarray(k_pos).reshape(3, 3), np.asarray(k_ori).reshape(3, 3)
+    def stiffness(self, ns: int, time: float, k_pos: list, k_ori: list, pos_norms: list,
+                  ori_norms: list) -> None:
+        """The K_P blocks in use (9 floats each, row-major) and their column norms (3 each)."""
         self._json[T.STIFFNESS].log(orjson.dumps({
-            "time": time, "position": k_pos.ravel().tolist(), "orientation": k_ori.ravel().tolist(),
-            "position_column_norms": np.linalg.norm(k_pos, axis=0).tolist(),
-            "orientation_column_norms": np.linalg.norm(k_ori, axis=0).tolist()}), log_time=ns)
+            "time": time, "position": k_pos, "orientation": k_ori,
+            "position_column_norms": pos_norms, "orientation_column_norms": ori_norms}),
+            log_time=ns)
 
-    def frames(self, ns: int, frames: dict[str, list]) -> None:
-        """Link frames: name -> 7 floats (position, quaternion w,x,y,z) in the base frame."""
-        stamp = _stamp(ns)
-        transforms = []
-        for name, (x, y, z, qw, qx, qy, qz) in frames.items():
-            transforms.append(fm.FrameTransform(
-                timestamp=stamp, parent_frame_id=T.FRAME, child_frame_id=name,
-                translation=fm.Vector3(x=x, y=y, z=z),
-                rotation=fm.Quaternion(w=qw, x=qx, y=qy, z=qz)))
-        self._tf.log(fm.FrameTransforms(transforms=transforms), log_time=ns)
+    def encode_frames(self, links: list[str], frames: np.ndarray) -> list[list[bytes]]:
+        """Per row of frames (n, L, 7: per link its origin, then w, x, y, z in the base frame)
+        the bodies of its /tf transforms (vic.logs.protobuf)."""
+        bodies = []
+        for j, link in enumerate(links):
+            if link not in self._tf_layouts:
+                self._tf_layouts[link] = protobuf.frame_transform(T.FRAME, link)
+            bodies.append(self._tf_layouts[link].rows(dict(zip(
+                ("x", "y", "z", "qw", "qx", "qy", "qz"), frames[:, j, :].T))))
+        return [list(row) for row in zip(*bodies)]
+
+    def frames(self, ns: int, bodies: list[bytes]) -> None:
+        """/tf: the links' frames, from the bodies `encode_frames` made."""
+        self._log_tf(protobuf.frame_transforms(protobuf.timestamp_field(ns), bodies), ns)
 
     def obstacles(self, ns: int, spheres: list[tuple[str, np.ndarray, float, bool]]) -> None:
         """Obstacles as spheres (diameter = 2 radius); inactive ones as deletions."""
