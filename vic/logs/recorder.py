@@ -33,7 +33,6 @@ import numpy as np
 from vic.cosim.row import layout
 from vic.errors import RunError
 from vic.logs import topics as T
-from vic.logs.recover import UNFINISHED
 
 CHUNK = 500  # steps per hand-over to the writer process
 RING = 8  # chunks the loop may be ahead of the writer
@@ -167,7 +166,7 @@ def _serve(conn, runner_end, init: dict, ring: np.ndarray) -> None:
         writer = LogWriter(path)
         writer.robot_description(init["urdf"])
         # at the start too: a log cut short by a crash still says what ran
-        writer.metadata(dict(init["metadata"], stop_reason=UNFINISHED))
+        writer.metadata(dict(init["metadata"], stop_reason=T.UNFINISHED))
     except (OSError, RuntimeError) as exc:  # the SDK reports a failed first write as either
         error = writer.failure if writer is not None and writer.failure else exc
         failure = f"{path}: writing the log failed: {_cause(error)}"

@@ -18,8 +18,6 @@ from mcap.writer import CompressionType, Writer
 from vic.errors import InputError
 from vic.logs import topics as T
 
-UNFINISHED = "unfinished: the log was not closed (vic-run recover finishes it)"
-
 MAGIC = b"\x89MCAP0\r\n"
 
 
@@ -94,7 +92,7 @@ def recover(broken: str | Path, out: str | Path) -> dict:
     step = float(vic.get("step", "0.001"))
     vic.update(recovered="true", recovered_from=str(broken), complete_steps=str(steps),
                complete_until=f"{steps * step:.9g}")
-    if vic.get("stop_reason", UNFINISHED) == UNFINISHED:  # the run never closed its log
+    if vic.get("stop_reason", T.UNFINISHED) == T.UNFINISHED:  # the run never closed its log
         vic["stop_reason"] = f"cut short: recovered with {steps} complete steps"
     if "summary" not in vic:
         vic["summary"] = json.dumps({"steps": steps, "duration": steps * step})

@@ -18,6 +18,7 @@ TF_EVERY = 10
 OBSTACLES_EVERY = 20  # 50 Hz at 1 ms
 FRAME = "wam_base"
 METADATA = "vic"  # the metadata record: scenario, versions, hashes, stop reason, summary
+UNFINISHED = "unfinished: the log was not closed (vic-run recover finishes it)"  # until it is
 
 # FMU outputs with a topic of their own; every other Float64 output goes to /controller.
 # (The FMU's tau is logged as the torque the plant applied: /joint_states effort and
