@@ -575,3 +575,16 @@ def test_model_description_units_ranges_and_experiment(files, fmi):
     assert (mode.get("min"), mode.get("max")) == ("0", "2")
     experiment = root.find("DefaultExperiment")
     assert float(experiment.get("stopTime")) == pytest.approx(load(files["schedule"]).t[-1])
+
+
+@pytest.mark.parametrize("fmi", FMI)
+def test_errors_are_logged_with_logging_off(files, fmi):
+    fmu = Driver(files[fmi], fmi)
+    fmu.fmu.setDebugLogging(False, [])  # every category off
+    fmu.initialize(mode=1)
+    assert fmu.messages == []  # the schedule's event is not logged
+    with pytest.raises(FMICallException):
+        fmu.set("q", [np.inf] * 7)
+    assert [cat for _, cat, _ in fmu.messages] == ["logStatusError"]
+    assert "q[1] = inf refused" in fmu.messages[0][2]
+    fmu.free()
