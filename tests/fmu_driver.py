@@ -102,6 +102,21 @@ class Driver:
         return np.array(self.fmu.getDirectionalDerivative(self._vrs("tau"), self._vrs(known),
                                                           list(seed)))
 
+    # FMU states, by the FMI 3 names for both versions
+    def get_state(self):
+        return self.fmu.getFMUState() if self.fmi == 3 else self.fmu.getFMUstate()
+
+    def set_state(self, state) -> None:
+        (self.fmu.setFMUState if self.fmi == 3 else self.fmu.setFMUstate)(state)
+
+    def serialize(self, state) -> bytes:
+        return bytes(self.fmu.serializeFMUState(state) if self.fmi == 3
+                     else self.fmu.serializeFMUstate(state))
+
+    def deserialize(self, blob: bytes):
+        return (self.fmu.deserializeFMUState if self.fmi == 3
+                else self.fmu.deSerializeFMUstate)(blob)
+
     def free(self):
         self.fmu.terminate()
         self.fmu.freeInstance()

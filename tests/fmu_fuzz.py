@@ -68,6 +68,67 @@ class Fuzzer:
                 data[self.rng.randrange(len(data))] ^= 1 << self.rng.randrange(8)
         return bytes(data)
 
+    NAMES: dict = {}  # the FMI version's name of each state function
+
+    def f(self, name, restype, *argtypes):
+        function = getattr(self.lib, name)
+        function.restype, function.argtypes = restype, argtypes
+        return function
+
+    def simple(self, name: str):
+        """A call of a function that takes the instance alone."""
+        function = self.f(name, c_int, c_void_p)
+        return lambda: function(self.instance)
+
+    def state_actions(self) -> list:
+        """Get, set, free, serialize and deserialize FMU states (the same in FMI 2 and 3)."""
+        c, rng, status, names = self.instance, self.rng, c_int, self.NAMES
+
+        def get_state():
+            state = c_void_p(rng.choice(self.states).value if self.states and rng.random() < 0.3
+                             else None)
+            if self.f(names["get"], status, c_void_p, POINTER(c_void_p))(
+                    c, ctypes.byref(state)) == 0 and state.value not in [s.value for s in
+                                                                          self.states]:
+                self.states.append(state)
+
+        def set_state():
+            state = rng.choice(self.states) if self.states else c_void_p()
+            self.f(names["set"], status, c_void_p, c_void_p)(c, state)
+
+        def free_state():
+            if self.states:
+                state = self.states.pop(rng.randrange(len(self.states)))
+                self.f(names["free"], status, c_void_p, POINTER(c_void_p))(
+                    c, ctypes.byref(state))
+
+        def serialize():
+            if not self.states:
+                return
+            size, state = c_size_t(), rng.choice(self.states)
+            if self.f(names["size"], status, c_void_p, c_void_p, POINTER(c_size_t))(
+                    c, state, ctypes.byref(size)) != 0:
+                return
+            n = size.value + rng.choice((0, 0, 0, -1, 1))
+            out = (ctypes.c_char * max(n, 1))()
+            if self.f(names["serialize"], status, c_void_p, c_void_p, ctypes.c_char_p,
+                      c_size_t)(c, state, out, max(n, 0)) == 0:
+                self.blobs.append(bytes(out[:n]))
+
+        def deserialize():
+            data, state = self.blob(), c_void_p()
+            if self.f(names["deserialize"], status, c_void_p, ctypes.c_char_p, c_size_t,
+                      POINTER(c_void_p))(c, data, len(data), ctypes.byref(state)) == 0:
+                self.states.append(state)
+
+        def logging():
+            categories = (c_char_p * 2)(rng.choice((b"logEvents", b"nonsense", None)),
+                                        b"logStatusError")
+            self.f(names["logging"], status, c_void_p, c_int, c_size_t, POINTER(c_char_p))(
+                c, rng.choice((0, 1)), rng.randint(0, 2), categories)
+
+        return [get_state, set_state, free_state, serialize, deserialize, logging]
+
     def run(self, calls: int) -> None:
         self.instantiate()
         if not self.instance:
@@ -79,6 +140,10 @@ class Fuzzer:
 
 
 class Fmi2(Fuzzer):
+    NAMES = {"get": "fmi2GetFMUstate", "set": "fmi2SetFMUstate", "free": "fmi2FreeFMUstate",
+             "size": "fmi2SerializedFMUstateSize", "serialize": "fmi2SerializeFMUstate",
+             "deserialize": "fmi2DeSerializeFMUstate", "logging": "fmi2SetDebugLogging"}
+
     def __init__(self, library, resources, rng):
         super().__init__(library, resources, rng)
         self.valid = {"Float64": list(range(contract_sizes("Float64"))),
@@ -90,11 +155,6 @@ class Fmi2(Fuzzer):
         self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
         self._callbacks.freeMemory = defaultCallbacks.freeMemory
         self.time = 0.0
-
-    def f(self, name, restype, *argtypes):
-        function = getattr(self.lib, name)
-        function.restype, function.argtypes = restype, argtypes
-        return function
 
     def instantiate(self):
         instantiate = self.f("fmi2Instantiate", c_void_p, c_char_p, c_int, c_char_p, c_char_p,
@@ -110,12 +170,7 @@ class Fmi2(Fuzzer):
         return (kind * max(n, 1))()
 
     def actions(self):
-        c, rng = self.instance, self.rng
-        status = c_int
-
-        def simple(name):
-            function = self.f(name, status, c_void_p)
-            return lambda: function(c)
+        c, rng, status, simple = self.instance, self.rng, c_int, self.simple
 
         def setup():
             self.f("fmi2SetupExperiment", status, c_void_p, c_int, c_double, c_double, c_int,
@@ -152,45 +207,6 @@ class Fmi2(Fuzzer):
                 if v is not None:
                     len(v)  # the string is readable
 
-        def get_state():
-            state = c_void_p(rng.choice(self.states).value if self.states and rng.random() < 0.3
-                             else None)
-            if self.f("fmi2GetFMUstate", status, c_void_p, POINTER(c_void_p))(
-                    c, ctypes.byref(state)) == 0 and state.value not in [s.value for s in
-                                                                          self.states]:
-                self.states.append(state)
-
-        def set_state():
-            state = rng.choice(self.states) if self.states else c_void_p()
-            self.f("fmi2SetFMUstate", status, c_void_p, c_void_p)(c, state)
-
-        def free_state():
-            if self.states:
-                state = self.states.pop(rng.randrange(len(self.states)))
-                self.f("fmi2FreeFMUstate", status, c_void_p, POINTER(c_void_p))(
-                    c, ctypes.byref(state))
-
-        def serialize():
-            if not self.states:
-                return
-            size = c_size_t()
-            state = rng.choice(self.states)
-            if self.f("fmi2SerializedFMUstateSize", status, c_void_p, c_void_p,
-                      POINTER(c_size_t))(c, state, ctypes.byref(size)) != 0:
-                return
-            n = size.value + rng.choice((0, 0, 0, -1, 1))
-            out = (ctypes.c_char * max(n, 1))()
-            if self.f("fmi2SerializeFMUstate", status, c_void_p, c_void_p, ctypes.c_char_p,
-                      c_size_t)(c, state, out, max(n, 0)) == 0:
-                self.blobs.append(bytes(out[:n]))
-
-        def deserialize():
-            data = self.blob()
-            state = c_void_p()
-            if self.f("fmi2DeSerializeFMUstate", status, c_void_p, ctypes.c_char_p, c_size_t,
-                      POINTER(c_void_p))(c, data, len(data), ctypes.byref(state)) == 0:
-                self.states.append(state)
-
         def do_step():
             h = rng.choice((1e-3, 1e-3, 0.0, -1.0, float("nan"), 1e308, 0.5))
             t = self.time if rng.random() < 0.8 else rng.choice(REALS)
@@ -208,12 +224,6 @@ class Fmi2(Fuzzer):
                    c_size_t, POINTER(c_uint32), c_size_t, POINTER(c_double),
                    POINTER(c_double))(c, unknown, nu, known, nk, seed, out)
 
-        def logging():
-            categories = (c_char_p * 2)(rng.choice((b"logEvents", b"nonsense", None)),
-                                        b"logStatusError")
-            self.f("fmi2SetDebugLogging", status, c_void_p, c_int, c_size_t,
-                   POINTER(c_char_p))(c, rng.choice((0, 1)), rng.randint(0, 2), categories)
-
         return [setup, simple("fmi2EnterInitializationMode"),
                 simple("fmi2ExitInitializationMode"), simple("fmi2Terminate"),
                 simple("fmi2Reset"), *[access(f"fmi2{op}{name}", kind, ctype, pool)
@@ -222,11 +232,14 @@ class Fmi2(Fuzzer):
                                         ("Integer", "Int32", c_int, INTS),
                                         ("Boolean", "Boolean", c_int, INTS))],
                 *[access("fmi2GetReal", "Float64", c_double, REALS)] * 3,
-                set_string, get_string, get_state, set_state, free_state, serialize,
-                deserialize, do_step, do_step, derivative, logging]
+                set_string, get_string, do_step, do_step, derivative, *self.state_actions()]
 
 
 class Fmi3(Fuzzer):
+    NAMES = {"get": "fmi3GetFMUState", "set": "fmi3SetFMUState", "free": "fmi3FreeFMUState",
+             "size": "fmi3SerializedFMUStateSize", "serialize": "fmi3SerializeFMUState",
+             "deserialize": "fmi3DeserializeFMUState", "logging": "fmi3SetDebugLogging"}
+
     def __init__(self, library, resources, rng):
         super().__init__(library, resources, rng)
         by_type = {}
@@ -237,11 +250,6 @@ class Fmi3(Fuzzer):
                       for k, v in enumerate(contract.variables())}
         self._log = CFUNCTYPE(None, c_void_p, c_int, c_char_p, c_char_p)(lambda *args: None)
         self.time = 0.0
-
-    def f(self, name, restype, *argtypes):
-        function = getattr(self.lib, name)
-        function.restype, function.argtypes = restype, argtypes
-        return function
 
     def instantiate(self):
         instantiate = self.f("fmi3InstantiateCoSimulation", c_void_p, c_char_p, c_char_p,
@@ -255,12 +263,7 @@ class Fmi3(Fuzzer):
         self.f("fmi3FreeInstance", None, c_void_p)(self.instance)
 
     def actions(self):
-        c, rng = self.instance, self.rng
-        status = c_int
-
-        def simple(name):
-            function = self.f(name, status, c_void_p)
-            return lambda: function(c)
+        c, rng, status, simple = self.instance, self.rng, c_int, self.simple
 
         def enter():
             self.f("fmi3EnterInitializationMode", status, c_void_p, c_bool, c_double, c_double,
@@ -302,43 +305,6 @@ class Fmi3(Fuzzer):
                     if v is not None:
                         len(v)
 
-        def get_state():
-            state = c_void_p(rng.choice(self.states).value if self.states and rng.random() < 0.3
-                             else None)
-            if self.f("fmi3GetFMUState", status, c_void_p, POINTER(c_void_p))(
-                    c, ctypes.byref(state)) == 0 and state.value not in [s.value for s in
-                                                                          self.states]:
-                self.states.append(state)
-
-        def set_state():
-            state = rng.choice(self.states) if self.states else c_void_p()
-            self.f("fmi3SetFMUState", status, c_void_p, c_void_p)(c, state)
-
-        def free_state():
-            if self.states:
-                state = self.states.pop(rng.randrange(len(self.states)))
-                self.f("fmi3FreeFMUState", status, c_void_p, POINTER(c_void_p))(
-                    c, ctypes.byref(state))
-
-        def serialize():
-            if not self.states:
-                return
-            size, state = c_size_t(), rng.choice(self.states)
-            if self.f("fmi3SerializedFMUStateSize", status, c_void_p, c_void_p,
-                      POINTER(c_size_t))(c, state, ctypes.byref(size)) != 0:
-                return
-            n = size.value + rng.choice((0, 0, 0, -1, 1))
-            out = (ctypes.c_char * max(n, 1))()
-            if self.f("fmi3SerializeFMUState", status, c_void_p, c_void_p, ctypes.c_char_p,
-                      c_size_t)(c, state, out, max(n, 0)) == 0:
-                self.blobs.append(bytes(out[:n]))
-
-        def deserialize():
-            data, state = self.blob(), c_void_p()
-            if self.f("fmi3DeserializeFMUState", status, c_void_p, ctypes.c_char_p, c_size_t,
-                      POINTER(c_void_p))(c, data, len(data), ctypes.byref(state)) == 0:
-                self.states.append(state)
-
         def do_step():
             h = rng.choice((1e-3, 1e-3, 0.0, -1.0, float("nan"), 1e308, 0.5))
             t = self.time if rng.random() < 0.8 else rng.choice(REALS)
@@ -363,13 +329,6 @@ class Fmi3(Fuzzer):
                 c, (c_uint32 * max(nu, 1))(*unknowns), nu, (c_uint32 * max(nk, 1))(*knowns),
                 nk, seed, n_seed, out, n_out)
 
-        def logging():
-            categories = (c_char_p * 2)(rng.choice((b"logEvents", b"nonsense", None)),
-                                        b"logStatusError")
-            self.f("fmi3SetDebugLogging", status, c_void_p, c_bool, c_size_t,
-                   POINTER(c_char_p))(c, rng.choice((False, True)), rng.randint(0, 2),
-                                      categories)
-
         return [enter, simple("fmi3ExitInitializationMode"), simple("fmi3Terminate"),
                 simple("fmi3Reset"), simple("fmi3EnterStepMode"),
                 *[access(f"fmi3{op}{name}", name, ctype, pool) for op in ("Get", "Set")
@@ -377,8 +336,7 @@ class Fmi3(Fuzzer):
                                             ("Int32", c_int32, INTS),
                                             ("Boolean", c_bool, INTS))],
                 *[access("fmi3GetFloat64", "Float64", c_double, REALS)] * 3,
-                set_string, get_string, get_state, set_state, free_state, serialize,
-                deserialize, do_step, do_step, derivative, logging]
+                set_string, get_string, do_step, do_step, derivative, *self.state_actions()]
 
 
 def contract_sizes(kind: str) -> int:

@@ -231,22 +231,14 @@ def _trace(fmu, steps, rng_seed):
 def test_state_get_set_and_serialization_continue_bit_identically(files, fmi):
     fmu = Driver(files[fmi], fmi).initialize(mode=2)
     _trace(fmu, 50, 1)
-    state = fmu.fmu.getFMUState() if fmi == 3 else fmu.fmu.getFMUstate()
-    blob = fmu.fmu.serializeFMUState(state) if fmi == 3 else fmu.fmu.serializeFMUstate(state)
+    state = fmu.get_state()
+    blob = fmu.serialize(state)
     time = fmu.time
     first = _trace(fmu, 50, 2)
-    if fmi == 3:
-        fmu.fmu.setFMUState(state)
-    else:
-        fmu.fmu.setFMUstate(state)
+    fmu.set_state(state)
     fmu.time = time
     assert _trace(fmu, 50, 2).tobytes() == first.tobytes()
-    restored = (fmu.fmu.deserializeFMUState(blob) if fmi == 3
-                else fmu.fmu.deSerializeFMUstate(blob))
-    if fmi == 3:
-        fmu.fmu.setFMUState(restored)
-    else:
-        fmu.fmu.setFMUstate(restored)
+    fmu.set_state(fmu.deserialize(blob))
     fmu.time = time
     assert _trace(fmu, 50, 2).tobytes() == first.tobytes()
     fmu.free()
@@ -503,17 +495,12 @@ def test_a_state_set_right_after_instantiation_continues_bit_identically(files, 
     """As fmusim does with an initial state file: instantiate, set the state, step on."""
     first = Driver(files[fmi], fmi).initialize(mode=2)
     _trace(first, 30, 1)
-    state = first.fmu.getFMUState() if fmi == 3 else first.fmu.getFMUstate()
-    blob = first.fmu.serializeFMUState(state) if fmi == 3 else first.fmu.serializeFMUstate(state)
+    state = first.get_state()
+    blob = first.serialize(state)
     time = first.time
     expected = _trace(first, 30, 2)
     fresh = Driver(files[fmi], fmi)  # instantiated, nothing else
-    restored = (fresh.fmu.deserializeFMUState(blob) if fmi == 3
-                else fresh.fmu.deSerializeFMUstate(blob))
-    if fmi == 3:
-        fresh.fmu.setFMUState(restored)
-    else:
-        fresh.fmu.setFMUstate(restored)
+    fresh.set_state(fresh.deserialize(blob))
     fresh.time = time
     assert _trace(fresh, 30, 2).tobytes() == expected.tobytes()
     first.free()
@@ -538,10 +525,9 @@ def test_an_out_of_range_mode_is_refused_when_set(files, fmi):
 @pytest.mark.parametrize("fmi", FMI)
 def test_a_damaged_serialized_state_is_refused(files, fmi):
     fmu = Driver(files[fmi], fmi).initialize(mode=1)
-    state = fmu.fmu.getFMUState() if fmi == 3 else fmu.fmu.getFMUstate()
-    blob = bytes(fmu.fmu.serializeFMUState(state) if fmi == 3
-                 else fmu.fmu.serializeFMUstate(state))
-    deserialize = fmu.fmu.deserializeFMUState if fmi == 3 else fmu.fmu.deSerializeFMUstate
+    state = fmu.get_state()
+    blob = fmu.serialize(state)
+    deserialize = fmu.deserialize
     for bad in (blob[:-1], blob[:20], b"x" + blob[1:], blob + b"\0"):
         with pytest.raises(FMICallException):
             deserialize(bad)
