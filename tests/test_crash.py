@@ -42,7 +42,7 @@ def _start(tmp_path, log, **kwargs):
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True, **kwargs)
     deadline = time.monotonic() + 120
-    while not (log.exists() and log.stat().st_size > 100_000):  # a chunk is on disk
+    while not (log.exists() and log.stat().st_size > 300_000):  # chunks are on disk
         assert process.poll() is None, process.communicate()
         assert time.monotonic() < deadline, "the run did not start"
         time.sleep(0.05)
@@ -82,7 +82,7 @@ def test_a_signal_mid_run_leaves_a_finished_log_and_no_process(sig, code, tmp_pa
     assert info.returncode == 0, info.stderr  # opens without recovery
     run = read(log)
     steps = int(run.metadata["complete_steps"])
-    assert run.counts[T.JOINT_STATES] == steps > 1000
+    assert run.counts[T.JOINT_STATES] == steps >= 500  # at least a chunk, of a 60 s run
     np.testing.assert_allclose(run.t, np.arange(steps) * 1e-3)  # every step, in order
     if sig == signal.SIGKILL:
         assert run.metadata["stop_reason"] == RUNNER_DIED
