@@ -21,7 +21,7 @@ from mcap.stream_reader import StreamReader
 
 from vic.logs import topics as T
 from vic.logs.reader import read
-from vic.logs.recorder import RUNNER_DIED
+from vic.logs.writer_process import RUNNER_DIED
 
 ROOT = Path(__file__).resolve().parents[1]
 VIC_RUN = str(Path(sys.executable).with_name("vic-run"))

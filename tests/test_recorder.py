@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from vic.cosim.row import layout
-from vic.logs import recorder as R, topics as T
+from vic.logs import recorder as R, topics as T, writer_process as W
 from vic.logs.reader import read
 from vic.model import robot as description
 from vic.model.wam import build_model
@@ -32,12 +32,12 @@ def _fill(recorder, steps):
 
 
 def test_a_slow_writer_holds_the_loop_back_but_loses_nothing(tmp_path, monkeypatch):
-    encode = R._encode
+    encode = W.encode
 
     def slow(*args):  # a writer far slower than the loop: the ring fills and the loop waits
         time.sleep(0.05)
         encode(*args)
-    monkeypatch.setattr(R, "_encode", slow)
+    monkeypatch.setattr(W, "encode", slow)
     steps = (R.RING + 3) * R.CHUNK + 123  # round the ring more than once, and a partial chunk
     seen = []
     recorder = _recorder(tmp_path / "slow.mcap", lambda start, rows: seen.append((start, rows[:, 0].copy())))
@@ -52,13 +52,13 @@ def test_a_slow_writer_holds_the_loop_back_but_loses_nothing(tmp_path, monkeypat
 
 
 def test_an_encoding_error_is_raised_at_close_and_the_file_is_finished(tmp_path, monkeypatch):
-    encode = R._encode
+    encode = W.encode
 
     def failing(writer, init, start, rows, push_state):
         if start >= R.CHUNK:
             raise ValueError("cannot encode this")
         encode(writer, init, start, rows, push_state)
-    monkeypatch.setattr(R, "_encode", failing)
+    monkeypatch.setattr(W, "encode", failing)
     recorder = _recorder(tmp_path / "bad.mcap")
     with pytest.raises(R.LogWriteError, match="cannot encode this"):
         _fill(recorder, R.RING * R.CHUNK * 2)  # the loop hears of it within a ring of steps

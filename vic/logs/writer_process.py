@@ -1,0 +1,185 @@
+"""The log's writer process: it encodes every chunk of rows it is handed into the MCAP file
+(vic.logs.writer), and acknowledges it (vic.logs.recorder is the runner's side).
+
+It never outlives the runner. It ignores the signals that stop a run (they are the runner's
+to handle), does not hold the caller's stdin, stdout or stderr, and notices the runner's
+death by EOF on the pipe that only the runner holds open (and, on Linux, by
+PR_SET_PDEATHSIG). It then finishes the file with every chunk that was handed over, the
+metadata saying that the runner died and how many steps are complete, and exits: a killed
+run loses at most the steps of its last, partial chunk (CHUNK - 1). A failed write (disk
+full, I/O error, file size limit) stops it at once, and its last reply names the file, the
+cause and how much of the run the file holds (`vic-run recover` finishes it).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import sys
+
+import numpy as np
+
+from vic.cosim.row import layout
+from vic.logs import topics as T
+
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+RUNNER_DIED = "the runner died: its log writer finished the log with the steps handed over"
+
+
+def serve(conn, runner_end, init: dict, ring: np.ndarray) -> None:
+    """Writer process: encode every chunk it is handed into the MCAP file."""
+    runner_end.close()  # inherited by the fork; the runner's alone, so its death gives EOF
+    _detach()
+    from vic.logs.writer import LogWriter
+
+    path, runner = init["path"], os.getppid()
+    writer, failure = None, ""
+    try:
+        writer = LogWriter(path)
+        writer.robot_description(init["urdf"])
+        # at the start too: a log cut short by a crash still says what ran
+        writer.metadata(dict(init["metadata"], stop_reason=T.UNFINISHED))
+    except (OSError, RuntimeError) as exc:  # the SDK reports a failed first write as either
+        error = writer.failure if writer is not None and writer.failure else exc
+        failure = f"{path}: writing the log failed: {_cause(error)}"
+    push_state = [False] * len(init["pushes"])
+    metadata, steps = dict(init["metadata"]), 0
+    while True:
+        if not conn.poll(0.5):
+            if os.getppid() != runner:  # the runner is gone and nothing more is coming
+                metadata["stop_reason"] = RUNNER_DIED
+                break
+            continue
+        try:
+            message = conn.recv()
+        except (EOFError, OSError):  # the runner died
+            metadata["stop_reason"] = RUNNER_DIED
+            break
+        if message[0] == "close":
+            metadata.update(message[1])
+            break
+        _, start, slot, n = message
+        if not failure:
+            try:
+                encode(writer, init, start, ring[slot, :n], push_state)
+            except Exception as exc:  # a bug: the steps before it still make a finished log
+                failure = f"{path}: encoding step {start} and on failed: {exc!r}"
+            if writer.failure is not None:
+                failure = f"{path}: writing the log failed: {_cause(writer.failure)}"
+            elif not failure:
+                steps += n
+        _reply(conn, ("failed", failure) if failure else "encoded")
+    metadata["complete_steps"] = str(steps)
+    if writer is not None:
+        writer.close(metadata)
+        if writer.failure is not None:
+            failure = f"{path}: writing the log failed: {_cause(writer.failure)}; {_held(init)}"
+    _reply(conn, ("closed", failure, steps))
+
+
+def _detach() -> None:
+    """The writer process: ignore the signals that stop a run (the runner's to handle: it
+    finishes the log), learn of the runner's death from the kernel, and hold none of the
+    caller's terminal or pipes."""
+    for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(s, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        signal.signal(signal.SIGUSR1, lambda *_: None)  # wakes the writer's poll
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGUSR1)
+    with open(os.devnull, "r+b") as null:
+        for fd in (0, 1, 2):
+            os.dup2(null.fileno(), fd)
+
+
+def _cause(error: Exception) -> str:
+    return (getattr(error, "strerror", None) or str(error)).lower()
+
+
+def _held(init: dict) -> str:
+    """How much of the run a file whose write failed holds, and how to finish it."""
+    from vic.logs.recover import salvage
+
+    path = init["path"]
+    try:
+        steps = salvage(path).count(T.JOINT_STATES)
+    except Exception:  # noqa: BLE001 - a file with nothing readable holds nothing
+        steps = 0
+    return (f"the file holds {steps * init['step']:.3f} s of the run ({steps} steps): "
+            f"`vic-run recover {path} -o FIXED.mcap` finishes it")
+
+
+def _reply(conn, message) -> None:
+    try:
+        conn.send(message)
+    except OSError:
+        pass  # the runner is gone: the file is finished all the same
+
+
+def _json_columns() -> tuple[list, list]:
+    """The row's columns that /controller and /stiffness carry, and per field its name and
+    where it sits among those columns (an int for a scalar, a slice for an array)."""
+    sl = layout()
+    fields = [("tau", sl["applied"]), *((name, sl[name]) for name, _ in T.controller_fields()),
+              ("saturated", sl["saturated"]), ("paused", sl["paused"]),
+              ("stiffness_pos", sl["stiffness_pos"]), ("stiffness_ori", sl["stiffness_ori"])]
+    columns, places = [], []
+    for name, part in fields:
+        first = len(columns)
+        columns += range(part.start, part.stop)
+        width = part.stop - part.start
+        places.append((name, slice(first, first + width) if width > 1 or name == "tau"
+                       else first))
+    return columns, places
+
+
+def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -> None:
+    """Encode rows (n, width) of steps start .. start + n - 1."""
+    step_ns, step, mode = init["step_ns"], init["step"], init["mode"]
+    names, links = init["obstacles"], init["links"]
+    if names:
+        centres, active, _ = init["script"](start, start + len(rows))
+    sl = layout()
+    q = sl["q"]
+    # /tf as robot_state_publisher makes it: the URDF's forward kinematics of the logged q
+    tf_rows = [i for i in range(len(rows)) if (start + i) % T.TF_EVERY == 0]
+    frames = writer.encode_frames(links, _link_frames(init, rows[tf_rows, q])) if tf_rows else []
+    frames = dict(zip(tf_rows, frames))
+    # the stiffness's column norms, for the rows that log it, at once
+    k_rows = [i for i in range(len(rows)) if (start + i) % T.STIFFNESS_EVERY == 0]
+    norms = {i: (a, b) for i, a, b in zip(k_rows, *(
+        np.linalg.norm(rows[k_rows, sl[block]].reshape(-1, 3, 3), axis=1).tolist()
+        for block in ("stiffness_pos", "stiffness_ori")))}
+    joints, ee_poses, references = writer.encode(
+        rows[:, q], rows[:, sl["dq"]], rows[:, sl["applied"]],
+        rows[:, sl.span("ee_pos", "ee_quat")], rows[:, sl.span("ref_pos", "ref_quat")])
+    columns, places = _json_columns()
+    *fields, (_, saturated), (_, paused), (_, k_pos), (_, k_ori) = places
+    # plain floats for the JSON, of the columns it needs only: far cheaper than numpy scalars
+    for i, row in enumerate(rows[:, columns].tolist()):
+        k = start + i
+        ns, t = k * step_ns, k * step
+        message = {"time": t, "mode": mode}
+        for name, at in fields:
+            message[name] = row[at]
+        message["saturated"], message["paused"] = bool(row[saturated]), bool(row[paused])
+        writer.step(ns, joints[i], ee_poses[i], references[i], message)
+        if i in norms:
+            writer.stiffness(ns, t, row[k_pos], row[k_ori], *norms[i])
+        if i in frames:
+            writer.frames(ns, frames[i])
+        if names and k % T.OBSTACLES_EVERY == 0:
+            writer.obstacles(ns, [(name, centres[i, j], radius, bool(active[i, j]))
+                                  for j, (name, radius) in enumerate(names)])
+        for j, p in enumerate(init["pushes"]):
+            now = p["start"] <= t < p["start"] + p["duration"]
+            if now != push_state[j]:
+                writer.push(ns, t, p["link"], p["force"], p["torque"], now)
+                push_state[j] = now
+
+
+def _link_frames(init: dict, q: np.ndarray) -> np.ndarray:
+    """Per row of q (n, 7): the links' frames (n, L, 7), in one call."""
+    n, links = len(q), len(init["links"])
+    frames = np.array(init["link_frames"].map(n)(q.T))  # (7, n L)
+    return frames.T.reshape(n, links, 7)
