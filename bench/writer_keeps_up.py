@@ -22,8 +22,7 @@ from vic.cosim.row import layout
 from vic.cosim.script import Script
 from vic.cosim.summary import Tally
 from vic.logs.recorder import Recorder
-from vic.model import robot
-from vic.model.wam import build_model
+from vic.model import cached, robot
 from vic.scenario import load
 
 
@@ -40,12 +39,12 @@ class Nowhere:
         pass
 
 
-def logged(setup, model, out: Path) -> float:
-    scenario = setup.scenario
+def logged(setup, out: Path) -> float:
+    scenario, (links, link_frames) = setup.scenario, cached.link_frames()
     recorder = Recorder(out, {
         "urdf": robot.URDF_PATH.read_text(), "step_ns": int(round(scenario.step * 1e9)),
         "step": scenario.step, "mode": scenario.mode,
-        "links": [j.child for j in model.chain.joints], "link_frames": model.link_frames,
+        "links": links, "link_frames": link_frames,
         "obstacles": [], "script": Script(scenario).steps, "pushes": []},
         {"step": repr(scenario.step)}, on_chunk=Tally(scenario, Script(scenario)).add)
     start = time.perf_counter()
@@ -55,17 +54,16 @@ def logged(setup, model, out: Path) -> float:
 
 
 def main(repeats: str = "3") -> None:
-    model = build_model()
     print("| run | loop, no log | loop, logged, to the log's end | ratio (median of pairs) |")
     print("|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for duration in (10.0, 120.0):
             scenario = dataclasses.replace(load("give_water"), duration=duration)
-            setup = runner.prepare(scenario, 3, Path(tmp) / "run.mcap", model)
+            setup = runner.prepare(scenario, 3, Path(tmp) / "run.mcap")
             bare, full, ratios = [], [], []
             for k in range(int(repeats)):
                 b = runner.simulate(setup, Nowhere()).wall_time
-                f, _ = logged(setup, model, Path(tmp) / f"log{k}.mcap")
+                f, _ = logged(setup, Path(tmp) / f"log{k}.mcap")
                 bare.append(b)
                 full.append(f)
                 ratios.append(f / b)

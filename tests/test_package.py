@@ -201,3 +201,23 @@ def test_a_wheel_install_has_no_checkout(monkeypatch, tmp_path):
                         / "fmu_src")
     with pytest.raises(InputError, match="installed from a wheel"):
         checkout.find()
+
+
+def test_a_warm_run_imports_no_casadi_in_the_runner(tmp_path):
+    """The schedule, the FMU, the start configuration and the links' frame function come from
+    the cache, so the runner's process needs no CasADi (the log's writer process loads it)."""
+    code = ("import dataclasses, sys\n"
+            "from vic.scenario import load\n"
+            "from vic.workflows.run import run\n"
+            f"scenario = dataclasses.replace(load('one_obstacle'), duration=0.3, "
+            f"output=__import__('pathlib').Path({str(tmp_path / 'run.mcap')!r}))\n"
+            "summary = run(scenario)\n"
+            "print(summary.stop_reason, 'casadi' in sys.modules)\n")
+    first = _python(code)  # fills the caches if needed
+    assert first.returncode == 0, first.stderr
+    warm = _python(code)
+    assert warm.returncode == 0, warm.stderr
+    assert warm.stdout.split() == ["completed", "False"]
+    from vic.logs.reader import read
+
+    assert len(read(tmp_path / "run.mcap").frames["wam_tool"]) == 30  # /tf still logged

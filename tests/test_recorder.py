@@ -10,15 +10,14 @@ import pytest
 from vic.cosim.row import layout
 from vic.logs import recorder as R, topics as T, writer_process as W
 from vic.logs.reader import read
-from vic.model import robot as description
-from vic.model.wam import build_model
+from vic.model import cached, robot as description
 
 
 def _recorder(path, on_chunk=None):
-    model = build_model()
+    links, link_frames = cached.link_frames()
     return R.Recorder(path, {
         "urdf": description.URDF_PATH.read_text(), "step_ns": 1_000_000, "step": 1e-3, "mode": 1,
-        "links": [j.child for j in model.chain.joints], "link_frames": model.link_frames,
+        "links": links, "link_frames": link_frames,
         "obstacles": [], "script": None, "pushes": []}, {"step": "0.001"}, on_chunk=on_chunk)
 
 

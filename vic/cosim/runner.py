@@ -9,6 +9,8 @@ only controller; the runner scripts the world and writes every step as a row
 
 from __future__ import annotations
 
+import hashlib
+import json
 import shutil
 import signal
 import time as clock
@@ -17,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vic import cache
 from vic.controller.export import export
 from vic.cosim.fmu import FmuController
 from vic.cosim.row import layout
@@ -25,8 +28,7 @@ from vic.errors import RunError
 from vic.learning.fitted import fitted_schedule
 from vic.learning.options import FitOptions
 from vic.learning.schedule import load
-from vic.model import ik, robot
-from vic.model.wam import WamModel
+from vic.model import cached, robot
 from vic.scenario import Scenario
 from vic.stop import Stopped, StopRequest
 
@@ -63,22 +65,34 @@ def prepare_schedule(scenario: Scenario, out: Path) -> Path:
     return out
 
 
-def start_configuration(scenario: Scenario, schedule_path: Path, model: WamModel) -> np.ndarray:
+def start_configuration(scenario: Scenario, schedule_path: Path) -> np.ndarray:
+    """The scenario's start, or IK's solution for the schedule's first pose from robot.READY
+    (solved once per schedule and model, then taken from vic's cache)."""
     if scenario.start is not None:
         return scenario.start
-    schedule = load(schedule_path)
-    q, error = ik.solve(model, schedule.ref_pos[0], schedule.ref_quat[0], robot.READY)
+    digest = hashlib.sha256(cached.model_key().encode() + schedule_path.read_bytes())
+    path = cache.folder("model") / f"start-{digest.hexdigest()[:16]}.json"
+    if not path.exists():
+        from vic.model import ik  # CasADi, only when the start is not known yet
+        from vic.model.wam import build_model
+
+        schedule = load(schedule_path)
+        q, error = ik.solve(build_model(), schedule.ref_pos[0], schedule.ref_quat[0],
+                            robot.READY)
+        cached.write(path, {"q": q.tolist(), "error": error})
+    solved = json.loads(path.read_text())
+    q, error = np.array(solved["q"]), solved["error"]
     if error > 1e-6:
         raise RunError(f"{scenario.path}: no joint configuration reaches the reference's "
                        f"first pose (error {error:.2g}); give [robot] start")
     return q
 
 
-def prepare(scenario: Scenario, fmi: int, output: Path, model: WamModel) -> Setup:
+def prepare(scenario: Scenario, fmi: int, output: Path) -> Setup:
     """The schedule and the FMU (beside `output`) and the start configuration."""
     schedule = prepare_schedule(scenario, output.with_suffix(".vics"))
     fmu = export(schedule, output.with_suffix(f".fmi{fmi}.fmu"), fmi)
-    return Setup(scenario, fmi, schedule, fmu, start_configuration(scenario, schedule, model))
+    return Setup(scenario, fmi, schedule, fmu, start_configuration(scenario, schedule))
 
 
 def _plant(scenario: Scenario, q0: np.ndarray, gui: bool):

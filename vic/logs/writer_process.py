@@ -179,7 +179,12 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
 
 
 def _link_frames(init: dict, q: np.ndarray) -> np.ndarray:
-    """Per row of q (n, 7): the links' frames (n, L, 7), in one call."""
+    """Per row of q (n, 7): the links' frames (n, L, 7), in one call of the model's
+    link_frames (given serialized: the runner need not import CasADi)."""
+    if "frames_function" not in init:
+        import casadi
+
+        init["frames_function"] = casadi.Function.deserialize(init["link_frames"])
     n, links = len(q), len(init["links"])
-    frames = np.array(init["link_frames"].map(n)(q.T))  # (7, n L)
+    frames = np.array(init["frames_function"].map(n)(q.T))  # (7, n L)
     return frames.T.reshape(n, links, 7)

@@ -14,8 +14,7 @@ from vic.cosim.script import Script
 from vic.cosim.summary import Summary, Tally
 from vic.errors import RunError
 from vic.logs.recorder import Recorder
-from vic.model import robot
-from vic.model.wam import build_model
+from vic.model import cached, robot
 from vic.scenario import Scenario
 from vic.stop import StopRequest
 
@@ -31,8 +30,8 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
     except OSError as exc:
         raise RunError(f"{output}: cannot write the run's files: {exc.filename}: "
                        f"{exc.strerror}") from None
-    model = build_model()
-    setup = runner.prepare(scenario, fmi, output, model)
+    setup = runner.prepare(scenario, fmi, output)
+    links, link_frames = cached.link_frames()
     script = Script(scenario)
     tally = Tally(scenario, script)
     # The recorder forks its writer now, before the FMU and PyBullet are loaded.
@@ -45,7 +44,7 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
     recorder = Recorder(output, {
         "urdf": robot.URDF_PATH.read_text(), "step_ns": int(round(scenario.step * 1e9)),
         "step": scenario.step, "mode": scenario.mode,
-        "links": [j.child for j in model.chain.joints], "link_frames": model.link_frames,
+        "links": links, "link_frames": link_frames,
         "obstacles": [(ob.name, ob.radius) for ob in scenario.obstacles], "script": script.steps,
         "pushes": [{"link": p.link, "start": p.start, "duration": p.duration,
                     "force": p.force.tolist(), "torque": p.torque.tolist()}
