@@ -5,7 +5,9 @@ same loop writing its rows nowhere.
     python bench/writer_keeps_up.py [REPEATS]      (default 3)
 
 The ratio is logged / bare per pair, median over the pairs: 1.0 means logging costs the run
-nothing; the target is at most 1.1 at 120 s.
+nothing; the target is at most 1.1 at 120 s. Last, what the writer process spends encoding a
+step (vic.logs.writer_process.encode on the rows of the 10 s run, in this process) beside
+what the bare loop spends on it.
 """
 
 import dataclasses
@@ -21,9 +23,11 @@ from vic.cosim import runner
 from vic.cosim.row import layout
 from vic.cosim.script import Script
 from vic.cosim.summary import Tally
-from vic.logs.recorder import Recorder
-from vic.model import cached, robot
+from vic.logs.recorder import CHUNK, Recorder
+from vic.logs.writer import LogWriter
+from vic.logs.writer_process import encode
 from vic.scenario import load
+from vic.workflows.run import writer_init
 
 
 class Nowhere:
@@ -39,14 +43,23 @@ class Nowhere:
         pass
 
 
-def logged(setup, out: Path) -> float:
-    scenario, (links, link_frames) = setup.scenario, cached.link_frames()
-    recorder = Recorder(out, {
-        "urdf": robot.URDF_PATH.read_text(), "step_ns": int(round(scenario.step * 1e9)),
-        "step": scenario.step, "mode": scenario.mode,
-        "links": links, "link_frames": link_frames,
-        "obstacles": [], "script": Script(scenario).steps, "pushes": []},
-        {"step": repr(scenario.step)}, on_chunk=Tally(scenario, Script(scenario)).add)
+class Keep:
+    """A sink that keeps every row."""
+
+    def __init__(self, steps: int):
+        self.rows, self.count = np.zeros((steps, layout().width)), 0
+
+    def row(self):
+        return self.rows[self.count]
+
+    def commit(self):
+        self.count += 1
+
+
+def logged(setup, out: Path) -> tuple[float, float]:
+    scenario = setup.scenario
+    recorder = Recorder(out, writer_init(scenario, Script(scenario)), {"step": repr(scenario.step)},
+                        on_chunk=Tally(scenario, Script(scenario)).add)
     start = time.perf_counter()
     outcome = runner.simulate(setup, recorder)
     recorder.close({"stop_reason": outcome.stop_reason})
@@ -70,6 +83,25 @@ def main(repeats: str = "3") -> None:
             print(f"| {duration:.0f} s | {statistics.median(bare):.2f} s | "
                   f"{statistics.median(full):.2f} s | {statistics.median(ratios):.2f} "
                   f"({min(ratios):.2f} to {max(ratios):.2f}) |")
+            if duration == 10.0:
+                rows, loop_us = Keep(10_000), statistics.median(bare) / 10_000 * 1e6
+                runner.simulate(setup, rows)
+                encode_us = statistics.median(_encoding(setup, rows.rows, Path(tmp))
+                                              for _ in range(int(repeats)))
+        print(f"\nencoding a step in the writer: {encode_us:.1f} us (median of {repeats}); "
+              f"the bare loop's step: {loop_us:.1f} us")
+
+
+def _encoding(setup, rows: np.ndarray, folder: Path) -> float:
+    """us a step that vic.logs.writer_process.encode takes on `rows`, chunk by chunk."""
+    writer = LogWriter(folder / "encode.mcap")
+    init = writer_init(setup.scenario, Script(setup.scenario))
+    start = time.perf_counter()
+    for k in range(0, len(rows), CHUNK):
+        encode(writer, init, k, rows[k:k + CHUNK], [])
+    seconds = time.perf_counter() - start
+    writer.close({})
+    return seconds / len(rows) * 1e6
 
 
 if __name__ == "__main__":

@@ -36,11 +36,11 @@ def _long_scenario(tmp_path: Path, seconds: float = 60.0) -> Path:
     return path
 
 
-def _start(tmp_path, log, **kwargs):
+def _start(tmp_path, log):
     """vic-run in a session (and process group) of its own, once its log has begun."""
     process = subprocess.Popen([VIC_RUN, "run", str(_long_scenario(tmp_path)), "-o", str(log)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               start_new_session=True, **kwargs)
+                               start_new_session=True)
     deadline = time.monotonic() + 120
     while not (log.exists() and log.stat().st_size > 300_000):  # chunks are on disk
         assert process.poll() is None, process.communicate()

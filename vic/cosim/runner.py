@@ -50,8 +50,7 @@ class Setup:
 @dataclass(frozen=True)
 class Outcome:
     stop_reason: str  # "completed", "interrupted" or "error: ..."
-    steps: int
-    wall_time: float  # s, the loop alone
+    wall_time: float  # s, the loop alone (the sink counts the steps)
 
 
 def prepare_schedule(scenario: Scenario, out: Path) -> Path:
@@ -123,7 +122,7 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
     saturated, paused = row_of["saturated"].start, row_of["paused"].start
     stopping = stop if stop is not None else StopRequest()
     controller = wam = None
-    steps, reason = 0, "completed"
+    reason = "completed"
     started = clock.perf_counter()
     try:
         controller = FmuController(setup.fmu, setup.fmi, {"mode": scenario.mode,
@@ -137,10 +136,10 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
         n_obs, step = len(scenario.obstacles), scenario.step
         started = clock.perf_counter()
         for block in range(0, n, CHUNK):  # the script a block of steps at a time
-            stop = min(n, block + CHUNK)
-            centres, active, pauses = script.steps(block, stop)
+            end = min(n, block + CHUNK)
+            centres, active, pauses = script.steps(block, end)
             # the Boolean inputs (pause, obstacle.active) are sent only at the steps they change
-            changed = script.flag_changes(block, stop).tolist()
+            changed = script.flag_changes(block, end).tolist()
             pause_flags = pauses.tolist()
             for i in range(len(pause_flags)):
                 if stopping.signum:  # at a step boundary: every logged step is whole
@@ -165,9 +164,8 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
                     for j, ob in enumerate(scenario.obstacles):  # the plant's visual spheres
                         wam.move_obstacle(ob.name, centres[i, j])
                 sink.commit()
-                steps = k + 1
                 if progress is not None and k % 500 == 0:
-                    progress(steps)
+                    progress(k + 1)
     except Stopped as exc:
         reason = f"interrupted by {signal.Signals(exc.signum).name}"
     except KeyboardInterrupt:
@@ -180,4 +178,4 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
             wam.close()
         if controller is not None:
             controller.close()
-    return Outcome(reason, steps, wall)
+    return Outcome(reason, wall)

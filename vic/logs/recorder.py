@@ -106,7 +106,7 @@ class Recorder:
             raise self._died() from None
 
     def _receive(self):
-        """The writer's next reply: "encoded", ("failed", why) or ("closed", why, steps)."""
+        """The writer's next reply: "encoded", ("failed", why) or ("closed", why)."""
         try:
             message = self._conn.recv()
         except (OSError, EOFError):
@@ -117,23 +117,22 @@ class Recorder:
             self._failure = message[1]
         return message
 
-    def close(self, metadata: dict) -> int:
-        """Hand over the rest and the metadata, wait for the writer to finish the file, and
-        return the number of steps it holds. LogWriteError if a write failed."""
+    def close(self, metadata: dict) -> None:
+        """Hand over the rest and the metadata and wait for the writer to finish the file.
+        LogWriteError if a write failed."""
         try:
             self._hand_over()
         except LogWriteError:
             pass  # the writer's last reply says it again
-        error, steps = "", 0
+        error = ""
         try:
             self._send(("close", metadata))
             while (message := self._receive()) == "encoded" or message[0] != "closed":
                 pass
-            _, error, steps = message
+            _, error = message
         except LogWriteError as exc:
             error = str(exc)
         self._process.join()
         self._conn.close()
         if error:
             raise LogWriteError(error)
-        return steps

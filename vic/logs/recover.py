@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from mcap.exceptions import McapError
-from mcap.records import Attachment, Channel, DataEnd, Footer, Message, Metadata, Schema
+from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
@@ -47,7 +47,6 @@ class Salvage:
     messages: list = field(default_factory=list)  # Message records, in file order
     attachments: list = field(default_factory=list)
     metadata: list = field(default_factory=list)
-    complete: bool = False  # the stream ended with its footer
 
     def count(self, topic: str) -> int:
         ids = {c.id for c in self.channels.values() if c.topic == topic}
@@ -70,8 +69,6 @@ def salvage(path: str | Path) -> Salvage:
                     out.attachments.append(record)
                 elif isinstance(record, Metadata):
                     out.metadata.append(record)
-                elif isinstance(record, (DataEnd, Footer)):
-                    out.complete = out.complete or isinstance(record, Footer)
     except OSError as exc:
         raise RecoverError(f"{path}: cannot read: {exc.strerror or exc}") from None
     except (McapError, EOFError, struct.error, ValueError) as exc:

@@ -75,7 +75,7 @@ def serve(conn, runner_end, init: dict, ring: np.ndarray) -> None:
         writer.close(metadata)
         if writer.failure is not None:
             failure = f"{path}: writing the log failed: {_cause(writer.failure)}; {_held(init)}"
-    _reply(conn, ("closed", failure, steps))
+    _reply(conn, ("closed", failure))
 
 
 def _detach() -> None:

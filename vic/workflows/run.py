@@ -19,6 +19,19 @@ from vic.scenario import Scenario
 from vic.stop import StopRequest
 
 
+def writer_init(scenario: Scenario, script: Script) -> dict:
+    """What the log's writer process needs besides the rows (vic.logs.writer_process)."""
+    links, link_frames = cached.link_frames()
+    return {"urdf": robot.URDF_PATH.read_text(), "step_ns": int(round(scenario.step * 1e9)),
+            "step": scenario.step, "mode": scenario.mode, "links": links,
+            "link_frames": link_frames,
+            "obstacles": [(ob.name, ob.radius) for ob in scenario.obstacles],
+            "script": script.steps,
+            "pushes": [{"link": p.link, "start": p.start, "duration": p.duration,
+                        "force": p.force.tolist(), "torque": p.torque.tolist()}
+                       for p in scenario.pushes]}
+
+
 def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, gui: bool = False,
         progress=None, stop: StopRequest | None = None) -> Summary:
     """Run the scenario and write its log (default: the scenario's output); return its
@@ -31,7 +44,6 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
         raise RunError(f"{output}: cannot write the run's files: {exc.filename}: "
                        f"{exc.strerror}") from None
     setup = runner.prepare(scenario, fmi, output)
-    links, link_frames = cached.link_frames()
     script = Script(scenario)
     tally = Tally(scenario, script)
     # The recorder forks its writer now, before the FMU and PyBullet are loaded.
@@ -41,18 +53,10 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
         "fmu_sha256": hashlib.sha256(setup.fmu.read_bytes()).hexdigest(),
         "schedule_sha256": hashlib.sha256(setup.schedule.read_bytes()).hexdigest(),
         "step": repr(scenario.step)}
-    recorder = Recorder(output, {
-        "urdf": robot.URDF_PATH.read_text(), "step_ns": int(round(scenario.step * 1e9)),
-        "step": scenario.step, "mode": scenario.mode,
-        "links": links, "link_frames": link_frames,
-        "obstacles": [(ob.name, ob.radius) for ob in scenario.obstacles], "script": script.steps,
-        "pushes": [{"link": p.link, "start": p.start, "duration": p.duration,
-                    "force": p.force.tolist(), "torque": p.torque.tolist()}
-                   for p in scenario.pushes]},
-        metadata, on_chunk=tally.add)
+    recorder = Recorder(output, writer_init(scenario, script), metadata, on_chunk=tally.add)
     if stop is not None:
         stop.deferred = True  # from now on a signal ends the loop, and the log is finished
-    outcome = runner.Outcome("crashed", 0, 0.0)  # what the log says if the loop itself fails
+    outcome = runner.Outcome("crashed", 0.0)  # what the log says if the loop itself fails
     try:
         outcome = runner.simulate(setup, recorder, gui=gui, progress=progress, stop=stop)
     finally:
