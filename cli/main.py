@@ -423,3 +423,55 @@ def reproduce(checkout: str | None, out: str, report_name: str, into_docs: bool)
     for c in report.claims:
         click.echo(f"{'holds ' if c.holds else 'FAILS '} {c.claim}: {c.measured}")
     click.echo(f"wrote {Path(out) / report_name}")
+
+
+@main.command()
+@click.argument("sweep_file")
+@click.option("-o", "--out", type=click.Path(), required=True,
+              help="Folder of the results (with --point: the scenario file to write).")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="A running Dask scheduler, e.g. tcp://host:8786 (default: "
+                   "DASK_SCHEDULER_ADDRESS, else a LocalCluster).")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Worker processes of the LocalCluster (default: one per core).")
+@click.option("--keep-logs", is_flag=True, help="Keep each run's MCAP log in OUT/logs/.")
+@click.option("--in-process", is_flag=True,
+              help="Run the points here, one after another, without Dask.")
+@click.option("--point", type=click.IntRange(min=0), default=None,
+              help="Write the scenario of point K to OUT instead of running the sweep.")
+def sweep(sweep_file: str, out: str, scheduler: str | None, workers: int | None,
+          keep_logs: bool, in_process: bool, point: int | None) -> None:
+    """Run a sweep (a file, or a shipped sweep's name): many runs of a scenario on Dask, into
+    a table (results.parquet, results.csv), figures and index.html in OUT."""
+    from vic.stop import stop_on_signals
+    from vic.sweeps import engine, results, spec
+    from vic.sweeps.run import sweep as run_sweep
+
+    loaded = spec.load(sweep_file)
+    if point is not None:
+        if point >= len(loaded.points):
+            raise spec.SweepError(f"{loaded.path}: --point {point}: the sweep has "
+                                  f"{len(loaded.points)} points (0 to {len(loaded.points) - 1})")
+        Path(out).write_text(loaded.points[point].scenario.text)
+        click.echo(f"wrote {out} (point {point}, id {loaded.points[point].id})")
+        return
+    if scheduler and workers:
+        raise InputError("--workers sets the size of a LocalCluster; a cluster given by "
+                         "--scheduler has the workers started on it")
+    with stop_on_signals() as stop:
+        try:
+            outcome = run_sweep(loaded, Path(out), scheduler=scheduler, workers=workers,
+                                keep_logs=keep_logs, in_process=in_process)
+        except (Stopped, KeyboardInterrupt) as exc:
+            signum = getattr(exc, "signum", 2)
+            kept = len(results.table(loaded, engine.Store(Path(out)).read()))
+            raise Interrupted(f"{out}: the sweep was stopped by "
+                              f"{stop.name if stop.signum else 'SIGINT'}; its tables hold the "
+                              f"{kept} runs that finished", signum) from None
+    click.echo(results.text(loaded, outcome.rows))
+    click.echo(f"{outcome.executed} runs executed, {outcome.skipped} found finished in {out}; "
+               f"see {Path(out) / 'index.html'}")
+    errors = sum(bool(r["error"]) for r in outcome.rows)
+    if errors:
+        raise RunError(f"{out}: {errors} of {len(outcome.rows)} runs failed with an error "
+                       "(the table's error column says why)")

@@ -26,6 +26,7 @@ LAYERS = (
     ("co-simulation", ("vic.cosim", "vic.plant.wam")),
     ("logs and comparison", ("vic.logs", "vic.compare", "vic.plots")),
     ("workflows", ("vic.workflows",)),
+    ("sweeps", ("vic.sweeps",)),
     ("command line", ("vic.cli", "vic.__main__")),
 )
 

@@ -31,3 +31,8 @@ def scenarios() -> Path:
 def shipped_scenarios() -> dict[str, Path]:
     """Shipped scenario name -> file, sorted by name."""
     return {p.stem: p for p in sorted(scenarios().glob("*.toml"))}
+
+
+def shipped_sweeps() -> dict[str, Path]:
+    """Shipped sweep name -> file (scenarios/sweeps/ of the checkout), sorted by name."""
+    return {p.stem: p for p in sorted((scenarios() / "sweeps").glob("*.toml"))}

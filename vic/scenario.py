@@ -86,8 +86,10 @@ class Scenario:
     glass: bool = False
 
 
-class _Checker:
-    """Reads typed values out of the parsed TOML, reporting key paths and lines."""
+class Checker:
+    """Reads typed values out of parsed TOML, reporting key paths and lines as `error`s."""
+
+    error = ScenarioError
 
     def __init__(self, path: Path, text: str):
         self.path, self.lines = path, text.splitlines()
@@ -122,7 +124,7 @@ class _Checker:
         where = ".".join(f"[{k}]" if isinstance(k, int) else k for k in keys).replace(".[", "[")
         line = self.line_of(keys)
         at = f", line {line}" if line else ""
-        raise ScenarioError(f"{self.path}: {where or '(top level)'}{at}: {message}")
+        raise self.error(f"{self.path}: {where or '(top level)'}{at}: {message}")
 
     def table(self, data, keys, allowed):
         if not isinstance(data, dict):
@@ -224,11 +226,17 @@ def load(name_or_path: str | Path) -> Scenario:
         text = path.read_text()
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{path}: cannot read: {exc}") from None
+    return parse(text, path)
+
+
+def parse(text: str, path: Path) -> Scenario:
+    """Check a scenario given as TOML text; `path` names it in errors, and relative paths
+    in it are relative to its folder."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
-    c = _Checker(path, text)
+    c = Checker(path, text)
     c.table(data, (), TOP)
     parameters_allowed = fmu_parameters()
     chain = read_chain(robot.URDF_PATH, robot.TOOL_LINK)
@@ -346,7 +354,7 @@ def load(name_or_path: str | Path) -> Scenario:
         glass=c.boolean(scene, ("scene", "glass"), False))
 
 
-def _array(c: _Checker, data: dict, key: str) -> list:
+def _array(c: Checker, data: dict, key: str) -> list:
     value = data.get(key, [])
     if not isinstance(value, list) or any(not isinstance(v, dict) for v in value):
         c.fail((key,), f"expected an array of tables ([[{key}]])")

@@ -43,9 +43,22 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
     except OSError as exc:
         raise RunError(f"{output}: cannot write the run's files: {exc.filename}: "
                        f"{exc.strerror}") from None
-    setup = runner.prepare(scenario, fmi, output)
+    return record(runner.prepare(scenario, fmi, output), output, gui=gui, progress=progress,
+                  stop=stop)
+
+
+def record(setup: runner.Setup, output: Path, *, gui: bool = False, progress=None,
+           stop: StopRequest | None = None, on_chunk=None) -> Summary:
+    """Co-simulate a prepared run and log it to `output`; `on_chunk(start, rows)` sees every
+    chunk of rows, as the summary's tally does (vic.logs.recorder)."""
+    scenario, fmi = setup.scenario, setup.fmi
     script = Script(scenario)
     tally = Tally(scenario, script)
+
+    def chunk(start, rows):
+        tally.add(start, rows)
+        if on_chunk is not None:
+            on_chunk(start, rows)
     # The recorder forks its writer now, before the FMU and PyBullet are loaded.
     metadata = {
         "scenario": scenario.text, "scenario_path": str(scenario.path),
@@ -53,7 +66,7 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
         "fmu_sha256": hashlib.sha256(setup.fmu.read_bytes()).hexdigest(),
         "schedule_sha256": hashlib.sha256(setup.schedule.read_bytes()).hexdigest(),
         "step": repr(scenario.step)}
-    recorder = Recorder(output, writer_init(scenario, script), metadata, on_chunk=tally.add)
+    recorder = Recorder(output, writer_init(scenario, script), metadata, on_chunk=chunk)
     if stop is not None:
         stop.deferred = True  # from now on a signal ends the loop, and the log is finished
     outcome = runner.Outcome("crashed", 0.0)  # what the log says if the loop itself fails

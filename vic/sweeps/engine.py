@@ -1,0 +1,175 @@
+"""Running a sweep's points: in this process, on a Dask LocalCluster, or on a cluster by address.
+
+Before anything is submitted, each distinct schedule is fitted and its FMU built once, here;
+the runs get the files by digest (vic.sweeps.point). Every finished run is appended to
+DIR/runs.jsonl at once (flushed and synced), so a sweep stopped by a signal or a crash keeps
+every finished row, and a sweep run again into DIR skips the runs it holds (by id).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import logging
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from vic.controller.export import export
+from vic.cosim import runner
+from vic.errors import InputError, RunError
+from vic.sweeps.point import Task, run_task
+from vic.sweeps.spec import Sweep
+
+RUNS = "runs.jsonl"
+RETRIES = 2  # a task that raised (not a run that failed: that is a row) is tried again
+
+
+@dataclass
+class Plan:
+    tasks: list[Task]  # the runs still to do
+    files: dict[str, bytes]  # digest -> FMU or schedule bytes
+    done: dict[str, dict]  # id -> row, finished before
+    executed: int = 0  # runs done by this call
+    stopped: str = ""  # why the sweep stopped before its end, or ""
+    rows: dict[str, dict] = field(default_factory=dict)  # id -> row of this sweep's points
+
+
+class Store:
+    """DIR/runs.jsonl: one JSON row per finished run, appended as runs finish."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+        self.path = folder / RUNS
+        self.logs = folder / "logs"
+
+    def read(self) -> dict[str, dict]:
+        """id -> row; a last line cut short (the sweep was killed while writing) is skipped."""
+        rows = {}
+        if self.path.exists():
+            for line in self.path.read_text().splitlines():
+                try:
+                    row = json.loads(line)
+                except json.JSONDecodeError:
+                    continue
+                if isinstance(row, dict) and "id" in row:
+                    rows[row["id"]] = row
+        return rows
+
+    def append(self, row: dict) -> dict:
+        log = row.pop("log", None)
+        if log is not None:
+            self.logs.mkdir(exist_ok=True)
+            path = self.logs / f"{row['id']}.mcap"
+            partial = path.with_name(path.name + ".partial")
+            partial.write_bytes(log)
+            partial.replace(path)
+            row["log"] = str(path.relative_to(self.folder))
+        else:
+            row["log"] = ""
+        with open(self.path, "a") as out:
+            out.write(json.dumps(row, allow_nan=True) + "\n")
+            out.flush()
+            os.fsync(out.fileno())
+        return row
+
+
+def plan(sweep: Sweep, folder: Path, keep_logs: bool) -> Plan:
+    """The tasks of the points not finished in `folder`, with the files they need."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / ".build").mkdir(exist_ok=True)
+    except OSError as exc:
+        raise RunError(f"{folder}: cannot write the sweep's files: {exc.strerror}") from None
+    store = Store(folder)
+    done = store.read()
+    names = set(sweep.metrics.names)
+    finished = {i: r for i, r in done.items()
+                if names <= set(r.get("metrics", {})) and (not keep_logs or r.get("log"))}
+    builds, files, tasks = {}, {}, []
+    for point in sweep.points:
+        if point.id in finished:
+            continue
+        scenario = point.scenario
+        key = (scenario.schedule, scenario.demonstrations, scenario.period)
+        if key not in builds:  # fitted (once: cached) and built here, not on the workers
+            out = folder / ".build" / f"build{len(builds)}"
+            schedule = runner.prepare_schedule(scenario, out.with_suffix(".vics"))
+            fmu = export(schedule, out.with_suffix(f".fmi{sweep.fmi}.fmu"), sweep.fmi)
+            digests = []
+            for path in (fmu, schedule):
+                data = path.read_bytes()
+                digest = hashlib.sha256(data).hexdigest()
+                files[digest] = data
+                digests.append(digest)
+            builds[key] = (schedule, *digests)
+        schedule, fmu_digest, schedule_digest = builds[key]
+        q0 = runner.start_configuration(scenario, schedule)
+        tasks.append(Task(point.index, point.id, scenario, q0, sweep.fmi, fmu_digest,
+                          schedule_digest, sweep.metrics, keep_logs))
+    return Plan(tasks, files, {i: r for i, r in done.items() if i in finished})
+
+
+def run_here(plan: Plan, store: Store, on_row) -> None:
+    """Every task in this process, one after another."""
+    for task in plan.tasks:
+        row = store.append(run_task(task, plan.files[task.fmu], plan.files[task.schedule]))
+        plan.executed += 1
+        on_row(row)
+
+
+@contextlib.contextmanager
+def client(scheduler: str | None, workers: int | None):
+    """A Dask client: on the scheduler at `scheduler` (or DASK_SCHEDULER_ADDRESS), else on a
+    LocalCluster of `workers` processes (default: one per core), one thread each, closed
+    (its processes ended) on the way out."""
+    from distributed import Client, LocalCluster
+
+    address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
+    if address:
+        try:
+            dask = Client(address, timeout="20s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InputError(f"--scheduler {address}: cannot reach the Dask scheduler: "
+                             f"{exc}") from None
+        with dask:
+            yield dask
+        return
+    with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                      processes=True, dashboard_address=None,
+                      silence_logs=logging.ERROR) as cluster, Client(cluster) as dask:
+        yield dask
+
+
+def run_dask(plan: Plan, store: Store, on_row, dask_client) -> None:
+    """Every task on the client's cluster; rows are stored as they arrive. A run whose worker
+    died is run again by Dask elsewhere (its row appears once)."""
+    from distributed import as_completed
+
+    shared = {d: dask_client.scatter(data, broadcast=True, hash=False)
+              for d, data in plan.files.items()}
+    futures = [dask_client.submit(run_task, task, shared[task.fmu], shared[task.schedule],
+                                  key=f"vic-run-{task.id}", pure=False, retries=RETRIES)
+               for task in plan.tasks]
+    tasks = {f.key: t for f, t in zip(futures, plan.tasks)}
+    seen = set()
+    try:
+        for future in as_completed(futures):
+            task = tasks[future.key]
+            if task.id in seen:
+                continue
+            seen.add(task.id)
+            try:
+                row = future.result()
+            except Exception as exc:  # noqa: BLE001 - a task Dask gave up on is a row too
+                row = {"point": task.index, "id": task.id, "worker": "",
+                       "error": f"{type(exc).__name__}: {exc}", "wall_time_s": math.nan,
+                       "loop_time_s": math.nan,
+                       "metrics": {n: math.nan for n in task.metrics.names}, "log": None}
+            row = store.append(row)
+            plan.executed += 1
+            on_row(row)
+    finally:  # stopped or done: nothing is left queued on the cluster
+        dask_client.cancel(futures)

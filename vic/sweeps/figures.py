@@ -1,0 +1,109 @@
+"""A sweep's figures (PNG): for each plotted metric, a line over one axis, or for two axes a
+heat map (a grid) or a scatter (zip, random) coloured by the metric, with a line per value of
+the second axis beside it. Failing runs are marked with a cross, runs with an error in grey.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from vic.sweeps.spec import Sweep
+
+
+def _numeric(values) -> bool:
+    return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+
+
+def _positions(values) -> tuple[np.ndarray, list, list]:
+    """Plot coordinates of an axis's values, and tick positions and labels for non-numbers."""
+    if _numeric(values):
+        return np.array(values, float), [], []
+    levels = list(dict.fromkeys(map(str, values)))
+    return np.array([levels.index(str(v)) for v in values], float), list(range(len(levels))), \
+        levels
+
+
+def _file(metric: str) -> str:
+    return re.sub(r"[^\w.-]+", "_", metric) + ".png"
+
+
+def draw(sweep: Sweep, rows: list[dict], folder: Path) -> list[Path]:
+    """The figures of the table's rows into `folder`; return their paths."""
+    if not rows or len(sweep.plot_axes) == 0:
+        return []
+    paths = []
+    for metric in sweep.plot_metrics:
+        fig = Figure(figsize=(11, 4.2) if len(sweep.plot_axes) == 2 else (6.5, 4.2),
+                     constrained_layout=True)
+        if len(sweep.plot_axes) == 1:
+            _line(fig.subplots(), sweep.plot_axes[0], None, metric, rows)
+        else:
+            left, right = fig.subplots(1, 2)
+            _map(fig, left, sweep, metric, rows)
+            _line(right, sweep.plot_axes[0], sweep.plot_axes[1], metric, rows)
+        fig.suptitle(f"{sweep.name}: {metric}")
+        paths.append(folder / _file(metric))
+        fig.savefig(paths[-1], dpi=110)
+    return paths
+
+
+def _line(ax, x_key: str, group_key: str | None, metric: str, rows: list[dict]) -> None:
+    groups = {}
+    for r in rows:
+        groups.setdefault(str(r[group_key]) if group_key else "", []).append(r)
+    for label, members in groups.items():
+        x, ticks, labels = _positions([r[x_key] for r in members])
+        y = np.array([r[metric] for r in members], float)
+        order = np.argsort(x, kind="stable")
+        line, = ax.plot(x[order], y[order], marker="o", ms=3,
+                        label=f"{group_key} = {label}" if group_key else None)
+        bad = np.array([not r["passed"] for r in members])
+        if bad.any():
+            ax.plot(x[bad], y[bad], "x", color="red", ms=7)
+        if ticks:
+            ax.set_xticks(ticks, labels)
+    ax.set(xlabel=x_key, ylabel=metric)
+    ax.grid(alpha=0.3)
+    if group_key and len(groups) <= 12:
+        ax.legend(fontsize=7)
+
+
+def _map(fig, ax, sweep: Sweep, metric: str, rows: list[dict]) -> None:
+    x_key, y_key = sweep.plot_axes
+    x, xt, xl = _positions([r[x_key] for r in rows])
+    y, yt, yl = _positions([r[y_key] for r in rows])
+    z = np.array([r[metric] for r in rows], float)
+    errors = np.array([bool(r["error"]) for r in rows])
+    failed = np.array([not r["passed"] for r in rows]) & ~errors
+    xs, ys = np.unique(x), np.unique(y)
+    if sweep.combine == "grid" and len(xs) * len(ys) == len({(a, b) for a, b in zip(x, y)}):
+        grid = np.full((len(ys), len(xs)), math.nan)
+        for a, b, v in zip(x, y, z):
+            grid[np.searchsorted(ys, b), np.searchsorted(xs, a)] = v
+        image = ax.pcolormesh(_edges(xs), _edges(ys), np.ma.masked_invalid(grid),
+                              cmap="viridis", shading="flat")
+    else:
+        image = ax.scatter(x, y, c=z, cmap="viridis", s=40)
+    fig.colorbar(image, ax=ax, label=metric)
+    ax.plot(x[failed], y[failed], "x", color="red", ms=8, mew=2, label="failed")
+    ax.plot(x[errors], y[errors], "s", color="grey", ms=6, label="error")
+    if xt:
+        ax.set_xticks(xt, xl)
+    if yt:
+        ax.set_yticks(yt, yl)
+    ax.set(xlabel=x_key, ylabel=y_key)
+    if failed.any() or errors.any():
+        ax.legend(fontsize=7, loc="upper right")
+
+
+def _edges(centres: np.ndarray) -> np.ndarray:
+    """Cell edges around sorted centres (one centre: a unit cell)."""
+    if len(centres) == 1:
+        return np.array([centres[0] - 0.5, centres[0] + 0.5])
+    mid = (centres[1:] + centres[:-1]) / 2
+    return np.concatenate([[2 * centres[0] - mid[0]], mid, [2 * centres[-1] - mid[-1]]])

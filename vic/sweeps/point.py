@@ -1,0 +1,143 @@
+"""One run of a sweep, where it executes: a Dask worker process or the sweep's own process.
+
+A task carries the checked scenario, the start configuration and the digests of the FMU and
+schedule files; the files themselves come once per worker (scattered by the engine) and are
+kept in the worker's vic cache, so a worker imports, writes and extracts nothing per run
+beyond the run itself. The PyBullet client is made here, in the process that runs the loop.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import tempfile
+import time as clock
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from vic import cache
+from vic.cosim import runner
+from vic.cosim.row import layout
+from vic.cosim.script import Script
+from vic.cosim.summary import Tally
+from vic.logs.recorder import CHUNK
+from vic.scenario import Scenario
+from vic.sweeps.metrics import Accumulator, Metrics, measure
+
+# Test-only: the path of a marker file. The first run that creates it kills its own process
+# (SIGKILL) mid-run, as Dask's nanny or the OOM killer would.
+KILL_ONCE = "VIC_SWEEP_TEST_KILL_ONCE"
+
+
+@dataclass(frozen=True)
+class Task:
+    index: int
+    id: str
+    scenario: Scenario
+    q0: np.ndarray  # (N_JOINTS,) rad
+    fmi: int
+    fmu: str  # sha256 of the FMU's bytes
+    schedule: str  # sha256 of the schedule's bytes
+    metrics: Metrics
+    keep_log: bool
+
+
+class RowSink:
+    """The runner's sink (vic.cosim.runner.simulate) when no log is kept: chunks of CHUNK rows,
+    as the log's recorder hands them over, so the numbers add up in the same order."""
+
+    def __init__(self, width: int, on_chunk):
+        self._rows = np.zeros((CHUNK, width))
+        self._on_chunk, self._start, self._count = on_chunk, 0, 0
+
+    def row(self) -> np.ndarray:
+        return self._rows[self._count]
+
+    def commit(self) -> None:
+        self._count += 1
+        if self._count == CHUNK:
+            self.flush()
+
+    def flush(self) -> None:
+        if self._count:
+            self._on_chunk(self._start, self._rows[:self._count])
+            self._start, self._count = self._start + self._count, 0
+
+
+def local_file(digest: str, data: bytes, suffix: str) -> Path:
+    """The file of these bytes in this machine's vic cache, written once (atomically)."""
+    path = cache.folder("sweep-files") / f"{digest[:32]}{suffix}"
+    if not path.exists():
+        partial = path.with_name(f"{path.name}.{os.getpid()}.partial")
+        partial.write_bytes(data)
+        partial.replace(path)
+    return path
+
+
+def _worker_name() -> str:
+    try:
+        from distributed import get_worker
+
+        return str(get_worker().name)
+    except (ImportError, ValueError):
+        return "in-process"
+
+
+def _kill_hook():
+    marker = os.environ.get(KILL_ONCE)
+    if not marker:
+        return None
+
+    def progress(steps: int) -> None:
+        if steps > CHUNK:
+            try:
+                os.close(os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+            except FileExistsError:
+                return
+            os.kill(os.getpid(), signal.SIGKILL)
+    return progress
+
+
+def run_task(task: Task, fmu: bytes, schedule: bytes) -> dict:
+    """Run one point; return its row: id, metrics, error ("" if none), wall_time_s (the
+    whole task), loop_time_s (the co-simulation loop alone), worker and, when kept, the
+    log's bytes. Errors become the row's error: a sweep never loses a row to one run."""
+    started = clock.perf_counter()
+    row = {"point": task.index, "id": task.id, "error": "", "worker": _worker_name(),
+           "metrics": {name: math.nan for name in task.metrics.names}, "log": None,
+           "loop_time_s": math.nan}
+    try:
+        setup = runner.Setup(task.scenario, task.fmi,
+                             local_file(task.schedule, schedule, ".vics"),
+                             local_file(task.fmu, fmu, f".fmi{task.fmi}.fmu"), task.q0)
+        scenario = setup.scenario
+        signals = Accumulator(task.metrics, scenario.step)
+        if task.keep_log:
+            from vic.workflows.run import record
+
+            with tempfile.TemporaryDirectory(prefix="vic-sweep-") as folder:
+                log = Path(folder) / f"{task.id}.mcap"
+                summary = record(setup, log, progress=_kill_hook(), on_chunk=signals.add)
+                row["log"] = log.read_bytes()
+        else:
+            tally = Tally(scenario, Script(scenario))
+
+            def chunk(start, rows):
+                tally.add(start, rows)
+                signals.add(start, rows)
+            sink = RowSink(layout().width, chunk)
+            outcome = runner.simulate(setup, sink, progress=_kill_hook())
+            sink.flush()
+            summary = tally.summary(Path(f"{task.id}.mcap"), outcome.stop_reason,
+                                    outcome.wall_time)
+        row["metrics"] = measure(task.metrics, summary, signals)
+        row["loop_time_s"] = summary.wall_time
+        if summary.stop_reason != "completed":
+            row["error"] = summary.stop_reason
+    except Exception as exc:  # noqa: BLE001 - any failure of one run is that run's row
+        row["error"] = f"{type(exc).__name__}: {exc}"
+    row["wall_time_s"] = clock.perf_counter() - started
+    return row

@@ -1,0 +1,80 @@
+"""A sweep from start to end: plan the runs, execute them, write the tables and figures."""
+
+from __future__ import annotations
+
+import sys
+import time as clock
+from dataclasses import dataclass
+from pathlib import Path
+
+from vic.sweeps import engine, figures, results
+from vic.sweeps.spec import Sweep
+
+
+@dataclass
+class Outcome:
+    rows: list[dict]  # the table, in point order
+    executed: int  # runs done by this call
+    skipped: int  # runs found finished in the folder
+    stopped: str  # why the sweep stopped early, or ""
+
+
+class Progress:
+    """Runs done, total and time left: a bar on a terminal, plain lines otherwise."""
+
+    def __init__(self, name: str, total: int, done: int, stream=sys.stderr):
+        self.name, self.total, self.done, self.stream = name, total, done, stream
+        self.first, self.started = done, clock.monotonic()
+        self.bar = None
+        if stream.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=done, desc=name, unit="run", file=stream,
+                            dynamic_ncols=True)
+
+    def row(self, row: dict) -> None:
+        self.done += 1
+        if self.bar is not None:
+            self.bar.update()
+            return
+        rate = (clock.monotonic() - self.started) / max(self.done - self.first, 1)
+        left = rate * (self.total - self.done)
+        status = f"error: {row['error'][:60]}" if row.get("error") else "ok"
+        print(f"{self.name}: {self.done}/{self.total} runs, {left:.0f} s left "
+              f"(point {row['point']} {status})", file=self.stream, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def sweep(spec: Sweep, folder: Path, *, scheduler: str | None = None,
+          workers: int | None = None, keep_logs: bool = False, in_process: bool = False,
+          progress: bool = True) -> Outcome:
+    """Run every point of `spec` not finished in `folder`; write the tables, the figures and
+    index.html, also when a signal (vic.stop.Stopped) or Ctrl-C stopped it."""
+    folder = Path(folder)
+    plan = engine.plan(spec, folder, keep_logs)
+    store = engine.Store(folder)
+    skipped = len(plan.done)
+    bar = Progress(spec.name, len(spec.points), skipped) if progress else None
+    stopped = ""
+    try:
+        if plan.tasks:
+            on_row = bar.row if bar else (lambda row: None)
+            if in_process:
+                engine.run_here(plan, store, on_row)
+            else:
+                with engine.client(scheduler, workers) as dask:
+                    engine.run_dask(plan, store, on_row, dask)
+    except BaseException as exc:  # a signal or Ctrl-C: keep what finished, then go on stopping
+        stopped = type(exc).__name__
+        raise
+    finally:
+        if bar:
+            bar.close()
+        rows = results.table(spec, store.read())
+        note = f"Stopped early ({stopped}): {len(rows)} runs finished." if stopped else ""
+        results.write(spec, rows, folder)
+        results.index(spec, rows, figures.draw(spec, rows, folder), folder, note)
+    return Outcome(rows, plan.executed, skipped, stopped)

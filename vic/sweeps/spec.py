@@ -1,0 +1,433 @@
+"""Sweep files: a base scenario, axes over its keys, how they combine, the metrics of each run
+and what makes a run pass (docs/sweeps.md).
+
+Every problem is a SweepError naming the file, the key path and, where it can be found, the
+line; a point whose scenario cannot be run is refused before any run starts.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import math
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import tomli_w
+
+from vic import resources
+from vic.errors import InputError
+from vic.scenario import Checker, Scenario, ScenarioError, find, parse
+from vic.sweeps.metrics import Metrics, SignalMetric, parse_signal, summary_metric
+
+
+class SweepError(InputError):
+    """A sweep file that cannot be run."""
+
+
+class _Checker(Checker):
+    error = SweepError
+
+
+TOP = {"name", "description", "base", "fmi", "set", "axes", "combine", "samples", "seed",
+       "metrics", "signals", "pass", "plot"}
+AXIS = {"key", "values", "linspace", "uniform", "normal", "integers", "count", "seed", "with"}
+SIGNAL = {"signal", "stat", "from", "to"}
+PLOT = {"metrics", "x", "y"}
+COMBINE = ("grid", "zip", "random")
+DISTRIBUTIONS = ("uniform", "normal", "integers")
+FILE_KEYS = (("controller", "schedule"), ("controller", "demonstrations"))
+CRITERION = re.compile(r"^\s*([\w.\[\]-]+)\s*(>=|<=|==|!=|>|<)\s*(\S+)\s*$")
+OPERATORS = {">=": np.greater_equal, "<=": np.less_equal, "==": np.equal, "!=": np.not_equal,
+             ">": np.greater, "<": np.less}
+_TOKEN = re.compile(r"([A-Za-z_][\w-]*)((?:\[\d+\])*)")
+
+
+@dataclass(frozen=True)
+class Axis:
+    key: str  # its key path in the scenario, also its column
+    values: tuple | None  # one per point of the axis; None: drawn per sample (combine = random)
+    distribution: tuple | None  # ("uniform", low, high), ("normal", mean, std), ("integers", low, high)
+    linked: dict  # key path -> values, set together with this axis, one per value
+
+
+@dataclass(frozen=True)
+class Criterion:
+    metric: str
+    operator: str
+    value: float
+
+    def holds(self, value: float) -> bool:
+        return bool(OPERATORS[self.operator](value, self.value))
+
+    def __str__(self) -> str:
+        return f"{self.metric} {self.operator} {self.value:g}"
+
+
+@dataclass(frozen=True)
+class Point:
+    index: int
+    id: str  # a hash of the point's full scenario
+    values: dict  # column (key path) -> value
+    scenario: Scenario
+
+
+@dataclass(frozen=True)
+class Sweep:
+    path: Path
+    name: str
+    description: str
+    base: Path
+    fmi: int
+    axes: tuple[Axis, ...]
+    combine: str
+    samples: int
+    seed: int
+    metrics: Metrics
+    criteria: tuple[Criterion, ...]
+    plot_metrics: tuple[str, ...]
+    plot_axes: tuple[str, ...]  # x (and y) of the figures: axis keys
+    points: tuple[Point, ...]
+
+    @property
+    def columns(self) -> list[str]:
+        """The table's value columns: each axis's key, then the keys linked to it."""
+        return [k for axis in self.axes for k in (axis.key, *axis.linked)]
+
+
+def tokens(key: str) -> list:
+    """'obstacles[0].position[1]' -> ['obstacles', 0, 'position', 1]; [] if it is no key path."""
+    out = []
+    for part in key.split("."):
+        m = _TOKEN.fullmatch(part)
+        if not m:
+            return []
+        out.append(m.group(1))
+        out += [int(i) for i in re.findall(r"\[(\d+)\]", m.group(2))]
+    return out
+
+
+def assign(data: dict, key: str, value) -> str:
+    """Set the value at key path `key` in parsed TOML `data`; return "" or why it cannot be set.
+    Missing tables on the way are created; list items must exist."""
+    path = tokens(key)
+    if not path:
+        return "not a key path (e.g. obstacles[0].position[1] or controller.k_avoid)"
+    node = data
+    for k, token in enumerate(path):
+        last = k == len(path) - 1
+        if isinstance(token, int):
+            if not isinstance(node, list):
+                return f"{'.'.join(map(str, path[:k])) or 'the top level'} is not a list"
+            if token >= len(node):
+                return f"index {token} is out of range: the base has {len(node)}"
+        elif not isinstance(node, dict):
+            return f"{path[k - 1]} is not a table"
+        elif not last and token not in node:
+            node[token] = {} if isinstance(path[k + 1], str) else []
+        if last:
+            node[token] = value
+        else:
+            node = node[token]
+    return ""
+
+
+def _plain(value):
+    """numpy scalars to the Python values TOML writes."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _absolute_files(data: dict, folder: Path) -> None:
+    for table, key in FILE_KEYS:
+        value = data.get(table, {}).get(key)
+        if isinstance(value, str):
+            data[table][key] = str((folder / value).resolve())
+
+
+def find_sweep(name_or_path: str | Path) -> Path:
+    """The file of a sweep given by path or by the name of a shipped one."""
+    path = Path(name_or_path)
+    if path.exists() or len(path.parts) > 1:
+        return path
+    shipped = resources.shipped_sweeps()
+    name = path.stem if path.suffix == ".toml" else path.name
+    if name in shipped:
+        return shipped[name]
+    raise SweepError(f"{name_or_path}: no such file, and not a shipped sweep (shipped: "
+                     f"{', '.join(shipped)})")
+
+
+def load(name_or_path: str | Path) -> Sweep:
+    """Read and check a sweep file and every scenario it makes."""
+    path = find_sweep(name_or_path)
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SweepError(f"{path}: cannot read: {exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SweepError(f"{path}: not valid TOML: {exc}") from None
+    c = _Checker(path, text)
+    c.table(data, (), TOP)
+    name = c.string(data, ("name",), path.stem)
+    base_name = c.string(data, ("base",))
+    candidate = path.parent / base_name
+    try:
+        base = find(candidate if candidate.exists() else base_name)
+        base_text = base.read_text()
+        base_data = tomllib.loads(base_text)
+        parse(base_text, base)
+    except (ScenarioError, OSError, tomllib.TOMLDecodeError) as exc:
+        c.fail(("base",), f"the base scenario cannot be used: {exc}")
+    _absolute_files(base_data, base.parent)
+    base_data.pop("output", None)  # the sweep decides where logs go
+
+    fixed = c.table(data.get("set", {}), ("set",), data.get("set", {}))
+    for key, value in fixed.items():
+        why = assign(base_data, key, value)
+        if why:
+            c.fail(("set", key), why)
+    combine = c.string(data, ("combine",), "grid")
+    if combine not in COMBINE:
+        c.fail(("combine",), f"must be one of {', '.join(COMBINE)}, got {combine!r}")
+    seed = c.integer(data, ("seed",), 0)
+    axes_data = data.get("axes", [])
+    if not isinstance(axes_data, list) or not axes_data \
+            or any(not isinstance(a, dict) for a in axes_data):
+        c.fail(("axes",), "expected at least one axis ([[axes]] with a key)")
+    axes = tuple(_axis(c, a, ("axes", k), combine, seed + k) for k, a in enumerate(axes_data))
+    keys = [k for axis in axes for k in (axis.key, *axis.linked)]
+    if len(set(keys)) != len(keys):
+        dup = next(k for k in keys if keys.count(k) > 1)
+        c.fail(("axes",), f"{dup!r} is set by two axes")
+    if combine == "zip" and len({len(a.values) for a in axes}) > 1:
+        c.fail(("axes",), "combine = 'zip' needs axes of one length, got "
+               + ", ".join(str(len(a.values)) for a in axes))
+    samples = 0
+    if combine == "random":
+        samples = c.integer(data, ("samples",), None if "samples" in data else 0)
+        if samples < 1:
+            c.fail(("samples",), "combine = 'random' needs samples >= 1")
+    elif "samples" in data:
+        c.fail(("samples",), "only with combine = 'random'")
+
+    for k, axis in enumerate(axes):  # each axis alone on the base: a bad key is named here
+        trial = copy.deepcopy(base_data)
+        first = _first(axis)
+        for key, value in first.items():
+            why = assign(trial, key, value)
+            if why:
+                c.fail(("axes", k, "key") if key == axis.key else ("axes", k, "with", key), why)
+        try:
+            parse(tomli_w.dumps(trial), path.parent / f"{name}.toml")
+        except ScenarioError as exc:
+            c.fail(("axes", k), f"{axis.key} = {_show(first[axis.key])}: the scenario cannot be "
+                   f"run: {_tail(exc)}")
+
+    metrics = _metrics(c, data)
+    criteria = []
+    for k, rule in enumerate(c_list(c, data, "pass")):
+        m = CRITERION.match(rule) if isinstance(rule, str) else None
+        if not m:
+            c.fail(("pass",), f"expected rules like 'clearance.ball >= 0.005', got {rule!r}")
+        if m.group(1) not in metrics.names:
+            c.fail(("pass",), f"{m.group(1)!r} is not a metric of this sweep (metrics: "
+                   f"{', '.join(metrics.names)})")
+        try:
+            value = float(m.group(3))
+        except ValueError:
+            c.fail(("pass",), f"{m.group(3)!r} is not a number")
+        criteria.append(Criterion(m.group(1), m.group(2), value))
+    plot = c.table(data.get("plot", {}), ("plot",), PLOT)
+    plot_metrics = tuple(c_list(c, plot, "metrics", ("plot", "metrics"))) or metrics.names
+    for m in plot_metrics:
+        if m not in metrics.names:
+            c.fail(("plot", "metrics"), f"{m!r} is not a metric of this sweep")
+    plot_axes = tuple(c.string(plot, ("plot", a), axes[i].key)
+                      for i, a in enumerate(("x", "y")[:min(2, len(axes))]))
+    for a, key in zip(("x", "y"), plot_axes):
+        if key not in keys:
+            c.fail(("plot", a), f"{key!r} is not a column of this sweep ({', '.join(keys)})")
+    fmi = c.integer(data, ("fmi",), 3, choices=(2, 3))
+
+    points = _points(c, axes, combine, samples, seed, base_data, name, metrics)
+    return Sweep(path=path, name=name, description=c.string(data, ("description",), ""),
+                 base=base, fmi=fmi, axes=axes, combine=combine, samples=samples, seed=seed,
+                 metrics=metrics, criteria=tuple(criteria), plot_metrics=tuple(plot_metrics),
+                 plot_axes=plot_axes, points=points)
+
+
+def c_list(c: _Checker, data: dict, key: str, keys: tuple | None = None) -> list:
+    value = data.get(key, [])
+    if not isinstance(value, list):
+        c.fail(keys or (key,), "expected a list")
+    return value
+
+
+def _tail(exc: Exception) -> str:
+    """A scenario error without the (virtual) file it names."""
+    text = str(exc)
+    return text.split(": ", 1)[1] if ": " in text else text
+
+
+def _show(value) -> str:
+    return repr(value) if not isinstance(value, float) else f"{value:g}"
+
+
+def _numbers(c, axis, keys, key, n=None) -> list:
+    value = axis[key]
+    if (not isinstance(value, list) or (n is not None and len(value) != n)
+            or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)):
+        c.fail(keys + (key,), f"expected a list of {n or 'some'} numbers, got {value!r}")
+    return value
+
+
+def _axis(c: _Checker, axis: dict, keys: tuple, combine: str, seed: int) -> Axis:
+    c.table(axis, keys, AXIS)
+    key = c.string(axis, keys + ("key",))
+    if not tokens(key):
+        c.fail(keys + ("key",), f"{key!r} is not a key path (e.g. obstacles[0].position[1])")
+    given = [k for k in ("values", "linspace", *DISTRIBUTIONS) if k in axis]
+    if len(given) != 1:
+        c.fail(keys, "give exactly one of values, linspace, uniform, normal or integers")
+    kind, values, distribution = given[0], None, None
+    if kind == "values":
+        values = axis["values"]
+        if not isinstance(values, list) or not values:
+            c.fail(keys + ("values",), "expected a list of at least one value")
+    elif kind == "linspace":
+        start, stop, n = _numbers(c, axis, keys, "linspace", 3)
+        if isinstance(n, float) and not n.is_integer() or n < 1:
+            c.fail(keys + ("linspace",), f"expected [start, stop, count >= 1], got count {n!r}")
+        values = [float(f"{v:.12g}") for v in np.linspace(start, stop, int(n))]
+    else:
+        a, b = _numbers(c, axis, keys, kind, 2)
+        if kind in ("uniform", "integers") and not a < b or kind == "normal" and b <= 0:
+            c.fail(keys + (kind,), "expected [low, high] with low < high" if kind != "normal"
+                   else "expected [mean, std] with std > 0")
+        if kind == "integers" and not (float(a).is_integer() and float(b).is_integer()):
+            c.fail(keys + (kind,), "expected two integers")
+        distribution = (kind, a, b)
+        if combine != "random" or "count" in axis:
+            count = c.integer(axis, keys + ("count",), None if "count" in axis else 0)
+            if count < 1:
+                c.fail(keys + ("count",), f"a {kind} axis needs count >= 1 (or combine = "
+                       "'random')")
+            rng = np.random.default_rng(c.integer(axis, keys + ("seed",), seed))
+            values = [_plain(v) for v in _draw(rng, distribution, count)]
+            distribution = None
+    linked = {}
+    for other, other_values in c.table(axis.get("with", {}), keys + ("with",),
+                                       axis.get("with", {})).items():
+        if not tokens(other):
+            c.fail(keys + ("with", other), "not a key path")
+        if values is None or not isinstance(other_values, list) \
+                or len(other_values) != len(values):
+            c.fail(keys + ("with", other), f"expected a list of {len(values or ())} values, "
+                   "one per value of the axis")
+        linked[other] = tuple(other_values)
+    return Axis(key, tuple(values) if values is not None else None, distribution, linked)
+
+
+def _draw(rng: np.random.Generator, distribution: tuple, n: int) -> np.ndarray:
+    kind, a, b = distribution
+    if kind == "uniform":
+        return rng.uniform(a, b, n)
+    if kind == "normal":
+        return rng.normal(a, b, n)
+    return rng.integers(int(a), int(b), n, endpoint=True)
+
+
+def _first(axis: Axis) -> dict:
+    if axis.values is None:
+        return {axis.key: _plain(_draw(np.random.default_rng(0), axis.distribution, 1)[0])}
+    return {axis.key: axis.values[0], **{k: v[0] for k, v in axis.linked.items()}}
+
+
+def _metrics(c: _Checker, data: dict) -> Metrics:
+    names = c_list(c, data, "metrics")
+    summary = []
+    for name in names:
+        if not isinstance(name, str) or summary_metric(name) is None:
+            c.fail(("metrics",), f"unknown metric {name!r} (summary metrics: tracking_rms_pos, "
+                   "tracking_max_pos, tracking_rms_ori, saturated_steps, phase_end, steps, "
+                   "clearance.<obstacle>)")
+        summary.append(name)
+    signals = []
+    for name, spec in c.table(data.get("signals", {}), ("signals",),
+                              data.get("signals", {})).items():
+        keys = ("signals", name)
+        c.table(spec, keys, SIGNAL)
+        text = c.string(spec, keys + ("signal",))
+        signal, why = parse_signal(text)
+        if why:
+            c.fail(keys + ("signal",), why)
+        stat = c.string(spec, keys + ("stat",), "max")
+        if stat not in SignalMetric.STATS:
+            c.fail(keys + ("stat",), f"must be one of {', '.join(SignalMetric.STATS)}, got "
+                   f"{stat!r}")
+        start = c.number(spec, keys + ("from",), 0.0, low=0.0)
+        end = c.number(spec, keys + ("to",), math.inf) if "to" in spec else math.inf
+        if end <= start:
+            c.fail(keys + ("to",), f"must be later than from ({start:g} s)")
+        if name in summary:
+            c.fail(keys, f"{name!r} is a summary metric already")
+        signals.append(SignalMetric(name, text, signal, stat, start, end))
+    if not summary and not signals:
+        summary = ["tracking_rms_pos", "tracking_max_pos", "tracking_rms_ori", "saturated_steps"]
+    return Metrics(tuple(summary), tuple(signals))
+
+
+def _combinations(axes, combine: str, samples: int, seed: int) -> list[dict]:
+    def at(axis, i):
+        return {axis.key: axis.values[i], **{k: v[i] for k, v in axis.linked.items()}}
+    if combine == "grid":
+        return [{k: v for axis, i in zip(axes, idx) for k, v in at(axis, i).items()}
+                for idx in itertools.product(*(range(len(a.values)) for a in axes))]
+    if combine == "zip":
+        return [{k: v for axis in axes for k, v in at(axis, i).items()}
+                for i in range(len(axes[0].values))]
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(samples):
+        point = {}
+        for axis in axes:
+            if axis.values is None:
+                point[axis.key] = _plain(_draw(rng, axis.distribution, 1)[0])
+            else:
+                point.update(at(axis, int(rng.integers(len(axis.values)))))
+        out.append(point)
+    return out
+
+
+def _points(c, axes, combine, samples, seed, base_data, name, metrics) -> tuple[Point, ...]:
+    points = []
+    for index, values in enumerate(_combinations(axes, combine, samples, seed)):
+        data = copy.deepcopy(base_data)
+        data.pop("name", None)
+        for key, value in values.items():
+            assign(data, key, _plain(value))
+        _absolute_files(data, c.path.parent)  # a file set by an axis: relative to the sweep
+        text = tomli_w.dumps(data)
+        run_id = hashlib.sha256(text.encode()).hexdigest()[:16]
+        text = tomli_w.dumps({"name": f"{name}-{run_id[:8]}"}) + text
+        where = ", ".join(f"{k} = {_show(v)}" for k, v in values.items())
+        try:
+            scenario = parse(text, c.path.parent / f"{name}-{run_id[:8]}.toml")
+        except ScenarioError as exc:
+            c.fail(("axes",), f"point {index} ({where}): the scenario cannot be run: "
+                   f"{_tail(exc)}")
+        missing = metrics.missing(scenario)
+        if missing:
+            c.fail(("metrics",), f"point {index} ({where}): {missing}")
+        points.append(Point(index, run_id, {k: _plain(v) for k, v in values.items()}, scenario))
+    return tuple(points)
