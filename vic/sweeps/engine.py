@@ -20,7 +20,7 @@ from pathlib import Path
 from vic.controller.export import export
 from vic.cosim import runner
 from vic.errors import InputError, RunError
-from vic.sweeps.point import Task, run_task
+from vic.sweeps.point import Task, install, run_task
 from vic.sweeps.spec import Sweep
 
 RUNS = "runs.jsonl"
@@ -114,8 +114,9 @@ def plan(sweep: Sweep, folder: Path, keep_logs: bool) -> Plan:
 
 def run_here(plan: Plan, store: Store, on_row) -> None:
     """Every task in this process, one after another."""
+    install(plan.files)
     for task in plan.tasks:
-        row = store.append(run_task(task, plan.files[task.fmu], plan.files[task.schedule]))
+        row = store.append(run_task(task))
         plan.executed += 1
         on_row(row)
 
@@ -140,6 +141,9 @@ def client(scheduler: str | None, workers: int | None):
     with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
                       processes=True, dashboard_address=None,
                       silence_logs=logging.ERROR) as cluster, Client(cluster) as dask:
+        from vic.sweeps.plugin import IgnoreInterrupt
+
+        dask.register_plugin(IgnoreInterrupt())
         yield dask
 
 
@@ -148,10 +152,12 @@ def run_dask(plan: Plan, store: Store, on_row, dask_client) -> None:
     died is run again by Dask elsewhere (its row appears once)."""
     from distributed import as_completed
 
-    shared = {d: dask_client.scatter(data, broadcast=True, hash=False)
-              for d, data in plan.files.items()}
-    futures = [dask_client.submit(run_task, task, shared[task.fmu], shared[task.schedule],
-                                  key=f"vic-run-{task.id}", pure=False, retries=RETRIES)
+    from vic.sweeps.plugin import Files
+
+    digest = hashlib.sha256("".join(sorted(plan.files)).encode()).hexdigest()[:16]
+    dask_client.register_plugin(Files(plan.files, f"vic-files-{digest}"))
+    futures = [dask_client.submit(run_task, task, key=f"vic-run-{task.id}", pure=False,
+                                  retries=RETRIES)
                for task in plan.tasks]
     tasks = {f.key: t for f, t in zip(futures, plan.tasks)}
     seen = set()

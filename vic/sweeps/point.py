@@ -1,8 +1,8 @@
 """One run of a sweep, where it executes: a Dask worker process or the sweep's own process.
 
 A task carries the checked scenario, the start configuration and the digests of the FMU and
-schedule files; the files themselves come once per worker (scattered by the engine) and are
-kept in the worker's vic cache, so a worker imports, writes and extracts nothing per run
+schedule files; the files themselves come once per worker (vic.sweeps.plugin.Files) and are
+kept in the machine's vic cache, so a worker imports, writes and builds nothing per run
 beyond the run itself. The PyBullet client is made here, in the process that runs the loop.
 """
 
@@ -67,14 +67,19 @@ class RowSink:
             self._start, self._count = self._start + self._count, 0
 
 
-def local_file(digest: str, data: bytes, suffix: str) -> Path:
-    """The file of these bytes in this machine's vic cache, written once (atomically)."""
-    path = cache.folder("sweep-files") / f"{digest[:32]}{suffix}"
-    if not path.exists():
-        partial = path.with_name(f"{path.name}.{os.getpid()}.partial")
-        partial.write_bytes(data)
-        partial.replace(path)
-    return path
+def local_file(digest: str) -> Path:
+    """Where the file of these bytes is kept in this machine's vic cache."""
+    return cache.folder("sweep-files") / digest[:32]
+
+
+def install(files: dict[str, bytes]) -> None:
+    """Write each file (digest -> bytes) into this machine's vic cache, once, atomically."""
+    for digest, data in files.items():
+        path = local_file(digest)
+        if not path.exists():
+            partial = path.with_name(f"{path.name}.{os.getpid()}.partial")
+            partial.write_bytes(data)
+            partial.replace(path)
 
 
 def _worker_name() -> str:
@@ -101,7 +106,7 @@ def _kill_hook():
     return progress
 
 
-def run_task(task: Task, fmu: bytes, schedule: bytes) -> dict:
+def run_task(task: Task) -> dict:
     """Run one point; return its row: id, metrics, error ("" if none), wall_time_s (the
     whole task), loop_time_s (the co-simulation loop alone), worker and, when kept, the
     log's bytes. Errors become the row's error: a sweep never loses a row to one run."""
@@ -110,9 +115,8 @@ def run_task(task: Task, fmu: bytes, schedule: bytes) -> dict:
            "metrics": {name: math.nan for name in task.metrics.names}, "log": None,
            "loop_time_s": math.nan}
     try:
-        setup = runner.Setup(task.scenario, task.fmi,
-                             local_file(task.schedule, schedule, ".vics"),
-                             local_file(task.fmu, fmu, f".fmi{task.fmi}.fmu"), task.q0)
+        setup = runner.Setup(task.scenario, task.fmi, local_file(task.schedule),
+                             local_file(task.fmu), task.q0)
         scenario = setup.scenario
         signals = Accumulator(task.metrics, scenario.step)
         if task.keep_log:

@@ -1,0 +1,32 @@
+"""Dask worker plugins (imported only when a sweep runs on Dask)."""
+
+from __future__ import annotations
+
+import signal
+import threading
+
+from distributed import WorkerPlugin
+
+from vic.sweeps.point import install
+
+
+class IgnoreInterrupt(WorkerPlugin):
+    """Ctrl-C on a terminal reaches every process of its group; the sweep alone acts on it
+    (it closes the cluster), so its workers end quietly instead of each printing a traceback."""
+
+    name = "vic-ignore-interrupt"
+
+    def setup(self, worker) -> None:
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class Files(WorkerPlugin):
+    """The FMUs and schedules of a sweep (digest -> bytes), written into the vic cache of
+    every worker as it joins: one that Dask restarts after a death gets them too."""
+
+    def __init__(self, files: dict[str, bytes], name: str):
+        self.files, self.name = files, name
+
+    def setup(self, worker) -> None:
+        install(self.files)
