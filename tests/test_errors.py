@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 BASELINES = ROOT / "tests" / "baselines"
 MODULES = ("vic.logs.recover", "vic.scenario", "vic.demos.trajectory", "vic.learning.schedule", "vic.model.urdf",
            "vic.logs.reader", "vic.logs.recorder", "vic.compare.tube", "vic.controller.export",
-           "vic.cosim.fmu")
+           "vic.cosim.fmu", "vic.sweeps.spec")
 
 
 def _scenario_error(tmp, mp):
@@ -116,6 +116,13 @@ def _run_error(tmp, mp):
     return ["codegen", "--check", "-o", str(tmp)], 1, "out of date: wam_model.c"
 
 
+def _sweep_error(tmp, mp):
+    (tmp / "bad.toml").write_text("base = 'give_water'\n[[axes]]\nkey = 'duration'\n"
+                                  "values = []\n")
+    return ["sweep", str(tmp / "bad.toml"), "-o", str(tmp / "out")], 2, \
+        "bad.toml: axes[0].values, line 4: expected a list of at least one value"
+
+
 def _regression(tmp, mp):
     return ["compare", str(BASELINES / "give_water.mcap"),
             str(BASELINES / "give_water_latent.mcap")], 1, "signals left their tolerance tubes"
@@ -126,7 +133,8 @@ CASES = {"ScenarioError": _scenario_error, "DemoError": _demo_error,
          "CompareError": _compare_error, "InputError": _input_error,
          "ExportError": _export_error, "ControllerError": _controller_error,
          "LogWriteError": _log_write_error, "RunError": _run_error, "Regression": _regression,
-         "RecoverError": _recover_error, "Interrupted": _interrupted}
+         "RecoverError": _recover_error, "Interrupted": _interrupted,
+         "SweepError": _sweep_error}
 
 
 def _subclasses(cls):

@@ -86,7 +86,7 @@ def _worker_name() -> str:
     try:
         from distributed import get_worker
 
-        return str(get_worker().name)
+        return get_worker().address  # the machine and process that ran it
     except (ImportError, ValueError):
         return "in-process"
 

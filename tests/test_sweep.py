@@ -1,0 +1,338 @@
+"""Sweeps (vic.sweeps): the same table in-process, on a LocalCluster and on a real Dask
+scheduler and worker; a row equals `vic-run run` on its point's scenario; finished runs are
+skipped; a worker killed mid-run costs nothing; signals keep the finished rows; bad files
+name the key."""
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from click.testing import CliRunner
+
+from vic.cli.main import main
+from vic.logs.reader import read
+from vic.sweeps import spec
+from vic.sweeps.point import KILL_ONCE
+from vic.sweeps.run import sweep
+
+SMALL = """
+name = "small"
+base = "one_obstacle"
+metrics = ["clearance.ball", "tracking_max_pos", "saturated_steps"]
+pass = ["clearance.ball >= 0.008"]
+
+[set]
+duration = 1.2
+
+[signals.peak_force]
+signal = "|force|"
+stat = "max"
+from = 0.4
+to = 1.0
+
+[signals.mean_tau_null]
+signal = "tau_null[3]"
+stat = "mean"
+
+[[axes]]
+key = "obstacles[0].position[1]"
+values = [0.0, 0.04]
+
+[[axes]]
+key = "controller.k_avoid"
+linspace = [1.0, 5.0, 2]
+"""
+VARYING = ("wall_time_s", "loop_time_s", "worker")
+
+
+@pytest.fixture
+def small(tmp_path) -> Path:
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL)
+    return path
+
+
+def _table(folder: Path) -> list[dict]:
+    return pq.read_table(folder / "results.parquet").to_pylist()
+
+
+def _same(a: list[dict], b: list[dict]) -> None:
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        assert {k: v for k, v in x.items() if k not in VARYING} == \
+            {k: v for k, v in y.items() if k not in VARYING}
+
+
+def test_points_follow_the_axes(small):
+    loaded = spec.load(small)
+    assert [p.values for p in loaded.points] == [
+        {"obstacles[0].position[1]": 0.0, "controller.k_avoid": 1.0},
+        {"obstacles[0].position[1]": 0.0, "controller.k_avoid": 5.0},
+        {"obstacles[0].position[1]": 0.04, "controller.k_avoid": 1.0},
+        {"obstacles[0].position[1]": 0.04, "controller.k_avoid": 5.0}]
+    scenario = loaded.points[3].scenario
+    assert scenario.obstacles[0].centre(0.0)[1] == 0.04
+    assert scenario.parameters["k_avoid"] == 5.0 and scenario.duration == 1.2
+    assert len({p.id for p in loaded.points}) == 4
+
+
+def test_zip_random_and_linked_keys(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text("""base = "one_obstacle"
+combine = "random"
+samples = 5
+seed = 3
+[[axes]]
+key = "obstacles[0].position[2]"
+values = [0.30, 0.36]
+[axes.with]
+"obstacles[0].position[0]" = [0.51, 0.52]
+[[axes]]
+key = "controller.k_avoid"
+uniform = [1.0, 9.0]
+""")
+    first, again = spec.load(path), spec.load(path)
+    assert [p.values for p in first.points] == [p.values for p in again.points]
+    for p in first.points:
+        z, x = p.values["obstacles[0].position[2]"], p.values["obstacles[0].position[0]"]
+        assert (z, x) in ((0.30, 0.51), (0.36, 0.52))
+        assert 1.0 <= p.values["controller.k_avoid"] <= 9.0
+        assert p.scenario.obstacles[0].centre(0.0)[[0, 2]].tolist() == [x, z]
+    path.write_text('base = "give_water"\ncombine = "zip"\n[[axes]]\nkey = "duration"\n'
+                    'values = [1.0, 2.0]\n[[axes]]\nkey = "step"\nvalues = [0.001, 0.002]\n')
+    assert [(p.scenario.duration, p.scenario.step) for p in spec.load(path).points] == \
+        [(1.0, 0.001), (2.0, 0.002)]
+
+
+def test_local_cluster_gives_the_in_process_table(small, tmp_path):
+    here = sweep(spec.load(small), tmp_path / "here", in_process=True, progress=False)
+    again = sweep(spec.load(small), tmp_path / "again", in_process=True, progress=False)
+    cluster = sweep(spec.load(small), tmp_path / "cluster", workers=2, progress=False)
+    assert here.executed == cluster.executed == 4
+    _same(_table(tmp_path / "here"), _table(tmp_path / "again"))  # bit-identical metrics
+    _same(_table(tmp_path / "here"), _table(tmp_path / "cluster"))
+    rows = _table(tmp_path / "cluster")
+    assert len({r["worker"] for r in rows}) <= 2
+    assert all(r["worker"].startswith("tcp://127.0.0.1:") for r in rows)
+    assert [r["passed"] for r in rows] == [r["clearance.ball"] >= 0.008 for r in rows]
+    assert all(r["error"] == "" and r["wall_time_s"] > r["loop_time_s"] > 0 for r in rows)
+    # the CSV holds the same numbers, exactly
+    lines = (tmp_path / "cluster" / "results.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    first = dict(zip(header, lines[1].split(",")))
+    assert float(first["clearance.ball"]) == rows[0]["clearance.ball"]
+    html = (tmp_path / "cluster" / "index.html").read_text()
+    for name in ("results.csv", "clearance.ball.png", "peak_force.png"):
+        assert name in html and (tmp_path / "cluster" / name).exists()
+
+
+def test_a_row_equals_vic_run_on_its_point(small, tmp_path):
+    runner = CliRunner()
+    result = runner.invoke(main, ["sweep", str(small), "-o", str(tmp_path / "out"),
+                                  "--in-process", "--keep-logs"])
+    assert result.exit_code == 0, result.output
+    assert "4 runs executed" in result.output and "4 of 4 runs in the table" in result.output
+    row = _table(tmp_path / "out")[2]
+    point = tmp_path / "point.toml"
+    assert runner.invoke(main, ["sweep", str(small), "--point", "2", "-o",
+                                str(point)]).exit_code == 0
+    log = tmp_path / "point.mcap"
+    result = runner.invoke(main, ["run", str(point), "-o", str(log)])
+    assert result.exit_code == 0, result.output
+    run = read(log)
+    summary = json.loads(run.metadata["vic"]["summary"])
+    assert row["clearance.ball"] == summary["min_clearance"]["ball"]
+    assert row["tracking_max_pos"] == summary["tracking_max_pos"]
+    assert row["saturated_steps"] == summary["saturated_steps"]
+    # the signal statistics, from the log that vic-run run wrote
+    t = run.times["/controller"]
+    force = np.linalg.norm(run.controller["force"], axis=1)
+    window = (t >= 0.4 - 1e-9) & (t <= 1.0 + 1e-9)
+    assert row["peak_force"] == pytest.approx(force[window].max(), rel=1e-12)
+    assert row["mean_tau_null"] == pytest.approx(np.mean(run.controller["tau_null"][:, 3]),
+                                                 rel=1e-9)
+    # the kept log is the same run
+    kept = read(tmp_path / "out" / row["log"])
+    np.testing.assert_array_equal(kept.q, run.q)
+
+
+def test_a_sweep_run_again_skips_finished_runs(small, tmp_path):
+    out = tmp_path / "out"
+    assert sweep(spec.load(small), out, in_process=True, progress=False).executed == 4
+    again = sweep(spec.load(small), out, in_process=True, progress=False)
+    assert (again.executed, again.skipped, len(again.rows)) == (0, 4, 4)
+    small.write_text(SMALL.replace("values = [0.0, 0.04]", "values = [0.0, 0.04, 0.08]"))
+    more = sweep(spec.load(small), out, in_process=True, progress=False)
+    assert (more.executed, more.skipped, len(more.rows)) == (2, 4, 6)
+    # a line cut short by a kill while it was written is a run to do again, not an error
+    with open(out / "runs.jsonl", "a") as f:
+        f.write('{"id": "cut')
+    assert sweep(spec.load(small), out, in_process=True, progress=False).executed == 0
+
+
+def test_a_killed_worker_is_retried_and_its_row_appears_once(small, tmp_path, monkeypatch):
+    marker = tmp_path / "killed"
+    monkeypatch.setenv(KILL_ONCE, str(marker))  # the workers inherit it
+    outcome = sweep(spec.load(small), tmp_path / "out", workers=2, progress=False)
+    assert marker.exists()  # a worker did die mid-run
+    assert outcome.executed == 4
+    rows = _table(tmp_path / "out")
+    assert sorted(r["point"] for r in rows) == [0, 1, 2, 3]
+    assert all(r["error"] == "" for r in rows)
+    lines = (tmp_path / "out" / "runs.jsonl").read_text().splitlines()
+    assert len(lines) == 4
+
+
+def test_a_run_that_fails_is_a_row_with_its_error(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text('base = "push"\nmetrics = ["tracking_max_pos"]\n[set]\nduration = 0.6\n'
+                    '[[axes]]\nkey = "pushes[0].force[0]"\nvalues = [10.0, 1e12]\n')
+    outcome = sweep(spec.load(path), tmp_path / "out", in_process=True, progress=False)
+    ok, bad = outcome.rows
+    assert ok["error"] == "" and ok["passed"]
+    assert bad["error"] and not bad["passed"]
+
+
+def _cli(args):
+    return CliRunner().invoke(main, args)
+
+
+@pytest.mark.parametrize("body, message", [
+    ('[[axes]]\nkey = "obstacles[0].colour"\nvalues = [1]\n',
+     "axes[0], line 3: obstacles[0].colour = 1: the scenario cannot be run: obstacles[0].colour"),
+    ('[[axes]]\nkey = "obstacles[3].radius"\nvalues = [0.1]\n',
+     "axes[0].key, line 4: index 3 is out of range: the base has 1"),
+    ('[[axes]]\nkey = "controller.k_avoid"\nvalues = []\n',
+     "axes[0].values, line 5: expected a list of at least one value"),
+    ('[[axes]]\nkey = "controller.k_avoid"\nvalues = ["strong"]\n',
+     "axes[0], line 3: controller.k_avoid = 'strong': the scenario cannot be run: "
+     "controller.k_avoid"),
+    ('metrics = ["clearance.wall"]\n[[axes]]\nkey = "duration"\nvalues = [1.0]\n',
+     "metrics, line 2: point 0 (duration = 1): clearance.wall: the scenario has no obstacle"),
+    ('metrics = ["tracking_median"]\n[[axes]]\nkey = "duration"\nvalues = [1.0]\n',
+     "metrics, line 2: unknown metric 'tracking_median'"),
+    ('[signals.x]\nsignal = "|speed|"\n[[axes]]\nkey = "duration"\nvalues = [1.0]\n',
+     "signals.x.signal, line 3: unknown signal 'speed'"),
+    ('[signals.x]\nsignal = "force"\n[[axes]]\nkey = "duration"\nvalues = [1.0]\n',
+     "signals.x.signal, line 3: force has 3 components"),
+    ('pass = ["clearance.ball > big"]\n[[axes]]\nkey = "duration"\nvalues = [1.0]\n',
+     "pass, line 2: 'big' is not a number"),
+    ('combine = "zip"\n[[axes]]\nkey = "duration"\nvalues = [1.0]\n[[axes]]\nkey = "step"\n'
+     'values = [0.001, 0.002]\n', "axes, line 3: combine = 'zip' needs axes of one length"),
+])
+def test_bad_sweep_files_name_the_key(tmp_path, body, message):
+    path = tmp_path / "bad.toml"
+    path.write_text('base = "one_obstacle"\n' + body)
+    result = _cli(["sweep", str(path), "-o", str(tmp_path / "out")])
+    assert result.exit_code == 2, result.output
+    assert f"Error: {path}: {message}" in result.output
+    assert not (tmp_path / "out").exists()  # refused before anything ran
+
+
+def test_point_out_of_range_and_unknown_sweep(small, tmp_path):
+    result = _cli(["sweep", str(small), "--point", "4", "-o", str(tmp_path / "p.toml")])
+    assert result.exit_code == 2 and "the sweep has 4 points (0 to 3)" in result.output
+    result = _cli(["sweep", "no_such_sweep", "-o", str(tmp_path / "out")])
+    assert result.exit_code == 2 and "not a shipped sweep" in result.output
+
+
+def test_shipped_sweeps_load():
+    from vic import resources
+
+    shipped = resources.shipped_sweeps()
+    assert {"obstacle_offset", "push_phase"} <= set(shipped)
+    offsets = spec.load("obstacle_offset")
+    lateral = {p.values["obstacles[0].position[1]"] for p in offsets.points}
+    assert 0.0 in lateral and min(lateral) == -0.06 and max(lateral) == 0.06
+    assert len(spec.load("push_phase").points) > 1
+
+
+def _alive(pgid: int) -> list[str]:
+    """Processes of the group that are not zombies."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            out.append(stat.parent.name)
+    return out
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_stops_the_sweep_and_keeps_finished_rows(tmp_path, signum):
+    path = tmp_path / "long.toml"
+    path.write_text('base = "one_obstacle"\nmetrics = ["clearance.ball"]\n[[axes]]\n'
+                    'key = "obstacles[0].position[1]"\nlinspace = [-0.06, 0.06, 13]\n')
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "vic", "sweep", str(path), "-o", str(out),
+                             "--workers", "2"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while not (out / "runs.jsonl").exists() or not (out / "runs.jsonl").read_text():
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.05)
+    # SIGINT as Ctrl-C sends it: to the whole group, workers included
+    os.killpg(proc.pid, signum) if signum == signal.SIGINT else proc.send_signal(signum)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signum, err
+    assert "Traceback" not in err
+    finished = len((out / "runs.jsonl").read_text().splitlines())
+    assert 1 <= finished < 13
+    assert len(_table(out)) == finished
+    assert f"its tables hold the {finished} runs that finished" in err
+    deadline = time.monotonic() + 20
+    while _alive(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not _alive(proc.pid)  # no worker left behind
+    # and the sweep goes on from there
+    again = subprocess.run([sys.executable, "-m", "vic", "sweep", str(path), "-o", str(out),
+                            "--in-process"], capture_output=True, text=True)
+    assert again.returncode == 0, again.stderr
+    assert f"{13 - finished} runs executed, {finished} found finished" in again.stdout
+
+
+def test_a_real_scheduler_and_worker(small, tmp_path):
+    """`dask scheduler` and `dask worker` as separate processes on 127.0.0.1."""
+    bin_dir = Path(sys.executable).parent
+    address_file = tmp_path / "scheduler.json"
+    procs = [subprocess.Popen([bin_dir / "dask", "scheduler", "--host", "127.0.0.1",
+                               "--port", "0", "--no-dashboard", "--scheduler-file",
+                               address_file], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL, start_new_session=True)]
+    try:
+        deadline = time.monotonic() + 60
+        while not address_file.exists() or not address_file.read_text():
+            assert time.monotonic() < deadline and procs[0].poll() is None
+            time.sleep(0.1)
+        address = json.loads(address_file.read_text())["address"]
+        assert address.startswith("tcp://127.0.0.1:")
+        procs.append(subprocess.Popen([bin_dir / "dask", "worker", address, "--nthreads", "1",
+                                       "--nworkers", "1", "--no-dashboard", "--host",
+                                       "127.0.0.1"], stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.DEVNULL, start_new_session=True))
+        result = subprocess.run([bin_dir / "vic-run", "sweep", str(small), "-o",
+                                 str(tmp_path / "out"), "--scheduler", address],
+                                capture_output=True, text=True, timeout=300)
+        assert result.returncode == 0, result.stderr
+        here = sweep(spec.load(small), tmp_path / "here", in_process=True, progress=False)
+        assert here.executed == 4
+        _same(_table(tmp_path / "here"), _table(tmp_path / "out"))
+        assert all(r["worker"].startswith("tcp://127.0.0.1:") for r in _table(tmp_path / "out"))
+    finally:
+        for proc in reversed(procs):
+            os.killpg(proc.pid, signal.SIGTERM)
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
