@@ -26,8 +26,8 @@ from vic.sweeps.run import sweep
 SMALL = """
 name = "small"
 base = "one_obstacle"
-metrics = ["clearance.ball", "tracking_max_pos", "saturated_steps"]
-pass = ["clearance.ball >= 0.008"]
+metrics = ["tracking_max_pos", "saturated_steps"]
+pass = ["clearance.ball >= 0.008"]  # a summary metric a rule names is measured too
 
 [set]
 duration = 1.2
@@ -148,7 +148,7 @@ def test_a_row_equals_vic_run_on_its_point(small, tmp_path):
     result = runner.invoke(main, ["run", str(point), "-o", str(log)])
     assert result.exit_code == 0, result.output
     run = read(log)
-    summary = json.loads(run.metadata["vic"]["summary"])
+    summary = run.metadata["summary"]
     assert row["clearance.ball"] == summary["min_clearance"]["ball"]
     assert row["tracking_max_pos"] == summary["tracking_max_pos"]
     assert row["saturated_steps"] == summary["saturated_steps"]
@@ -191,14 +191,26 @@ def test_a_killed_worker_is_retried_and_its_row_appears_once(small, tmp_path, mo
     assert len(lines) == 4
 
 
-def test_a_run_that_fails_is_a_row_with_its_error(tmp_path):
-    path = tmp_path / "s.toml"
-    path.write_text('base = "push"\nmetrics = ["tracking_max_pos"]\n[set]\nduration = 0.6\n'
-                    '[[axes]]\nkey = "pushes[0].force[0]"\nvalues = [10.0, 1e12]\n')
-    outcome = sweep(spec.load(path), tmp_path / "out", in_process=True, progress=False)
-    ok, bad = outcome.rows
-    assert ok["error"] == "" and ok["passed"]
-    assert bad["error"] and not bad["passed"]
+def test_a_run_that_fails_is_a_row_with_its_error(small, tmp_path, monkeypatch):
+    from vic.cosim import runner
+
+    real = runner.simulate
+
+    def simulate(setup, sink, **kwargs):  # the runs with k_avoid = 5 fail, in two ways
+        if setup.scenario.parameters["k_avoid"] == 5.0:
+            if setup.scenario.obstacles[0].centre(0.0)[1] == 0.0:
+                raise RuntimeError("the plant went away")
+            return runner.Outcome("error: the FMU refused", 0.0)
+        return real(setup, sink, **kwargs)
+    monkeypatch.setattr(runner, "simulate", simulate)
+    result = _cli(["sweep", str(small), "-o", str(tmp_path / "out"), "--in-process"])
+    assert result.exit_code == 1
+    assert "2 of 4 runs failed with an error" in result.output
+    rows = _table(tmp_path / "out")
+    assert [r["error"] for r in rows] == ["", "RuntimeError: the plant went away", "",
+                                          "error: the FMU refused"]
+    assert [r["passed"] for r in rows][1::2] == [False, False]
+    assert math.isnan(rows[1]["clearance.ball"]) and rows[0]["clearance.ball"] > 0
 
 
 def _cli(args):
@@ -207,14 +219,15 @@ def _cli(args):
 
 @pytest.mark.parametrize("body, message", [
     ('[[axes]]\nkey = "obstacles[0].colour"\nvalues = [1]\n',
-     "axes[0], line 3: obstacles[0].colour = 1: the scenario cannot be run: obstacles[0].colour"),
+     "axes[0], line 2: obstacles[0].colour = 1: the scenario cannot be run: "
+     "obstacles[0].colour: unknown key"),
     ('[[axes]]\nkey = "obstacles[3].radius"\nvalues = [0.1]\n',
-     "axes[0].key, line 4: index 3 is out of range: the base has 1"),
+     "axes[0].key, line 3: index 3 is out of range: the base has 1"),
     ('[[axes]]\nkey = "controller.k_avoid"\nvalues = []\n',
-     "axes[0].values, line 5: expected a list of at least one value"),
+     "axes[0].values, line 4: expected a list of at least one value"),
     ('[[axes]]\nkey = "controller.k_avoid"\nvalues = ["strong"]\n',
-     "axes[0], line 3: controller.k_avoid = 'strong': the scenario cannot be run: "
-     "controller.k_avoid"),
+     "axes[0], line 2: controller.k_avoid = 'strong': the scenario cannot be run: "
+     "controller.k_avoid: expected a number"),
     ('metrics = ["clearance.wall"]\n[[axes]]\nkey = "duration"\nvalues = [1.0]\n',
      "metrics, line 2: point 0 (duration = 1): clearance.wall: the scenario has no obstacle"),
     ('metrics = ["tracking_median"]\n[[axes]]\nkey = "duration"\nvalues = [1.0]\n',
@@ -223,7 +236,7 @@ def _cli(args):
      "signals.x.signal, line 3: unknown signal 'speed'"),
     ('[signals.x]\nsignal = "force"\n[[axes]]\nkey = "duration"\nvalues = [1.0]\n',
      "signals.x.signal, line 3: force has 3 components"),
-    ('pass = ["clearance.ball > big"]\n[[axes]]\nkey = "duration"\nvalues = [1.0]\n',
+    ('pass = ["tracking_max_pos > big"]\n[[axes]]\nkey = "duration"\nvalues = [1.0]\n',
      "pass, line 2: 'big' is not a number"),
     ('combine = "zip"\n[[axes]]\nkey = "duration"\nvalues = [1.0]\n[[axes]]\nkey = "step"\n'
      'values = [0.001, 0.002]\n', "axes, line 3: combine = 'zip' needs axes of one length"),

@@ -95,30 +95,30 @@ class Checker:
         self.path, self.lines = path, text.splitlines()
 
     def line_of(self, keys: tuple) -> int | None:
-        """Best-effort line of a key path like ('obstacles', 1, 'radius'), or of a table."""
+        """Best-effort line of a key path like ('obstacles', 1, 'radius'), or of a table: the
+        deepest table header ([a], [a.b], [[a]]) on the path, then the next key inside it."""
         parts = [k for k in keys if isinstance(k, str)]
         index = next((k for k in keys if isinstance(k, int)), None)
-        if not parts:
-            return None
-        header = re.compile(rf"^\s*\[\[?\s*{re.escape(parts[0])}\s*\]\]?\s*(#.*)?$")
-        starts = [n for n, line in enumerate(self.lines) if header.match(line)]
-        if len(parts) == 1 and index is None:
-            if starts:
-                return starts[0] + 1
-            key = re.compile(rf"^\s*{re.escape(parts[0])}\s*=")
-            return next((n + 1 for n, line in enumerate(self.lines) if key.match(line)), None)
-        if not starts:
-            return None
-        start = starts[index if index is not None and index < len(starts) else 0]
-        if len(parts) == 1:
+        for n in range(len(parts), 0, -1):
+            name = re.escape(".".join(parts[:n]))
+            header = re.compile(rf"^\s*\[\[?\s*{name}\s*\]\]?\s*(#.*)?$")
+            starts = [k for k, line in enumerate(self.lines) if header.match(line)]
+            if not starts:
+                continue
+            start = starts[index if index is not None and index < len(starts) else 0]
+            if n == len(parts):
+                return start + 1
+            key = re.compile(rf"^\s*{re.escape(parts[n])}\s*=")
+            for k in range(start + 1, len(self.lines)):
+                if self.lines[k].lstrip().startswith("["):
+                    break
+                if key.match(self.lines[k]):
+                    return k + 1
             return start + 1
-        key = re.compile(rf"^\s*{re.escape(parts[-1])}\s*=")
-        for n in range(start + 1, len(self.lines)):
-            if self.lines[n].lstrip().startswith("["):
-                break
-            if key.match(self.lines[n]):
-                return n + 1
-        return start + 1
+        if parts:  # a key of the top level
+            key = re.compile(rf"^\s*{re.escape(parts[0])}\s*=")
+            return next((k + 1 for k, line in enumerate(self.lines) if key.match(line)), None)
+        return None
 
     def fail(self, keys: tuple, message: str):
         where = ".".join(f"[{k}]" if isinstance(k, int) else k for k in keys).replace(".[", "[")

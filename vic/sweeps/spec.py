@@ -233,9 +233,11 @@ def load(name_or_path: str | Path) -> Sweep:
             c.fail(("axes", k), f"{axis.key} = {_show(first[axis.key])}: the scenario cannot be "
                    f"run: {_tail(exc)}")
 
-    metrics = _metrics(c, data)
+    rules = [m.group(1) for m in map(CRITERION.match, c_list(c, data, "pass"))
+             if isinstance(m, re.Match)] if isinstance(data.get("pass", []), list) else []
+    metrics = _metrics(c, data, rules)
     criteria = []
-    for k, rule in enumerate(c_list(c, data, "pass")):
+    for rule in c_list(c, data, "pass"):
         m = CRITERION.match(rule) if isinstance(rule, str) else None
         if not m:
             c.fail(("pass",), f"expected rules like 'clearance.ball >= 0.005', got {rule!r}")
@@ -274,9 +276,11 @@ def c_list(c: _Checker, data: dict, key: str, keys: tuple | None = None) -> list
 
 
 def _tail(exc: Exception) -> str:
-    """A scenario error without the (virtual) file it names."""
+    """A scenario error without the file and line it names: the point's scenario is made
+    from the sweep, it is no file."""
     text = str(exc)
-    return text.split(": ", 1)[1] if ": " in text else text
+    text = text.split(": ", 1)[1] if ": " in text else text
+    return re.sub(r", line \d+:", ":", text, count=1)
 
 
 def _show(value) -> str:
@@ -353,8 +357,11 @@ def _first(axis: Axis) -> dict:
     return {axis.key: axis.values[0], **{k: v[0] for k, v in axis.linked.items()}}
 
 
-def _metrics(c: _Checker, data: dict) -> Metrics:
+def _metrics(c: _Checker, data: dict, rules: list[str]) -> Metrics:
+    """The declared metrics, and the summary metrics the pass rules name."""
     names = c_list(c, data, "metrics")
+    names = names + [r for r in rules if r not in names and summary_metric(r) is not None
+                     and r not in data.get("signals", {})]
     summary = []
     for name in names:
         if not isinstance(name, str) or summary_metric(name) is None:
@@ -382,7 +389,7 @@ def _metrics(c: _Checker, data: dict) -> Metrics:
         if name in summary:
             c.fail(keys, f"{name!r} is a summary metric already")
         signals.append(SignalMetric(name, text, signal, stat, start, end))
-    if not summary and not signals:
+    if not names and not signals:
         summary = ["tracking_rms_pos", "tracking_max_pos", "tracking_rms_ori", "saturated_steps"]
     return Metrics(tuple(summary), tuple(signals))
 
