@@ -109,7 +109,7 @@ def _shipped() -> dict:
 @click.argument("folder", type=click.Path(file_okay=False))
 @click.option("--force", is_flag=True, help="Overwrite files that exist already.")
 def scenarios_copy(folder: str, force: bool) -> None:
-    """Write editable copies of the shipped scenarios, with their demonstrations, to FOLDER."""
+    """Write editable copies of the shipped scenarios, sweeps and demonstrations to FOLDER."""
     import shutil
 
     from vic import resources
@@ -124,8 +124,9 @@ def scenarios_copy(folder: str, force: bool) -> None:
     for f in files:
         (target / f).parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(source / f, target / f)
-    click.echo(f"wrote {sum(f.suffix == '.toml' for f in files)} scenarios and "
-               f"{sum(f.suffix == '.csv' for f in files)} demonstrations to {target}")
+    sweeps = sum(f.parts[0] == "sweeps" for f in files)
+    click.echo(f"wrote {sum(f.suffix == '.toml' for f in files) - sweeps} scenarios, {sweeps} "
+               f"sweeps and {sum(f.suffix == '.csv' for f in files)} demonstrations to {target}")
 
 
 @main.group()

@@ -164,13 +164,17 @@ def test_copies_of_the_shipped_scenarios_are_editable_and_resolve(tmp_path):
     runner = CliRunner()
     result = runner.invoke(main, ["scenarios", "copy", str(tmp_path / "mine")])
     assert result.exit_code == 0, result.output
-    assert "6 scenarios and 20 demonstrations" in result.output
+    assert "6 scenarios, 2 sweeps and 20 demonstrations" in result.output
     copy = tmp_path / "mine" / "push.toml"
     copy.write_text(copy.read_text().replace("duration = 11.0", "duration = 0.2"))
     scenario = load(copy)
     assert scenario.duration == 0.2
     assert scenario.demonstrations == tmp_path / "mine" / "demos" / "give_water"
     assert len(list(scenario.demonstrations.glob("*.csv"))) == 20
+    from vic.sweeps import spec  # the copied sweeps sweep the copied scenarios
+
+    swept = spec.load(tmp_path / "mine" / "sweeps" / "push_phase.toml")
+    assert swept.base.resolve() == copy and swept.points[0].scenario.duration == 0.2
     again = runner.invoke(main, ["scenarios", "copy", str(tmp_path / "mine")])
     assert again.exit_code == 2 and "exists already" in again.output  # nothing overwritten
     assert "duration = 0.2" in copy.read_text()

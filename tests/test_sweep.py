@@ -281,11 +281,12 @@ def _alive(pgid: int) -> list[str]:
     return out
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT, signal.SIGKILL])
 def test_a_signal_stops_the_sweep_and_keeps_finished_rows(tmp_path, signum):
     path = tmp_path / "long.toml"
-    path.write_text('base = "one_obstacle"\nmetrics = ["clearance.ball"]\n[[axes]]\n'
-                    'key = "obstacles[0].position[1]"\nlinspace = [-0.06, 0.06, 13]\n')
+    path.write_text('base = "one_obstacle"\nmetrics = ["clearance.ball"]\n[set]\n'
+                    'duration = 4.0\n[[axes]]\nkey = "obstacles[0].position[1]"\n'
+                    'linspace = [-0.06, 0.06, 13]\n')
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "vic", "sweep", str(path), "-o", str(out),
                              "--workers", "2"], stdout=subprocess.PIPE,
@@ -297,12 +298,15 @@ def test_a_signal_stops_the_sweep_and_keeps_finished_rows(tmp_path, signum):
     # SIGINT as Ctrl-C sends it: to the whole group, workers included
     os.killpg(proc.pid, signum) if signum == signal.SIGINT else proc.send_signal(signum)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 128 + signum, err
-    assert "Traceback" not in err
     finished = len((out / "runs.jsonl").read_text().splitlines())
     assert 1 <= finished < 13
-    assert len(_table(out)) == finished
-    assert f"its tables hold the {finished} runs that finished" in err
+    if signum == signal.SIGKILL:  # no handler ran: the rows are in runs.jsonl
+        assert proc.returncode == -signum
+    else:
+        assert proc.returncode == 128 + signum, err
+        assert "Traceback" not in err
+        assert len(_table(out)) == finished
+        assert f"its tables hold the {finished} runs that finished" in err
     deadline = time.monotonic() + 20
     while _alive(proc.pid) and time.monotonic() < deadline:
         time.sleep(0.2)

@@ -14,7 +14,8 @@ import json
 import logging
 import math
 import os
-from dataclasses import dataclass, field
+import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 from vic.controller.export import export
@@ -33,8 +34,6 @@ class Plan:
     files: dict[str, bytes]  # digest -> FMU or schedule bytes
     done: dict[str, dict]  # id -> row, finished before
     executed: int = 0  # runs done by this call
-    stopped: str = ""  # why the sweep stopped before its end, or ""
-    rows: dict[str, dict] = field(default_factory=dict)  # id -> row of this sweep's points
 
 
 class Store:
@@ -80,36 +79,34 @@ def plan(sweep: Sweep, folder: Path, keep_logs: bool) -> Plan:
     """The tasks of the points not finished in `folder`, with the files they need."""
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        (folder / ".build").mkdir(exist_ok=True)
     except OSError as exc:
         raise RunError(f"{folder}: cannot write the sweep's files: {exc.strerror}") from None
-    store = Store(folder)
-    done = store.read()
+    done = Store(folder).read()
     names = set(sweep.metrics.names)
     finished = {i: r for i, r in done.items()
                 if names <= set(r.get("metrics", {})) and (not keep_logs or r.get("log"))}
     builds, files, tasks = {}, {}, []
-    for point in sweep.points:
-        if point.id in finished:
-            continue
-        scenario = point.scenario
-        key = (scenario.schedule, scenario.demonstrations, scenario.period)
-        if key not in builds:  # fitted (once: cached) and built here, not on the workers
-            out = folder / ".build" / f"build{len(builds)}"
-            schedule = runner.prepare_schedule(scenario, out.with_suffix(".vics"))
-            fmu = export(schedule, out.with_suffix(f".fmi{sweep.fmi}.fmu"), sweep.fmi)
-            digests = []
-            for path in (fmu, schedule):
-                data = path.read_bytes()
-                digest = hashlib.sha256(data).hexdigest()
-                files[digest] = data
-                digests.append(digest)
-            builds[key] = (schedule, *digests)
-        schedule, fmu_digest, schedule_digest = builds[key]
-        q0 = runner.start_configuration(scenario, schedule)
-        tasks.append(Task(point.index, point.id, scenario, q0, sweep.fmi, fmu_digest,
-                          schedule_digest, sweep.metrics, keep_logs))
-    return Plan(tasks, files, {i: r for i, r in done.items() if i in finished})
+    with tempfile.TemporaryDirectory(prefix="vic-sweep-build-") as build:
+        for point in sweep.points:
+            if point.id in finished:
+                continue
+            scenario = point.scenario
+            key = (scenario.schedule, scenario.demonstrations, scenario.period)
+            if key not in builds:  # fitted (once: cached) and built here, not on the workers
+                out = Path(build) / f"build{len(builds)}"
+                schedule = runner.prepare_schedule(scenario, out.with_suffix(".vics"))
+                fmu = export(schedule, out.with_suffix(f".fmi{sweep.fmi}.fmu"), sweep.fmi)
+                digests = []
+                for path in (fmu, schedule):
+                    data = path.read_bytes()
+                    digests.append(hashlib.sha256(data).hexdigest())
+                    files[digests[-1]] = data
+                builds[key] = (schedule, *digests)
+            schedule, fmu_digest, schedule_digest = builds[key]
+            q0 = runner.start_configuration(scenario, schedule)
+            tasks.append(Task(point.index, point.id, scenario, q0, sweep.fmi, fmu_digest,
+                              schedule_digest, sweep.metrics, keep_logs))
+    return Plan(tasks, files, finished)
 
 
 def run_here(plan: Plan, store: Store, on_row) -> None:
@@ -138,12 +135,11 @@ def client(scheduler: str | None, workers: int | None):
         with dask:
             yield dask
         return
-    with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                      processes=True, dashboard_address=None,
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as dask:
-        from vic.sweeps.plugin import IgnoreInterrupt
+    from vic.sweeps.plugin import IgnoreInterrupt
 
-        dask.register_plugin(IgnoreInterrupt())
+    with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                      processes=True, dashboard_address=":0", silence_logs=logging.ERROR,
+                      plugins={IgnoreInterrupt()}) as cluster, Client(cluster) as dask:
         yield dask
 
 

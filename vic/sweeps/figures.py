@@ -90,8 +90,10 @@ def _map(fig, ax, sweep: Sweep, metric: str, rows: list[dict]) -> None:
     else:
         image = ax.scatter(x, y, c=z, cmap="viridis", s=40)
     fig.colorbar(image, ax=ax, label=metric)
-    ax.plot(x[failed], y[failed], "x", color="red", ms=8, mew=2, label="failed")
-    ax.plot(x[errors], y[errors], "s", color="grey", ms=6, label="error")
+    if failed.any():
+        ax.plot(x[failed], y[failed], "x", color="red", ms=8, mew=2, label="failed")
+    if errors.any():
+        ax.plot(x[errors], y[errors], "s", color="grey", ms=6, label="error")
     if xt:
         ax.set_xticks(xt, xl)
     if yt:
