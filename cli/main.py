@@ -453,8 +453,11 @@ def sweep(sweep_file: str, out: str, scheduler: str | None, workers: int | None,
         if point >= len(loaded.points):
             raise spec.SweepError(f"{loaded.path}: --point {point}: the sweep has "
                                   f"{len(loaded.points)} points (0 to {len(loaded.points) - 1})")
-        Path(out).write_text(loaded.points[point].scenario.text)
-        click.echo(f"wrote {out} (point {point}, id {loaded.points[point].id})")
+        chosen = loaded.points[point]
+        where = ", ".join(f"{k} = {v!r}" for k, v in chosen.values.items())
+        Path(out).write_text(f"# point {point} of the sweep {loaded.path}: {where}\n"
+                             + chosen.scenario.text)
+        click.echo(f"wrote {out} (point {point}, id {chosen.id})")
         return
     if scheduler and workers:
         raise InputError("--workers sets the size of a LocalCluster; a cluster given by "

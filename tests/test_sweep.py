@@ -84,6 +84,17 @@ def test_points_follow_the_axes(small):
     assert len({p.id for p in loaded.points}) == 4
 
 
+def test_set_merges_tables_and_replaces_the_rest(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text('base = "one_obstacle"\n[set]\ncontroller.k_avoid = 3.0\n'
+                    '"obstacles[0].radius" = 0.04\nscene = { mouth = [0.5, 0.0, 0.5] }\n'
+                    '[[axes]]\nkey = "duration"\nvalues = [1.0]\n')
+    scenario = spec.load(path).points[0].scenario
+    assert scenario.parameters["k_avoid"] == 3.0 and scenario.mode == 2  # the rest kept
+    assert scenario.demonstrations is not None and scenario.obstacles[0].radius == 0.04
+    assert scenario.mouth.tolist() == [0.5, 0.0, 0.5]
+
+
 def test_zip_random_and_linked_keys(tmp_path):
     path = tmp_path / "s.toml"
     path.write_text("""base = "one_obstacle"
@@ -345,6 +356,11 @@ def test_a_real_scheduler_and_worker(small, tmp_path):
         assert here.executed == 4
         _same(_table(tmp_path / "here"), _table(tmp_path / "out"))
         assert all(r["worker"].startswith("tcp://127.0.0.1:") for r in _table(tmp_path / "out"))
+        result = subprocess.run([bin_dir / "vic-run", "sweep", str(small), "-o",
+                                 str(tmp_path / "by-env")], capture_output=True, text=True,
+                                timeout=300, env={**os.environ, "DASK_SCHEDULER_ADDRESS": address})
+        assert result.returncode == 0, result.stderr
+        _same(_table(tmp_path / "here"), _table(tmp_path / "by-env"))
     finally:
         for proc in reversed(procs):
             os.killpg(proc.pid, signal.SIGTERM)

@@ -128,11 +128,12 @@ def client(scheduler: str | None, workers: int | None):
     address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
     if address:
         try:
-            dask = Client(address, timeout="20s")
+            dask = Client(address, timeout="10s")
         except (OSError, TimeoutError, ValueError) as exc:
             raise InputError(f"--scheduler {address}: cannot reach the Dask scheduler: "
                              f"{exc}") from None
         with dask:
+            _same_vic(dask, address)
             yield dask
         return
     from vic.sweeps.plugin import IgnoreInterrupt
@@ -143,6 +144,24 @@ def client(scheduler: str | None, workers: int | None):
         yield dask
 
 
+def _vic_version() -> str:
+    import vic
+
+    return vic.__version__
+
+
+def _same_vic(dask, address: str) -> None:
+    """Tasks carry vic's objects: a worker with another vic would fail every run."""
+    import vic
+
+    others = {w: v for w, v in dask.run(_vic_version).items() if v != vic.__version__}
+    if others:
+        worker, version = next(iter(others.items()))
+        raise RunError(f"--scheduler {address}: worker {worker} has vic {version}, this is vic "
+                       f"{vic.__version__} ({len(others)} workers differ): install the same "
+                       "vic on every worker")
+
+
 def run_dask(plan: Plan, store: Store, on_row, dask_client) -> None:
     """Every task on the client's cluster; rows are stored as they arrive. A run whose worker
     died is run again by Dask elsewhere (its row appears once)."""
@@ -151,7 +170,8 @@ def run_dask(plan: Plan, store: Store, on_row, dask_client) -> None:
     from vic.sweeps.plugin import Files
 
     digest = hashlib.sha256("".join(sorted(plan.files)).encode()).hexdigest()[:16]
-    dask_client.register_plugin(Files(plan.files, f"vic-files-{digest}"))
+    files = Files(plan.files, f"vic-files-{digest}")
+    dask_client.register_plugin(files)
     futures = [dask_client.submit(run_task, task, key=f"vic-run-{task.id}", pure=False,
                                   retries=RETRIES)
                for task in plan.tasks]
@@ -173,5 +193,7 @@ def run_dask(plan: Plan, store: Store, on_row, dask_client) -> None:
             row = store.append(row)
             plan.executed += 1
             on_row(row)
-    finally:  # stopped or done: nothing is left queued on the cluster
+    finally:  # stopped or done: nothing is left queued on the cluster, nor kept by it
         dask_client.cancel(futures)
+        with contextlib.suppress(Exception):  # a cluster going away keeps nothing anyway
+            dask_client.unregister_worker_plugin(files.name)

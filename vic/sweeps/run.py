@@ -74,7 +74,8 @@ def sweep(spec: Sweep, folder: Path, *, scheduler: str | None = None,
         if bar:
             bar.close()
         rows = results.table(spec, store.read())
-        note = f"Stopped early ({stopped}): {len(rows)} runs finished." if stopped else ""
-        results.write(spec, rows, folder)
-        results.index(spec, rows, figures.draw(spec, rows, folder), folder, note)
+        if rows or not stopped:  # a sweep that never ran (no cluster) leaves no tables
+            note = f"Stopped early ({stopped}): {len(rows)} runs finished." if stopped else ""
+            results.write(spec, rows, folder)
+            results.index(spec, rows, figures.draw(spec, rows, folder), folder, note)
     return Outcome(rows, plan.executed, skipped, stopped)

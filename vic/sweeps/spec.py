@@ -192,7 +192,7 @@ def load(name_or_path: str | Path) -> Sweep:
     base_data.pop("output", None)  # the sweep decides where logs go
 
     fixed = c.table(data.get("set", {}), ("set",), data.get("set", {}))
-    for key, value in fixed.items():
+    for key, value in _flat(fixed).items():
         why = assign(base_data, key, value)
         if why:
             c.fail(("set", key), why)
@@ -233,11 +233,11 @@ def load(name_or_path: str | Path) -> Sweep:
             c.fail(("axes", k), f"{axis.key} = {_show(first[axis.key])}: the scenario cannot be "
                    f"run: {_tail(exc)}")
 
-    rules = [m.group(1) for m in map(CRITERION.match, c_list(c, data, "pass"))
+    rules = [m.group(1) for m in map(CRITERION.match, _list(c, data, "pass"))
              if isinstance(m, re.Match)] if isinstance(data.get("pass", []), list) else []
     metrics = _metrics(c, data, rules)
     criteria = []
-    for rule in c_list(c, data, "pass"):
+    for rule in _list(c, data, "pass"):
         m = CRITERION.match(rule) if isinstance(rule, str) else None
         if not m:
             c.fail(("pass",), f"expected rules like 'clearance.ball >= 0.005', got {rule!r}")
@@ -250,7 +250,7 @@ def load(name_or_path: str | Path) -> Sweep:
             c.fail(("pass",), f"{m.group(3)!r} is not a number")
         criteria.append(Criterion(m.group(1), m.group(2), value))
     plot = c.table(data.get("plot", {}), ("plot",), PLOT)
-    plot_metrics = tuple(c_list(c, plot, "metrics", ("plot", "metrics"))) or metrics.names
+    plot_metrics = tuple(_list(c, plot, "metrics", ("plot", "metrics"))) or metrics.names
     for m in plot_metrics:
         if m not in metrics.names:
             c.fail(("plot", "metrics"), f"{m!r} is not a metric of this sweep")
@@ -268,7 +268,17 @@ def load(name_or_path: str | Path) -> Sweep:
                  plot_axes=plot_axes, points=points)
 
 
-def c_list(c: _Checker, data: dict, key: str, keys: tuple | None = None) -> list:
+def _flat(table: dict, prefix: str = "") -> dict:
+    """[set] as key paths: a table (`controller.k_avoid = 3`, `scene = { mouth = [...] }`)
+    merges into the base's table, key by key; any other value replaces the base's."""
+    out = {}
+    for key, value in table.items():
+        path = f"{prefix}.{key}" if prefix else key
+        out.update(_flat(value, path) if isinstance(value, dict) else {path: value})
+    return out
+
+
+def _list(c: _Checker, data: dict, key: str, keys: tuple | None = None) -> list:
     value = data.get(key, [])
     if not isinstance(value, list):
         c.fail(keys or (key,), "expected a list")
@@ -359,7 +369,7 @@ def _first(axis: Axis) -> dict:
 
 def _metrics(c: _Checker, data: dict, rules: list[str]) -> Metrics:
     """The declared metrics, and the summary metrics the pass rules name."""
-    names = c_list(c, data, "metrics")
+    names = _list(c, data, "metrics")
     names = names + [r for r in rules if r not in names and summary_metric(r) is not None
                      and r not in data.get("signals", {})]
     summary = []
