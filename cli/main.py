@@ -194,8 +194,17 @@ def _demonstrations(source: str):
               show_default=True, help="Information the rule keeps.")
 @click.option("--scalar-samples", type=click.IntRange(min=0), default=0, show_default=True,
               help="Samples for the quaternion scalar part's covariance (0: linearised).")
+@click.option("--apparent-mass", type=click.FloatRange(min=0, min_open=True), default=None,
+              help="M of the position block in the stability check, kg (default: the "
+                   "damping design's 3 kg).")
+@click.option("--apparent-inertia", type=click.FloatRange(min=0, min_open=True), default=None,
+              help="M of the orientation block in the stability check, kg m^2 (default: the "
+                   "damping design's 0.0005).")
+@click.option("--limit-stiffness-rate", is_flag=True,
+              help="Cut the rises of K(t) so that the Kronander-Billard condition holds.")
 def fit(source: str, out: str, period: float, latent: int | None, keep: float,
-        scalar_samples: int) -> None:
+        scalar_samples: int, apparent_mass: float | None, apparent_inertia: float | None,
+        limit_stiffness_rate: bool) -> None:
     """Fit ProMP, DR-ProMP and the stiffness schedule to demonstrations.
 
     SOURCE is a folder of demonstration files, a scenario file or a shipped scenario's name
@@ -204,14 +213,26 @@ def fit(source: str, out: str, period: float, latent: int | None, keep: float,
     from vic.learning.fit import FitOptions, fit_schedule
     from vic.learning.schedule import save
 
+    from vic.learning.stability import schedule_checks
+
     trajectories = _demonstrations(source)
-    options = FitOptions(period=period, r=latent, keep=keep, scalar_samples=scalar_samples)
+    options = FitOptions(period=period, r=latent, keep=keep, scalar_samples=scalar_samples,
+                         apparent_mass=apparent_mass, apparent_inertia=apparent_inertia,
+                         limit_stiffness_rate=limit_stiffness_rate)
     schedule = fit_schedule(trajectories, options)
     save(schedule, out)
     ratio = schedule.meta["information_ratio"][schedule.r - 1]
     click.echo(f"fitted {len(trajectories)} demonstrations: r = {schedule.r} "
                f"({100 * ratio:.1f} % of the singular values), {len(schedule.t)} samples "
                f"every {period} s; wrote {out}")
+    mass, inertia = options.check_masses()
+    click.echo(f"Kronander-Billard condition (stability with varying K and D; M = {mass:g} kg, "
+               f"{inertia:g} kg m^2):")
+    limited = schedule.meta.get("stiffness_rate_limited")
+    for k, check in enumerate(schedule_checks(schedule.t, schedule.kp, schedule.kd, mass,
+                                              inertia)):
+        cut = f" (dK/dt cut at {limited['samples_cut'][k]} samples)" if limited else ""
+        click.echo(f"  {check.text()}{cut}")
 
 
 @main.command()
@@ -242,15 +263,16 @@ def export(source: str, out: str, fmi: str) -> None:
 
 
 @main.command("plot-stiffness")
-@click.argument("schedule_file", type=click.Path())
+@click.argument("schedule_files", nargs=-1, required=True, type=click.Path())
 @click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
               help="PNG file to write.")
-def plot_stiffness(schedule_file: str, out: str) -> None:
-    """Plot the column norms of K_P over time, as the paper's Fig. 5."""
+def plot_stiffness(schedule_files: tuple, out: str) -> None:
+    """Plot the column norms of K_P over time, as the paper's Fig. 5 (several schedules:
+    overlaid, labelled by file name)."""
     from vic.learning.schedule import load
     from vic.plots import stiffness_norms
 
-    stiffness_norms(load(schedule_file), out)
+    stiffness_norms({Path(f).stem: load(f) for f in schedule_files}, out)
     click.echo(f"wrote {out}")
 
 

@@ -10,19 +10,24 @@ from matplotlib.figure import Figure
 from vic.learning.schedule import Schedule
 
 
-def stiffness_norms(schedule: Schedule, out: str | Path) -> Path:
-    """The paper's Fig. 5: Euclidean norm of each column of K_P over time,
-    position (N/m) and orientation (Nm/rad) side by side."""
+def stiffness_norms(schedules: dict[str, Schedule], out: str | Path) -> Path:
+    """The paper's Fig. 5: Euclidean norm of each column of K_P over time, position (N/m)
+    and orientation (Nm/rad) side by side; several schedules (label -> schedule) overlaid,
+    solid, dashed, dotted."""
     fig = Figure(figsize=(11, 3.8), constrained_layout=True)
     axes = fig.subplots(1, 2)
+    styles = ("-", "--", ":", "-.")
     for ax, block, unit, title in ((axes[0], slice(0, 3), "N/m", "position"),
                                    (axes[1], slice(3, 6), "Nm/rad", "orientation")):
-        norms = np.linalg.norm(schedule.kp[:, block, block], axis=1)
-        for i, label in enumerate("xyz"):
-            ax.plot(schedule.t, norms[:, i], label=f"column {label}")
+        for k, (label, schedule) in enumerate(schedules.items()):
+            norms = np.linalg.norm(schedule.kp[:, block, block], axis=1)
+            for i, axis in enumerate("xyz"):
+                name = f"column {axis}" + (f", {label}" if len(schedules) > 1 else "")
+                ax.plot(schedule.t, norms[:, i], styles[k % len(styles)], color=f"C{i}",
+                        label=name)
         ax.set(title=f"K_P {title}", xlabel="t (s)", ylabel=f"column norm ({unit})")
         ax.grid(alpha=0.3)
-        ax.legend()
+        ax.legend(fontsize=7 if len(schedules) > 1 else None)
     fig.savefig(out, dpi=120)
     return Path(out)
 

@@ -13,7 +13,7 @@ from scipy.spatial.transform import Rotation
 
 import vic
 from vic.demos.trajectory import Trajectory
-from vic.learning import drpromp, orientation, promp, stiffness
+from vic.learning import drpromp, orientation, promp, stability, stiffness
 from vic.learning.options import FitOptions
 from vic.learning.schedule import Schedule
 
@@ -63,6 +63,15 @@ def fit_schedule(demos: list[Trajectory], options: FitOptions = FitOptions()) ->
     lam_pos, lam_ori = stiffness.eigen_range(cov_pos), stiffness.eigen_range(cov_ori)
     kp_pos = stiffness.stiffness(cov_pos, options.position_range, lam_pos)
     kp_ori = stiffness.stiffness(cov_ori, options.orientation_range, lam_ori)
+    cut = [0, 0]
+    if options.limit_stiffness_rate:  # Kronander-Billard at half of (i)'s largest alpha
+        masses = options.check_masses()
+        for k, (block, design) in enumerate(((kp_pos, options.mass), (kp_ori, options.inertia))):
+            d = stiffness.damping(block, design, options.zeta)
+            alpha = 0.5 * float(np.linalg.eigvalsh(d).min()) / masses[k]
+            limited, cut[k] = stability.limit_rate(t, block, masses[k], design, options.zeta,
+                                                   alpha)
+            block[:] = limited
     kp = _block_diag(kp_pos, kp_ori)
     kd = _block_diag(stiffness.damping(kp_pos, options.mass, options.zeta),
                      stiffness.damping(kp_ori, options.inertia, options.zeta))
@@ -85,6 +94,9 @@ def fit_schedule(demos: list[Trajectory], options: FitOptions = FitOptions()) ->
         "orientation_range": list(options.orientation_range),
         "lambda_pos": list(lam_pos), "lambda_ori": list(lam_ori),
         "damping": {"mass": options.mass, "inertia": options.inertia, "zeta": options.zeta},
+        "stiffness_rate_limited": {"samples_cut": cut,
+                                   "apparent_masses": list(options.check_masses())}
+        if options.limit_stiffness_rate else None,
         "scalar_samples": options.scalar_samples, "r0_quat": orientation.to_quat(r0).tolist(),
         "em_iterations": len(latent.log_likelihood),
         "sources": [d.source for d in demos],

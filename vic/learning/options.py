@@ -19,3 +19,12 @@ class FitOptions:
     mass: float = 3.0  # kg, point mass for the position damping
     inertia: float = 0.0005  # kg m^2, for the orientation damping (see docs/learning.md)
     zeta: float = 1.0  # damping ratio
+    # Kronander-Billard (vic.learning.stability): the block masses M the condition is checked
+    # for (None: mass and inertia above), and whether to cut dK/dt so that it holds
+    apparent_mass: float | None = None  # kg
+    apparent_inertia: float | None = None  # kg m^2
+    limit_stiffness_rate: bool = False
+
+    def check_masses(self) -> tuple[float, float]:
+        """The M of the position and orientation blocks in the stability condition."""
+        return (self.apparent_mass or self.mass, self.apparent_inertia or self.inertia)
