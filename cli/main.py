@@ -487,7 +487,7 @@ def sweep(sweep_file: str, out: str, scheduler: str | None, workers: int | None,
     with stop_on_signals() as stop:
         try:
             outcome = run_sweep(loaded, Path(out), scheduler=scheduler, workers=workers,
-                                keep_logs=keep_logs, in_process=in_process)
+                                keep_logs=keep_logs, in_process=in_process, stop=stop)
         except (Stopped, KeyboardInterrupt) as exc:
             signum = getattr(exc, "signum", 2)
             kept = len(results.table(loaded, engine.Store(Path(out)).read()))

@@ -292,15 +292,17 @@ def _alive(pgid: int) -> list[str]:
     return out
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT, signal.SIGKILL])
-def test_a_signal_stops_the_sweep_and_keeps_finished_rows(tmp_path, signum):
+@pytest.mark.parametrize("signum, where", [
+    (signal.SIGTERM, ["--workers", "2"]), (signal.SIGINT, ["--workers", "2"]),
+    (signal.SIGKILL, ["--workers", "2"]), (signal.SIGTERM, ["--in-process"])])
+def test_a_signal_stops_the_sweep_and_keeps_finished_rows(tmp_path, signum, where):
     path = tmp_path / "long.toml"
     path.write_text('base = "one_obstacle"\nmetrics = ["clearance.ball"]\n[set]\n'
                     'duration = 4.0\n[[axes]]\nkey = "obstacles[0].position[1]"\n'
                     'linspace = [-0.06, 0.06, 13]\n')
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "vic", "sweep", str(path), "-o", str(out),
-                             "--workers", "2"], stdout=subprocess.PIPE,
+                             *where], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
     deadline = time.monotonic() + 120
     while not (out / "runs.jsonl").exists() or not (out / "runs.jsonl").read_text():
@@ -309,8 +311,10 @@ def test_a_signal_stops_the_sweep_and_keeps_finished_rows(tmp_path, signum):
     # SIGINT as Ctrl-C sends it: to the whole group, workers included
     os.killpg(proc.pid, signum) if signum == signal.SIGINT else proc.send_signal(signum)
     _, err = proc.communicate(timeout=60)
-    finished = len((out / "runs.jsonl").read_text().splitlines())
+    lines = (out / "runs.jsonl").read_text().splitlines()
+    finished = len(lines)
     assert 1 <= finished < 13
+    assert all(json.loads(line)["error"] == "" for line in lines)  # no run stored half-done
     if signum == signal.SIGKILL:  # no handler ran: the rows are in runs.jsonl
         assert proc.returncode == -signum
     else:

@@ -21,6 +21,7 @@ from pathlib import Path
 from vic.controller.export import export
 from vic.cosim import runner
 from vic.errors import InputError, RunError
+from vic.stop import Stopped, StopRequest
 from vic.sweeps.point import Task, install, run_task
 from vic.sweeps.spec import Sweep
 
@@ -109,13 +110,25 @@ def plan(sweep: Sweep, folder: Path, keep_logs: bool) -> Plan:
     return Plan(tasks, files, finished)
 
 
-def run_here(plan: Plan, store: Store, on_row) -> None:
-    """Every task in this process, one after another."""
+def run_here(plan: Plan, store: Store, on_row, stop: StopRequest | None = None) -> None:
+    """Every task in this process, one after another. A signal in `stop` ends the run under
+    way at a step boundary (it is not stored: it did not finish) and raises Stopped."""
     install(plan.files)
-    for task in plan.tasks:
-        row = store.append(run_task(task))
-        plan.executed += 1
-        on_row(row)
+    stop = stop if stop is not None else StopRequest()
+    stop.deferred = True  # seen between steps and between runs, never inside a write
+    try:
+        for task in plan.tasks:
+            if stop.signum:
+                raise Stopped(stop.signum)
+            row = run_task(task, stop)
+            if stop.signum and row["error"].startswith("interrupted"):
+                raise Stopped(stop.signum)
+            on_row(store.append(row))
+            plan.executed += 1
+        if stop.signum:
+            raise Stopped(stop.signum)
+    finally:
+        stop.deferred = False
 
 
 @contextlib.contextmanager

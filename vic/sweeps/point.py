@@ -25,6 +25,7 @@ from vic.cosim.script import Script
 from vic.cosim.summary import Tally
 from vic.logs.recorder import CHUNK
 from vic.scenario import Scenario
+from vic.stop import StopRequest
 from vic.sweeps.metrics import Accumulator, Metrics, measure
 
 # Test-only: the path of a marker file. The first run that creates it kills its own process
@@ -106,10 +107,11 @@ def _kill_hook():
     return progress
 
 
-def run_task(task: Task) -> dict:
+def run_task(task: Task, stop: StopRequest | None = None) -> dict:
     """Run one point; return its row: id, metrics, error ("" if none), wall_time_s (the
     whole task), loop_time_s (the co-simulation loop alone), worker and, when kept, the
-    log's bytes. Errors become the row's error: a sweep never loses a row to one run."""
+    log's bytes. Errors become the row's error: a sweep never loses a row to one run. A
+    signal in `stop` (in the sweep's own process) ends the run at a step boundary."""
     started = clock.perf_counter()
     row = {"point": task.index, "id": task.id, "error": "", "worker": _worker_name(),
            "metrics": {name: math.nan for name in task.metrics.names}, "log": None,
@@ -124,7 +126,8 @@ def run_task(task: Task) -> dict:
 
             with tempfile.TemporaryDirectory(prefix="vic-sweep-") as folder:
                 log = Path(folder) / f"{task.id}.mcap"
-                summary = record(setup, log, progress=_kill_hook(), on_chunk=signals.add)
+                summary = record(setup, log, progress=_kill_hook(), stop=stop,
+                                 on_chunk=signals.add)
                 row["log"] = log.read_bytes()
         else:
             tally = Tally(scenario, Script(scenario))
@@ -133,7 +136,7 @@ def run_task(task: Task) -> dict:
                 tally.add(start, rows)
                 signals.add(start, rows)
             sink = RowSink(layout().width, chunk)
-            outcome = runner.simulate(setup, sink, progress=_kill_hook())
+            outcome = runner.simulate(setup, sink, progress=_kill_hook(), stop=stop)
             sink.flush()
             summary = tally.summary(Path(f"{task.id}.mcap"), outcome.stop_reason,
                                     outcome.wall_time)

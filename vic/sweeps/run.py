@@ -50,9 +50,10 @@ class Progress:
 
 def sweep(spec: Sweep, folder: Path, *, scheduler: str | None = None,
           workers: int | None = None, keep_logs: bool = False, in_process: bool = False,
-          progress: bool = True) -> Outcome:
+          progress: bool = True, stop=None) -> Outcome:
     """Run every point of `spec` not finished in `folder`; write the tables, the figures and
-    index.html, also when a signal (vic.stop.Stopped) or Ctrl-C stopped it."""
+    index.html, also when a signal (vic.stop.Stopped; `stop`, a vic.stop.StopRequest, lets
+    the in-process runs stop at a step boundary) or Ctrl-C stopped it."""
     folder = Path(folder)
     plan = engine.plan(spec, folder, keep_logs)
     store = engine.Store(folder)
@@ -63,7 +64,7 @@ def sweep(spec: Sweep, folder: Path, *, scheduler: str | None = None,
         if plan.tasks:
             on_row = bar.row if bar else (lambda row: None)
             if in_process:
-                engine.run_here(plan, store, on_row)
+                engine.run_here(plan, store, on_row, stop)
             else:
                 with engine.client(scheduler, workers) as dask:
                     engine.run_dask(plan, store, on_row, dask)
