@@ -261,6 +261,17 @@ def test_bad_sweep_files_name_the_key(tmp_path, body, message):
     assert not (tmp_path / "out").exists()  # refused before anything ran
 
 
+def test_an_unreachable_scheduler_is_bad_input(small, tmp_path, monkeypatch):
+    from vic.sweeps import engine
+
+    monkeypatch.setattr(engine, "CONNECT_TIMEOUT", "1s")
+    result = _cli(["sweep", str(small), "-o", str(tmp_path / "out"), "--scheduler",
+                   "tcp://127.0.0.1:9"])
+    assert result.exit_code == 2, result.output
+    assert "Error: --scheduler tcp://127.0.0.1:9: cannot reach the Dask scheduler" in result.output
+    assert not (tmp_path / "out" / "results.csv").exists()  # no empty tables
+
+
 def test_point_out_of_range_and_unknown_sweep(small, tmp_path):
     result = _cli(["sweep", str(small), "--point", "4", "-o", str(tmp_path / "p.toml")])
     assert result.exit_code == 2 and "the sweep has 4 points (0 to 3)" in result.output

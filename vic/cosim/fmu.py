@@ -13,6 +13,7 @@ import collections
 import ctypes
 import shutil
 import tempfile
+from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -68,10 +69,14 @@ class FmuController:
     `evaluate()`; `outputs` (and `saturated`) hold the results, sliced by `out(name)`."""
 
     def __init__(self, path, fmi: int, parameters: dict):
+        """`path`: an FMU file (extracted into a temporary folder, removed at close), or the
+        folder of an extracted one (used as it is: a sweep's runs share one)."""
         self.fmi = fmi
         self.messages = Messages()
-        self._dir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="vic-fmu-"))
-        md = read_model_description(str(path))
+        self._owned = not Path(path).is_dir()
+        self._dir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="vic-fmu-")) \
+            if self._owned else str(path)
+        md = read_model_description(self._dir)
         vr = {v.name: v.valueReference for v in md.modelVariables}
         if fmi == 3:
             self.fmu = FMU3Slave(guid=md.instantiationToken, unzipDirectory=self._dir,
@@ -214,4 +219,5 @@ class FmuController:
         except FMICallException:
             pass
         self.fmu.freeInstance()
-        shutil.rmtree(self._dir, ignore_errors=True)
+        if self._owned:
+            shutil.rmtree(self._dir, ignore_errors=True)

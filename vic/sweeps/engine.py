@@ -27,6 +27,7 @@ from vic.sweeps.spec import Sweep
 
 RUNS = "runs.jsonl"
 RETRIES = 2  # a task that raised (not a run that failed: that is a row) is tried again
+CONNECT_TIMEOUT = "10s"  # to reach a scheduler given by address
 
 
 @dataclass
@@ -141,7 +142,7 @@ def client(scheduler: str | None, workers: int | None):
     address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
     if address:
         try:
-            dask = Client(address, timeout="10s")
+            dask = Client(address, timeout=CONNECT_TIMEOUT)
         except (OSError, TimeoutError, ValueError) as exc:
             raise InputError(f"--scheduler {address}: cannot reach the Dask scheduler: "
                              f"{exc}") from None

@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import math
 import os
+import shutil
 import signal
 import tempfile
 import time as clock
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -83,6 +85,21 @@ def install(files: dict[str, bytes]) -> None:
             partial.replace(path)
 
 
+def extracted(digest: str) -> Path:
+    """The folder of the FMU with this digest, extracted once into this machine's vic cache
+    (into a temporary folder first, then renamed: a half-extracted FMU is never used)."""
+    folder = local_file(digest).with_suffix(".d")
+    if not folder.exists():
+        partial = Path(tempfile.mkdtemp(prefix=f"{folder.name}.", dir=folder.parent))
+        with zipfile.ZipFile(local_file(digest)) as fmu:
+            fmu.extractall(partial)
+        try:
+            partial.rename(folder)
+        except OSError:  # another process got there first
+            shutil.rmtree(partial, ignore_errors=True)
+    return folder
+
+
 def _worker_name() -> str:
     try:
         from distributed import get_worker
@@ -117,8 +134,9 @@ def run_task(task: Task, stop: StopRequest | None = None) -> dict:
            "metrics": {name: math.nan for name in task.metrics.names}, "log": None,
            "loop_time_s": math.nan}
     try:
-        setup = runner.Setup(task.scenario, task.fmi, local_file(task.schedule),
-                             local_file(task.fmu), task.q0)
+        # the log's metadata hashes the FMU file; a run without a log loads it extracted
+        fmu = local_file(task.fmu) if task.keep_log else extracted(task.fmu)
+        setup = runner.Setup(task.scenario, task.fmi, local_file(task.schedule), fmu, task.q0)
         scenario = setup.scenario
         signals = Accumulator(task.metrics, scenario.step)
         if task.keep_log:
