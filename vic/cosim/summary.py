@@ -28,6 +28,7 @@ class Summary:
     min_clearance: dict = field(default_factory=dict)  # obstacle -> m (distance - radius)
     saturated_steps: int = 0
     phase_end: float = 0.0  # s
+    stiffness_energy: float = 0.0  # J, what the varying K_P put in: the sum of 1/2 e^T dK e
 
     def text(self) -> str:
         lines = [f"scenario        {self.scenario}",
@@ -42,7 +43,18 @@ class Summary:
         for name, clearance in self.min_clearance.items():
             lines.append(f"obstacle {name:<7} minimum clearance {1e3 * clearance:.1f} mm")
         lines.append(f"saturation      {self.saturated_steps} steps")
+        lines.append(f"varying K_P     put in {self.stiffness_energy:.4g} J (1/2 e^T dK e, summed)")
         return "\n".join(lines)
+
+
+def orientation_error(quat: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """(n, 3) the law's orientation error 2 s vec(Q_d Q^-1) (vic.model.quaternion.pose_error),
+    s the sign of the product's scalar part, for (n, 4) unit quaternions w, x, y, z."""
+    w1, v1 = ref[:, :1], ref[:, 1:]
+    w2, v2 = quat[:, :1], -quat[:, 1:]  # the inverse of a unit quaternion
+    w = w1 * w2 - np.sum(v1 * v2, axis=1, keepdims=True)
+    v = w1 * v2 + w2 * v1 + np.cross(v1, v2)
+    return 2 * np.where(w < 0, -1.0, 1.0) * v
 
 
 class Tally:
@@ -53,6 +65,7 @@ class Tally:
         self.steps, self.sq_pos, self.sq_ori, self.max_pos, self.phase = 0, 0.0, 0.0, 0.0, 0.0
         self.saturated = 0
         self.clearance: dict[str, float] = {}
+        self.energy, self.last_k = 0.0, None  # J; the last row's K_P blocks (2, 3, 3)
 
     def add(self, start: int, rows: np.ndarray) -> None:
         """Rows (n, width) of steps start .. start + n - 1."""
@@ -71,8 +84,22 @@ class Tally:
                 if mask.any():
                     d = float(np.min(np.linalg.norm(ee[mask] - centres[mask, i], axis=1))) - ob.radius
                     self.clearance[ob.name] = min(self.clearance.get(ob.name, np.inf), d)
+        self.energy += self._stiffness_energy(rows)
         self.steps += len(rows)
         self.phase = float(rows[-1, row["phase"].start])
+
+    def _stiffness_energy(self, rows: np.ndarray) -> float:
+        """The sum over the rows of 1/2 e^T (K_k - K_k-1) e_k: the energy a changing stiffness
+        puts into its spring at the pose error e_k (position and orientation blocks)."""
+        row = layout()
+        k = np.stack([rows[:, row["stiffness_pos"]].reshape(-1, 3, 3),
+                      rows[:, row["stiffness_ori"]].reshape(-1, 3, 3)], axis=1)
+        before = np.concatenate([k[:1] if self.last_k is None else self.last_k[None], k[:-1]])
+        self.last_k = k[-1].copy()
+        e = np.stack([rows[:, row["ref_pos"]] - rows[:, row["ee_pos"]],
+                      orientation_error(rows[:, row["ee_quat"]], rows[:, row["ref_quat"]])],
+                     axis=1)
+        return float(0.5 * np.einsum("nbi,nbij,nbj->", e, k - before, e))
 
     def summary(self, output: Path, reason: str, wall: float) -> Summary:
         scenario, n = self.scenario, max(self.steps, 1)
@@ -85,4 +112,4 @@ class Tally:
             tracking_rms_ori=float(np.sqrt(self.sq_ori / n)),
             min_clearance={ob.name: self.clearance[ob.name] for ob in scenario.obstacles
                            if ob.name in self.clearance},
-            saturated_steps=self.saturated, phase_end=self.phase)
+            saturated_steps=self.saturated, phase_end=self.phase, stiffness_energy=self.energy)

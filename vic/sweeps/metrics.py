@@ -19,7 +19,7 @@ from vic.cosim.summary import Summary
 from vic.scenario import Scenario
 
 SUMMARY = ("tracking_rms_pos", "tracking_max_pos", "tracking_rms_ori", "saturated_steps",
-           "phase_end", "steps")
+           "phase_end", "steps", "stiffness_energy")
 _FIELD = r"([a-z_]+)"
 _FORMS = ((re.compile(rf"^{_FIELD}$"), "field"), (re.compile(rf"^{_FIELD}\[(\d+)\]$"), "item"),
           (re.compile(rf"^\|\s*{_FIELD}\s*\|$"), "norm"),

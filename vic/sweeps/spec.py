@@ -22,7 +22,7 @@ import tomli_w
 from vic import resources
 from vic.errors import InputError
 from vic.scenario import Checker, Scenario, ScenarioError, find, parse
-from vic.sweeps.metrics import Metrics, SignalMetric, parse_signal, summary_metric
+from vic.sweeps.metrics import SUMMARY, Metrics, SignalMetric, parse_signal, summary_metric
 
 
 class SweepError(InputError):
@@ -375,9 +375,8 @@ def _metrics(c: _Checker, data: dict, rules: list[str]) -> Metrics:
     summary = []
     for name in names:
         if not isinstance(name, str) or summary_metric(name) is None:
-            c.fail(("metrics",), f"unknown metric {name!r} (summary metrics: tracking_rms_pos, "
-                   "tracking_max_pos, tracking_rms_ori, saturated_steps, phase_end, steps, "
-                   "clearance.<obstacle>)")
+            c.fail(("metrics",), f"unknown metric {name!r} (summary metrics: "
+                   f"{', '.join(SUMMARY)}, clearance.<obstacle>)")
         summary.append(name)
     signals = []
     for name, spec in c.table(data.get("signals", {}), ("signals",),
