@@ -18,6 +18,7 @@ from mcap.exceptions import EndOfFile
 from mcap.reader import make_reader
 from mcap.records import Message
 from mcap.stream_reader import StreamReader
+from processes import wait_until_gone
 
 from vic.logs import topics as T
 from vic.logs.reader import read
@@ -49,26 +50,6 @@ def _start(tmp_path, log):
     return process
 
 
-def _alive(group: int) -> list[int]:
-    """Processes of the group that have not exited (zombies have)."""
-    alive = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[2]) == group and fields[0] != "Z":
-            alive.append(int(stat.parent.name))
-    return alive
-
-
-def _wait_until_gone(group: int, seconds: float = 20.0) -> list[int]:
-    deadline = time.monotonic() + seconds
-    while _alive(group) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    return _alive(group)
-
-
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143),
                                        (signal.SIGHUP, 129), (signal.SIGKILL, -9)])
 def test_a_signal_mid_run_leaves_a_finished_log_and_no_process(sig, code, tmp_path):
@@ -77,7 +58,7 @@ def test_a_signal_mid_run_leaves_a_finished_log_and_no_process(sig, code, tmp_pa
     os.kill(process.pid, sig)  # the runner alone, as `timeout` and Dask's nanny do
     out, err = process.communicate(timeout=60)  # the writer holds none of our pipes
     assert process.returncode == code, err
-    assert _wait_until_gone(process.pid) == []  # the writer too, also after SIGKILL
+    assert wait_until_gone(process.pid) == []  # the writer too, also after SIGKILL
     info = subprocess.run([VIC_RUN, "info", str(log)], capture_output=True, text=True)
     assert info.returncode == 0, info.stderr  # opens without recovery
     run = read(log)
@@ -107,7 +88,7 @@ def test_a_failed_write_stops_the_run_with_one_line_and_leaves_a_recoverable_fil
                                preexec_fn=_limit_file_size, start_new_session=True)
     _, err = process.communicate(timeout=120)
     assert process.returncode == 1
-    assert _wait_until_gone(process.pid) == []
+    assert wait_until_gone(process.pid) == []
     lines = [line for line in err.replace("\r", "\n").splitlines() if line.strip()]
     assert "Traceback" not in err and len(lines) == len(set(lines))
     errors = [line for line in lines if line.startswith("Error:")]

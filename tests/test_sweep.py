@@ -16,6 +16,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 from click.testing import CliRunner
+from processes import wait_until_gone
 
 from vic.cli.main import main
 from vic.logs.reader import read
@@ -290,19 +291,6 @@ def test_shipped_sweeps_load():
     assert len(spec.load("push_phase").points) > 1
 
 
-def _alive(pgid: int) -> list[str]:
-    """Processes of the group that are not zombies."""
-    out = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[2]) == pgid and fields[0] != "Z":
-            out.append(stat.parent.name)
-    return out
-
-
 @pytest.mark.parametrize("signum, where", [
     (signal.SIGTERM, ["--workers", "2"]), (signal.SIGINT, ["--workers", "2"]),
     (signal.SIGKILL, ["--workers", "2"]), (signal.SIGTERM, ["--in-process"])])
@@ -333,10 +321,7 @@ def test_a_signal_stops_the_sweep_and_keeps_finished_rows(tmp_path, signum, wher
         assert "Traceback" not in err
         assert len(_table(out)) == finished
         assert f"its tables hold the {finished} runs that finished" in err
-    deadline = time.monotonic() + 20
-    while _alive(proc.pid) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    assert not _alive(proc.pid)  # no worker left behind
+    assert not wait_until_gone(proc.pid)  # no worker left behind
     # and the sweep goes on from there
     again = subprocess.run([sys.executable, "-m", "vic", "sweep", str(path), "-o", str(out),
                             "--in-process"], capture_output=True, text=True)
@@ -344,7 +329,7 @@ def test_a_signal_stops_the_sweep_and_keeps_finished_rows(tmp_path, signum, wher
     assert f"{13 - finished} runs executed, {finished} found finished" in again.stdout
 
 
-def test_a_real_scheduler_and_worker(small, tmp_path):
+def test_a_real_scheduler_and_worker(small, tmp_path, monkeypatch):
     """`dask scheduler` and `dask worker` as separate processes on 127.0.0.1."""
     bin_dir = Path(sys.executable).parent
     address_file = tmp_path / "scheduler.json"
@@ -376,6 +361,15 @@ def test_a_real_scheduler_and_worker(small, tmp_path):
                                 timeout=300, env={**os.environ, "DASK_SCHEDULER_ADDRESS": address})
         assert result.returncode == 0, result.stderr
         _same(_table(tmp_path / "here"), _table(tmp_path / "by-env"))
+        # a worker with another vic than the client's is refused before anything runs
+        import vic
+        from vic.errors import RunError
+        from vic.sweeps import engine
+
+        monkeypatch.setattr(vic, "__version__", "0.0.0+other")
+        with pytest.raises(RunError, match=r"has vic \S+, this is vic 0.0.0\+other"):
+            with engine.client(address, None):
+                pass
     finally:
         for proc in reversed(procs):
             os.killpg(proc.pid, signal.SIGTERM)

@@ -206,36 +206,45 @@ PAUSE = {"start", "duration"}
 SCENE = {"mouth", "glass"}
 
 
-def find(name_or_path: str | Path) -> Path:
-    """The file of a scenario given by path or by the name of a shipped one."""
+def find_file(name_or_path: str | Path, shipped: dict[str, Path], error: type, what: str) -> Path:
+    """A file given by path, or by the name of a shipped one (`shipped`: name -> file); an
+    `error` naming the `what`s shipped otherwise."""
     path = Path(name_or_path)
     if path.exists() or len(path.parts) > 1:
         return path
-    shipped = resources.shipped_scenarios()
     name = path.stem if path.suffix == ".toml" else path.name
     if name in shipped:
         return shipped[name]
-    raise ScenarioError(f"{name_or_path}: no such file, and not a shipped scenario (shipped: "
-                        f"{', '.join(shipped)}; `vic-run scenarios` lists them)")
+    raise error(f"{name_or_path}: no such file, and not a shipped {what} (shipped: "
+                f"{', '.join(shipped)})")
+
+
+def read_toml(path: Path, error: type) -> tuple[str, dict]:
+    """The text of a TOML file and what it parses to; an `error` naming the file otherwise."""
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"{path}: cannot read: {exc}") from None
+    try:
+        return text, tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{path}: not valid TOML: {exc}") from None
+
+
+def find(name_or_path: str | Path) -> Path:
+    """The file of a scenario given by path or by the name of a shipped one."""
+    return find_file(name_or_path, resources.shipped_scenarios(), ScenarioError, "scenario")
 
 
 def load(name_or_path: str | Path) -> Scenario:
     """Read and check a scenario file, given by path or by the name of a shipped one."""
     path = find(name_or_path)
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{path}: cannot read: {exc}") from None
-    return parse(text, path)
+    return parse(*read_toml(path, ScenarioError), path)
 
 
-def parse(text: str, path: Path) -> Scenario:
-    """Check a scenario given as TOML text; `path` names it in errors, and relative paths
-    in it are relative to its folder."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+def parse(text: str, data: dict, path: Path) -> Scenario:
+    """Check a scenario given as TOML text and what it parses to; `path` names it in errors,
+    and relative paths in it are relative to its folder."""
     c = Checker(path, text)
     c.table(data, (), TOP)
     parameters_allowed = fmu_parameters()

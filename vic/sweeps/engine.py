@@ -190,13 +190,9 @@ def run_dask(plan: Plan, store: Store, on_row, dask_client) -> None:
                                   retries=RETRIES)
                for task in plan.tasks]
     tasks = {f.key: t for f, t in zip(futures, plan.tasks)}
-    seen = set()
     try:
-        for future in as_completed(futures):
+        for future in as_completed(futures):  # each future once, retried or not
             task = tasks[future.key]
-            if task.id in seen:
-                continue
-            seen.add(task.id)
             try:
                 row = future.result()
             except Exception as exc:  # noqa: BLE001 - a task Dask gave up on is a row too

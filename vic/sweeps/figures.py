@@ -60,8 +60,8 @@ def _line(ax, x_key: str, group_key: str | None, metric: str, rows: list[dict]) 
         x, ticks, labels = _positions([r[x_key] for r in members])
         y = np.array([r[metric] for r in members], float)
         order = np.argsort(x, kind="stable")
-        line, = ax.plot(x[order], y[order], marker="o", ms=3,
-                        label=f"{group_key} = {label}" if group_key else None)
+        ax.plot(x[order], y[order], marker="o", ms=3,
+                label=f"{group_key} = {label}" if group_key else None)
         bad = np.array([not r["passed"] for r in members])
         if bad.any():
             ax.plot(x[bad], y[bad], "x", color="red", ms=7)

@@ -16,7 +16,6 @@ class Outcome:
     rows: list[dict]  # the table, in point order
     executed: int  # runs done by this call
     skipped: int  # runs found finished in the folder
-    stopped: str  # why the sweep stopped early, or ""
 
 
 class Progress:
@@ -79,4 +78,4 @@ def sweep(spec: Sweep, folder: Path, *, scheduler: str | None = None,
             note = f"Stopped early ({stopped}): {len(rows)} runs finished." if stopped else ""
             results.write(spec, rows, folder)
             results.index(spec, rows, figures.draw(spec, rows, folder), folder, note)
-    return Outcome(rows, plan.executed, skipped, stopped)
+    return Outcome(rows, plan.executed, skipped)

@@ -12,7 +12,6 @@ import hashlib
 import itertools
 import math
 import re
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,7 +20,7 @@ import tomli_w
 
 from vic import resources
 from vic.errors import InputError
-from vic.scenario import Checker, Scenario, ScenarioError, find, parse
+from vic.scenario import Checker, Scenario, ScenarioError, find, find_file, parse, read_toml
 from vic.sweeps.metrics import SUMMARY, Metrics, SignalMetric, parse_signal, summary_metric
 
 
@@ -154,28 +153,13 @@ def _absolute_files(data: dict, folder: Path) -> None:
 
 def find_sweep(name_or_path: str | Path) -> Path:
     """The file of a sweep given by path or by the name of a shipped one."""
-    path = Path(name_or_path)
-    if path.exists() or len(path.parts) > 1:
-        return path
-    shipped = resources.shipped_sweeps()
-    name = path.stem if path.suffix == ".toml" else path.name
-    if name in shipped:
-        return shipped[name]
-    raise SweepError(f"{name_or_path}: no such file, and not a shipped sweep (shipped: "
-                     f"{', '.join(shipped)})")
+    return find_file(name_or_path, resources.shipped_sweeps(), SweepError, "sweep")
 
 
 def load(name_or_path: str | Path) -> Sweep:
     """Read and check a sweep file and every scenario it makes."""
     path = find_sweep(name_or_path)
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SweepError(f"{path}: cannot read: {exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepError(f"{path}: not valid TOML: {exc}") from None
+    text, data = read_toml(path, SweepError)
     c = _Checker(path, text)
     c.table(data, (), TOP)
     name = c.string(data, ("name",), path.stem)
@@ -183,10 +167,9 @@ def load(name_or_path: str | Path) -> Sweep:
     candidate = path.parent / base_name
     try:
         base = find(candidate if candidate.exists() else base_name)
-        base_text = base.read_text()
-        base_data = tomllib.loads(base_text)
-        parse(base_text, base)
-    except (ScenarioError, OSError, tomllib.TOMLDecodeError) as exc:
+        base_text, base_data = read_toml(base, ScenarioError)
+        parse(base_text, base_data, base)
+    except ScenarioError as exc:
         c.fail(("base",), f"the base scenario cannot be used: {exc}")
     _absolute_files(base_data, base.parent)
     base_data.pop("output", None)  # the sweep decides where logs go
@@ -228,27 +211,17 @@ def load(name_or_path: str | Path) -> Sweep:
             if why:
                 c.fail(("axes", k, "key") if key == axis.key else ("axes", k, "with", key), why)
         try:
-            parse(tomli_w.dumps(trial), path.parent / f"{name}.toml")
+            parse(tomli_w.dumps(trial), trial, path.parent / f"{name}.toml")
         except ScenarioError as exc:
             c.fail(("axes", k), f"{axis.key} = {_show(first[axis.key])}: the scenario cannot be "
                    f"run: {_tail(exc)}")
 
-    rules = [m.group(1) for m in map(CRITERION.match, _list(c, data, "pass"))
-             if isinstance(m, re.Match)] if isinstance(data.get("pass", []), list) else []
-    metrics = _metrics(c, data, rules)
-    criteria = []
-    for rule in _list(c, data, "pass"):
-        m = CRITERION.match(rule) if isinstance(rule, str) else None
-        if not m:
-            c.fail(("pass",), f"expected rules like 'clearance.ball >= 0.005', got {rule!r}")
-        if m.group(1) not in metrics.names:
-            c.fail(("pass",), f"{m.group(1)!r} is not a metric of this sweep (metrics: "
+    criteria = [_criterion(c, rule) for rule in _list(c, data, "pass")]
+    metrics = _metrics(c, data, [rule.metric for rule in criteria])
+    for rule in criteria:
+        if rule.metric not in metrics.names:
+            c.fail(("pass",), f"{rule.metric!r} is not a metric of this sweep (metrics: "
                    f"{', '.join(metrics.names)})")
-        try:
-            value = float(m.group(3))
-        except ValueError:
-            c.fail(("pass",), f"{m.group(3)!r} is not a number")
-        criteria.append(Criterion(m.group(1), m.group(2), value))
     plot = c.table(data.get("plot", {}), ("plot",), PLOT)
     plot_metrics = tuple(_list(c, plot, "metrics", ("plot", "metrics"))) or metrics.names
     for m in plot_metrics:
@@ -266,6 +239,16 @@ def load(name_or_path: str | Path) -> Sweep:
                  base=base, fmi=fmi, axes=axes, combine=combine, samples=samples, seed=seed,
                  metrics=metrics, criteria=tuple(criteria), plot_metrics=tuple(plot_metrics),
                  plot_axes=plot_axes, points=points)
+
+
+def _criterion(c: _Checker, rule) -> Criterion:
+    m = CRITERION.match(rule) if isinstance(rule, str) else None
+    if not m:
+        c.fail(("pass",), f"expected rules like 'clearance.ball >= 0.005', got {rule!r}")
+    try:
+        return Criterion(m.group(1), m.group(2), float(m.group(3)))
+    except ValueError:
+        c.fail(("pass",), f"{m.group(3)!r} is not a number")
 
 
 def _flat(table: dict, prefix: str = "") -> dict:
@@ -435,10 +418,11 @@ def _points(c, axes, combine, samples, seed, base_data, name, metrics) -> tuple[
         _absolute_files(data, c.path.parent)  # a file set by an axis: relative to the sweep
         text = tomli_w.dumps(data)
         run_id = hashlib.sha256(text.encode()).hexdigest()[:16]
-        text = tomli_w.dumps({"name": f"{name}-{run_id[:8]}"}) + text
+        data["name"] = f"{name}-{run_id[:8]}"
+        text = tomli_w.dumps({"name": data["name"]}) + text
         where = ", ".join(f"{k} = {_show(v)}" for k, v in values.items())
         try:
-            scenario = parse(text, c.path.parent / f"{name}-{run_id[:8]}.toml")
+            scenario = parse(text, data, c.path.parent / f"{data['name']}.toml")
         except ScenarioError as exc:
             c.fail(("axes",), f"point {index} ({where}): the scenario cannot be run: "
                    f"{_tail(exc)}")
