@@ -15,10 +15,13 @@ static double now(void) {
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-static double run(const char *schedule, int mode, bool online, int obstacles, long steps) {
+static double run(const char *schedule, int mode, bool online, int obstacles, int passivity,
+                  int null_space, long steps) {
     Controller *c = controller_new(NULL, NULL, NULL, false);
     controller_set_schedule(c, schedule);
     c->v.i[I_MODE] = mode;
+    c->v.i[I_PASSIVITY] = passivity;
+    c->v.i[I_NULL_SPACE] = null_space;
     c->v.b[B_ONLINE_STIFFNESS] = online;
     const double home[7] = {0, -1.9, 0, 3.1, 0, 0, 0};
     for (int k = 0; k < obstacles; k++) {
@@ -43,6 +46,7 @@ static double run(const char *schedule, int mode, bool online, int obstacles, lo
         sink += c->v.r[R_TAU];
     }
     double per_step = (now() - t0) / steps;
+    if (getenv("VIC_BENCH_TANK")) fprintf(stderr, "tank %g valve %g\n", c->v.tank, c->valve);
     if (!isfinite(sink)) fprintf(stderr, "non-finite torque\n");
     controller_free(c);
     return per_step;
@@ -59,20 +63,24 @@ int main(int argc, char **argv) {
         return 2;
     }
     long steps = argc > 2 ? atol(argv[2]) : 100000;
-    struct { const char *name; int mode; bool online; int obstacles; } cases[] = {
-        {"mode 0, gravity compensation", 0, false, 0},
-        {"mode 1, schedule K_P", 1, false, 0},
-        {"mode 1, online K_P (Eqs. 12-13 in C)", 1, true, 0},
-        {"mode 2, 2 obstacles, schedule K_P", 2, false, 2},
-        {"mode 2, 2 obstacles, online K_P", 2, true, 2},
+    struct { const char *name; int mode; bool online; int obstacles, passivity, null_space; }
+    cases[] = {
+        {"mode 0, gravity compensation", 0, false, 0, 0, 0},
+        {"mode 1, schedule K_P", 1, false, 0, 0, 0},
+        {"mode 1, online K_P (Eqs. 12-13 in C)", 1, true, 0, 0, 0},
+        {"mode 2, 2 obstacles, schedule K_P", 2, false, 2, 0, 0},
+        {"mode 2, 2 obstacles, online K_P", 2, true, 2, 0, 0},
+        {"mode 2, 2 obstacles, tank", 2, false, 2, 1, 0},
+        {"mode 2, 2 obstacles, dynamic projector", 2, false, 2, 0, 1},
+        {"mode 2, 2 obstacles, tank, dynamic projector", 2, false, 2, 1, 1},
     };
-    enum { CASES = 5, ROUNDS = 7 };
+    enum { CASES = 8, ROUNDS = 7 };
     double times[CASES][ROUNDS], median[CASES];
-    run(argv[1], 2, false, 2, steps / 4);  /* warm up caches and the CPU clock */
+    run(argv[1], 2, false, 2, 0, 0, steps / 4);  /* warm up caches and the CPU clock */
     for (int round = 0; round < ROUNDS; round++)  /* interleaved, so noise hits all alike */
         for (int k = 0; k < CASES; k++)
             times[k][round] = run(argv[1], cases[k].mode, cases[k].online, cases[k].obstacles,
-                                  steps);
+                                  cases[k].passivity, cases[k].null_space, steps);
     for (int k = 0; k < CASES; k++) {
         qsort(times[k], ROUNDS, sizeof(double), compare);
         median[k] = times[k][ROUNDS / 2];

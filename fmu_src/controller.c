@@ -7,16 +7,27 @@
 #include <string.h>
 
 #include "generated/vic_law.h"
+#include "generated/vic_law_dynamic.h"
 
-/* The CasADi-generated laws share one signature; pick them by mode. */
+/* The CasADi-generated laws share one signature; pick them by null-space projector and mode
+ * (mode 0 has no null-space term). */
 typedef int (*LawFn)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
-static const LawFn LAWS[N_MODES] = {vic_law0, vic_law1, vic_law2};
-static const LawFn JACOBIANS[N_MODES] = {vic_law0_jac, vic_law1_jac, vic_law2_jac};
+#define N_NULL_SPACES 2
+static const LawFn LAWS[N_NULL_SPACES][N_MODES] = {
+    {vic_law0, vic_law1, vic_law2}, {vic_law0, vic_law1_dynamic, vic_law2_dynamic}};
+static const LawFn DIRECTIONS[N_NULL_SPACES][N_MODES] = {  /* d tau / d (q, dq) seed */
+    {vic_law0_fwd, vic_law1_fwd, vic_law2_fwd},
+    {vic_law0_fwd, vic_law1_dynamic_fwd, vic_law2_dynamic_fwd}};
 #define MAX2(a, b) ((a) > (b) ? (a) : (b))
-#define LAW_IW MAX2(MAX2(vic_law0_SZ_IW, vic_law1_SZ_IW), MAX2(vic_law2_SZ_IW, 1))
-#define LAW_W MAX2(MAX2(vic_law0_SZ_W, vic_law1_SZ_W), MAX2(vic_law2_SZ_W, 1))
-#define JAC_IW MAX2(MAX2(vic_law0_jac_SZ_IW, vic_law1_jac_SZ_IW), MAX2(vic_law2_jac_SZ_IW, 1))
-#define JAC_W MAX2(MAX2(vic_law0_jac_SZ_W, vic_law1_jac_SZ_W), MAX2(vic_law2_jac_SZ_W, 1))
+#define MAX5(a, b, c, d, e) MAX2(MAX2(MAX2(a, b), MAX2(c, d)), e)
+#define LAW_IW MAX5(vic_law0_SZ_IW, vic_law1_SZ_IW, vic_law2_SZ_IW, vic_law1_dynamic_SZ_IW, \
+                    MAX2(vic_law2_dynamic_SZ_IW, 1))
+#define LAW_W MAX5(vic_law0_SZ_W, vic_law1_SZ_W, vic_law2_SZ_W, vic_law1_dynamic_SZ_W, \
+                   MAX2(vic_law2_dynamic_SZ_W, 1))
+#define FWD_IW MAX5(vic_law0_fwd_SZ_IW, vic_law1_fwd_SZ_IW, vic_law2_fwd_SZ_IW, \
+                    vic_law1_dynamic_fwd_SZ_IW, MAX2(vic_law2_dynamic_fwd_SZ_IW, 1))
+#define FWD_W MAX5(vic_law0_fwd_SZ_W, vic_law1_fwd_SZ_W, vic_law2_fwd_SZ_W, \
+                   vic_law1_dynamic_fwd_SZ_W, MAX2(vic_law2_dynamic_fwd_SZ_W, 1))
 #define N_CATEGORIES 3
 #define MESSAGE_SIZE 1024
 #define PATH_SIZE 2048
@@ -28,7 +39,8 @@ typedef char force_then_moment[R_MOMENT == R_FORCE + 3 ? 1 : -1];
 /* The generated laws take and give what the contract says (a compile-time check). */
 typedef char law_args_match_the_contract[
     vic_law0_SZ_ARG == LAW_ARGS && vic_law2_SZ_ARG == LAW_ARGS && vic_law0_SZ_RES == LAW_RESULTS &&
-    vic_law2_SZ_RES == LAW_RESULTS ? 1 : -1];
+    vic_law2_SZ_RES == LAW_RESULTS && vic_law2_dynamic_SZ_ARG == LAW_ARGS &&
+    vic_law2_dynamic_SZ_RES == LAW_RESULTS ? 1 : -1];
 
 static const char *const CATEGORIES[N_CATEGORIES] = {"logEvents", "logStatusWarning", "logStatusError"};
 
@@ -76,6 +88,7 @@ static void set_starts(Values *v) {
     memcpy(v->i, START_I, sizeof v->i);
     memcpy(v->b, START_B, sizeof v->b);
     v->phase_rate = 1.0;
+    v->tank = START_R[R_TANK_INITIAL];
     v->machine = M_INSTANTIATED;
 }
 
@@ -151,12 +164,38 @@ Status controller_set_integer(Controller *c, const VarInfo *var, size_t element,
     return ST_OK;
 }
 
-/* The mode, checked where it indexes the laws (a state set or deserialized is checked too). */
+/* The mode and null-space projector, checked where they index the laws (a state set or
+ * deserialized is checked too). */
 static Status check_mode(const Controller *c) {
-    int mode = c->v.i[I_MODE];
-    if (mode >= 0 && mode < N_MODES) return ST_OK;
-    controller_log(c, ST_ERROR, "mode = %d: expected 0 to %d", mode, N_MODES - 1);
+    int mode = c->v.i[I_MODE], null_space = c->v.i[I_NULL_SPACE];
+    if (mode >= 0 && mode < N_MODES && null_space >= 0 && null_space < N_NULL_SPACES)
+        return ST_OK;
+    controller_log(c, ST_ERROR, "mode = %d, null_space = %d: expected 0 to %d and 0 to %d", mode,
+                   null_space, N_MODES - 1, N_NULL_SPACES - 1);
     return ST_ERROR;
+}
+
+static void eigen3(const double *a_in, double *d, double *v);
+
+/* The smallest eigenvalue of a row-major 3x3 block at (row, row) of a 6x6 matrix. */
+static double block_min_eigenvalue(const double *m, int row) {
+    double a[3 * 3], d[3], v[3 * 3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) a[3 * i + j] = m[N_TWIST * (row + i) + row + j];
+    eigen3(a, d, v);
+    return fmin(d[0], fmin(d[1], d[2]));
+}
+
+/* K_min for the energy tank: the smallest eigenvalue the schedule's K_P blocks take over
+ * its samples (so K_P - K_min is positive semi-definite there, and between them). */
+static void schedule_kmin(Controller *c) {
+    c->kmin[0] = c->kmin[1] = INFINITY;
+    for (size_t k = 0; k < c->schedule->n; k++) {
+        c->kmin[0] = fmin(c->kmin[0], block_min_eigenvalue(c->schedule->samples[k].kp, 0));
+        c->kmin[1] = fmin(c->kmin[1], block_min_eigenvalue(c->schedule->samples[k].kp, 3));
+    }
+    c->kmin[0] = fmax(c->kmin[0], 0.0);
+    c->kmin[1] = fmax(c->kmin[1], 0.0);
 }
 
 Status controller_load_schedule(Controller *c) {
@@ -171,6 +210,13 @@ Status controller_load_schedule(Controller *c) {
                        "torque_rate_limit must be positive (and ranges ordered)");
         return ST_ERROR;
     }
+    if (!(r[R_TANK_MIN] > 0 && r[R_TANK_VALVE] > 0 &&
+          r[R_TANK_MIN] + 2 * r[R_TANK_VALVE] <= r[R_TANK_MAX] &&
+          r[R_TANK_INITIAL] >= r[R_TANK_MIN])) {
+        controller_log(c, ST_ERROR, "energy tank: expected 0 < tank_min, 0 < tank_valve, "
+                       "tank_min + 2 tank_valve <= tank_max and tank_initial >= tank_min");
+        return ST_ERROR;
+    }
     char path[PATH_SIZE], error[PATH_SIZE + MESSAGE_SIZE];
     if (c->v.schedule[0]) snprintf(path, sizeof path, "%s", c->v.schedule);
     else snprintf(path, sizeof path, "%sschedule.vics", c->resources);
@@ -179,6 +225,7 @@ Status controller_load_schedule(Controller *c) {
         controller_log(c, ST_ERROR, "%s", error);
         return ST_ERROR;
     }
+    schedule_kmin(c);
     c->outputs_valid = false;  /* the phase is the state's: a restored state keeps its own */
     controller_log(c, ST_OK, "schedule %s: %zu samples, r = %d, mode %d", path, c->schedule->n,
                    c->schedule->r, mode);
@@ -189,6 +236,7 @@ Status controller_exit_initialization(Controller *c) {
     Status status = controller_load_schedule(c);
     if (status != ST_OK) return status;
     c->v.phase = c->schedule->samples[0].t;  /* the reference starts at its first sample */
+    c->v.tank = c->v.r[R_TANK_INITIAL];
     c->outputs_valid = false;
     c->v.machine = M_STEP;
     return ST_OK;
@@ -246,11 +294,14 @@ static Status check_values(const Controller *c, const unsigned char *bytes) {
     memcpy(&v, bytes, sizeof v);
     bool machine = v.machine == M_INSTANTIATED || v.machine == M_INIT || v.machine == M_STEP ||
                    v.machine == M_TERMINATED;
-    if (!machine || v.i[I_MODE] < 0 || v.i[I_MODE] >= N_MODES ||
-        !memchr(v.schedule, '\0', sizeof v.schedule) || !isfinite(v.time) ||
-        !isfinite(v.phase) || !isfinite(v.phase_rate) || !isfinite(v.last_step)) {
-        controller_log(c, ST_ERROR, "not a state of this FMU: machine, mode, schedule path or "
-                       "times out of range");
+    bool finite = isfinite(v.time) && isfinite(v.phase) && isfinite(v.phase_rate) &&
+                  isfinite(v.last_step) && isfinite(v.tank);
+    for (int k = 0; k < 3 * N_OBSTACLES; k++) finite = finite && isfinite(v.escape[k]);
+    if (!machine || v.i[I_MODE] < 0 || v.i[I_MODE] >= N_MODES || v.i[I_NULL_SPACE] < 0 ||
+        v.i[I_NULL_SPACE] >= N_NULL_SPACES || v.i[I_PASSIVITY] < 0 || v.i[I_PASSIVITY] > 1 ||
+        !memchr(v.schedule, '\0', sizeof v.schedule) || !finite) {
+        controller_log(c, ST_ERROR, "not a state of this FMU: machine, mode, null_space, "
+                       "passivity, schedule path, times, tank or escape out of range");
         return ST_ERROR;
     }
     return ST_OK;
@@ -415,7 +466,7 @@ static void gains(const Controller *c, const Sample *s, double *kp, double *kd) 
 typedef struct {
     Sample s;
     double kp[N_TWIST * N_TWIST], kd[N_TWIST * N_TWIST];
-    double obstacles[OBSTACLE_ROW * N_OBSTACLES], params[N_LAW_PARAMS];
+    double obstacles[OBSTACLE_ROW * N_OBSTACLES], params[N_LAW_PARAMS], kmin[2];
     const double *arg[LAW_ARGS];
 } LawInput;
 
@@ -433,7 +484,16 @@ static void law_input(Controller *c, LawInput *in) {
         column[OBSTACLE_RADIUS] = r[R_OBSTACLE_RADIUS + k];
         column[OBSTACLE_ACTIVE] = c->v.b[B_OBSTACLE_ACTIVE + k] ? 1.0 : 0.0;
     }
-    for (int k = 0; k < N_LAW_PARAMS; k++) in->params[k] = r[LAW_PARAMS[k]];
+    for (int k = 0; k < N_LAW_PARAMS; k++)
+        in->params[k] = LAW_PARAMS[k].array == 'b' ? (double)c->v.b[LAW_PARAMS[k].offset]
+                                                   : r[LAW_PARAMS[k].offset];
+    if (c->v.b[B_ONLINE_STIFFNESS]) {  /* K_P's range in this mode */
+        in->kmin[0] = r[R_K_POS_MIN];
+        in->kmin[1] = r[R_K_ORI_MIN];
+    } else {
+        in->kmin[0] = c->kmin[0];
+        in->kmin[1] = c->kmin[1];
+    }
     /* kp, kd are symmetric, so row-major equals CasADi's column-major; so is the projector
      * (Omega has orthonormal columns: Omega Omega^+ = Omega Omega^T). */
     in->arg[LAW_ARG_Q] = &r[R_Q];
@@ -446,6 +506,25 @@ static void law_input(Controller *c, LawInput *in) {
     in->arg[LAW_ARG_PROJECTOR] = c->schedule->projector;
     in->arg[LAW_ARG_OBSTACLES] = in->obstacles;
     in->arg[LAW_ARG_PARAMS] = in->params;
+    in->arg[LAW_ARG_KMIN] = in->kmin;
+    in->arg[LAW_ARG_VALVE] = &c->valve;
+    in->arg[LAW_ARG_ESCAPE_LAST] = c->v.escape;
+}
+
+/* C2 from 0 at x <= 0 to 1 at x >= 1 (law.py's smoothstep). */
+static double smoothstep(double x) {
+    x = fmin(fmax(x, 0.0), 1.0);
+    return x * x * x * (SMOOTHSTEP_3 + x * (SMOOTHSTEP_4 + x * SMOOTHSTEP_5));
+}
+
+/* The tank's valves (docs/fmu.md): spending closes over tank_valve above tank_min, storing
+ * over tank_valve below tank_max. */
+static double spend_valve(const Controller *c, double tank) {
+    return smoothstep((tank - c->v.r[R_TANK_MIN]) / c->v.r[R_TANK_VALVE]);
+}
+
+static double store_valve(const Controller *c, double tank) {
+    return 1 - smoothstep((tank - c->v.r[R_TANK_MAX] + c->v.r[R_TANK_VALVE]) / c->v.r[R_TANK_VALVE]);
 }
 
 Status controller_outputs(Controller *c) {
@@ -466,9 +545,26 @@ Status controller_outputs(Controller *c) {
     res[LAW_RES_EE_POS] = &r[R_EE_POS];
     res[LAW_RES_EE_QUAT] = &r[R_EE_QUAT];
     res[LAW_RES_ERROR] = c->error;
+    res[LAW_RES_PORT_POWER] = &r[R_PORT_POWER];
+    res[LAW_RES_DAMPER_POWER] = &c->damper_power;
+    res[LAW_RES_ESCAPE] = c->escape;
     casadi_int iw[LAW_IW];
     double w[LAW_W];
-    LAWS[c->v.i[I_MODE]](in.arg, res, iw, w, 0);
+    LawFn law = LAWS[c->v.i[I_NULL_SPACE]][c->v.i[I_MODE]];
+    bool tank = c->v.i[I_PASSIVITY] == 1;
+    c->valve = tank ? spend_valve(c, c->v.tank) : 1.0;
+    law(in.arg, res, iw, w, 0);
+    if (tank && r[R_PORT_POWER] > 0 && c->v.last_step > 0) {
+        /* Over the next step (as long as the last), spend no more than is above tank_min:
+         * the valve scales the variable part's power. */
+        double budget = c->v.tank - r[R_TANK_MIN] +
+                        store_valve(c, c->v.tank) * c->damper_power * c->v.last_step;
+        if (r[R_PORT_POWER] * c->v.last_step > budget) {
+            c->valve *= fmax(budget, 0.0) / (r[R_PORT_POWER] * c->v.last_step);
+            law(in.arg, res, iw, w, 0);
+        }
+    }
+    r[R_TANK_ENERGY] = c->v.tank;
 
     bool saturated = false;
     for (int j = 0; j < N_JOINTS; j++) {
@@ -487,10 +583,12 @@ Status controller_outputs(Controller *c) {
     memcpy(&r[R_REF_POS], in.s.ref_pos, sizeof in.s.ref_pos);
     memcpy(&r[R_REF_QUAT], in.s.ref_quat, sizeof in.s.ref_quat);
     r[R_PHASE] = c->v.phase;
+    /* the stiffness in use: K_P - (1 - valve) (K_P - K_min), as the law has it */
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {
-            r[R_STIFFNESS_POS + 3 * i + j] = in.kp[N_TWIST * i + j];
-            r[R_STIFFNESS_ORI + 3 * i + j] = in.kp[N_TWIST * (i + 3) + j + 3];
+            double pos = in.kp[N_TWIST * i + j], ori = in.kp[N_TWIST * (i + 3) + j + 3];
+            r[R_STIFFNESS_POS + 3 * i + j] = pos - (1 - c->valve) * (pos - (i == j) * in.kmin[0]);
+            r[R_STIFFNESS_ORI + 3 * i + j] = ori - (1 - c->valve) * (ori - (i == j) * in.kmin[1]);
         }
     c->outputs_valid = true;
     return ST_OK;
@@ -502,10 +600,17 @@ Status controller_torque_jacobian(Controller *c) {
     if (status != ST_OK) return status;
     LawInput in;
     law_input(c, &in);
-    casadi_int iw[JAC_IW];
-    double w[JAC_W];
-    double *res[1] = {c->dtau};
-    JACOBIANS[c->v.i[I_MODE]](in.arg, res, iw, w, 0);
+    casadi_int iw[FWD_IW];
+    double w[FWD_W], seed[2 * N_JOINTS] = {0};
+    const double *arg[LAW_ARGS + 1];
+    memcpy(arg, in.arg, sizeof in.arg);
+    arg[LAW_ARGS] = seed;
+    for (int k = 0; k < 2 * N_JOINTS; k++) {  /* column k: the unit seed k */
+        double *res[1] = {&c->dtau[N_JOINTS * k]};
+        seed[k] = 1.0;
+        DIRECTIONS[c->v.i[I_NULL_SPACE]][c->v.i[I_MODE]](arg, res, iw, w, 0);
+        seed[k] = 0.0;
+    }
     for (int j = 0; j < N_JOINTS; j++)  /* a clamped torque does not move with the inputs */
         if (c->clamped[j])
             for (int k = 0; k < 2 * N_JOINTS; k++) c->dtau[N_JOINTS * k + j] = 0.0;
@@ -538,6 +643,15 @@ Status controller_step(Controller *c, double time, double step) {
         c->v.phase = fmin(c->v.phase + step * rate, end);
     }
     c->v.phase_rate = rate;
+    if (c->v.i[I_PASSIVITY] == 1) {
+        /* dT/dt = sigma (de^T D de + returned power) - spent power: the tank stores what the
+         * damper dissipates and what the robot gives back to the variable part, up to
+         * tank_max (beyond it, both are left to the damper), and pays what the part puts in */
+        double power = c->v.r[R_PORT_POWER];
+        c->v.tank += step * (store_valve(c, c->v.tank) * (c->damper_power + fmax(-power, 0.0)) -
+                             fmax(power, 0.0));
+    }
+    memcpy(c->v.escape, c->escape, sizeof c->v.escape);
     memcpy(c->v.tau_prev, &c->v.r[R_TAU], sizeof c->v.tau_prev);
     c->v.last_step = step;
     c->v.time = time + step;

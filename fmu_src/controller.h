@@ -33,6 +33,8 @@ typedef struct {
     double phase_rate;    /* dt_k/dt of the last step (1 before the first, 0 when waiting) */
     double tau_prev[N_JOINTS];   /* the torque of the last step, for the rate limit */
     double last_step;     /* s, the last communication step (0 before the first) */
+    double tank;          /* J, the energy tank (passivity 1; tank_initial until the first step) */
+    double escape[3 * N_OBSTACLES];  /* the obstacles' escape directions (mode 2), see law.py */
     Machine machine;
 } Values;
 
@@ -44,7 +46,11 @@ typedef struct {
     void *logger_env;
     unsigned log_mask;
     bool outputs_valid;
+    double kmin[2];          /* K_min of the schedule's K_P, position and orientation */
     double error[N_TWIST];   /* pose error of the last output evaluation */
+    double valve;            /* the share of K_P - K_min in use at the last evaluation */
+    double damper_power;     /* W, dissipated by the task damper at the last evaluation */
+    double escape[3 * N_OBSTACLES];  /* the escape directions of the last evaluation */
     double dtau[N_JOINTS * 2 * N_JOINTS];  /* d tau / d (q, dq), see controller_torque_jacobian */
     bool clamped[N_JOINTS];
 } Controller;

@@ -113,8 +113,20 @@ def _interpolate(schedule, t):
         mix(schedule.kp), mix(schedule.kd)
 
 
-def paper_law(model, schedule, t, q, dq, obstacles, par):
-    """Eqs. (15)-(26) and the joint null-space term of Eqs. (3) and (10), with numpy."""
+def _escape(r, null_pos, last):
+    """The escape of docs/fmu.md by hand: direction u and weight b for one obstacle."""
+    n = r / np.linalg.norm(r)
+    share = null_pos @ n
+    w = last if last @ last >= 0.5 else last + share + np.array([0.2e-3, 0.4e-3, 1e-3])
+    across = np.eye(3) - np.outer(n, n)
+    v = across @ null_pos @ across @ w
+    s = np.clip(np.linalg.norm(share) / 0.5, 0, 1)
+    return v / np.sqrt(v @ v + 1e-18), 1 - (10 * s**3 - 15 * s**4 + 6 * s**5)
+
+
+def paper_law(model, schedule, t, q, dq, obstacles, par, escape=None):
+    """Eqs. (15)-(26) and the joint null-space term of Eqs. (3) and (10), with numpy; with
+    `escape` (the last step's directions, one per obstacle), vic's escape (docs/fmu.md)."""
     ref_pos, ref_quat, ref_vel, kp, kd = _interpolate(schedule, t)
     pos, quat = (np.array(v).ravel() for v in model.tcp_pose(q))
     jac, g = np.array(model.jacobian(q)), np.array(model.gravity(q)).ravel()
@@ -131,15 +143,21 @@ def paper_law(model, schedule, t, q, dq, obstacles, par):
     f_comp = np.concatenate([par["null_stiffness_pos"] * e[:3] + par["null_damping_pos"] * de[:3],
                              par["null_stiffness_ori"] * e[3:] + par["null_damping_ori"] * de[3:]])
     # Eq. (20), plus the damping vic adds
-    keep, push, lambdas, alphas = 1.0, np.zeros(3), [], []
-    for centre, radius in obstacles:
+    keep, push, lambdas, alphas, directions = 1.0, np.zeros(3), [], [], []
+    null_pos = (np.eye(6) - om @ om_pinv)[:3, :3]
+    for k, (centre, radius) in enumerate(obstacles):
         r = pos - centre
         s = np.clip((np.linalg.norm(r) - radius) / par["avoid_distance"], 0, 1)
         lam = 1 - (10 * s**3 - 15 * s**4 + 6 * s**5)  # Eq. (22), paper-notes.md
         v_a = (twist[:3] @ r) / (r @ r) * r  # Eq. (25)
         sign = np.sign((r / np.linalg.norm(r)) @ v_a)
         alpha = 1.0 if sign <= 0 else 0.0  # Eq. (24), sign(0): avoidance on
-        push += par["k_avoid"] * r / np.linalg.norm(r) * lam * alpha  # Eq. (21)
+        away = r / np.linalg.norm(r)  # Eq. (21)
+        if escape is not None:
+            u, b = _escape(r, null_pos, escape[k])
+            away = away * (1 - b) + b * u
+            directions.append(u if lam > 0 else np.zeros(3))
+        push += par["k_avoid"] * away * lam * alpha
         keep *= 1 - lam
         lambdas.append(lam)
         alphas.append(alpha)
@@ -151,7 +169,7 @@ def paper_law(model, schedule, t, q, dq, obstacles, par):
     tau_null = (np.eye(7) - jac.T @ np.linalg.pinv(jac.T)) @ tau0  # Eq. (3)
     tau = g + jac.T @ wrench + tau_null
     return {"tau": tau, "wrench": wrench, "tau_null": tau_null,
-            "lambda": np.array(lambdas), "alpha": np.array(alphas)}
+            "lambda": np.array(lambdas), "alpha": np.array(alphas), "escape": directions}
 
 
 PARAMS = {"null_stiffness_pos": 30.0, "null_stiffness_ori": 0.5, "null_damping_pos": 7.0,
@@ -161,10 +179,15 @@ PARAMS = {"null_stiffness_pos": 30.0, "null_stiffness_ori": 0.5, "null_damping_p
 
 @pytest.mark.parametrize("fmi", FMI)
 @pytest.mark.parametrize("n_obstacles", [0, 1, 3])
-def test_mode2_equals_the_papers_equations(files, fmi, n_obstacles, model):
+@pytest.mark.parametrize("escape", [False, True])
+def test_mode2_equals_the_papers_equations(files, fmi, n_obstacles, escape, model):
+    """The paper's law (avoid_escape off); with the escape, the paper's law plus the escape
+    written out by hand, its directions carried from step to step."""
     schedule = load(files["schedule"])
     rng = np.random.default_rng(100 * fmi + n_obstacles)
-    fmu = Driver(files[fmi], fmi).initialize(mode=2, time_scaling=False, **NO_LIMITS, **PARAMS)
+    fmu = Driver(files[fmi], fmi).initialize(mode=2, time_scaling=False, avoid_escape=escape,
+                                             **NO_LIMITS, **PARAMS)
+    last = [np.zeros(3)] * n_obstacles
     for step in range(12):
         q, dq = _random_state(rng)
         pos, _ = (np.array(v).ravel() for v in model.tcp_pose(q))
@@ -182,7 +205,9 @@ def test_mode2_equals_the_papers_equations(files, fmi, n_obstacles, model):
         fmu.set("obstacle.active", active)
         fmu.set("q", q)
         fmu.set("dq", dq)
-        expected = paper_law(model, schedule, fmu.get("phase")[0], q, dq, obstacles, PARAMS)
+        expected = paper_law(model, schedule, fmu.get("phase")[0], q, dq, obstacles, PARAMS,
+                             last if escape else None)
+        last = expected["escape"]
         for name in ("tau", "wrench", "tau_null"):
             assert np.allclose(fmu.get(name), expected[name], rtol=0, atol=1e-9), name
         assert np.allclose(fmu.get("lambda")[:n_obstacles], expected["lambda"], atol=1e-9)
@@ -193,10 +218,10 @@ def test_mode2_equals_the_papers_equations(files, fmi, n_obstacles, model):
 
 
 @pytest.mark.parametrize("fmi", FMI)
-@pytest.mark.parametrize("mode", [0, 1, 2])
-def test_directional_derivatives_equal_finite_differences(files, fmi, mode):
+@pytest.mark.parametrize("mode, null_space", [(0, 0), (1, 0), (2, 0), (1, 1), (2, 1)])
+def test_directional_derivatives_equal_finite_differences(files, fmi, mode, null_space):
     rng = np.random.default_rng(7 + mode)
-    fmu = Driver(files[fmi], fmi).initialize(mode=mode, **NO_LIMITS)
+    fmu = Driver(files[fmi], fmi).initialize(mode=mode, null_space=null_space, **NO_LIMITS)
     fmu.set("obstacle.active", [True] + [False] * 7)
     fmu.set("obstacle.x", [0.5] + [0.0] * 7)
     for _ in range(3):
@@ -216,21 +241,42 @@ def test_directional_derivatives_equal_finite_differences(files, fmi, mode):
     fmu.free()
 
 
+def _observe(fmu):
+    return np.concatenate([fmu.get(name) for name in ("tau", "phase", "wrench", "tank_energy",
+                                                      "port_power")])
+
+
 def _trace(fmu, steps, rng_seed):
     rng = np.random.default_rng(rng_seed)
     out = []
     for _ in range(steps):
         fmu.set("q", np.array(description.HOME) + rng.normal(0, 0.05, 7))
         fmu.set("dq", rng.normal(0, 0.1, 7))
-        out.append(np.concatenate([fmu.get("tau"), fmu.get("phase"), fmu.get("wrench")]))
+        out.append(_observe(fmu))
         fmu.step(0.001)
     return np.array(out)
 
 
+# the paper's controller, and the one past it: a small energy tank (its valve acts), the
+# dynamic projector, and an obstacle at the TCP (the escape directions are state too)
+PAST_PAPER = {"passivity": 1, "null_space": 1, "tank_initial": 0.012, "tank_min": 0.01,
+              "tank_max": 0.05, "tank_valve": 0.005}
+
+
 @pytest.mark.parametrize("fmi", FMI)
-def test_state_get_set_and_serialization_continue_bit_identically(files, fmi):
-    fmu = Driver(files[fmi], fmi).initialize(mode=2)
+@pytest.mark.parametrize("past_paper", (False, True))
+def test_state_get_set_and_serialization_continue_bit_identically(files, fmi, past_paper):
+    fmu = Driver(files[fmi], fmi).initialize(mode=2, **(PAST_PAPER if past_paper else {}))
+    if past_paper:
+        fmu.set("q", np.array(description.HOME))
+        fmu.set("obstacle.x", [fmu.get("ee_pos")[0] + 0.06] + [0.0] * 7)
+        fmu.set("obstacle.y", [fmu.get("ee_pos")[1]] + [0.0] * 7)
+        fmu.set("obstacle.z", [fmu.get("ee_pos")[2]] + [0.0] * 7)
+        fmu.set("obstacle.active", [True] + [False] * 7)
     _trace(fmu, 50, 1)
+    if past_paper:
+        assert fmu.get("tank_energy")[0] != PAST_PAPER["tank_initial"]
+        assert fmu.get("lambda")[0] > 0
     state = fmu.get_state()
     blob = fmu.serialize(state)
     time = fmu.time
@@ -263,7 +309,7 @@ def test_two_instances_with_different_schedules_do_not_interfere(files, fmi):
         for fmu, rng, rows in ((a, rng_a, rows_a), (b, rng_b, rows_b)):
             fmu.set("q", np.array(description.HOME) + rng.normal(0, 0.05, 7))
             fmu.set("dq", rng.normal(0, 0.1, 7))
-            rows.append(np.concatenate([fmu.get("tau"), fmu.get("phase"), fmu.get("wrench")]))
+            rows.append(_observe(fmu))
             fmu.step(0.001)
     assert np.array(rows_a).tobytes() == ref_a.tobytes()
     assert np.array(rows_b).tobytes() == ref_b.tobytes()

@@ -72,7 +72,8 @@ def test_mass_matrix_matches_calculatemassmatrix(model, random_configs, bullet):
     client, robot, _ = bullet
     for q in random_configs[:30]:
         ref = np.array(pybullet.calculateMassMatrix(robot, q.tolist(), physicsClientId=client))
-        assert np.allclose(np.array(model.mass_matrix(q)), ref, atol=1e-6)
+        # Bullet diagonalises each inertia tensor: agreement to a few 1e-10 of the largest entry
+        assert np.allclose(np.array(model.mass_matrix(q)), ref, rtol=0, atol=2e-9 * abs(ref).max())
 
 
 def test_tool_height_at_zero(model):

@@ -274,6 +274,8 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
         keys = ("controller", key)
         if var.type == "Boolean":
             parameters[key] = c.boolean(ctrl, keys, False)
+        elif var.type == "Int32":
+            parameters[key] = c.integer(ctrl, keys, 0, choices=tuple(range(var.min, var.max + 1)))
         elif var.count > 1:
             parameters[key] = c.vector(ctrl, keys, var.count)
             if np.any(parameters[key] <= 0):
@@ -283,6 +285,13 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
     for lo, hi in (("k_pos_min", "k_pos_max"), ("k_ori_min", "k_ori_max")):
         if lo in parameters and hi in parameters and parameters[lo] > parameters[hi]:
             c.fail(("controller", lo), f"must not exceed {hi}")
+    tank = {name: parameters.get(name, parameters_allowed[name].start)
+            for name in ("tank_initial", "tank_min", "tank_max", "tank_valve")}
+    if tank["tank_min"] + 2 * tank["tank_valve"] > tank["tank_max"]:
+        c.fail(("controller", "tank_max"), f"must be at least tank_min + 2 tank_valve "
+               f"({tank['tank_min']} + 2 x {tank['tank_valve']} J)")
+    if tank["tank_initial"] < tank["tank_min"]:
+        c.fail(("controller", "tank_initial"), f"must be at least tank_min ({tank['tank_min']} J)")
 
     duration = c.number(data, ("duration",), low=0.0, open_low=True)
     step = c.number(data, ("step",), 0.001, low=0.0, high=0.1, open_low=True)

@@ -31,8 +31,8 @@ const casadi_int* vic_law0_sparsity_in(casadi_int i);
 const casadi_int* vic_law0_sparsity_out(casadi_int i);
 int vic_law0_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law0_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_law0_SZ_ARG 10
-#define vic_law0_SZ_RES 8
+#define vic_law0_SZ_ARG 13
+#define vic_law0_SZ_RES 11
 #define vic_law0_SZ_IW 0
 #define vic_law0_SZ_W 0
 int vic_law1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -49,8 +49,8 @@ const casadi_int* vic_law1_sparsity_in(casadi_int i);
 const casadi_int* vic_law1_sparsity_out(casadi_int i);
 int vic_law1_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_law1_SZ_ARG 10
-#define vic_law1_SZ_RES 8
+#define vic_law1_SZ_ARG 13
+#define vic_law1_SZ_RES 11
 #define vic_law1_SZ_IW 0
 #define vic_law1_SZ_W 0
 int vic_law2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -67,64 +67,64 @@ const casadi_int* vic_law2_sparsity_in(casadi_int i);
 const casadi_int* vic_law2_sparsity_out(casadi_int i);
 int vic_law2_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_law2_SZ_ARG 10
-#define vic_law2_SZ_RES 8
+#define vic_law2_SZ_ARG 13
+#define vic_law2_SZ_RES 11
 #define vic_law2_SZ_IW 0
 #define vic_law2_SZ_W 0
-int vic_law0_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int vic_law0_jac_checkout(void);
-void vic_law0_jac_release(int mem);
-void vic_law0_jac_incref(void);
-void vic_law0_jac_decref(void);
-casadi_int vic_law0_jac_n_in(void);
-casadi_int vic_law0_jac_n_out(void);
-casadi_real vic_law0_jac_default_in(casadi_int i);
-const char* vic_law0_jac_name_in(casadi_int i);
-const char* vic_law0_jac_name_out(casadi_int i);
-const casadi_int* vic_law0_jac_sparsity_in(casadi_int i);
-const casadi_int* vic_law0_jac_sparsity_out(casadi_int i);
-int vic_law0_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int vic_law0_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_law0_jac_SZ_ARG 10
-#define vic_law0_jac_SZ_RES 1
-#define vic_law0_jac_SZ_IW 0
-#define vic_law0_jac_SZ_W 0
-int vic_law1_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int vic_law1_jac_checkout(void);
-void vic_law1_jac_release(int mem);
-void vic_law1_jac_incref(void);
-void vic_law1_jac_decref(void);
-casadi_int vic_law1_jac_n_in(void);
-casadi_int vic_law1_jac_n_out(void);
-casadi_real vic_law1_jac_default_in(casadi_int i);
-const char* vic_law1_jac_name_in(casadi_int i);
-const char* vic_law1_jac_name_out(casadi_int i);
-const casadi_int* vic_law1_jac_sparsity_in(casadi_int i);
-const casadi_int* vic_law1_jac_sparsity_out(casadi_int i);
-int vic_law1_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int vic_law1_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_law1_jac_SZ_ARG 10
-#define vic_law1_jac_SZ_RES 1
-#define vic_law1_jac_SZ_IW 0
-#define vic_law1_jac_SZ_W 0
-int vic_law2_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int vic_law2_jac_checkout(void);
-void vic_law2_jac_release(int mem);
-void vic_law2_jac_incref(void);
-void vic_law2_jac_decref(void);
-casadi_int vic_law2_jac_n_in(void);
-casadi_int vic_law2_jac_n_out(void);
-casadi_real vic_law2_jac_default_in(casadi_int i);
-const char* vic_law2_jac_name_in(casadi_int i);
-const char* vic_law2_jac_name_out(casadi_int i);
-const casadi_int* vic_law2_jac_sparsity_in(casadi_int i);
-const casadi_int* vic_law2_jac_sparsity_out(casadi_int i);
-int vic_law2_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int vic_law2_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_law2_jac_SZ_ARG 10
-#define vic_law2_jac_SZ_RES 1
-#define vic_law2_jac_SZ_IW 0
-#define vic_law2_jac_SZ_W 0
+int vic_law0_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int vic_law0_fwd_checkout(void);
+void vic_law0_fwd_release(int mem);
+void vic_law0_fwd_incref(void);
+void vic_law0_fwd_decref(void);
+casadi_int vic_law0_fwd_n_in(void);
+casadi_int vic_law0_fwd_n_out(void);
+casadi_real vic_law0_fwd_default_in(casadi_int i);
+const char* vic_law0_fwd_name_in(casadi_int i);
+const char* vic_law0_fwd_name_out(casadi_int i);
+const casadi_int* vic_law0_fwd_sparsity_in(casadi_int i);
+const casadi_int* vic_law0_fwd_sparsity_out(casadi_int i);
+int vic_law0_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int vic_law0_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define vic_law0_fwd_SZ_ARG 14
+#define vic_law0_fwd_SZ_RES 1
+#define vic_law0_fwd_SZ_IW 0
+#define vic_law0_fwd_SZ_W 0
+int vic_law1_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int vic_law1_fwd_checkout(void);
+void vic_law1_fwd_release(int mem);
+void vic_law1_fwd_incref(void);
+void vic_law1_fwd_decref(void);
+casadi_int vic_law1_fwd_n_in(void);
+casadi_int vic_law1_fwd_n_out(void);
+casadi_real vic_law1_fwd_default_in(casadi_int i);
+const char* vic_law1_fwd_name_in(casadi_int i);
+const char* vic_law1_fwd_name_out(casadi_int i);
+const casadi_int* vic_law1_fwd_sparsity_in(casadi_int i);
+const casadi_int* vic_law1_fwd_sparsity_out(casadi_int i);
+int vic_law1_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int vic_law1_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define vic_law1_fwd_SZ_ARG 14
+#define vic_law1_fwd_SZ_RES 1
+#define vic_law1_fwd_SZ_IW 0
+#define vic_law1_fwd_SZ_W 0
+int vic_law2_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int vic_law2_fwd_checkout(void);
+void vic_law2_fwd_release(int mem);
+void vic_law2_fwd_incref(void);
+void vic_law2_fwd_decref(void);
+casadi_int vic_law2_fwd_n_in(void);
+casadi_int vic_law2_fwd_n_out(void);
+casadi_real vic_law2_fwd_default_in(casadi_int i);
+const char* vic_law2_fwd_name_in(casadi_int i);
+const char* vic_law2_fwd_name_out(casadi_int i);
+const casadi_int* vic_law2_fwd_sparsity_in(casadi_int i);
+const casadi_int* vic_law2_fwd_sparsity_out(casadi_int i);
+int vic_law2_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int vic_law2_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define vic_law2_fwd_SZ_ARG 14
+#define vic_law2_fwd_SZ_RES 1
+#define vic_law2_fwd_SZ_IW 0
+#define vic_law2_fwd_SZ_W 0
 void vic_law_casadi_version(int* major, int* minor, int* patch);
 int vic_law_casadi_int_size(void);
 int vic_law_casadi_real_size(void);

@@ -71,6 +71,24 @@ int wam_gravity_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
 #define wam_gravity_SZ_RES 1
 #define wam_gravity_SZ_IW 0
 #define wam_gravity_SZ_W 0
+int wam_mass_matrix(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int wam_mass_matrix_checkout(void);
+void wam_mass_matrix_release(int mem);
+void wam_mass_matrix_incref(void);
+void wam_mass_matrix_decref(void);
+casadi_int wam_mass_matrix_n_in(void);
+casadi_int wam_mass_matrix_n_out(void);
+casadi_real wam_mass_matrix_default_in(casadi_int i);
+const char* wam_mass_matrix_name_in(casadi_int i);
+const char* wam_mass_matrix_name_out(casadi_int i);
+const casadi_int* wam_mass_matrix_sparsity_in(casadi_int i);
+const casadi_int* wam_mass_matrix_sparsity_out(casadi_int i);
+int wam_mass_matrix_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int wam_mass_matrix_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define wam_mass_matrix_SZ_ARG 1
+#define wam_mass_matrix_SZ_RES 1
+#define wam_mass_matrix_SZ_IW 0
+#define wam_mass_matrix_SZ_W 0
 int wam_quat_rate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int wam_quat_rate_checkout(void);
 void wam_quat_rate_release(int mem);

@@ -8,9 +8,12 @@
       wam_tcp_pose(q[7]) -> pos[3], quat[4] (w, x, y, z)
       wam_jacobian(q[7]) -> J[6x7] (linear rows over angular rows, base frame)
       wam_gravity(q[7])  -> g[7]
+      wam_mass_matrix(q[7]) -> M[7x7]
       wam_quat_rate(Q[4]) -> H[3x4] (paper Eq. 30)
-- vic_law.{c,h}: the torque laws vic_law0..2 and their Jacobians vic_law0..2_jac
-  (vic/controller/law.py);
+- vic_law.{c,h}: the torque laws vic_law0..2 and their directional derivatives vic_law0..2_fwd
+  (vic/controller/law.py), with the kinematic null-space projector;
+- vic_law_dynamic.{c,h}: vic_law1_dynamic, vic_law2_dynamic and their derivatives, with the
+  dynamically consistent one (its own file: it is large, and compiles beside the other);
 - contract.h: the variable table and every number the C shares with the Python
   (vic/controller/contract.py).
 """
@@ -23,10 +26,11 @@ from pathlib import Path
 import casadi as ca
 
 from vic.controller import contract
-from vic.controller.law import laws, torque_jacobians
+from vic.controller.law import laws, torque_directions
 from vic.model.wam import build_model
 
-GENERATED = ("wam_model.c", "wam_model.h", "vic_law.c", "vic_law.h", "contract.h")
+GENERATED = ("wam_model.c", "wam_model.h", "vic_law.c", "vic_law.h", "vic_law_dynamic.c",
+             "vic_law_dynamic.h", "contract.h")
 
 
 def _generate(basename: str, functions) -> dict[str, str]:
@@ -41,9 +45,11 @@ def _generate(basename: str, functions) -> dict[str, str]:
 def generate() -> dict[str, str]:
     """The generated files' names and texts."""
     model = build_model()
-    law = laws(model)
-    files = _generate("wam_model", (model.tcp_pose, model.jacobian, model.gravity, model.quat_rate))
-    files.update(_generate("vic_law", (*law.values(), *torque_jacobians(law).values())))
+    files = _generate("wam_model", (model.tcp_pose, model.jacobian, model.gravity,
+                                    model.mass_matrix, model.quat_rate))
+    for name, null_space in (("vic_law", 0), ("vic_law_dynamic", 1)):
+        law = laws(model, null_space)
+        files.update(_generate(name, (*law.values(), *torque_directions(law).values())))
     files["contract.h"] = contract.c_header()
     return files
 

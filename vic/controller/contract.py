@@ -36,11 +36,29 @@ OBSTACLE_FIELDS = (
 
 # The torque law (vic/controller/law.py): its inputs and outputs in order, and the FMU
 # parameters that make up its parameter vector, in order.
+# kmin: the constant part K_min of K_P (position, orientation; the energy tank's split);
+# valve: the share of the variable part K_P - K_min in use (1 without the tank); escape_last: the
+# obstacles' escape directions of the last step (3 x N_OBSTACLES, zero before the first).
 LAW_INPUTS = ("q", "dq", "ref_pos", "ref_quat", "ref_vel", "kp", "kd", "projector", "obstacles",
-              "params")
-LAW_OUTPUTS = ("tau", "wrench", "tau_null", "lambda", "alpha", "ee_pos", "ee_quat", "error")
+              "params", "kmin", "valve", "escape_last")
+# port_power: the power the variable part puts into the robot; damper_power: the power the
+# task damper dissipates (what the tank may store); escape: this step's escape directions.
+LAW_OUTPUTS = ("tau", "wrench", "tau_null", "lambda", "alpha", "ee_pos", "ee_quat", "error",
+               "port_power", "damper_power", "escape")
 LAW_PARAMS = ("null_stiffness_pos", "null_stiffness_ori", "null_damping_pos", "null_damping_ori",
-              "k_avoid", "avoid_distance", "wrist_damping", "self_motion_damping")
+              "k_avoid", "avoid_distance", "wrist_damping", "self_motion_damping", "avoid_escape")
+NULL_SPACES = ("kinematic", "dynamic")  # the parameter null_space, by number
+PASSIVITY = ("none", "energy tank")  # the parameter passivity, by number
+# The dynamic projector's guard: when the smallest Cholesky pivot of J M^-1 J^T relative to
+# its diagonal entry falls below this, the matrix is regularised (docs/fmu.md).
+PROJECTOR_GUARD = 1e-4
+# Obstacles on the path: the escape direction takes over as the null-space share of the
+# repulsion falls below this (docs/fmu.md); the seed picks the first direction.
+ESCAPE_SHARE = 0.5
+ESCAPE_SEED = (0.2e-3, 0.4e-3, 1e-3)
+# The C2 smoothstep 10 s^3 - 15 s^4 + 6 s^5 (the lambda of Eq. 22, the escape's weight, the
+# tank's valves): its coefficients of s^3, s^4, s^5.
+SMOOTHSTEP = (10.0, -15.0, 6.0)
 
 # The schedule file: each sample is a line of these columns (name, shape; matrices
 # row-major), and the `online` line holds these numbers (Eqs. 12-13 recomputed in the FMU:
@@ -123,6 +141,18 @@ def variables() -> tuple[Var, ...]:
             "position error that halves the phase rate (Eq. 14)", "m"),
         Var("torque_limit", "Float64", "parameter", peak_torque, "torque saturation", "N.m", N_JOINTS),
         Var("torque_rate_limit", "Float64", "parameter", 5000.0, "torque rate limit", "N.m/s"),
+        Var("null_space", "Int32", "parameter", 0,
+            "null-space projector: 0 kinematic (Eq. 3), 1 dynamically consistent", min=0,
+            max=len(NULL_SPACES) - 1),
+        Var("avoid_escape", "Boolean", "parameter", True,
+            "steer the repulsion into the null space when it points along the task (mode 2)"),
+        Var("passivity", "Int32", "parameter", 0, "0 none, 1 energy tank for the varying K_P",
+            min=0, max=len(PASSIVITY) - 1),
+        Var("tank_initial", "Float64", "parameter", 0.5, "energy tank: initial energy", "J"),
+        Var("tank_min", "Float64", "parameter", 0.1, "energy tank: lowest energy", "J"),
+        Var("tank_max", "Float64", "parameter", 1.0, "energy tank: storing stops here", "J"),
+        Var("tank_valve", "Float64", "parameter", 0.1,
+            "energy tank: the valves open over this band inside the limits", "J"),
         Var("schedule", "String", "parameter", "",
             "schedule file; empty: resources/schedule.vics of the FMU"),
         # inputs
@@ -143,11 +173,15 @@ def variables() -> tuple[Var, ...]:
             "N.m", 3),
         Var("tau_null", "Float64", "output", None, "joint-space null-space torque", "N.m", N_JOINTS),
         Var("phase", "Float64", "output", None, "reference time t_k (Eq. 14)", "s"),
-        Var("stiffness_pos", "Float64", "output", None, "K_P position block, row-major", "N/m", 9),
-        Var("stiffness_ori", "Float64", "output", None, "K_P orientation block, row-major",
+        Var("stiffness_pos", "Float64", "output", None, "K_P in use, position block, row-major",
+            "N/m", 9),
+        Var("stiffness_ori", "Float64", "output", None, "K_P in use, orientation block, row-major",
             "N.m/rad", 9),
         Var("lambda", "Float64", "output", None, "obstacle activation (Eq. 22)", "", N_OBSTACLES),
         Var("alpha", "Float64", "output", None, "obstacle deactivation (Eq. 24)", "", N_OBSTACLES),
+        Var("tank_energy", "Float64", "output", None, "energy in the tank (passivity 1)", "J"),
+        Var("port_power", "Float64", "output", None,
+            "power the variable part of K_P puts into the robot", "W"),
         Var("saturated", "Boolean", "output", None, "a torque or torque-rate limit acted"),
     )
 
@@ -229,13 +263,18 @@ def _c_variables() -> list[str]:
 
 
 def _c_law() -> list[str]:
-    params = ", ".join(f"R_{_c_name(name)}" for name in LAW_PARAMS)
+    kinds = by_name()
+    params = ", ".join(f"{{'{TYPE_ARRAY[kinds[name].type]}', "
+                       f"{TYPE_ARRAY[kinds[name].type].upper()}_{_c_name(name)}}}"
+                       for name in LAW_PARAMS)
     return ["/* The torque law's arguments and results, in order (vic/controller/law.py), and",
             " * the offsets of its parameter vector in the real array. */",
             f"#define LAW_ARGS {len(LAW_INPUTS)}", *_enum("LAW_ARG", LAW_INPUTS),
             f"#define LAW_RESULTS {len(LAW_OUTPUTS)}", *_enum("LAW_RES", LAW_OUTPUTS),
             f"#define N_LAW_PARAMS {len(LAW_PARAMS)}",
-            f"static const unsigned LAW_PARAMS[N_LAW_PARAMS] = {{{params}}};"]
+            "/* a law parameter: its array ('r' or 'b') and offset */",
+            "typedef struct { char array; unsigned offset; } LawParam;",
+            f"static const LawParam LAW_PARAMS[N_LAW_PARAMS] = {{{params}}};"]
 
 
 def _c_schedule() -> list[str]:
@@ -265,6 +304,8 @@ def c_header() -> str:
              "#ifndef VIC_CONTRACT_H", "#define VIC_CONTRACT_H", "", "#include <stdbool.h>", "",
              f"#define N_JOINTS {N_JOINTS}", f"#define N_MODES {len(MODES)}", "#define N_TWIST (2 * 3)  /* linear over angular */",
              f"#define N_OBSTACLES {N_OBSTACLES}",
+             "/* the C2 smoothstep's coefficients of s^3, s^4, s^5 (law.py) */",
+             *(f"#define SMOOTHSTEP_{k + 3} {c!r}" for k, c in enumerate(SMOOTHSTEP)),
              "/* An obstacle: a column of the law's obstacle matrix. */",
              f"#define OBSTACLE_ROW {len(obstacle)}", *_enum("OBSTACLE", obstacle), "",
              *_c_variables(), "", *_c_law(), "", *_c_schedule(), "", "#endif", ""]

@@ -2,12 +2,16 @@
 
 The binary depends only on the C sources, never on the scenario: it is compiled once per
 FMI version and cached (by a hash of sources and flags); the schedule goes into resources/.
+Each object file is cached too (by its source, the headers and the flags), so the large
+generated laws compile once for both FMI versions, and the objects compile in parallel.
 The C sources travel in sources/ so that `fmpy compile` can rebuild the binary. The sources
 are vic's own (vic.fmu_src, fmu_src/ of the checkout) unless a folder is given.
 """
 
 from __future__ import annotations
 
+import concurrent.futures
+import contextlib
 import hashlib
 import os
 import shutil
@@ -26,11 +30,14 @@ from vic.errors import RunError
 
 MODEL_IDENTIFIER = "vic_controller"
 HAND_WRITTEN = ("controller.c", "schedule.c")
-HEADERS = ("controller.h", "schedule.h", "generated/contract.h", "generated/vic_law.h")
-GENERATED = ("generated/vic_law.c",)
+HEADERS = ("controller.h", "schedule.h", "generated/contract.h", "generated/vic_law.h",
+           "generated/vic_law_dynamic.h")
+GENERATED = ("generated/vic_law.c", "generated/vic_law_dynamic.c")
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 # CasADi's generated C leaves work-array parameters unused; everything else stays an error.
-GENERATED_CFLAGS = CFLAGS + ["-Wno-unused-parameter"]
+# It is long straight-line code: -O1 compiles it about five times as fast as -O2 (21 s
+# against 100 s for the dynamic laws here) and runs it as fast (bench/fmu_step.py).
+GENERATED_CFLAGS = [flag if flag != "-O2" else "-O1" for flag in CFLAGS] + ["-Wno-unused-parameter"]
 FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
 
 
@@ -50,6 +57,16 @@ def binary_path(fmi: int) -> str:
     return f"binaries/{folder}/{MODEL_IDENTIFIER}{fmpy.sharedLibraryExtension}"
 
 
+def sources_digest() -> str:
+    """sha256 of vic's own C sources and headers (both FMI versions): what the controller
+    computes, whatever the scenario."""
+    src = resources.fmu_sources()
+    digest = hashlib.sha256()
+    for name in sorted({*sources(3), *sources(2), *HEADERS}):
+        digest.update(name.encode() + (src / name).read_bytes())
+    return digest.hexdigest()
+
+
 def build_binary(fmi: int, src: Path | None = None) -> Path:
     """Compile (or reuse) the shared library for FMI version `fmi` from the C sources in
     `src` (default: vic's own); return its path."""
@@ -64,24 +81,47 @@ def build_binary(fmi: int, src: Path | None = None) -> Path:
     if not cc:
         raise ExportError(f"no C compiler found ({f'CC={given}' if given else 'cc or gcc'}; "
                           "install one or set CC)")
-    digest = hashlib.sha256(f"{fmi} {cc} {CFLAGS} {GENERATED_CFLAGS}".encode())
-    for name in (*sources(fmi), *HEADERS):
+    headers = hashlib.sha256(f"{cc} {CFLAGS} {GENERATED_CFLAGS}".encode())
+    for name in HEADERS:
+        headers.update((src / name).read_bytes())
+    digest = hashlib.sha256(f"{fmi} {headers.hexdigest()}".encode())
+    for name in sources(fmi):
         digest.update((src / name).read_bytes())
     suffix = fmpy.sharedLibraryExtension
     out = cache.folder("fmu") / f"{MODEL_IDENTIFIER}-fmi{fmi}-{digest.hexdigest()[:16]}{suffix}"
     if out.exists():
         return out
-    with tempfile.TemporaryDirectory() as tmp:
-        objects = []
-        for name in sources(fmi):
-            obj = Path(tmp) / (Path(name).stem + ".o")
-            flags = GENERATED_CFLAGS if name in GENERATED else CFLAGS
-            _run([cc, *flags, f"-I{src}", f"-I{FMI_HEADERS}", "-c", str(src / name),
-                  "-o", str(obj)])
-            objects.append(str(obj))
-        partial = Path(tmp) / out.name
-        _run([cc, "-shared", "-o", str(partial), *objects, "-lm"])
-        shutil.move(partial, out)
+    with concurrent.futures.ThreadPoolExecutor(os.cpu_count() or 1) as pool:
+        objects = list(pool.map(lambda name: _compile(cc, src, name, headers.hexdigest()),
+                                sources(fmi)))
+    with _partial(out) as partial:
+        _run([cc, "-shared", "-o", str(partial), *map(str, objects), "-lm"])
+    return out
+
+
+@contextlib.contextmanager
+def _partial(out: Path):
+    """A file name beside `out` to write to; renamed to `out` if all went well (atomic, so
+    other processes sharing the cache see the whole file or none)."""
+    handle, name = tempfile.mkstemp(dir=out.parent, prefix=out.name, suffix=".part")
+    os.close(handle)
+    try:
+        yield Path(name)
+        os.replace(name, out)
+    finally:
+        Path(name).unlink(missing_ok=True)
+
+
+def _compile(cc: str, src: Path, name: str, headers: str) -> Path:
+    """The object file of source `name`, compiled or from the cache."""
+    digest = hashlib.sha256(f"{name} {headers}".encode() + (src / name).read_bytes())
+    out = cache.folder("fmu") / f"{Path(name).stem}-{digest.hexdigest()[:16]}.o"
+    if out.exists():
+        return out
+    flags = GENERATED_CFLAGS if name in GENERATED else CFLAGS
+    with _partial(out) as partial:
+        _run([cc, *flags, f"-I{src}", f"-I{FMI_HEADERS}", "-c", str(src / name), "-o",
+              str(partial)])
     return out
 
 
@@ -114,7 +154,8 @@ BASE_UNITS = {
     "N/m": {"kg": 1, "s": -2}, "N.s/m": {"kg": 1, "s": -1},
     "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
     "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
-    "N.m/s": {"kg": 1, "m": 2, "s": -3},
+    "N.m/s": {"kg": 1, "m": 2, "s": -3}, "J": {"kg": 1, "m": 2, "s": -2},
+    "W": {"kg": 1, "m": 2, "s": -3},
 }
 
 

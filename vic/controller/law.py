@@ -15,31 +15,52 @@ from __future__ import annotations
 import casadi as ca
 
 from vic.controller import contract
-from vic.model.quaternion import pose_error
+from vic.model.quaternion import pose_error, pose_error_rate
 from vic.model.wam import WamModel, build_model
 
 
-def _chol_solve(a, b):
-    """a^-1 b for a symmetric positive definite a, by an unrolled Cholesky factorisation."""
+CSE = {"cse": True}  # CasADi merges repeated subexpressions (a smaller, faster C)
+
+
+def _cholesky(a):
+    """The lower Cholesky factor of a symmetric positive definite a, unrolled (list of rows)."""
     n = a.shape[0]
     low = [[None] * n for _ in range(n)]
     for i in range(n):
         for j in range(i + 1):
             s = a[i, j] - sum(low[i][k] * low[j][k] for k in range(j))
             low[i][j] = ca.sqrt(s) if i == j else s / low[j][j]
-    y = [None] * n
-    for i in range(n):
+    return low
+
+
+def _forward(low, b):
+    """L^-1 b for the lower triangular L of `low`."""
+    y = [None] * len(low)
+    for i in range(len(low)):
         y[i] = (b[i] - sum(low[i][k] * y[k] for k in range(i))) / low[i][i]
+    return y
+
+
+def _solve(low, b):
+    """a^-1 b from a's Cholesky factor `low`."""
+    n = len(low)
+    y = _forward(low, b)
     x = [None] * n
     for i in reversed(range(n)):
         x[i] = (y[i] - sum(low[k][i] * x[k] for k in range(i + 1, n))) / low[i][i]
     return ca.vertcat(*x)
 
 
+def _chol_solve(a, b):
+    """a^-1 b for a symmetric positive definite a."""
+    return _solve(_cholesky(a), b)
+
+
 def smoothstep(s):
     """The quintic Bezier with control values (0,0,0,1,1,1): C2, 0 at s <= 0, 1 at s >= 1."""
     s = ca.fmin(ca.fmax(s, 0), 1)
-    return 10 * s**3 - 15 * s**4 + 6 * s**5
+    c3, c4, c5 = contract.SMOOTHSTEP
+    return c3 * s**3 + c4 * s**4 + c5 * s**5
 
 
 def _symbols():
@@ -52,11 +73,70 @@ def _symbols():
         "projector": ca.SX.sym("projector", 6, 6),
         "obstacles": ca.SX.sym("obstacles", len(contract.OBSTACLE_FIELDS), contract.N_OBSTACLES),
         "params": ca.SX.sym("params", len(contract.LAW_PARAMS)),
+        "kmin": ca.SX.sym("kmin", 2), "valve": ca.SX.sym("valve"),
+        "escape_last": ca.SX.sym("escape_last", 3, contract.N_OBSTACLES),
     }
 
 
-def laws(model: WamModel | None = None) -> dict[int, ca.Function]:
-    """The three torque laws, by mode. Each maps contract.LAW_INPUTS to LAW_OUTPUTS (dense)."""
+def _cartesian_inertia_inverse(model: WamModel, q, jac):
+    """A = J M^-1 J^T (6, 6), regularised near singularities, and a solve with M (7,) -> (7,).
+
+    The guard: r = min_i d_i / s_i over the pivots of A = L D L^T, s = diag(A) (plus 1e-9 of
+    its mean, for a direction that cannot move at all): the smallest pivot of the diagonally
+    scaled A, which falls like the inverse of its condition number. Below
+    contract.PROJECTOR_GUARD, A + (guard - r) diag(s) is used instead; above it, A exactly.
+    """
+    mass = _cholesky(model.mass_matrix(q))
+    b = ca.horzcat(*(ca.vertcat(*_forward(mass, jac[i, :].T)) for i in range(6)))
+    a = b.T @ b  # J L^-T L^-1 J^T, M = L L^T
+    # the scale of each row: its diagonal, kept positive where a direction cannot move at all
+    scale = ca.diag(a) + 1e-9 * ca.sum1(ca.diag(a)) / 6
+    ratio = ca.mmin(ca.vertcat(*_pivot_ratios(a, scale)))
+    eps = ca.fmax(contract.PROJECTOR_GUARD - ratio, 0)
+    return a + eps * ca.diag(scale), lambda b: _solve(mass, b)
+
+
+def _pivot_ratios(a, scale):
+    """d_i / scale_i for the pivots d of a = L D L^T (no square roots, so finite when a is
+    singular; a pivot is kept at 1e-6 guard scale_i or above, so that no later one divides
+    by zero)."""
+    n = a.shape[0]
+    low, piv = [[None] * n for _ in range(n)], [None] * n
+    for j in range(n):
+        d = a[j, j] - sum(low[j][k] ** 2 * piv[k] for k in range(j))
+        piv[j] = ca.fmax(d, 1e-6 * contract.PROJECTOR_GUARD * scale[j])
+        for i in range(j + 1, n):
+            low[i][j] = (a[i, j] - sum(low[i][k] * low[j][k] * piv[k] for k in range(j))) / piv[j]
+    return [piv[i] / scale[i] for i in range(n)]
+
+
+def _escape(r, dist, null_pos, previous, share_limit):
+    """The escape direction (3,) for one obstacle, and its weight in [0, 1].
+
+    A unit direction in the null space and orthogonal to r: one power-iteration step of
+    G = (I - n n^T) N (I - n n^T), n = r / |r|, N the position block of I - P, from the last
+    step's direction (from N n plus the seed when there is none). G is positive
+    semi-definite, so the direction never turns over (the hysteresis); it follows G's
+    dominant eigenvector as the TCP moves. The
+    weight rises C2-smoothly from 0 to 1 as the null-space share |N n| of the repulsion falls
+    from share_limit to 0.
+    """
+    n = r / dist
+    share = null_pos @ n
+    # the first direction: the repulsion's own null-space part, which points away from an
+    # obstacle beside the path (the seed decides when it is centred and that part vanishes)
+    fresh = ca.if_else(ca.dot(previous, previous) < 0.5, 1, 0)
+    w = previous + fresh * (share + ca.DM(contract.ESCAPE_SEED))
+    w = null_pos @ (w - n * ca.dot(n, w))
+    v = w - n * ca.dot(n, w)
+    direction = v / ca.sqrt(ca.dot(v, v) + 1e-18)
+    weight = 1 - smoothstep(ca.norm_2(share) / share_limit)
+    return direction, weight
+
+
+def laws(model: WamModel | None = None, null_space: int = 0) -> dict[int, ca.Function]:
+    """The torque laws, by mode, for the null-space projector `null_space` (0 kinematic, 1
+    dynamic; mode 0 has none). Each maps contract.LAW_INPUTS to LAW_OUTPUTS (dense)."""
     model = build_model() if model is None else model
     x = _symbols()
     par = dict(zip(contract.LAW_PARAMS, ca.vertsplit(x["params"])))
@@ -68,23 +148,34 @@ def laws(model: WamModel | None = None) -> dict[int, ca.Function]:
     twist = jac @ dq
     err = pose_error(pos, quat, x["ref_pos"], x["ref_quat"])
     derr = x["ref_vel"] - twist
+    err_rate = pose_error_rate(quat, x["ref_quat"], twist, x["ref_vel"])
 
     # Eq. (10): damp the J5/J7 swap near the wrist singularity; plus a plain joint damping.
     mu = ca.exp(-4 * q[5] ** 2)
     tau0 = -par["self_motion_damping"] * dq
     tau0[4] -= par["wrist_damping"] * mu * 2 * dq[4]
     tau0[6] -= par["wrist_damping"] * mu * 2 * dq[6]
-    tau_null = tau0 - jac.T @ _chol_solve(jac @ jac.T, jac @ tau0)  # Eq. (3)
+    if null_space == 0:
+        tau_null = tau0 - jac.T @ _chol_solve(jac @ jac.T, jac @ tau0)  # Eq. (3)
+    else:  # Khatib: I - J^T Lambda J M^-1, Lambda = (J M^-1 J^T)^-1
+        inertia_inv, m_solve = _cartesian_inertia_inverse(model, q, jac)
+        tau_null = tau0 - jac.T @ _chol_solve(inertia_inv, jac @ m_solve(tau0))
 
-    f_cart = x["kp"] @ err + x["kd"] @ derr  # Eq. (2)
+    # The energy tank's split K_P = K_min + K_var; the valve scales K_var (exactly K_P at 1).
+    kmin = ca.diag(ca.vertcat(x["kmin"][0] * ca.DM.ones(3), x["kmin"][1] * ca.DM.ones(3)))
+    k_var = x["kp"] - kmin
+    kp = x["kp"] - (1 - x["valve"]) * k_var
+
+    f_cart = kp @ err + x["kd"] @ derr  # Eq. (2)
 
     p = x["projector"]
-    f_lat = p @ (x["kp"] @ (p @ err) + x["kd"] @ (p @ derr))  # Eqs. (15)-(17)
+    free = ca.SX.eye(6) - p
+    f_lat = p @ (kp @ (p @ err) + x["kd"] @ (p @ derr))  # Eqs. (15)-(17)
     # Eq. (20), with a damping term the paper leaves out (the null space has no other damping)
     f_comp = ca.vertcat(par["null_stiffness_pos"] * err[:3] + par["null_damping_pos"] * derr[:3],
                         par["null_stiffness_ori"] * err[3:] + par["null_damping_ori"] * derr[3:])
     keep, push = 1, ca.SX.zeros(3)
-    lambdas, alphas = [], []
+    lambdas, alphas, escapes = [], [], []
     for k in range(contract.N_OBSTACLES):
         ob = x["obstacles"][:, k]
         r = pos - ca.vertcat(ob[field["x"]], ob[field["y"]], ob[field["z"]])
@@ -93,15 +184,31 @@ def laws(model: WamModel | None = None) -> dict[int, ca.Function]:
         surface = dist - ob[field["radius"]]
         lam = active * (1 - smoothstep(surface / par["avoid_distance"]))  # Eq. (22)
         alpha = active * ca.if_else(ca.dot(twist[:3], r) <= 0, 1, 0)  # Eqs. (24)-(25)
-        push += par["k_avoid"] * r / dist * lam * alpha  # Eq. (21)
+        direction, weight = _escape(r, dist, free[:3, :3], x["escape_last"][:, k],
+                                    contract.ESCAPE_SHARE)
+        weight *= par["avoid_escape"]
+        # Eq. (21), steered when on the path (written so that weight 0 is Eq. 21 to the bit)
+        away = par["k_avoid"] * r / dist * (1 - weight) + par["k_avoid"] * weight * direction
+        push += away * lam * alpha
         keep *= 1 - lam
         lambdas.append(lam)
         alphas.append(alpha)
+        escapes.append(ca.if_else(lam > 0, direction, ca.DM.zeros(3)))
     f_null = ca.vertcat(f_comp[:3] * keep + push, f_comp[3:])  # Eqs. (23), (26)
-    f_latent = f_lat + (ca.SX.eye(6) - p) @ f_null  # Eqs. (18)-(19)
+    if null_space == 0:
+        f_free = free @ f_null  # Eqs. (18)-(19)
+    else:  # the force that accelerates no task direction: f - B A f, B = (P A P)^+, from
+        # (P A P + c (I - P))^-1 = B + (I - P) / c, with c A's mean eigenvalue (for scaling)
+        y = inertia_inv @ f_null
+        c = ca.trace(inertia_inv) / 6
+        f_free = f_null - (_chol_solve(p @ inertia_inv @ p + c * free, y) - free @ y / c)
+    f_latent = f_lat + f_free
 
     zeros6, zeros7 = ca.SX.zeros(6), ca.SX.zeros(contract.N_JOINTS)
-    zeros8 = ca.SX.zeros(contract.N_OBSTACLES)
+    zeros8, zeros38 = ca.SX.zeros(contract.N_OBSTACLES), ca.SX.zeros(3, contract.N_OBSTACLES)
+    # The variable part's wrench in each law, and the power of the damper that acts
+    f_var = {0: zeros6, 1: x["valve"] * k_var @ err, 2: p @ (x["valve"] * k_var @ (p @ err))}
+    damper = {0: ca.SX(0), 1: ca.dot(derr, x["kd"] @ derr), 2: ca.dot(p @ derr, x["kd"] @ (p @ derr))}
     cases = {
         0: (grav, zeros6, zeros7, zeros8, zeros8),
         1: (grav + jac.T @ f_cart + tau_null, f_cart, tau_null, zeros8, zeros8),
@@ -111,22 +218,29 @@ def laws(model: WamModel | None = None) -> dict[int, ca.Function]:
     # The error that slows the phase (Eq. 14): in mode 2 only its task part P e, since the
     # null-space deviation (avoiding an obstacle) is wanted.
     errors = {0: err, 1: err, 2: p @ err}
+    escape = {0: zeros38, 1: zeros38, 2: ca.horzcat(*escapes)}
     assert len(cases) == len(contract.MODES)
     inputs = [x[name] for name in contract.LAW_INPUTS]
-    return {mode: ca.Function(f"vic_law{mode}", inputs,
-                              [ca.densify(v) for v in (*out, pos, quat, errors[mode])],
-                              contract.LAW_INPUTS, contract.LAW_OUTPUTS)
-            for mode, out in cases.items()}
+    suffix = "" if null_space == 0 else "_dynamic"
+    modes = cases if null_space == 0 else {m: cases[m] for m in (1, 2)}
+    return {mode: ca.Function(
+        f"vic_law{mode}{suffix}", inputs,
+        [ca.densify(v) for v in (*out, pos, quat, errors[mode],
+                                 -ca.dot(f_var[mode], err_rate), damper[mode], escape[mode])],
+        contract.LAW_INPUTS, contract.LAW_OUTPUTS, CSE) for mode, out in modes.items()}
 
 
-def torque_jacobians(law_functions: dict[int, ca.Function]) -> dict[int, ca.Function]:
-    """d tau / d (q, dq), (7, 14), of each law, with the law's inputs."""
+def torque_directions(law_functions: dict[int, ca.Function]) -> dict[int, ca.Function]:
+    """d tau / d (q, dq) times a seed (14,), (7,), of each law, with the law's inputs and the
+    seed: forward mode, about a third of the code of the full (7, 14) Jacobian; the FMU
+    builds that column by column from unit seeds."""
     out = {}
     for mode, law in law_functions.items():
         x = _symbols()
         inputs = [x[name] for name in contract.LAW_INPUTS]
+        seed = ca.SX.sym("seed", 2 * contract.N_JOINTS)
         tau = law(*inputs)[0]
-        jac = ca.jacobian(tau, ca.vertcat(x["q"], x["dq"]))
-        out[mode] = ca.Function(f"vic_law{mode}_jac", inputs, [ca.densify(jac)],
-                                contract.LAW_INPUTS, ["dtau"])
+        dtau = ca.jtimes(tau, ca.vertcat(x["q"], x["dq"]), seed)
+        out[mode] = ca.Function(f"{law.name()}_fwd", [*inputs, seed], [ca.densify(dtau)],
+                                [*contract.LAW_INPUTS, "seed"], ["dtau"], CSE)
     return out

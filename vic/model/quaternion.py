@@ -74,3 +74,19 @@ def pose_error(pos, quat, ref_pos, ref_quat):
     q_err = quat_multiply(ref_quat, conj)
     sign = ca.if_else(q_err[0] >= 0, 1, -1)
     return ca.vertcat(ref_pos - pos, 2 * sign * q_err[1:])
+
+
+def pose_error_rate(quat, ref_quat, twist, ref_twist):
+    """(6,) d/dt of pose_error, given the twists (6,) (linear over angular, base frame) of the
+    pose and of the reference.
+
+    With Q_e = Q_d Q^-1: dQ_e/dt = 1/2 H(Q_e)^T (omega_d - R(Q_e) omega) (H of Eq. 30, whose
+    rows are orthonormal and orthogonal to Q_e), so the rate of e_o = 2 s vec(Q_e) is
+    s vec(H(Q_e)^T (omega_d - R(Q_e) omega)).
+    """
+    conj = ca.vertcat(quat[0], -quat[1], -quat[2], -quat[3])
+    q_err = quat_multiply(ref_quat, conj)
+    sign = ca.if_else(q_err[0] >= 0, 1, -1)
+    omega_err = ref_twist[3:] - rotation_from_quat(q_err) @ twist[3:]
+    rate = quat_rate_matrix(q_err).T @ omega_err
+    return ca.vertcat(ref_twist[:3] - twist[:3], sign * rate[1:])

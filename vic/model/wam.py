@@ -52,9 +52,10 @@ class WamModel:
 
 
 def _links(chain: Chain, q: ca.SX):
-    """Walk the chain; per child link its rotation, origin, quaternion and the joint axes so far."""
+    """Walk the chain; per child link its rotation, origin, quaternion, and the axes and
+    origins of the joints so far (base frame)."""
     rot, pos, quat = ca.SX.eye(3), ca.SX.zeros(3), ca.SX([1, 0, 0, 0])
-    axes, frames, k = [], {}, 0
+    axes, origins, frames, k = [], [], {}, 0
     for joint in chain.joints:
         pos = pos + rot @ joint.origin.xyz
         quat_origin = quat_from_rpy(joint.origin.rpy)
@@ -62,10 +63,11 @@ def _links(chain: Chain, q: ca.SX):
         quat = quat_multiply(quat, quat_origin)
         if joint.type == "revolute":
             axes.append(rot @ joint.axis)
+            origins.append(pos)
             rot = rot @ rotation_from_axis_angle(joint.axis, q[k])
             quat = quat_multiply(quat, quat_from_axis_angle(joint.axis, q[k]))
             k += 1
-        frames[joint.child] = (rot, pos, quat, list(axes))
+        frames[joint.child] = (rot, pos, quat, list(axes), list(origins))
     return frames
 
 
@@ -76,21 +78,42 @@ def build_model(urdf: str | Path = robot.URDF_PATH, tip: str = robot.TOOL_LINK,
     n = len(chain.revolute)
     q = ca.SX.sym("q", n)
     frames = _links(chain, q)
-    rot_tip, pos_tip, quat_tip, axes_tip = frames[tip]
+    rot_tip, pos_tip, quat_tip, axes_tip, _ = frames[tip]
 
     jac_lin = ca.jacobian(pos_tip, q)
     jac_ang = ca.horzcat(*axes_tip, ca.SX.zeros(3, n - len(axes_tip)))
 
-    potential, mass = 0, ca.SX.zeros(n, n)
+    potential = 0
     g = ca.DM(gravity)
+    # Per joint j, the composite of the links it moves (composite-rigid-body algorithm, base
+    # frame, about the base origin): mass m_j, first moment h_j = sum m c, and rotational
+    # inertia I_j = sum (R I R^T + m (c^T c 1 - c c^T)).
+    composite = [[0, ca.SX.zeros(3), ca.SX.zeros(3, 3)] for _ in range(n)]
     for link, inertial in chain.inertials.items():
-        rot, pos, _, axes = frames[link]
+        rot, pos, _, axes, _ = frames[link]
         com = pos + rot @ inertial.origin.xyz
         rot_in = rot @ rotation_from_quat(quat_from_rpy(inertial.origin.rpy))
-        jv = ca.jacobian(com, q)
-        jw = ca.horzcat(*axes, ca.SX.zeros(3, n - len(axes)))
         potential -= inertial.mass * ca.dot(g, com)
-        mass += inertial.mass * jv.T @ jv + jw.T @ rot_in @ inertial.inertia @ rot_in.T @ jw
+        rotational = (rot_in @ inertial.inertia @ rot_in.T
+                      + inertial.mass * (ca.dot(com, com) * ca.SX.eye(3) - com @ com.T))
+        for j in range(len(axes)):  # the joints that move this link
+            composite[j][0] += inertial.mass
+            composite[j][1] += inertial.mass * com
+            composite[j][2] += rotational
+    # M_ij (i <= j) = a_i . (L_j - o_i x p_j): the angular momentum about joint i's origin o_i
+    # of composite j turning at unit rate about joint j's axis a_j through o_j, with linear
+    # momentum p_j = a_j x (h_j - m_j o_j) and angular momentum about the base origin
+    # L_j = I_j a_j - h_j x (a_j x o_j).
+    _, _, _, axes, origins = frames[tip]
+    mass = [[None] * n for _ in range(n)]
+    for j in range(n):
+        m_j, h_j, inertia_j = composite[j]
+        a_j, o_j = axes[j], origins[j]
+        momentum = ca.cross(a_j, h_j - m_j * o_j)
+        angular = inertia_j @ a_j - ca.cross(h_j, ca.cross(a_j, o_j))
+        for i in range(j + 1):
+            mass[i][j] = mass[j][i] = ca.dot(axes[i], angular - ca.cross(origins[i], momentum))
+    mass = ca.vertcat(*(ca.horzcat(*row) for row in mass))
 
     quat = ca.SX.sym("Q", 4)
     # Outputs are densified so the generated C writes every entry (column-major), not a
@@ -104,5 +127,5 @@ def build_model(urdf: str | Path = robot.URDF_PATH, tip: str = robot.TOOL_LINK,
         mass_matrix=ca.Function("wam_mass_matrix", [q], [dense(mass)], ["q"], ["M"]),
         quat_rate=ca.Function("wam_quat_rate", [quat], [dense(quat_rate_matrix(quat))], ["Q"], ["H"]),
         link_frames=ca.Function("wam_link_frames", [q], [dense(ca.horzcat(*(
-            ca.vertcat(pos, quat) for _, pos, quat, _ in frames.values())))], ["q"], ["frames"]),
+            ca.vertcat(pos, quat) for _, pos, quat, *_ in frames.values())))], ["q"], ["frames"]),
     )

@@ -19,6 +19,7 @@ import numpy as np
 import tomli_w
 
 from vic import resources
+from vic.controller.export import sources_digest
 from vic.errors import InputError
 from vic.scenario import Checker, Scenario, ScenarioError, find, find_file, parse, read_toml
 from vic.sweeps.metrics import SUMMARY, Metrics, SignalMetric, parse_signal, summary_metric
@@ -70,7 +71,7 @@ class Criterion:
 @dataclass(frozen=True)
 class Point:
     index: int
-    id: str  # a hash of the point's full scenario
+    id: str  # a hash of the point's full scenario and of the controller's C sources
     values: dict  # column (key path) -> value
     scenario: Scenario
 
@@ -409,7 +410,7 @@ def _combinations(axes, combine: str, samples: int, seed: int) -> list[dict]:
 
 
 def _points(c, axes, combine, samples, seed, base_data, name, metrics) -> tuple[Point, ...]:
-    points = []
+    points, controller = [], sources_digest()
     for index, values in enumerate(_combinations(axes, combine, samples, seed)):
         data = copy.deepcopy(base_data)
         data.pop("name", None)
@@ -417,7 +418,8 @@ def _points(c, axes, combine, samples, seed, base_data, name, metrics) -> tuple[
             assign(data, key, _plain(value))
         _absolute_files(data, c.path.parent)  # a file set by an axis: relative to the sweep
         text = tomli_w.dumps(data)
-        run_id = hashlib.sha256(text.encode()).hexdigest()[:16]
+        # the controller is part of a run's identity: a sweep resumed after it changed runs again
+        run_id = hashlib.sha256((text + controller).encode()).hexdigest()[:16]
         data["name"] = f"{name}-{run_id[:8]}"
         text = tomli_w.dumps({"name": data["name"]}) + text
         where = ", ".join(f"{k} = {_show(v)}" for k, v in values.items())

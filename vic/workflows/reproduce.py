@@ -21,6 +21,7 @@ from vic.demos.trajectory import load_folder
 from vic.learning import drpromp, orientation, stiffness
 from vic.learning.fit import fit_schedule, learning_states
 from vic.learning.schedule import Schedule, load as load_schedule
+from vic.cosim.summary import orientation_error
 from vic.logs.reader import Run, read
 from vic.plots import run_figures
 from vic.scenario import Pause, Push, Scenario, load
@@ -237,6 +238,55 @@ def _time_scaling(report: Report, blocked: Run, paused: Run, hold: tuple, figure
 
 
 HOLD = (3.0, 5.0)  # s: the arm is held (or the reference paused) while the person drinks
+# a tank small enough that push_entering_drinking empties it (its valve acts)
+SMALL_TANK = {"passivity": 1, "tank_initial": 0.02, "tank_min": 0.01, "tank_max": 0.03,
+              "tank_valve": 0.01}
+
+
+def _with(name: str, folder: Path, tag: str, **parameters) -> Scenario:
+    scenario = _scenario(name, folder, tag=tag)
+    return dataclasses.replace(scenario, parameters={**scenario.parameters, **parameters})
+
+
+def _on_path(report: Report, escape: Run, paper: Run, scenario: Scenario) -> None:
+    ball = scenario.obstacles[0]
+    clear = {name: np.min(np.linalg.norm(log.ee_pos - ball.centre(0.0), axis=1)) - ball.radius
+             for name, log in (("escape", escape), ("paper", paper))}
+    report.add("an obstacle centred on the path is avoided (avoid_escape)",
+               "not addressed (Sec. IV-C: the repulsion lies in span(Omega))",
+               f"minimum clearance {1e3 * clear['escape']:.1f} mm with the escape, "
+               f"{1e3 * clear['paper']:.1f} mm with Eq. (21) as written",
+               clear["escape"] >= 0.005)
+    report.numbers["on_path"] = clear
+
+
+def _tank(report: Report, free: Run, tank: Run) -> None:
+    injected = {name: float(np.sum(log.controller["port_power"]) * np.mean(np.diff(log.t)))
+                for name, log in (("free", free), ("tank", tank))}
+    energy = np.asarray(tank.controller["tank_energy"])
+    report.add("a varying K_P stays passive with an energy tank (passivity = 1)",
+               "not addressed (Ferraguti et al. 2013)",
+               f"push_entering_drinking: the variable part of K_P puts in "
+               f"{injected['free']:.4f} J without a tank; with a {SMALL_TANK['tank_initial']} J "
+               f"tank {injected['tank']:.4f} J, the tank between {energy.min():.4f} and "
+               f"{energy.max():.4f} J (min {SMALL_TANK['tank_min']}, max "
+               f"{SMALL_TANK['tank_max']})",
+               energy.min() >= SMALL_TANK["tank_min"] and injected["tank"] < injected["free"])
+    report.numbers["tank"] = {**injected, "tank_min": float(energy.min())}
+
+
+def _null_space(report: Report, logs: dict, schedule: Schedule) -> None:
+    projector = schedule.omega @ schedule.omega_pinv
+    share = {}
+    for name, log in logs.items():
+        error = np.hstack([log.ref_pos - log.ee_pos, orientation_error(log.ee_quat, log.ref_quat)])
+        share[name] = float(np.sum((error @ projector.T) ** 2) / np.sum(error ** 2))
+    report.add("null-space torques disturb the task less with the dynamic projector",
+               "Eq. (3) is kinematic",
+               f"one_obstacle: task share of the pose error (sum |P e|^2 / sum |e|^2) "
+               f"{100 * share['kinematic']:.2f} % kinematic, {100 * share['dynamic']:.2f} % dynamic",
+               share["dynamic"] < share["kinematic"])
+    report.numbers["null_space"] = share
 
 
 def _runs(folder: Path) -> dict[str, Scenario]:
@@ -247,6 +297,14 @@ def _runs(folder: Path) -> dict[str, Scenario]:
         Push("wam_tool", np.array([0.0, 0.0, -60.0]), np.zeros(3), HOLD[0], HOLD[1] - HOLD[0]),))
     runs["paused"] = dataclasses.replace(_scenario("give_water", folder, tag="paused"),
                                          pauses=(Pause(HOLD[0], HOLD[1] - HOLD[0]),))
+    runs["on_path"] = _scenario("one_obstacle_on_path", folder)
+    runs["on_path_paper"] = _with("one_obstacle_on_path", folder, "on_path_paper",
+                                  avoid_escape=False)
+    runs["push_entering"] = _scenario("push_entering_drinking", folder, tag="push_entering")
+    runs["push_entering_tank"] = _with("push_entering_drinking", folder, "push_entering_tank",
+                                       **SMALL_TANK)
+    runs["one_obstacle_dynamic"] = _with("one_obstacle", folder, "one_obstacle_dynamic",
+                                         null_space=1)
     return runs
 
 
@@ -275,6 +333,10 @@ def reproduce(out: str | Path, report_name: str = "report.md") -> Report:
     _compliance(report, {1: logs["push"], 2: logs["push_latent"]}, runs["push"], figures)
     _tracking(report, {1: logs["give_water"], 2: logs["give_water_latent"]})
     _time_scaling(report, logs["held"], logs["paused"], HOLD, figures)
+    _on_path(report, logs["on_path"], logs["on_path_paper"], runs["on_path"])
+    _tank(report, logs["push_entering"], logs["push_entering_tank"])
+    _null_space(report, {"kinematic": logs["one_obstacle"], "dynamic": logs["one_obstacle_dynamic"]},
+                used)
     (out / report_name).write_text(_markdown(report, out))
     return report
 
@@ -294,10 +356,11 @@ DISCUSSION = """\
   for a 1 kHz torque loop to stay stable (docs/fmu.md).
 - **The null space is lateral, not vertical.** With these demonstrations, Omega spans the x-z
   motion and the tilt, so the null space in position is y. The TCP goes round the obstacles
-  sideways, where the paper's went vertically. The obstacles sit 2 cm beside the path, not on
-  it. When an obstacle sits exactly on the path, the repulsion lies in span(Omega) and is
-  projected out, so the TCP cannot go round it; the paper's discussion (Sec. IV-C)
-  acknowledges this limit.
+  sideways, where the paper's went vertically. The obstacles of Figs. 6-7 sit 2 cm beside the
+  path. When an obstacle sits exactly on the path, the repulsion lies in span(Omega) and is
+  projected out, so Eq. (21) as written cannot go round it (the paper's Sec. IV-C
+  acknowledges this limit); vic steers it into the null space (`avoid_escape`, the default,
+  docs/fmu.md), which `one_obstacle_on_path` shows.
 - **Additions to the paper's equations.** Each is documented in docs/fmu.md:
   - a damping term in Eq. (20), because nothing else damps the null space;
   - Eq. (14) uses only the task part of the error in mode 2, because a wanted null-space
