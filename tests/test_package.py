@@ -164,7 +164,7 @@ def test_copies_of_the_shipped_scenarios_are_editable_and_resolve(tmp_path):
     runner = CliRunner()
     result = runner.invoke(main, ["scenarios", "copy", str(tmp_path / "mine")])
     assert result.exit_code == 0, result.output
-    assert "8 scenarios, 2 sweeps and 20 demonstrations" in result.output
+    assert "8 scenarios, 3 sweeps and 20 demonstrations" in result.output
     copy = tmp_path / "mine" / "push.toml"
     copy.write_text(copy.read_text().replace("duration = 11.0", "duration = 0.2"))
     scenario = load(copy)
