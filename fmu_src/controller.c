@@ -236,7 +236,7 @@ Status controller_exit_initialization(Controller *c) {
     Status status = controller_load_schedule(c);
     if (status != ST_OK) return status;
     c->v.phase = c->schedule->samples[0].t;  /* the reference starts at its first sample */
-    c->v.tank = c->v.r[R_TANK_INITIAL];
+    c->v.tank = c->v.r[R_TANK_INITIAL];  /* as set during initialization */
     c->outputs_valid = false;
     c->v.machine = M_STEP;
     return ST_OK;
@@ -524,7 +524,8 @@ static double spend_valve(const Controller *c, double tank) {
 }
 
 static double store_valve(const Controller *c, double tank) {
-    return 1 - smoothstep((tank - c->v.r[R_TANK_MAX] + c->v.r[R_TANK_VALVE]) / c->v.r[R_TANK_VALVE]);
+    double band = c->v.r[R_TANK_VALVE];
+    return 1 - smoothstep((tank - c->v.r[R_TANK_MAX] + band) / band);
 }
 
 Status controller_outputs(Controller *c) {
@@ -552,6 +553,7 @@ Status controller_outputs(Controller *c) {
     double w[LAW_W];
     LawFn law = LAWS[c->v.i[I_NULL_SPACE]][c->v.i[I_MODE]];
     bool tank = c->v.i[I_PASSIVITY] == 1;
+    if (c->v.machine & (M_INSTANTIATED | M_INIT)) c->v.tank = r[R_TANK_INITIAL];  /* not yet run */
     c->valve = tank ? spend_valve(c, c->v.tank) : 1.0;
     law(in.arg, res, iw, w, 0);
     if (tank && r[R_PORT_POWER] > 0 && c->v.last_step > 0) {

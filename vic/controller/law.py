@@ -117,9 +117,8 @@ def _escape(r, dist, null_pos, previous, share_limit):
     G = (I - n n^T) N (I - n n^T), n = r / |r|, N the position block of I - P, from the last
     step's direction (from N n plus the seed when there is none). G is positive
     semi-definite, so the direction never turns over (the hysteresis); it follows G's
-    dominant eigenvector as the TCP moves. The
-    weight rises C2-smoothly from 0 to 1 as the null-space share |N n| of the repulsion falls
-    from share_limit to 0.
+    dominant eigenvector as the TCP moves. The weight rises C2-smoothly from 0 to 1 as the
+    null-space share |N n| of the repulsion falls from share_limit to 0.
     """
     n = r / dist
     share = null_pos @ n
@@ -208,7 +207,8 @@ def laws(model: WamModel | None = None, null_space: int = 0) -> dict[int, ca.Fun
     zeros8, zeros38 = ca.SX.zeros(contract.N_OBSTACLES), ca.SX.zeros(3, contract.N_OBSTACLES)
     # The variable part's wrench in each law, and the power of the damper that acts
     f_var = {0: zeros6, 1: x["valve"] * k_var @ err, 2: p @ (x["valve"] * k_var @ (p @ err))}
-    damper = {0: ca.SX(0), 1: ca.dot(derr, x["kd"] @ derr), 2: ca.dot(p @ derr, x["kd"] @ (p @ derr))}
+    damper = {0: ca.SX(0), 1: ca.dot(derr, x["kd"] @ derr),
+              2: ca.dot(p @ derr, x["kd"] @ (p @ derr))}
     cases = {
         0: (grav, zeros6, zeros7, zeros8, zeros8),
         1: (grav + jac.T @ f_cart + tau_null, f_cart, tau_null, zeros8, zeros8),

@@ -284,7 +284,8 @@ def _null_space(report: Report, logs: dict, schedule: Schedule) -> None:
     report.add("null-space torques disturb the task less with the dynamic projector",
                "Eq. (3) is kinematic",
                f"one_obstacle: task share of the pose error (sum |P e|^2 / sum |e|^2) "
-               f"{100 * share['kinematic']:.2f} % kinematic, {100 * share['dynamic']:.2f} % dynamic",
+               f"{100 * share['kinematic']:.2f} % kinematic, "
+               f"{100 * share['dynamic']:.2f} % dynamic",
                share["dynamic"] < share["kinematic"])
     report.numbers["null_space"] = share
 
