@@ -42,37 +42,42 @@ def test_the_pose_error_rate_is_the_derivative_of_the_pose_error(model):
         np.testing.assert_allclose(np.array(rate).ravel(), numeric, atol=1e-7)
 
 
-def _run(tmp_path, name, parameters):
+def _run(tmp_path, name, parameters, mode=1):
     scenario = load("push_entering_drinking")
     out = tmp_path / f"{name}.mcap"
-    run(dataclasses.replace(scenario, output=out,
+    run(dataclasses.replace(scenario, output=out, mode=mode,
                             parameters={**scenario.parameters, **parameters}))
     return read(out), load_schedule(out.with_suffix(".vics"))
 
 
-def _variable_power(log, schedule):
+def _variable_power(log, schedule, mode=1):
     """(n,) W: -(K_var e)^T de/dt from the log alone (K_P of /stiffness interpolated to the
     control steps, K_min the smallest eigenvalue of each block over the schedule's samples,
-    e from the logged pose and reference, de/dt by central differences)."""
+    e from the logged pose and reference, de/dt by central differences); in mode 2 the
+    variable wrench is P K_var P e."""
     t = log.times["/ee/pose"]
     kmin = [min(np.linalg.eigvalsh(k[b, b]).min() for k in schedule.kp)
             for b in (slice(0, 3), slice(3, 6))]
     error = np.hstack([log.ref_pos - log.ee_pos, orientation_error(log.ee_quat, log.ref_quat)])
     rate = np.gradient(error, t, axis=0)
-    power = np.zeros(len(t))
+    k_var = np.zeros((len(t), 6, 6))
     for block, key, k0 in ((slice(0, 3), "position", kmin[0]),
                            (slice(3, 6), "orientation", kmin[1])):
         samples = np.asarray(log.stiffness[key]).reshape(-1, 3, 3) - k0 * np.eye(3)
-        k_var = np.stack([np.interp(t, log.stiffness["time"], samples[:, i, j])
-                          for i in range(3) for j in range(3)], axis=1).reshape(-1, 3, 3)
-        power -= np.einsum("nij,nj,ni->n", k_var, error[:, block], rate[:, block])
-    return power
+        k_var[:, block, block] = np.stack([np.interp(t, log.stiffness["time"], samples[:, i, j])
+                                           for i in range(3) for j in range(3)],
+                                          axis=1).reshape(-1, 3, 3)
+    if mode == 2:
+        projector = schedule.omega @ schedule.omega_pinv
+        k_var = projector @ k_var @ projector
+    return -np.einsum("nij,nj,ni->n", k_var, error, rate)
 
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("tank")
-    return {"off": _run(tmp, "off", {}), "small": _run(tmp, "small", SMALL)}
+    return {"off": _run(tmp, "off", {}), "small": _run(tmp, "small", SMALL),
+            "latent": _run(tmp, "latent", SMALL, mode=2)}
 
 
 def test_without_the_tank_the_varying_stiffness_injects_energy(runs):
@@ -85,11 +90,13 @@ def test_without_the_tank_the_varying_stiffness_injects_energy(runs):
     assert np.corrcoef(power, logged)[0, 1] > 0.99
 
 
-def test_with_the_tank_the_variable_part_spends_only_what_the_tank_holds(runs):
-    log, schedule = runs["small"]
+@pytest.mark.parametrize("run_name, mode", [("small", 1), ("latent", 2)])
+def test_with_the_tank_the_variable_part_spends_only_what_the_tank_holds(runs, run_name, mode):
+    log, schedule = runs[run_name]
     tank = np.asarray(log.controller["tank_energy"])
     logged = np.asarray(log.controller["port_power"])
-    power, dt = _variable_power(log, schedule), 1e-3
+    power, dt = _variable_power(log, schedule, mode), 1e-3
+    assert np.corrcoef(power, logged)[0, 1] > 0.99
     assert tank.min() >= SMALL["tank_min"]
     assert tank.max() <= SMALL["tank_max"] + 1e-4
     # over every window [a, b]: energy put in <= tank(a) + what the tank took in over the
@@ -99,10 +106,10 @@ def test_with_the_tank_the_variable_part_spends_only_what_the_tank_holds(runs):
     # for each b: max over a <= b of (given(b) - given(a)) - (tank(b) + paid(b) - paid(a))
     lowest = np.minimum.accumulate(given - paid)
     assert np.max((given - paid) - lowest - tank) <= 2e-4
-    # the valve acted: less energy went in than without the tank, and the tracking changed
-    assert np.sum(power) * dt < 0.9 * np.sum(_variable_power(*runs["off"])) * dt
-    assert tank.min() < SMALL["tank_min"] + SMALL["tank_valve"]
-    assert np.max(np.abs(log.ee_pos - runs["off"][0].ee_pos)) > 1e-4
+    assert tank.min() < SMALL["tank_min"] + SMALL["tank_valve"]  # the valve acted
+    if mode == 1:  # less energy went in than without the tank, and the motion changed
+        assert np.sum(power) * dt < 0.9 * np.sum(_variable_power(*runs["off"])) * dt
+        assert np.max(np.abs(log.ee_pos - runs["off"][0].ee_pos)) > 1e-4
 
 
 def test_the_default_tank_is_never_empty_on_the_shipped_push(tmp_path):
