@@ -106,6 +106,21 @@ def run_figures(run, folder: str | Path) -> list[Path]:
         paths.append(folder / "clearance.png")
         fig.savefig(paths[-1], dpi=120)
 
+    if "port_power" in run.controller:  # logs from before the energy tank have no such field
+        fig = Figure(figsize=(8, 3.2), constrained_layout=True)
+        ax = fig.subplots()
+        dt = np.diff(run.t, prepend=run.t[0])
+        ax.plot(run.t, np.cumsum(run.controller["port_power"] * dt),
+                label="put in by the varying K_P (integral of port_power)")
+        tank = np.asarray(run.controller["tank_energy"])
+        if np.ptp(tank) > 0:  # passivity = 1
+            ax.plot(run.t, tank, label="energy tank")
+        ax.set(xlabel="t (s)", ylabel="energy (J)", title="Energy of the variable stiffness")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        paths.append(folder / "energy.png")
+        fig.savefig(paths[-1], dpi=120)
+
     fig = Figure(figsize=(8, 3.5), constrained_layout=True)
     ax = fig.subplots()
     for j in range(7):
