@@ -364,6 +364,42 @@ def plot(log_file: str, out: str) -> None:
         click.echo(f"wrote {path}")
 
 
+def _size(ctx, param, value: str) -> tuple[int, int]:
+    try:
+        width, height = (int(x) for x in value.lower().split("x"))
+    except ValueError:
+        raise click.BadParameter(f"{value!r}: expected WIDTHxHEIGHT, e.g. 960x540") from None
+    if not (16 <= width <= 7680 and 16 <= height <= 4320):
+        raise click.BadParameter(f"{value!r}: width and height from 16 to 7680 x 4320 px")
+    return width, height
+
+
+@main.command()
+@click.argument("log_file")
+@click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
+              help="GIF or MP4 (H.264) file to write.")
+@click.option("--fps", type=click.FloatRange(min=1, max=120), default=30.0, show_default=True,
+              help="Frames per second of video.")
+@click.option("--size", default="960x540", show_default=True, callback=_size,
+              help="WIDTHxHEIGHT in pixels (both even).")
+@click.option("--camera", "camera_name", default="oblique", show_default=True,
+              help="oblique, front, side, top, or AZIMUTH,ELEVATION,DISTANCE (deg, deg, m).")
+@click.option("--from", "start", type=float, default=None, help="First frame's time, s.")
+@click.option("--to", "stop", type=float, default=None, help="Last frame's time, s.")
+@click.option("--speed", type=click.FloatRange(min=0, min_open=True), default=1.0,
+              show_default=True, help="Seconds of the run per second of video.")
+def render(log_file: str, out: str, fps: float, size: tuple, camera_name: str,
+           start: float | None, stop: float | None, speed: float) -> None:
+    """Render a logged run to a GIF or an MP4 without a display, from the log alone: the WAM
+    at the logged joints, obstacles, head, reference path, the TCP's trail, the stiffness
+    ellipsoid and a caption with time, phase and mode."""
+    from vic.render.camera import camera
+    from vic.render.video import render as write
+
+    count = write(_read_log(log_file), out, camera(camera_name, *size), fps, start, stop, speed)
+    click.echo(f"wrote {out}: {count} frames")
+
+
 @main.command()
 @click.argument("baseline", type=click.Path())
 @click.argument("candidate", type=click.Path())

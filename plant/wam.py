@@ -26,7 +26,7 @@ from vic.model import robot
 
 
 @functools.cache
-def _pybullet():
+def pybullet_module():
     """Import pybullet, whose C code prints "pybullet build time: ..." to stderr on import,
     before every vic-run command's own output. An import error is still raised. Done when
     the first plant is made, not when this module is imported."""
@@ -101,7 +101,7 @@ class _Client:
     """PyBullet's module functions bound to one physics client (no global default client)."""
 
     def __init__(self, gui: bool):
-        self.module = _pybullet()
+        self.module = pybullet_module()
         self.id = self.module.connect(self.module.GUI if gui else self.module.DIRECT)
 
     def __getattr__(self, name: str):
@@ -252,6 +252,14 @@ class WamPlant:
             self._p.applyExternalForce(self.robot, index, push.force.tolist(), origin.tolist(),
                                        self._p.WORLD_FRAME)
             self._p.applyExternalTorque(self.robot, index, push.torque.tolist(), self._p.WORLD_FRAME)
+
+    def camera_image(self, width: int, height: int, view: list, projection: list) -> np.ndarray:
+        """(height, width, 3) uint8 RGB of the scene through a camera (PyBullet's view and
+        projection matrices, column-major lists of 16), by the software TinyRenderer: no
+        display or GPU needed."""
+        _, _, rgba, _, _ = self._p.getCameraImage(width, height, view, projection,
+                                                  renderer=self._p.ER_TINY_RENDERER)
+        return np.asarray(rgba, np.uint8).reshape(height, width, 4)[:, :, :3]
 
     # -- obstacles and the give-water scene ---------------------------------------------
     def add_obstacle(self, name: str, centre, radius: float, *, collides: bool = False,

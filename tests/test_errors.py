@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 BASELINES = ROOT / "tests" / "baselines"
 MODULES = ("vic.logs.recover", "vic.scenario", "vic.demos.trajectory", "vic.learning.schedule", "vic.model.urdf",
            "vic.logs.reader", "vic.logs.recorder", "vic.compare.tube", "vic.controller.export",
-           "vic.cosim.fmu", "vic.sweeps.spec")
+           "vic.cosim.fmu", "vic.sweeps.spec", "vic.render.video")
 
 
 def _scenario_error(tmp, mp):
@@ -123,6 +123,11 @@ def _sweep_error(tmp, mp):
         "bad.toml: axes[0].values, line 4: expected a list of at least one value"
 
 
+def _render_error(tmp, mp):
+    return ["render", str(BASELINES / "push.mcap"), "-o", str(tmp / "push.avi")], 2, \
+        "push.avi: expected a .gif or .mp4 file name"
+
+
 def _regression(tmp, mp):
     return ["compare", str(BASELINES / "give_water.mcap"),
             str(BASELINES / "give_water_latent.mcap")], 1, "signals left their tolerance tubes"
@@ -134,7 +139,7 @@ CASES = {"ScenarioError": _scenario_error, "DemoError": _demo_error,
          "ExportError": _export_error, "ControllerError": _controller_error,
          "LogWriteError": _log_write_error, "RunError": _run_error, "Regression": _regression,
          "RecoverError": _recover_error, "Interrupted": _interrupted,
-         "SweepError": _sweep_error}
+         "SweepError": _sweep_error, "RenderError": _render_error}
 
 
 def _subclasses(cls):

@@ -24,7 +24,7 @@ LAYERS = (
     ("controller", ("vic.controller",)),
     ("learning and scenario", ("vic.demos", "vic.learning", "vic.scenario")),
     ("co-simulation", ("vic.cosim", "vic.plant.wam")),
-    ("logs and comparison", ("vic.logs", "vic.compare", "vic.plots")),
+    ("logs, comparison and rendering", ("vic.logs", "vic.compare", "vic.plots", "vic.render")),
     ("workflows", ("vic.workflows",)),
     ("sweeps", ("vic.sweeps",)),
     ("command line", ("vic.cli", "vic.__main__")),

@@ -66,11 +66,40 @@ def _figure(name, baseline, candidate, tolerance) -> str:
     return base64.b64encode(buffer.getvalue()).decode()
 
 
+CLIP_SIZE = (320, 180)  # px, each side of the clip
+CLIP_FPS = 10.0
+CLIP_SPAN = 1.0  # s of the runs before and after the first signal left its tube
+
+
+def _clip(result: Result, baseline, candidate, out: Path) -> str:
+    """For a regression: a GIF of baseline and candidate side by side, the same frames,
+    around the first time a signal left its tube (within the span both logs cover); its
+    <img> (inline) or '' when the logs cannot be drawn."""
+    times = [v.violation_time for v in result.failures if v.violation_time is not None]
+    if not times or not (baseline.urdf and candidate.urdf):
+        return ""
+    from vic.render.camera import camera
+    from vic.render.video import side_by_side
+
+    first = max(baseline.t[0], candidate.t[0])
+    last = min(baseline.t[-1], candidate.t[-1])
+    start = max(first, min(times) - CLIP_SPAN)
+    stop = min(last, min(times) + CLIP_SPAN)
+    frames = start + np.arange(int(np.floor((stop - start) * CLIP_FPS + 1e-9)) + 1) / CLIP_FPS
+    side_by_side(baseline, candidate, out, camera("oblique", *CLIP_SIZE), frames, CLIP_FPS)
+    data = base64.b64encode(out.read_bytes()).decode()
+    return (f"<h2>The runs side by side, {start:.2f} to {stop:.2f} s</h2>"
+            f"<img alt='baseline and candidate' src='data:image/gif;base64,{data}'>")
+
+
 def write(result: Result, baseline, candidate, folder: str | Path, names=("", "")) -> list[Path]:
-    """report.json and report.html (self-contained: figures inline) in `folder`."""
+    """report.json and report.html (self-contained: figures inline) in `folder`; for a
+    regression also clip.gif, the runs side by side (inline in the page too)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     json_path, html_path = folder / "report.json", folder / "report.html"
+    clip_path = folder / "clip.gif"
+    clip = "" if result.passed else _clip(result, baseline, candidate, clip_path)
     json_path.write_text(json.dumps(summary(result), indent=1))
     rows = "".join(
         f"<tr class={'pass' if v.passed else 'fail'}><td>{html.escape(v.signal)}</td>"
@@ -90,6 +119,6 @@ tr.fail td, p.fail {{ color: #b00; }} img {{ max-width: 100%; }}</style></head><
 <h1>vic compare: {html.escape(verdict)}</h1>
 <p>baseline {html.escape(str(names[0]))}<br>candidate {html.escape(str(names[1]))}</p>{notes}
 <table><tr><th>signal</th><th>largest error</th><th>at t (s)</th><th>verdict</th></tr>{rows}
-</table>{figures}</body></html>
+</table>{clip}{figures}</body></html>
 """)
-    return [json_path, html_path]
+    return [json_path, html_path, *([clip_path] if clip else [])]

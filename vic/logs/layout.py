@@ -3,7 +3,7 @@
     vic-run layout        rewrites docs/foxglove_layout.json of the checkout
 
 It shows the arm (the URDF from /robot_description, posed by /tf), the TCP and reference
-poses and the obstacles in 3D, the stiffness column norms (Fig. 5), the TCP against the
+poses, the obstacles and the stiffness ellipsoid at the TCP in 3D, the stiffness column norms (Fig. 5), the TCP against the
 reference per axis, and the obstacle activations.
 """
 
@@ -26,7 +26,7 @@ def _plot(title: str, series: list[tuple[str, str]]) -> fl.PlotPanel:
 
 
 def layout() -> fl.Layout:
-    scene = fl.ThreeDeePanel(title="WAM, reference and obstacles", config=fl.ThreeDeeConfig(
+    scene = fl.ThreeDeePanel(title="WAM, reference, obstacles and stiffness", config=fl.ThreeDeeConfig(
         follow_tf=T.FRAME, fixed_frame=T.FRAME,
         layers={"grid": fl.BaseRendererGridLayerSettings(),
                 "wam": fl.BaseRendererUrdfLayerSettings(source_type="topic",
@@ -34,7 +34,8 @@ def layout() -> fl.Layout:
                                                         control_mode="transforms")},
         topics={T.EE_POSE: fl.BaseRendererPoseTopicSettings(visible=True),
                 T.EE_REFERENCE: fl.BaseRendererPoseTopicSettings(visible=True),
-                T.OBSTACLES: fl.BaseRendererSceneUpdateTopicSettings(visible=True)}))
+                T.OBSTACLES: fl.BaseRendererSceneUpdateTopicSettings(visible=True),
+                T.STIFFNESS_ELLIPSOID: fl.BaseRendererSceneUpdateTopicSettings(visible=True)}))
     stiffness = fl.SplitContainer(direction="column", items=[
         fl.SplitItem(content=_plot("K_P position column norms (N/m)", [
             (f"{T.STIFFNESS}.position_column_norms[{i}]", f"column {a}")

@@ -47,6 +47,8 @@ class Run:
     obstacles: list = field(repr=False, default_factory=list)  # [(t, {id: (centre, radius)})]
     pushes: list = field(repr=False, default_factory=list)  # the /pushes messages
     frames: dict = field(repr=False, default_factory=dict)  # link -> (k, 7) position, w,x,y,z
+    # /stiffness/ellipsoid: centre (k, 3) m, orientation (k, 4) w, x, y, z, diameters (k, 3) m
+    ellipsoids: dict = field(repr=False, default_factory=dict)
     urdf: str = ""
 
     @property
@@ -104,6 +106,15 @@ def read(path: str | Path) -> Run:
         run.obstacles.append((t, {e.id: (np.array([s.pose.position.x, s.pose.position.y,
                                                    s.pose.position.z]), s.size.x / 2)
                                   for e in update.entities for s in e.spheres}))
+    spheres = [update.entities[0].spheres[0] for update in raw.get(T.STIFFNESS_ELLIPSOID, [])]
+    run.ellipsoids = {
+        "time": np.array(times.get(T.STIFFNESS_ELLIPSOID, []), float),
+        "centre": np.array([[s.pose.position.x, s.pose.position.y, s.pose.position.z]
+                            for s in spheres]).reshape(-1, 3),
+        "orientation": np.array([[s.pose.orientation.w, s.pose.orientation.x,
+                                  s.pose.orientation.y, s.pose.orientation.z]
+                                 for s in spheres]).reshape(-1, 4),
+        "size": np.array([[s.size.x, s.size.y, s.size.z] for s in spheres]).reshape(-1, 3)}
     run.pushes = raw.get(T.PUSHES, [])
     for message in raw.get(T.TF, []):
         for tf in message.transforms:

@@ -82,6 +82,7 @@ class LogWriter:
                                     message_encoding="protobuf", context=ctx)
         self._log_tf, self._tf_layouts = self._tf.base.log, {}
         self._obstacles = SceneUpdateChannel(T.OBSTACLES, context=ctx)
+        self._ellipsoid = SceneUpdateChannel(T.STIFFNESS_ELLIPSOID, context=ctx)
         self._json = {topic: foxglove.Channel(topic, schema=schema, message_encoding="json",
                                               context=ctx)
                       for topic, schema in ((T.CONTROLLER, T.controller_schema()),
@@ -155,6 +156,20 @@ class LogWriter:
                 deletions.append(fm.SceneEntityDeletion(
                     timestamp=_stamp(ns), type=fm.SceneEntityDeletionType.MatchingId, id=name))
         self._obstacles.log(fm.SceneUpdate(deletions=deletions, entities=entities), log_time=ns)
+
+    def ellipsoid(self, ns: int, centre, quat, size) -> None:
+        """The stiffness ellipsoid: a sphere at the TCP `centre` (3,), rotated by `quat` (w, x,
+        y, z) and scaled to the diameters `size` (3,) (vic.logs.ellipsoid)."""
+        w, x, y, z = map(float, quat)
+        sphere = fm.SpherePrimitive(
+            pose=fm.Pose(position=fm.Vector3(x=float(centre[0]), y=float(centre[1]),
+                                             z=float(centre[2])),
+                         orientation=fm.Quaternion(w=w, x=x, y=y, z=z)),
+            size=fm.Vector3(x=float(size[0]), y=float(size[1]), z=float(size[2])),
+            color=fm.Color(r=0.1, g=0.4, b=0.9, a=0.35))
+        self._ellipsoid.log(fm.SceneUpdate(entities=[fm.SceneEntity(
+            timestamp=_stamp(ns), frame_id=T.FRAME, id="stiffness", frame_locked=False,
+            spheres=[sphere])]), log_time=ns)
 
     def push(self, ns: int, time: float, link: str, force, torque, active: bool) -> None:
         self._json[T.PUSHES].log({"time": time, "link": link, "active": active,

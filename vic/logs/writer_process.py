@@ -22,6 +22,7 @@ import numpy as np
 
 from vic.cosim.row import layout
 from vic.logs import topics as T
+from vic.logs.ellipsoid import stiffness_ellipsoids
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 RUNNER_DIED = "the runner died: its log writer finished the log with the steps handed over"
@@ -150,6 +151,10 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
     norms = {i: (a, b) for i, a, b in zip(k_rows, *(
         np.linalg.norm(rows[k_rows, sl[block]].reshape(-1, 3, 3), axis=1).tolist()
         for block in ("stiffness_pos", "stiffness_ori")))}
+    # the stiffness ellipsoids, for the rows that log them, at once
+    e_rows = [i for i in range(len(rows)) if (start + i) % T.ELLIPSOID_EVERY == 0]
+    ellipsoids = dict(zip(e_rows, zip(*stiffness_ellipsoids(
+        rows[e_rows, sl["stiffness_pos"]].reshape(-1, 3, 3))))) if e_rows else {}
     joints, ee_poses, references = writer.encode(
         rows[:, q], rows[:, sl["dq"]], rows[:, sl["applied"]],
         rows[:, sl.span("ee_pos", "ee_quat")], rows[:, sl.span("ref_pos", "ref_quat")])
@@ -168,6 +173,8 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
             writer.stiffness(ns, t, row[k_pos], row[k_ori], *norms[i])
         if i in frames:
             writer.frames(ns, frames[i])
+        if i in ellipsoids:
+            writer.ellipsoid(ns, rows[i, sl["ee_pos"]], *ellipsoids[i])
         if names and k % T.OBSTACLES_EVERY == 0:
             writer.obstacles(ns, [(name, centres[i, j], radius, bool(active[i, j]))
                                   for j, (name, radius) in enumerate(names)])
