@@ -6,6 +6,7 @@ build or a comparison that failed. They are printed here, in one place, as one l
 
 from __future__ import annotations
 
+import signal
 import sys
 from pathlib import Path
 
@@ -395,8 +396,16 @@ def render(log_file: str, out: str, fps: float, size: tuple, camera_name: str,
     ellipsoid and a caption with time, phase and mode."""
     from vic.render.camera import camera
     from vic.render.video import render as write
+    from vic.stop import stop_on_signals
 
-    count = write(_read_log(log_file), out, camera(camera_name, *size), fps, start, stop, speed)
+    log, view = _read_log(log_file), camera(camera_name, *size)
+    with stop_on_signals():
+        try:
+            count = write(log, out, view, fps, start, stop, speed)
+        except Stopped as exc:
+            name = signal.Signals(exc.signum).name
+            raise Interrupted(f"{out}: the render was stopped by {name}; nothing was written",
+                              exc.signum) from None
     click.echo(f"wrote {out}: {count} frames")
 
 

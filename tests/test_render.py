@@ -2,7 +2,10 @@
 imageio-ffmpeg), checked frame by frame."""
 
 import re
+import signal
 import subprocess
+import sys
+import time
 from pathlib import Path
 
 import imageio_ffmpeg
@@ -10,6 +13,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 from PIL import Image
+from processes import wait_until_gone
 
 from vic.cli.main import main
 from vic.logs.reader import read
@@ -121,3 +125,19 @@ def test_a_regression_report_shows_both_runs_side_by_side(tmp_path):
             < np.abs(left - alone["give_water_latent"]).mean())
     assert (np.abs(right - alone["give_water_latent"]).mean()
             < np.abs(right - alone["give_water"]).mean())
+
+
+@pytest.mark.parametrize("suffix", [".mp4", ".gif"])
+def test_a_render_stopped_by_sigterm_leaves_no_file_and_no_process(tmp_path, suffix):
+    out = tmp_path / f"stopped{suffix}"
+    process = subprocess.Popen([sys.executable, "-m", "vic", "render", str(BASELINE), "-o",
+                                str(out), "--size", "640x360", "--fps", "60", "--speed", "0.1"],
+                               stderr=subprocess.PIPE, text=True, start_new_session=True)
+    time.sleep(4.0)  # under way: 900 frames take far longer
+    assert process.poll() is None
+    process.send_signal(signal.SIGTERM)
+    _, stderr = process.communicate(timeout=30)
+    assert process.returncode == 143
+    assert "the render was stopped by SIGTERM; nothing was written" in stderr
+    assert wait_until_gone(process.pid) == []  # ffmpeg, if it ran, went with it
+    assert list(tmp_path.iterdir()) == []

@@ -45,14 +45,17 @@ def render(run: Run, out: str | Path, camera: Camera, fps: float = 30.0,
     progress = sys.stderr.isatty() if progress is None else progress
     out.parent.mkdir(parents=True, exist_ok=True)
     partial = out.with_name(out.name + ".part" + out.suffix)  # renamed when complete
-    with Renderer(run, camera) as renderer:
-        frames = (renderer.frame(t, trail_from=times[0])
-                  for t in tqdm(times, desc=out.name, unit="frame", disable=not progress))
-        if out.suffix.lower() == ".gif":
-            _gif(frames, partial, fps)
-        else:
-            _mp4(frames, partial, fps, camera)
-    partial.replace(out)
+    try:  # a failure or a signal (vic.stop.Stopped) leaves no partial file behind
+        with Renderer(run, camera) as renderer:
+            frames = (renderer.frame(t, trail_from=times[0])
+                      for t in tqdm(times, desc=out.name, unit="frame", disable=not progress))
+            if out.suffix.lower() == ".gif":
+                _gif(frames, partial, fps)
+            else:
+                _mp4(frames, partial, fps, camera)
+        partial.replace(out)
+    finally:
+        partial.unlink(missing_ok=True)
     return len(times)
 
 
@@ -89,7 +92,8 @@ def _mp4(frames, out: Path, fps: float, camera: Camera) -> None:
 
     writer = imageio_ffmpeg.write_frames(str(out), (camera.width, camera.height), fps=fps,
                                          codec="libx264", pix_fmt_out="yuv420p", quality=7,
-                                         macro_block_size=2, output_params=["-f", "mp4"])
+                                         macro_block_size=2, output_params=["-f", "mp4"],
+                                         ffmpeg_log_level="fatal")
     writer.send(None)  # start ffmpeg
     try:
         for frame in frames:
