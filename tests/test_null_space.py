@@ -10,7 +10,7 @@ from fmu_driver import Driver
 
 from vic.controller import contract
 from vic.controller.export import export
-from vic.controller.law import laws
+from vic.controller.law import PROJECTOR_GUARD, laws
 from vic.cosim.summary import orientation_error
 from vic.demos.give_water import demonstrations
 from vic.learning.fit import fit_schedule
@@ -45,7 +45,7 @@ def _guard_inactive(mass, jac):
     """The law's guard, by hand: the L D L^T pivots of A = J M^-1 J^T over A's diagonal."""
     a = jac @ np.linalg.solve(mass, jac.T)
     low = np.linalg.cholesky(a)
-    return np.min(np.diag(low) ** 2 / np.diag(a)) > contract.PROJECTOR_GUARD
+    return np.min(np.diag(low) ** 2 / np.diag(a)) > PROJECTOR_GUARD
 
 
 def _share(jac, mass, tau):
@@ -143,7 +143,7 @@ def _task_share(log, schedule):
     return np.sum(projected ** 2) / np.sum(error ** 2)
 
 
-def test_on_one_obstacle_the_dynamic_projector_disturbs_the_task_less(tmp_path):
+def test_on_one_obstacle_the_dynamic_projector_disturbs_the_task_less(tmp_path, model):
     scenario = load("one_obstacle")
     shares = {}
     for null_space in (0, 1):
@@ -152,3 +152,6 @@ def test_on_one_obstacle_the_dynamic_projector_disturbs_the_task_less(tmp_path):
                                 parameters={**scenario.parameters, "null_space": null_space}))
         shares[null_space] = _task_share(out, load_schedule(out.with_suffix(".vics")))
     assert shares[1] < shares[0]
+    # the guard never acts along the task (docs/fmu.md): the projector is exact there
+    for q in read(out).q[::100]:
+        assert _guard_inactive(np.array(model.mass_matrix(q)), np.array(model.jacobian(q)))

@@ -79,14 +79,14 @@ def _clip(result: Result, baseline, candidate, out: Path) -> str:
     if not times or not (baseline.urdf and candidate.urdf):
         return ""
     from vic.render.camera import camera
-    from vic.render.video import side_by_side
+    from vic.render.video import frame_times, side_by_side
 
     first = max(baseline.t[0], candidate.t[0])
     last = min(baseline.t[-1], candidate.t[-1])
     start = max(first, min(times) - CLIP_SPAN)
     stop = min(last, min(times) + CLIP_SPAN)
-    frames = start + np.arange(int(np.floor((stop - start) * CLIP_FPS + 1e-9)) + 1) / CLIP_FPS
-    side_by_side(baseline, candidate, out, camera("oblique", *CLIP_SIZE), frames, CLIP_FPS)
+    side_by_side(baseline, candidate, out, camera("oblique", *CLIP_SIZE),
+                 frame_times(start, stop, CLIP_FPS), CLIP_FPS)
     data = base64.b64encode(out.read_bytes()).decode()
     return (f"<h2>The runs side by side, {start:.2f} to {stop:.2f} s</h2>"
             f"<img alt='baseline and candidate' src='data:image/gif;base64,{data}'>")

@@ -49,13 +49,6 @@ LAW_PARAMS = ("null_stiffness_pos", "null_stiffness_ori", "null_damping_pos", "n
               "k_avoid", "avoid_distance", "wrist_damping", "self_motion_damping", "avoid_escape")
 NULL_SPACES = ("kinematic", "dynamic")  # the parameter null_space, by number
 PASSIVITY = ("none", "energy tank")  # the parameter passivity, by number
-# The dynamic projector's guard: when the smallest Cholesky pivot of J M^-1 J^T relative to
-# its diagonal entry falls below this, the matrix is regularised (docs/fmu.md).
-PROJECTOR_GUARD = 1e-4
-# Obstacles on the path: the escape direction takes over as the null-space share of the
-# repulsion falls below this (docs/fmu.md); the seed picks the first direction.
-ESCAPE_SHARE = 0.5
-ESCAPE_SEED = (0.2e-3, 0.4e-3, 1e-3)
 # The C2 smoothstep 10 s^3 - 15 s^4 + 6 s^5 (the lambda of Eq. 22, the escape's weight, the
 # tank's valves): its coefficients of s^3, s^4, s^5.
 SMOOTHSTEP = (10.0, -15.0, 6.0)

@@ -35,9 +35,7 @@ HEADERS = ("controller.h", "schedule.h", "generated/contract.h", "generated/vic_
 GENERATED = ("generated/vic_law.c", "generated/vic_law_dynamic.c")
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 # CasADi's generated C leaves work-array parameters unused; everything else stays an error.
-# It is long straight-line code: -O1 compiles it about five times as fast as -O2 (21 s
-# against 100 s for the dynamic laws here) and runs it as fast (bench/fmu_step.py).
-GENERATED_CFLAGS = [flag if flag != "-O2" else "-O1" for flag in CFLAGS] + ["-Wno-unused-parameter"]
+GENERATED_CFLAGS = CFLAGS + ["-Wno-unused-parameter"]
 FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
 
 
@@ -57,14 +55,18 @@ def binary_path(fmi: int) -> str:
     return f"binaries/{folder}/{MODEL_IDENTIFIER}{fmpy.sharedLibraryExtension}"
 
 
+def _digest(src: Path, names, prefix: str = "") -> str:
+    """sha256 of `prefix` and of each file's name and bytes, in the order given."""
+    digest = hashlib.sha256(prefix.encode())
+    for name in names:
+        digest.update(name.encode() + (src / name).read_bytes())
+    return digest.hexdigest()
+
+
 def sources_digest() -> str:
     """sha256 of vic's own C sources and headers (both FMI versions): what the controller
     computes, whatever the scenario."""
-    src = resources.fmu_sources()
-    digest = hashlib.sha256()
-    for name in sorted({*sources(3), *sources(2), *HEADERS}):
-        digest.update(name.encode() + (src / name).read_bytes())
-    return digest.hexdigest()
+    return _digest(resources.fmu_sources(), sorted({*sources(3), *sources(2), *HEADERS}))
 
 
 def build_binary(fmi: int, src: Path | None = None) -> Path:
@@ -81,19 +83,14 @@ def build_binary(fmi: int, src: Path | None = None) -> Path:
     if not cc:
         raise ExportError(f"no C compiler found ({f'CC={given}' if given else 'cc or gcc'}; "
                           "install one or set CC)")
-    headers = hashlib.sha256(f"{cc} {CFLAGS} {GENERATED_CFLAGS}".encode())
-    for name in HEADERS:
-        headers.update((src / name).read_bytes())
-    digest = hashlib.sha256(f"{fmi} {headers.hexdigest()}".encode())
-    for name in sources(fmi):
-        digest.update((src / name).read_bytes())
+    headers = _digest(src, HEADERS, f"{cc} {CFLAGS} {GENERATED_CFLAGS}")
+    digest = _digest(src, sources(fmi), f"{fmi} {headers}")
     suffix = fmpy.sharedLibraryExtension
-    out = cache.folder("fmu") / f"{MODEL_IDENTIFIER}-fmi{fmi}-{digest.hexdigest()[:16]}{suffix}"
+    out = cache.folder("fmu") / f"{MODEL_IDENTIFIER}-fmi{fmi}-{digest[:16]}{suffix}"
     if out.exists():
         return out
     with concurrent.futures.ThreadPoolExecutor(os.cpu_count() or 1) as pool:
-        objects = list(pool.map(lambda name: _compile(cc, src, name, headers.hexdigest()),
-                                sources(fmi)))
+        objects = list(pool.map(lambda name: _compile(cc, src, name, headers), sources(fmi)))
     with _partial(out) as partial:
         _run([cc, "-shared", "-o", str(partial), *map(str, objects), "-lm"])
     return out
@@ -114,8 +111,7 @@ def _partial(out: Path):
 
 def _compile(cc: str, src: Path, name: str, headers: str) -> Path:
     """The object file of source `name`, compiled or from the cache."""
-    digest = hashlib.sha256(f"{name} {headers}".encode() + (src / name).read_bytes())
-    out = cache.folder("fmu") / f"{Path(name).stem}-{digest.hexdigest()[:16]}.o"
+    out = cache.folder("fmu") / f"{Path(name).stem}-{_digest(src, [name], headers)[:16]}.o"
     if out.exists():
         return out
     flags = GENERATED_CFLAGS if name in GENERATED else CFLAGS

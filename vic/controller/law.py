@@ -20,6 +20,13 @@ from vic.model.wam import WamModel, build_model
 
 
 CSE = {"cse": True}  # CasADi merges repeated subexpressions (a smaller, faster C)
+# The dynamic projector's guard: when the smallest pivot of J M^-1 J^T relative to its
+# diagonal falls below this, the matrix is regularised (docs/fmu.md).
+PROJECTOR_GUARD = 1e-4
+# Obstacles on the path: the escape direction takes over as the null-space share of the
+# repulsion falls below this (docs/fmu.md); the seed (m) picks the first direction.
+ESCAPE_SHARE = 0.5
+ESCAPE_SEED = (0.2e-3, 0.4e-3, 1e-3)
 
 
 def _cholesky(a):
@@ -84,7 +91,7 @@ def _cartesian_inertia_inverse(model: WamModel, q, jac):
     The guard: r = min_i d_i / s_i over the pivots of A = L D L^T, s = diag(A) (plus 1e-9 of
     its mean, for a direction that cannot move at all): the smallest pivot of the diagonally
     scaled A, which falls like the inverse of its condition number. Below
-    contract.PROJECTOR_GUARD, A + (guard - r) diag(s) is used instead; above it, A exactly.
+    PROJECTOR_GUARD, A + (guard - r) diag(s) is used instead; above it, A exactly.
     """
     mass = _cholesky(model.mass_matrix(q))
     b = ca.horzcat(*(ca.vertcat(*_forward(mass, jac[i, :].T)) for i in range(6)))
@@ -92,7 +99,7 @@ def _cartesian_inertia_inverse(model: WamModel, q, jac):
     # the scale of each row: its diagonal, kept positive where a direction cannot move at all
     scale = ca.diag(a) + 1e-9 * ca.sum1(ca.diag(a)) / 6
     ratio = ca.mmin(ca.vertcat(*_pivot_ratios(a, scale)))
-    eps = ca.fmax(contract.PROJECTOR_GUARD - ratio, 0)
+    eps = ca.fmax(PROJECTOR_GUARD - ratio, 0)
     return a + eps * ca.diag(scale), lambda b: _solve(mass, b)
 
 
@@ -104,13 +111,13 @@ def _pivot_ratios(a, scale):
     low, piv = [[None] * n for _ in range(n)], [None] * n
     for j in range(n):
         d = a[j, j] - sum(low[j][k] ** 2 * piv[k] for k in range(j))
-        piv[j] = ca.fmax(d, 1e-6 * contract.PROJECTOR_GUARD * scale[j])
+        piv[j] = ca.fmax(d, 1e-6 * PROJECTOR_GUARD * scale[j])
         for i in range(j + 1, n):
             low[i][j] = (a[i, j] - sum(low[i][k] * low[j][k] * piv[k] for k in range(j))) / piv[j]
     return [piv[i] / scale[i] for i in range(n)]
 
 
-def _escape(r, dist, null_pos, previous, share_limit):
+def _escape(r, dist, null_pos, previous):
     """The escape direction (3,) for one obstacle, and its weight in [0, 1].
 
     A unit direction in the null space and orthogonal to r: one power-iteration step of
@@ -118,18 +125,18 @@ def _escape(r, dist, null_pos, previous, share_limit):
     step's direction (from N n plus the seed when there is none). G is positive
     semi-definite, so the direction never turns over (the hysteresis); it follows G's
     dominant eigenvector as the TCP moves. The weight rises C2-smoothly from 0 to 1 as the
-    null-space share |N n| of the repulsion falls from share_limit to 0.
+    null-space share |N n| of the repulsion falls from ESCAPE_SHARE to 0.
     """
     n = r / dist
     share = null_pos @ n
     # the first direction: the repulsion's own null-space part, which points away from an
     # obstacle beside the path (the seed decides when it is centred and that part vanishes)
     fresh = ca.if_else(ca.dot(previous, previous) < 0.5, 1, 0)
-    w = previous + fresh * (share + ca.DM(contract.ESCAPE_SEED))
+    w = previous + fresh * (share + ca.DM(ESCAPE_SEED))
     w = null_pos @ (w - n * ca.dot(n, w))
     v = w - n * ca.dot(n, w)
     direction = v / ca.sqrt(ca.dot(v, v) + 1e-18)
-    weight = 1 - smoothstep(ca.norm_2(share) / share_limit)
+    weight = 1 - smoothstep(ca.norm_2(share) / ESCAPE_SHARE)
     return direction, weight
 
 
@@ -183,8 +190,7 @@ def laws(model: WamModel | None = None, null_space: int = 0) -> dict[int, ca.Fun
         surface = dist - ob[field["radius"]]
         lam = active * (1 - smoothstep(surface / par["avoid_distance"]))  # Eq. (22)
         alpha = active * ca.if_else(ca.dot(twist[:3], r) <= 0, 1, 0)  # Eqs. (24)-(25)
-        direction, weight = _escape(r, dist, free[:3, :3], x["escape_last"][:, k],
-                                    contract.ESCAPE_SHARE)
+        direction, weight = _escape(r, dist, free[:3, :3], x["escape_last"][:, k])
         weight *= par["avoid_escape"]
         # Eq. (21), steered when on the path (written so that weight 0 is Eq. 21 to the bit)
         away = par["k_avoid"] * r / dist * (1 - weight) + par["k_avoid"] * weight * direction

@@ -29,11 +29,18 @@ def quaternion_from_matrix(rot: np.ndarray) -> np.ndarray:
     return quat / np.linalg.norm(quat, axis=1, keepdims=True)
 
 
-def stiffness_ellipsoids(k_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per K_P position block (n, 3, 3), N/m: the ellipsoid's orientation (n, 4), w, x, y, z,
-    whose rotation matrix has the eigenvectors as columns (right-handed), and its diameters
-    along them (n, 3), m: T.ELLIPSOID_SCALE times the eigenvalues, smallest first."""
+def principal_axes(k_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per K_P position block (n, 3, 3), N/m: the ellipsoid's axes, a rotation (n, 3, 3) with
+    the eigenvectors as columns (right-handed), and its diameters along them (n, 3), m:
+    T.ELLIPSOID_SCALE times the eigenvalues, smallest first."""
     k = (k_pos + np.swapaxes(k_pos, 1, 2)) / 2
     values, vectors = np.linalg.eigh(k)
     vectors[:, :, 2] *= np.sign(np.linalg.det(vectors))[:, None]  # a rotation, not a reflection
-    return quaternion_from_matrix(vectors), T.ELLIPSOID_SCALE * values
+    return vectors, T.ELLIPSOID_SCALE * values
+
+
+def stiffness_ellipsoids(k_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per K_P position block (n, 3, 3): principal_axes as a quaternion (n, 4), w, x, y, z, and
+    the diameters (n, 3), m."""
+    axes, sizes = principal_axes(k_pos)
+    return quaternion_from_matrix(axes), sizes

@@ -14,7 +14,7 @@ from PIL import Image, ImageDraw, ImageFont
 from scipy.spatial import ConvexHull
 
 from vic.controller.contract import MODES
-from vic.logs import topics as T
+from vic.logs.ellipsoid import principal_axes
 from vic.logs.reader import Run
 from vic.plant.wam import WamPlant
 from vic.render.camera import Camera
@@ -68,14 +68,12 @@ class Renderer:
 
     def step_at(self, t: float) -> int:
         """The logged step shown at time t (s): the last one at or before it."""
-        return int(np.clip(np.searchsorted(self.run.t, t + 1e-9, side="right") - 1, 0,
-                           len(self.run.t) - 1))
+        return _at_or_before(self.run.t, t)
 
     def _place_obstacles(self, t: float) -> None:
         if not len(self._obstacle_times):
             return
-        k = int(np.searchsorted(self._obstacle_times, t + 1e-9, side="right") - 1)
-        entities = self.run.obstacles[max(k, 0)][1] if k >= 0 else {}
+        entities = self.run.obstacles[_at_or_before(self._obstacle_times, t)][1]
         for name in self.plant.obstacles:
             centre = entities[name][0] if name in entities else AWAY
             self.plant.move_obstacle(name, centre)
@@ -101,15 +99,15 @@ class Renderer:
         return image.convert("RGB")
 
     def _ellipsoid(self, draw: ImageDraw.ImageDraw, k: int, line: int) -> None:
-        """K_P's position block at the TCP: the outline of the projected ellipsoid (semi-axes
-        half the log's ellipsoid diameters, T.ELLIPSOID_SCALE per N/m) and its axes."""
+        """K_P's position block at the TCP: the outline of the projected ellipsoid (the log's
+        /stiffness/ellipsoid, vic.logs.ellipsoid, from the /stiffness sample at or before the
+        step) and its axes."""
         stiffness = self.run.stiffness
         if "position" not in stiffness or not len(stiffness["time"]):
             return
-        j = int(np.clip(np.searchsorted(stiffness["time"], self.run.t[k] + 1e-9, side="right")
-                        - 1, 0, len(stiffness["time"]) - 1))
-        values, vectors = np.linalg.eigh(np.asarray(stiffness["position"][j]).reshape(3, 3))
-        semi = vectors * (T.ELLIPSOID_SCALE / 2 * np.maximum(values, 0))  # columns: semi-axes
+        j = _at_or_before(stiffness["time"], self.run.t[k])
+        axes, sizes = principal_axes(np.asarray(stiffness["position"][j]).reshape(1, 3, 3))
+        semi = axes[0] * np.maximum(sizes[0], 0) / 2  # columns: the semi-axes
         centre = self.run.ee_pos[k]
         u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 24), np.linspace(0, np.pi, 12))
         sphere = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)], -1)
@@ -128,3 +126,7 @@ class Renderer:
                 + (f"mode {mode}: {MODES[mode]}" if mode is not None else ""))
         draw.text((8, 6), text, fill=(0, 0, 0), font=self._font)
 
+
+def _at_or_before(times: np.ndarray, t: float) -> int:
+    """Index of the last of the increasing `times` (s) at or before t (the first if none)."""
+    return int(np.clip(np.searchsorted(times, t + 1e-9, side="right") - 1, 0, len(times) - 1))

@@ -17,18 +17,22 @@ from vic.render.frames import Renderer
 FORMATS = (".gif", ".mp4")
 
 
-def frame_times(run: Run, fps: float, start: float | None, stop: float | None,
-                speed: float) -> np.ndarray:
-    """Log times (s) of the frames: from `start` to `stop` (default: the whole log), `speed`
-    seconds of the run per second of video, `fps` frames per second of video."""
+def frame_times(start: float, stop: float, fps: float, speed: float = 1.0) -> np.ndarray:
+    """Log times (s) of the frames from `start` to `stop`: `speed` seconds of the run per
+    second of video, `fps` frames per second of video."""
+    count = int(np.floor((stop - start) * fps / speed + 1e-9)) + 1
+    return start + np.arange(count) * speed / fps
+
+
+def _span(run: Run, start: float | None, stop: float | None) -> tuple[float, float]:
+    """--from and --to, checked against the log's span (default: all of it)."""
     first, last = float(run.t[0]), float(run.t[-1])
     start = first if start is None else start
     stop = last if stop is None else stop
     if not first <= start < stop <= last + 1e-9:
         raise RenderError(f"{run.path}: --from {start} and --to {stop} must satisfy "
                           f"{first} <= from < to <= {last:.3f} s (the log's span)")
-    count = int(np.floor((stop - start) * fps / speed + 1e-9)) + 1
-    return start + np.arange(count) * speed / fps
+    return start, stop
 
 
 def render(run: Run, out: str | Path, camera: Camera, fps: float = 30.0,
@@ -41,7 +45,7 @@ def render(run: Run, out: str | Path, camera: Camera, fps: float = 30.0,
     if camera.width % 2 or camera.height % 2:
         raise RenderError(f"size {camera.width}x{camera.height}: width and height must be "
                           "even (H.264 and the GIF alike, for one rule)")
-    times = frame_times(run, fps, start, stop, speed)
+    times = frame_times(*_span(run, start, stop), fps, speed)
     progress = sys.stderr.isatty() if progress is None else progress
     out.parent.mkdir(parents=True, exist_ok=True)
     partial = out.with_name(out.name + ".part" + out.suffix)  # renamed when complete

@@ -126,24 +126,35 @@ def _information(report: Report, demos, figures: Path) -> None:
     report.numbers.update(r=r, ratio=ratio.tolist())
 
 
+def _clearances(log: Run, scenario: Scenario) -> list[float]:
+    """m, per obstacle: the TCP's smallest distance from its surface while it is there."""
+    out = []
+    for ob in scenario.obstacles:
+        active = np.array([ob.active(t) for t in log.t])
+        centres = np.array([ob.centre(t) for t in log.t])
+        distance = np.linalg.norm(log.ee_pos - centres, axis=1)
+        out.append(float(distance[active].min() - ob.radius))
+    return out
+
+
+def _task_share(deviation: np.ndarray, schedule: Schedule) -> float:
+    """sum |P d|^2 / sum |d|^2 over deviations d (n, 6): their share in the task space."""
+    task = deviation @ (schedule.omega @ schedule.omega_pinv).T
+    return float(np.sum(task**2) / max(np.sum(deviation**2), 1e-30))
+
+
 def _obstacles(report: Report, log: Run, scenario: Scenario, schedule: Schedule, figure: str,
                label: str, figures: Path) -> None:
     folder = figures / figure
     report.figures += run_figures(log, folder)
-    projector = schedule.omega @ schedule.omega_pinv
     error = np.linalg.norm(log.ee_pos - log.ref_pos, axis=1)
-    clearances, returns, shares = [], [], []
+    clearances, returns, shares = _clearances(log, scenario), [], []
     near_any = np.any(log.controller["lambda"] > 0, axis=1)
-    for k, ob in enumerate(scenario.obstacles):
-        active = np.array([ob.active(t) for t in log.t])
-        centres = np.array([ob.centre(t) for t in log.t])
-        distance = np.linalg.norm(log.ee_pos - centres, axis=1)
-        clearances.append(float(distance[active].min() - ob.radius))
+    for k in range(len(scenario.obstacles)):
         near = log.controller["lambda"][:, k] > 0
         deviation = np.zeros((len(log.t), 6))
         deviation[:, :3] = log.ee_pos - log.ref_pos
-        task = np.linalg.norm(deviation[near] @ projector.T, axis=1)
-        shares.append(float(np.sum(task**2) / max(np.sum(deviation[near] ** 2), 1e-30)))
+        shares.append(_task_share(deviation[near], schedule))
     # after each passage (no obstacle near any more), from 1 s on until one is near again
     for end in np.flatnonzero(near_any[:-1] & ~near_any[1:]):
         later = end + int(round(1.0 / scenario.step))
@@ -249,9 +260,8 @@ def _with(name: str, folder: Path, tag: str, **parameters) -> Scenario:
 
 
 def _on_path(report: Report, escape: Run, paper: Run, scenario: Scenario) -> None:
-    ball = scenario.obstacles[0]
-    clear = {name: np.min(np.linalg.norm(log.ee_pos - ball.centre(0.0), axis=1)) - ball.radius
-             for name, log in (("escape", escape), ("paper", paper))}
+    clear = {name: _clearances(log, scenario)[0] for name, log in (("escape", escape),
+                                                                    ("paper", paper))}
     report.add("an obstacle centred on the path is avoided (avoid_escape)",
                "not addressed (Sec. IV-C: the repulsion lies in span(Omega))",
                f"minimum clearance {1e3 * clear['escape']:.1f} mm with the escape, "
@@ -276,11 +286,9 @@ def _tank(report: Report, free: Run, tank: Run) -> None:
 
 
 def _null_space(report: Report, logs: dict, schedule: Schedule) -> None:
-    projector = schedule.omega @ schedule.omega_pinv
-    share = {}
-    for name, log in logs.items():
-        error = np.hstack([log.ref_pos - log.ee_pos, orientation_error(log.ee_quat, log.ref_quat)])
-        share[name] = float(np.sum((error @ projector.T) ** 2) / np.sum(error ** 2))
+    share = {name: _task_share(np.hstack([log.ref_pos - log.ee_pos,
+                                          orientation_error(log.ee_quat, log.ref_quat)]), schedule)
+             for name, log in logs.items()}
     report.add("null-space torques disturb the task less with the dynamic projector",
                "Eq. (3) is kinematic",
                f"one_obstacle: task share of the pose error (sum |P e|^2 / sum |e|^2) "
