@@ -8,20 +8,78 @@ from __future__ import annotations
 
 import signal
 import sys
-from pathlib import Path
 
-import click
+from vic import stop as _stop
 
-import vic
-from vic.errors import InputError, Interrupted, Regression, RunError, VicError
-from vic.stop import Stopped
+_stop.hold_early_signals()  # a signal while click and vic import is seen when main() starts
+
+from pathlib import Path  # noqa: E402
+
+import click  # noqa: E402
+
+import vic  # noqa: E402
+from vic import numbers, outputs  # noqa: E402
+from vic.errors import InputError, Interrupted, Regression, RunError, VicError  # noqa: E402
+from vic.stop import Stopped  # noqa: E402
 
 CHECKOUT = click.option("--checkout", type=click.Path(file_okay=False), default=None,
                         help="The vic checkout to write into (default: the one vic runs from).")
 
 
+class Number(click.ParamType):
+    """An option's number, checked against a vic.numbers.Range (NaN never passes; click's
+    FloatRange lets it through)."""
+
+    def __init__(self, allowed: numbers.Range):
+        self.allowed = allowed
+        self.name = "integer" if allowed.integer else "number"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, str):
+            try:
+                value = int(value) if self.allowed.integer else float(value)
+            except ValueError:
+                self.fail(f"expected {self.allowed.text()}, got {value!r}", param, ctx)
+        why = self.allowed.why(value)
+        if why:
+            self.fail(why, param, ctx)
+        return value
+
+
+def number(*decls, allowed: numbers.Range, help: str, **kwargs):
+    """A click option taking a number in `allowed`; its range is stated in --help."""
+    return click.option(*decls, type=Number(allowed), help=f"{help} ({allowed.text()})",
+                        **kwargs)
+
+
 class _Group(click.Group):
-    """vic's errors and files that cannot be written end any command with one line."""
+    """vic's errors and files that cannot be written end any command with one line; so do
+    click's usage errors, and a signal at any time, start-up included (exit 128 + N)."""
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True,
+             **extra):
+        try:
+            with _stop.stopping_at_once():
+                rv = super().main(args, prog_name, complete_var, standalone_mode=False,
+                                  **extra)
+            code = rv if isinstance(rv, int) else 0
+        except click.ClickException as exc:
+            code = self._usage_error(exc)
+        except click.Abort:  # end of input at a prompt
+            click.echo("Error: aborted", err=True)
+            code = 1
+        except Stopped as exc:
+            click.echo(f"Error: {exc}; nothing was left half-written", err=True)
+            code = 128 + exc.signum
+        if standalone_mode:
+            sys.exit(code)
+        return code
+
+    @staticmethod
+    def _usage_error(exc: click.ClickException) -> int:
+        where = f" (see '{exc.ctx.command_path} -h')" if getattr(exc, "ctx", None) else ""
+        click.echo(f"Error: {exc.format_message()}{where}", err=True)
+        return exc.exit_code
 
     def invoke(self, ctx):
         try:
@@ -138,8 +196,10 @@ def demos() -> None:
 @demos.command("generate")
 @click.option("-o", "--out", type=click.Path(file_okay=False), required=True,
               help="Folder to write the demonstration CSV files into.")
-@click.option("-n", "--count", type=click.IntRange(min=2), default=20, show_default=True)
-@click.option("--seed", type=int, default=0, show_default=True)
+@number("-n", "--count", allowed=numbers.Range(2, 10_000, integer=True), default=20,
+        show_default=True, help="Demonstrations to write")
+@number("--seed", allowed=numbers.SEED, default=0, show_default=True,
+        help="Seed of the random variation")
 def demos_generate(out: str, count: int, seed: int) -> None:
     """Write a seeded set of synthetic give-water demonstrations."""
     from vic.demos.give_water import write_set
@@ -152,14 +212,15 @@ def demos_generate(out: str, count: int, seed: int) -> None:
 @click.argument("log_file")
 @click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
               help="Demonstration CSV file to write.")
-@click.option("--every", type=click.IntRange(min=1), default=20, show_default=True,
-              help="Keep every N-th control step (20: 50 Hz at 1 kHz).")
+@number("--every", allowed=numbers.Range(1, 1_000_000, integer=True), default=20,
+        show_default=True, help="Keep every N-th control step (20: 50 Hz at 1 kHz)")
 def demos_from_log(log_file: str, out: str, every: int) -> None:
     """Save the TCP trajectory of a logged run as a demonstration."""
     import numpy as np
 
     from vic.demos.trajectory import Trajectory, load, save
 
+    outputs.check(out, [_log_path(log_file)], what="demonstration")
     log = _read_log(log_file)
     if len(log.t) < 10 * every:
         raise InputError(f"{log_file}: {len(log.t)} steps logged, too few for a demonstration")
@@ -168,6 +229,13 @@ def demos_from_log(log_file: str, out: str, every: int) -> None:
     save(Trajectory(log.t[keep] - log.t[0], log.ee_pos[keep], quat), out)
     load(out)  # what we wrote passes the loader's checks
     click.echo(f"wrote {out} ({len(quat)} samples)")
+
+
+def _inputs(source: str) -> list:
+    """The files a command given a scenario, a folder or a file as SOURCE reads."""
+    if Path(source).exists() and (Path(source).is_dir() or Path(source).suffix != ".toml"):
+        return [source]
+    return list(_scenario(source).inputs)
 
 
 def _demonstrations(source: str):
@@ -187,20 +255,21 @@ def _demonstrations(source: str):
 @click.argument("source")
 @click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
               help="Schedule file to write.")
-@click.option("--period", type=click.FloatRange(min=0, min_open=True), default=0.1,
-              show_default=True, help="Sample time of the schedule, s.")
+@number("--period", allowed=numbers.PERIOD, default=0.1, show_default=True,
+        help="Sample time of the schedule, s; at least 2 samples over the demonstrations")
 @click.option("--r", "latent", type=click.IntRange(1, 6), default=None,
               help="Latent dimension (default: the 95 % singular-value rule).")
-@click.option("--keep", type=click.FloatRange(0, 1, min_open=True), default=0.95,
-              show_default=True, help="Information the rule keeps.")
-@click.option("--scalar-samples", type=click.IntRange(min=0), default=0, show_default=True,
-              help="Samples for the quaternion scalar part's covariance (0: linearised).")
-@click.option("--apparent-mass", type=click.FloatRange(min=0, min_open=True), default=None,
-              help="M of the position block in the stability check, kg (default: the "
-                   "damping design's 3 kg).")
-@click.option("--apparent-inertia", type=click.FloatRange(min=0, min_open=True), default=None,
-              help="M of the orientation block in the stability check, kg m^2 (default: the "
-                   "damping design's 0.0005).")
+@number("--keep", allowed=numbers.Range(0, 1, open_low=True), default=0.95,
+        show_default=True, help="Information the rule keeps")
+@number("--scalar-samples", allowed=numbers.Range(0, numbers.MAX_SCALAR_SAMPLES, integer=True),
+        default=0, show_default=True,
+        help="Samples for the quaternion scalar part's covariance (0: linearised)")
+@number("--apparent-mass", allowed=numbers.Range(0, 1e4, open_low=True), default=None,
+        help="M of the position block in the stability check, kg (default: the damping "
+             "design's 3 kg)")
+@number("--apparent-inertia", allowed=numbers.Range(0, 1e4, open_low=True), default=None,
+        help="M of the orientation block in the stability check, kg m^2 (default: the "
+             "damping design's 0.0005)")
 @click.option("--limit-stiffness-rate", is_flag=True,
               help="Cut the rises of K(t) so that the Kronander-Billard condition holds.")
 def fit(source: str, out: str, period: float, latent: int | None, keep: float,
@@ -216,12 +285,13 @@ def fit(source: str, out: str, period: float, latent: int | None, keep: float,
 
     from vic.learning.stability import schedule_checks
 
+    outputs.check(out, _inputs(source), what="schedule")
     trajectories = _demonstrations(source)
     options = FitOptions(period=period, r=latent, keep=keep, scalar_samples=scalar_samples,
                          apparent_mass=apparent_mass, apparent_inertia=apparent_inertia,
                          limit_stiffness_rate=limit_stiffness_rate)
     schedule = fit_schedule(trajectories, options)
-    save(schedule, out)
+    save(schedule, out, _inputs(source))
     ratio = schedule.meta["information_ratio"][schedule.r - 1]
     click.echo(f"fitted {len(trajectories)} demonstrations: r = {schedule.r} "
                f"({100 * ratio:.1f} % of the singular values), {len(schedule.t)} samples "
@@ -253,6 +323,7 @@ def export(source: str, out: str, fmi: str) -> None:
     from vic.controller.export import export as build
     from vic.learning.schedule import load
 
+    outputs.check(out, _inputs(source), what="FMU")
     with tempfile.TemporaryDirectory() as tmp:
         schedule_file = Path(source)
         if not (schedule_file.is_file() and schedule_file.suffix != ".toml"):
@@ -273,6 +344,7 @@ def plot_stiffness(schedule_files: tuple, out: str) -> None:
     from vic.learning.schedule import load
     from vic.plots import stiffness_norms
 
+    outputs.check(out, schedule_files, what="figure")
     stiffness_norms({Path(f).stem: load(f) for f in schedule_files}, out)
     click.echo(f"wrote {out}")
 
@@ -345,8 +417,7 @@ def recover(broken: str, out: str) -> None:
     """Finish an unfinished log (a killed run, a full disk): every whole message kept."""
     from vic.logs.recover import recover as rebuild
 
-    if Path(out).resolve() == Path(broken).resolve():
-        raise InputError(f"{out}: write the recovered log to another file")
+    outputs.check(out, [broken], what="recovered log")
     vic = rebuild(broken, out)
     click.echo(f"wrote {out}: {vic['complete_steps']} steps, {float(vic['complete_until']):.3f} s "
                f"of the run (stopped: {vic['stop_reason']})")
@@ -379,16 +450,16 @@ def _size(ctx, param, value: str) -> tuple[int, int]:
 @click.argument("log_file")
 @click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
               help="GIF or MP4 (H.264) file to write.")
-@click.option("--fps", type=click.FloatRange(min=1, max=120), default=30.0, show_default=True,
-              help="Frames per second of video.")
+@number("--fps", allowed=numbers.Range(1, 120), default=30.0, show_default=True,
+        help="Frames per second of video")
 @click.option("--size", default="960x540", show_default=True, callback=_size,
               help="WIDTHxHEIGHT in pixels (both even).")
 @click.option("--camera", "camera_name", default="oblique", show_default=True,
               help="oblique, front, side, top, or AZIMUTH,ELEVATION,DISTANCE (deg, deg, m).")
-@click.option("--from", "start", type=float, default=None, help="First frame's time, s.")
-@click.option("--to", "stop", type=float, default=None, help="Last frame's time, s.")
-@click.option("--speed", type=click.FloatRange(min=0, min_open=True), default=1.0,
-              show_default=True, help="Seconds of the run per second of video.")
+@number("--from", "start", allowed=numbers.Range(), default=None, help="First frame's time, s")
+@number("--to", "stop", allowed=numbers.Range(), default=None, help="Last frame's time, s")
+@number("--speed", allowed=numbers.Range(1e-3, 1e3), default=1.0, show_default=True,
+        help=f"Seconds of the run per second of video; at most {numbers.MAX_FRAMES} frames")
 def render(log_file: str, out: str, fps: float, size: tuple, camera_name: str,
            start: float | None, stop: float | None, speed: float) -> None:
     """Render a logged run to a GIF or an MP4 without a display, from the log alone: the WAM
@@ -398,6 +469,7 @@ def render(log_file: str, out: str, fps: float, size: tuple, camera_name: str,
     from vic.render.video import render as write
     from vic.stop import stop_on_signals
 
+    outputs.check(out, [_log_path(log_file)], what="video")
     log, view = _read_log(log_file), camera(camera_name, *size)
     with stop_on_signals():
         try:
@@ -429,6 +501,8 @@ def compare(baseline: str, candidate: str, tolerances: str | None, patterns: tup
     from vic.compare.tube import Tolerances, load_tolerances
     from vic.compare.tube import compare as tube_compare
 
+    if report:
+        outputs.folder(report, what="report folder")
     base, cand = _read_log(baseline), _read_log(candidate)
     tols = load_tolerances(tolerances) if tolerances else Tolerances()
     result = tube_compare(base, cand, tols, list(patterns) or None)
@@ -468,7 +542,8 @@ def layout(checkout: str | None, out: str | None) -> None:
     from vic.logs import layout as foxglove_layout
 
     path = Path(out) if out else repo.find(checkout) / foxglove_layout.FILE
-    path.write_text(foxglove_layout.text())
+    with outputs.writing(path, what="layout") as partial:
+        partial.write_text(foxglove_layout.text())
     click.echo(f"wrote {path}")
 
 
@@ -500,13 +575,13 @@ def reproduce(checkout: str | None, out: str, report_name: str, into_docs: bool)
 @click.option("--scheduler", default=None, metavar="ADDRESS",
               help="A running Dask scheduler, e.g. tcp://host:8786 (default: "
                    "DASK_SCHEDULER_ADDRESS, else a LocalCluster).")
-@click.option("--workers", type=click.IntRange(min=1), default=None,
-              help="Worker processes of the LocalCluster (default: one per core).")
+@number("--workers", allowed=numbers.Range(1, 256, integer=True), default=None,
+        help="Worker processes of the LocalCluster (default: one per core)")
 @click.option("--keep-logs", is_flag=True, help="Keep each run's MCAP log in OUT/logs/.")
 @click.option("--in-process", is_flag=True,
               help="Run the points here, one after another, without Dask.")
-@click.option("--point", type=click.IntRange(min=0), default=None,
-              help="Write the scenario of point K to OUT instead of running the sweep.")
+@number("--point", allowed=numbers.Range(0, integer=True), default=None,
+        help="Write the scenario of point K to OUT instead of running the sweep")
 def sweep(sweep_file: str, out: str, scheduler: str | None, workers: int | None,
           keep_logs: bool, in_process: bool, point: int | None) -> None:
     """Run a sweep (a file, or a shipped sweep's name): many runs of a scenario on Dask, into
@@ -522,8 +597,9 @@ def sweep(sweep_file: str, out: str, scheduler: str | None, workers: int | None,
                                   f"{len(loaded.points)} points (0 to {len(loaded.points) - 1})")
         chosen = loaded.points[point]
         where = ", ".join(f"{k} = {v!r}" for k, v in chosen.values.items())
-        Path(out).write_text(f"# point {point} of the sweep {loaded.path}: {where}\n"
-                             + chosen.scenario.text)
+        with outputs.writing(out, [loaded.path, loaded.base], what="scenario") as partial:
+            partial.write_text(f"# point {point} of the sweep {loaded.path}: {where}\n"
+                               + chosen.scenario.text)
         click.echo(f"wrote {out} (point {point}, id {chosen.id})")
         return
     if scheduler and workers:

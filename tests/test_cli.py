@@ -97,7 +97,7 @@ def test_run_into_an_unwritable_place_fails_cleanly(tmp_path):
     result = _vic_run("run", str(root / "scenarios" / "give_water.toml"), "-o",
                       str(blocker / "run.mcap"))
     assert result.returncode == 1
-    assert "cannot write the run's files" in result.stderr and "Traceback" not in result.stderr
+    assert "cannot write the log: Not a directory" in result.stderr and "Traceback" not in result.stderr
 
 
 def test_unwritable_outputs_give_a_message_not_a_traceback(tmp_path):

@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 BASELINES = ROOT / "tests" / "baselines"
 MODULES = ("vic.logs.recover", "vic.scenario", "vic.demos.trajectory", "vic.learning.schedule", "vic.model.urdf",
            "vic.logs.reader", "vic.logs.recorder", "vic.compare.tube", "vic.controller.export",
-           "vic.cosim.fmu", "vic.sweeps.spec", "vic.render.video")
+           "vic.cosim.fmu", "vic.sweeps.spec", "vic.render.video", "vic.outputs")
 
 
 def _scenario_error(tmp, mp):
@@ -128,6 +128,11 @@ def _render_error(tmp, mp):
         "push.avi: expected a .gif or .mp4 file name"
 
 
+def _output_error(tmp, mp):  # a device written through: the write fails, nothing replaced
+    return ["recover", str(BASELINES / "push.mcap"), "-o", "/dev/full"], 1, \
+        "/dev/full: cannot write: No space left on device"
+
+
 def _regression(tmp, mp):
     return ["compare", str(BASELINES / "give_water.mcap"),
             str(BASELINES / "give_water_latent.mcap")], 1, "signals left their tolerance tubes"
@@ -139,7 +144,8 @@ CASES = {"ScenarioError": _scenario_error, "DemoError": _demo_error,
          "ExportError": _export_error, "ControllerError": _controller_error,
          "LogWriteError": _log_write_error, "RunError": _run_error, "Regression": _regression,
          "RecoverError": _recover_error, "Interrupted": _interrupted,
-         "SweepError": _sweep_error, "RenderError": _render_error}
+         "SweepError": _sweep_error, "RenderError": _render_error,
+         "OutputError": _output_error}
 
 
 def _subclasses(cls):

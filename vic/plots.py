@@ -7,7 +7,13 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from vic import outputs
 from vic.learning.schedule import Schedule
+
+
+def _save(fig, path: Path, *inputs) -> None:
+    with outputs.writing(path, inputs) as partial:
+        fig.savefig(partial, dpi=120)
 
 
 def stiffness_norms(schedules: dict[str, Schedule], out: str | Path) -> Path:
@@ -28,7 +34,7 @@ def stiffness_norms(schedules: dict[str, Schedule], out: str | Path) -> Path:
         ax.set(title=f"K_P {title}", xlabel="t (s)", ylabel=f"column norm ({unit})")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7 if len(schedules) > 1 else None)
-    fig.savefig(out, dpi=120)
+    _save(fig, out)
     return Path(out)
 
 
@@ -44,8 +50,7 @@ def _obstacle_tracks(run) -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
 
 def run_figures(run, folder: str | Path) -> list[Path]:
     """Write the figures of a run (vic.logs.reader.Run) into `folder`; return their paths."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    folder = outputs.folder(folder)
     paths = []
     obstacles = _obstacle_tracks(run)
 
@@ -62,7 +67,7 @@ def run_figures(run, folder: str | Path) -> list[Path]:
             ax.grid(alpha=0.3)
             ax.legend()
         paths.append(folder / "stiffness.png")
-        fig.savefig(paths[-1], dpi=120)
+        _save(fig, paths[-1], run.path)
 
     fig = Figure(figsize=(12, 4.5), constrained_layout=True)
     ax3 = fig.add_subplot(1, 2, 1, projection="3d")
@@ -91,7 +96,7 @@ def run_figures(run, folder: str | Path) -> list[Path]:
         ax.grid(alpha=0.3)
     ax.set_xlabel("t (s)")
     paths.append(folder / "path.png")
-    fig.savefig(paths[-1], dpi=120)
+    _save(fig, paths[-1], run.path)
 
     if obstacles:
         fig = Figure(figsize=(8, 3.2), constrained_layout=True)
@@ -104,7 +109,7 @@ def run_figures(run, folder: str | Path) -> list[Path]:
         ax.grid(alpha=0.3)
         ax.legend()
         paths.append(folder / "clearance.png")
-        fig.savefig(paths[-1], dpi=120)
+        _save(fig, paths[-1], run.path)
 
     if "port_power" in run.controller:  # logs from before the energy tank have no such field
         fig = Figure(figsize=(8, 3.2), constrained_layout=True)
@@ -119,7 +124,7 @@ def run_figures(run, folder: str | Path) -> list[Path]:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         paths.append(folder / "energy.png")
-        fig.savefig(paths[-1], dpi=120)
+        _save(fig, paths[-1], run.path)
 
     fig = Figure(figsize=(8, 3.5), constrained_layout=True)
     ax = fig.subplots()
@@ -129,5 +134,5 @@ def run_figures(run, folder: str | Path) -> list[Path]:
     ax.grid(alpha=0.3)
     ax.legend(ncol=7, fontsize=7)
     paths.append(folder / "torques.png")
-    fig.savefig(paths[-1], dpi=120)
+    _save(fig, paths[-1], run.path)
     return paths

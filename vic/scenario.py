@@ -85,6 +85,11 @@ class Scenario:
     mouth: np.ndarray | None = None  # head model at this mouth position
     glass: bool = False
 
+    @property
+    def inputs(self) -> tuple[Path, ...]:
+        """The files (and folders of files) a run of it reads: no output may be one."""
+        return tuple(p for p in (self.path, self.schedule, self.demonstrations) if p)
+
 
 class Checker:
     """Reads typed values out of parsed TOML, reporting key paths and lines as `error`s."""

@@ -6,6 +6,10 @@ them raises Stopped at once, unless a run's loop is under way (`request.deferred
 loop sees `request.signum` at its next step boundary, so every step either is logged whole
 or did not happen, and the log is finished. Later signals are ignored while the log is
 being finished. vic-run then exits with 128 + the signal's number (130, 143, 129).
+
+Outside those blocks vic-run stops at once (`stopping_at_once`), from its first import on
+(`hold_early_signals`): every command ends with one line and 128 + N, and what it was
+writing is removed by the writers' own clean-up (vic.outputs).
 """
 
 from __future__ import annotations
@@ -41,6 +45,43 @@ class StopRequest:
         self.signum = signum
         if not self.deferred:
             raise Stopped(signum)
+
+
+_held: list[int] = []  # a signal received before stopping_at_once() began
+
+
+def _hold(signum, frame) -> None:
+    if not _held:
+        _held.append(signum)
+
+
+def _raise(signum, frame) -> None:
+    raise Stopped(signum)
+
+
+def hold_early_signals() -> None:
+    """Keep a stopping signal received from now on, for stopping_at_once() to raise (the
+    command line's imports cannot be interrupted cleanly)."""
+    if threading.current_thread() is threading.main_thread():
+        for s in SIGNALS:
+            signal.signal(s, _hold)
+
+
+@contextlib.contextmanager
+def stopping_at_once():
+    """A stopping signal raises Stopped at once (a signal held since hold_early_signals():
+    on entry); the handlers before are restored on the way out."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {s: signal.signal(s, _raise) for s in SIGNALS}
+    try:
+        if _held:
+            raise Stopped(_held.pop())
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 @contextlib.contextmanager

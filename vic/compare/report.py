@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from vic import outputs
 from vic.compare.signals import groups
 from vic.compare.tube import Result
 
@@ -95,12 +96,13 @@ def _clip(result: Result, baseline, candidate, out: Path) -> str:
 def write(result: Result, baseline, candidate, folder: str | Path, names=("", "")) -> list[Path]:
     """report.json and report.html (self-contained: figures inline) in `folder`; for a
     regression also clip.gif, the runs side by side (inline in the page too)."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    folder = outputs.folder(folder, what="report folder")
     json_path, html_path = folder / "report.json", folder / "report.html"
     clip_path = folder / "clip.gif"
     clip = "" if result.passed else _clip(result, baseline, candidate, clip_path)
-    json_path.write_text(json.dumps(summary(result), indent=1))
+    inputs = (baseline.path, candidate.path)
+    with outputs.writing(json_path, inputs) as partial:
+        partial.write_text(json.dumps(summary(result), indent=1))
     rows = "".join(
         f"<tr class={'pass' if v.passed else 'fail'}><td>{html.escape(v.signal)}</td>"
         f"<td>{v.max_error:.6g}</td><td>{v.max_error_time:.3f}</td>"
@@ -112,7 +114,7 @@ def write(result: Result, baseline, candidate, folder: str | Path, names=("", ""
         for v in result.failures)
     verdict = "all signals pass" if result.passed else f"{len(result.failures)} signals fail"
     notes = "".join(f"<p class=fail>{html.escape(n)}</p>" for n in result.notes)
-    html_path.write_text(f"""<!doctype html><html><head><meta charset="utf-8">
+    page = (f"""<!doctype html><html><head><meta charset="utf-8">
 <title>vic compare: {html.escape(verdict)}</title><style>
 body {{ font-family: sans-serif; margin: 2em; }} td, th {{ padding: 2px 8px; text-align: left; }}
 tr.fail td, p.fail {{ color: #b00; }} img {{ max-width: 100%; }}</style></head><body>
@@ -121,4 +123,6 @@ tr.fail td, p.fail {{ color: #b00; }} img {{ max-width: 100%; }}</style></head><
 <table><tr><th>signal</th><th>largest error</th><th>at t (s)</th><th>verdict</th></tr>{rows}
 </table>{clip}{figures}</body></html>
 """)
+    with outputs.writing(html_path, inputs) as partial:
+        partial.write_text(page)
     return [json_path, html_path, *([clip_path] if clip else [])]

@@ -24,7 +24,7 @@ from pathlib import Path
 import fmpy
 
 import vic
-from vic import cache, resources
+from vic import cache, outputs, resources
 from vic.controller import contract as V
 from vic.errors import RunError
 
@@ -273,11 +273,8 @@ def export(schedule: str | Path, out: str | Path, fmi: int = 3, src: Path | None
     `src` (default: vic's own); return its path."""
     src = resources.fmu_sources() if src is None else Path(src)
     binary = build_binary(fmi, src)
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     stop_time = _schedule_end(Path(schedule))
     description = model_description_fmi3(stop_time) if fmi == 3 else model_description_fmi2(stop_time)
-    partial = out.with_name(out.name + ".partial")
     files = {"modelDescription.xml": description.encode(),
              binary_path(fmi): binary.read_bytes(),
              "resources/schedule.vics": Path(schedule).read_bytes()}
@@ -286,11 +283,11 @@ def export(schedule: str | Path, out: str | Path, fmi: int = 3, src: Path | None
     if fmi == 3:
         files["sources/buildDescription.xml"] = build_description().encode()
     # level 1: the generated C deflates four times faster, to a file a quarter larger
-    with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
+    with outputs.writing(out, [schedule], what="FMU") as partial, \
+            zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
         for name, data in files.items():  # fixed dates: the same inputs give the same bytes
             info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
             info.compress_type = zipfile.ZIP_DEFLATED
             info.external_attr = 0o644 << 16
             fmu.writestr(info, data, compresslevel=1)
-    partial.replace(out)  # a failed export never leaves a half-written FMU
-    return out
+    return Path(out)

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vic import cache
+from vic import cache, outputs
 from vic.controller.export import export
 from vic.cosim.fmu import FmuController
 from vic.cosim.row import layout
@@ -60,7 +60,8 @@ def prepare_schedule(scenario: Scenario, out: Path) -> Path:
         load(scenario.schedule)  # checked, so a bad file fails before the run
         return scenario.schedule
     fitted = fitted_schedule(scenario.demonstrations, FitOptions(period=scenario.period))
-    shutil.copyfile(fitted, out)
+    with outputs.writing(out, scenario.inputs, what="schedule") as partial:
+        shutil.copyfile(fitted, partial)
     return out
 
 

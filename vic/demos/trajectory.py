@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vic import outputs
 from vic.errors import InputError
 
 HEADER = ("t", "x", "y", "z", "qw", "qx", "qy", "qz")
@@ -38,10 +39,11 @@ class Trajectory:
 
 def save(traj: Trajectory, path: str | Path) -> Path:
     """Write `traj` as a demonstration CSV file."""
-    path = Path(path)
     table = np.column_stack([traj.t, traj.position, traj.quat])
-    np.savetxt(path, table, delimiter=",", header=",".join(HEADER), comments="", fmt="%.17g")
-    return path
+    with outputs.writing(path, what="demonstration") as partial:
+        np.savetxt(partial, table, delimiter=",", header=",".join(HEADER), comments="",
+                   fmt="%.17g")
+    return Path(path)
 
 
 def load(path: str | Path) -> Trajectory:

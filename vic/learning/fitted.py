@@ -28,7 +28,5 @@ def fitted_schedule(folder: str | Path, options: FitOptions = FitOptions()) -> P
         from vic.learning.fit import fit_schedule
         from vic.learning.schedule import save
 
-        partial = out.with_name(out.name + ".partial")
-        save(fit_schedule(trajectory.load_folder(folder), options), partial)
-        partial.replace(out)  # never a half-written schedule under the final name
+        save(fit_schedule(trajectory.load_folder(folder), options), out)  # whole or none
     return out

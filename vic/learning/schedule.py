@@ -30,6 +30,7 @@ import numpy as np
 from vic.controller.contract import SCHEDULE_COLUMNS as COLUMNS
 from vic.controller.contract import SCHEDULE_HEADER_LINES, SCHEDULE_ONLINE
 from vic.controller.contract import SCHEDULE_WIDTH as WIDTH
+from vic import outputs
 from vic.errors import InputError
 
 MAGIC, VERSION = "vic-schedule", 1
@@ -63,8 +64,9 @@ def _numbers(values) -> str:
     return " ".join(f"{v:.17g}" for v in np.ravel(values))
 
 
-def save(schedule: Schedule, path: str | Path) -> Path:
-    path = Path(path)
+def save(schedule: Schedule, path: str | Path, inputs=()) -> Path:
+    """Write `schedule` to `path` (vic.outputs: never over one of `inputs`, a folder or a
+    device; no partial file left)."""
     columns = " ".join(name + (f":{int(np.prod(s))}" if s else "") for name, s in COLUMNS)
     table = np.column_stack([getattr(schedule, name).reshape(len(schedule.t), -1)
                              for name, _ in COLUMNS])
@@ -75,8 +77,9 @@ def save(schedule: Schedule, path: str | Path) -> Path:
              f"online {_numbers(schedule.online)}",
              f"columns {columns}", f"samples {len(table)}"]
     lines += [_numbers(row) for row in table]
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    with outputs.writing(path, inputs, what="schedule") as partial:
+        partial.write_text("\n".join(lines) + "\n")
+    return Path(path)
 
 
 def _matrix(line: str, key: str, path: Path, n: int) -> np.ndarray:

@@ -15,6 +15,7 @@ from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
+from vic import outputs
 from vic.errors import InputError
 from vic.logs import topics as T
 
@@ -93,9 +94,7 @@ def recover(broken: str | Path, out: str | Path) -> dict:
         vic["stop_reason"] = f"cut short: recovered with {steps} complete steps"
     if "summary" not in vic:
         vic["summary"] = json.dumps({"steps": steps, "duration": steps * step})
-    out = Path(out)
-    partial = out.with_name(out.name + ".partial")
-    with partial.open("wb") as f:
+    with outputs.writing(out, [broken]) as partial, partial.open("wb") as f:
         writer = Writer(f, compression=CompressionType.ZSTD)
         writer.start(profile="", library="vic recover")
         schema_ids = {sid: writer.register_schema(s.name, s.encoding, s.data)
@@ -113,5 +112,4 @@ def recover(broken: str | Path, out: str | Path) -> dict:
                 writer.add_metadata(m.name, dict(m.metadata))
         writer.add_metadata(T.METADATA, vic)
         writer.finish()
-    partial.replace(out)
     return vic

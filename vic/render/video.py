@@ -10,6 +10,7 @@ import numpy as np
 from PIL import Image, ImageDraw
 from tqdm import tqdm
 
+from vic import outputs
 from vic.logs.reader import Run
 from vic.render.camera import Camera, RenderError
 from vic.render.frames import Renderer
@@ -47,19 +48,15 @@ def render(run: Run, out: str | Path, camera: Camera, fps: float = 30.0,
                           "even (H.264 and the GIF alike, for one rule)")
     times = frame_times(*_span(run, start, stop), fps, speed)
     progress = sys.stderr.isatty() if progress is None else progress
-    out.parent.mkdir(parents=True, exist_ok=True)
-    partial = out.with_name(out.name + ".part" + out.suffix)  # renamed when complete
-    try:  # a failure or a signal (vic.stop.Stopped) leaves no partial file behind
-        with Renderer(run, camera) as renderer:
-            frames = (renderer.frame(t, trail_from=times[0])
-                      for t in tqdm(times, desc=out.name, unit="frame", disable=not progress))
-            if out.suffix.lower() == ".gif":
-                _gif(frames, partial, fps)
-            else:
-                _mp4(frames, partial, fps, camera)
-        partial.replace(out)
-    finally:
-        partial.unlink(missing_ok=True)
+    # a failure or a signal (vic.stop.Stopped) leaves no partial file behind
+    with outputs.writing(out, [run.path], what="video") as partial, \
+            Renderer(run, camera) as renderer:
+        frames = (renderer.frame(t, trail_from=times[0])
+                  for t in tqdm(times, desc=out.name, unit="frame", disable=not progress))
+        if out.suffix.lower() == ".gif":
+            _gif(frames, partial, fps)
+        else:
+            _mp4(frames, partial, fps, camera)
     return len(times)
 
 
@@ -67,10 +64,10 @@ def side_by_side(left: Run, right: Run, out: str | Path, camera: Camera, times: 
                  fps: float = 10.0, labels=("baseline", "candidate")) -> int:
     """A GIF of two runs at the same log times (s), `left` beside `right`, each labelled and
     drawn through the same camera; return the number of frames."""
-    out = Path(out)
-    with Renderer(left, camera) as a, Renderer(right, camera) as b:
+    with outputs.writing(out, [left.path, right.path], what="clip") as partial, \
+            Renderer(left, camera) as a, Renderer(right, camera) as b:
         frames = (_beside(a.frame(t, times[0]), b.frame(t, times[0]), labels) for t in times)
-        _gif(frames, out, fps)
+        _gif(frames, partial, fps)
     return len(times)
 
 

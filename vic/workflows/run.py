@@ -12,7 +12,8 @@ import vic
 from vic.cosim import runner
 from vic.cosim.script import Script
 from vic.cosim.summary import Summary, Tally
-from vic.errors import RunError
+from vic import outputs
+from vic.errors import InputError, RunError
 from vic.logs.recorder import Recorder
 from vic.model import cached, robot
 from vic.scenario import Scenario
@@ -37,7 +38,7 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
     """Run the scenario and write its log (default: the scenario's output); return its
     summary. `progress(steps_done)` is called now and then; a signal in `stop`
     (vic.stop.stop_on_signals) ends the loop at a step boundary, and the log is finished."""
-    output = Path(output) if output else scenario.output
+    output = check_outputs(scenario, Path(output) if output else scenario.output)
     try:
         output.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -45,6 +46,21 @@ def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, g
                        f"{exc.strerror}") from None
     return record(runner.prepare(scenario, fmi, output), output, gui=gui, progress=progress,
                   stop=stop)
+
+
+def check_outputs(scenario: Scenario, output: Path) -> Path:
+    """The log file to write (a symlink's target), checked before any work with its
+    siblings, the schedule and the FMU: none may be a folder, a device or one of the
+    scenario's inputs (vic.outputs); the log is written as the run goes, so it must be a
+    regular file. InputError otherwise."""
+    if output.suffix != ".mcap":
+        raise InputError(f"{output}: the log's file name must end in .mcap (its schedule "
+                         "and FMU are written beside it as .vics and .fmi3.fmu)")
+    outputs.check(output, scenario.inputs, what="log", stream=True)
+    for sibling in (output.with_suffix(".vics"), output.with_suffix(".fmi3.fmu"),
+                    output.with_suffix(".fmi2.fmu")):
+        outputs.check(sibling, scenario.inputs, what="run's file")
+    return output
 
 
 def record(setup: runner.Setup, output: Path, *, gui: bool = False, progress=None,

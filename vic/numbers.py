@@ -1,0 +1,78 @@
+"""The ranges of the numbers vic reads: one check for options, scenario, sweep and tolerance
+files alike (docs/errors.md).
+
+NaN is never a number here. Infinity is one only where a range says so (`infinite=True`:
+an obstacle that never disappears, a signal metric to the end of the run). Numbers that size
+work (counts, durations over steps, frame rates) have an upper bound, checked before the
+work starts.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+MAX_STEPS = 10_000_000  # co-simulation steps of one run (2.8 h at 1 kHz)
+MAX_POINTS = 100_000  # points of one sweep
+MAX_FRAMES = 100_000  # frames of one render (55 min at 30 fps)
+MAX_SCALAR_SAMPLES = 10_000  # samples per schedule time of the quaternion scalar part
+MAX_SEED = 2**63 - 1  # seeds are numpy's: integers >= 0
+
+
+@dataclass(frozen=True)
+class Range:
+    """Where a number may lie: [low, high], either end open or absent; `integer` for counts
+    and seeds; `infinite` lets +-inf through (when in range)."""
+
+    low: float | None = None
+    high: float | None = None
+    open_low: bool = False
+    open_high: bool = False
+    integer: bool = False
+    infinite: bool = False
+
+    def text(self) -> str:
+        """'a number > 0 and <= 0.1', 'an integer >= 0', 'a number'."""
+        kind = "an integer" if self.integer else "a number"
+        bounds = []
+        if self.low is not None:
+            bounds.append(f"{'>' if self.open_low else '>='} {self.low:g}")
+        if self.high is not None:
+            bounds.append(f"{'<' if self.open_high else '<='} {self.high:g}")
+        return f"{kind} {' and '.join(bounds)}".rstrip()
+
+    def why(self, value) -> str:
+        """'' if `value` (an int or a float, not a bool) is in range, else what was expected."""
+        expected = f"expected {self.text()}"
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return f"{expected}, got {type(value).__name__} {value!r}"
+        if isinstance(value, float) and math.isnan(value):
+            return f"{expected}, got nan"
+        if isinstance(value, float) and math.isinf(value) and not self.infinite:
+            return f"{expected} (finite), got {value}"
+        if self.integer and not (isinstance(value, int) or float(value).is_integer()):
+            return f"{expected}, got {value!r}"
+        if self.low is not None and (value <= self.low if self.open_low else value < self.low):
+            return f"{expected}, got {value:g}"
+        if self.high is not None and (value >= self.high if self.open_high
+                                      else value > self.high):
+            return f"{expected}, got {value:g}"
+        return ""
+
+
+def parse(text: str, where: str, allowed: Range, error: type):
+    """A number written as text (an option, a pass rule's value), checked against `allowed`;
+    `error(message)` naming `where` otherwise."""
+    try:
+        value = int(text) if allowed.integer else float(text)
+    except ValueError:
+        raise error(f"{where}: expected {allowed.text()}, got {text!r}") from None
+    why = allowed.why(value)
+    if why:
+        raise error(f"{where}: {why}")
+    return value
+
+
+
+SEED = Range(0, MAX_SEED, integer=True)
+PERIOD = Range(0.001, 1.0)  # s, a schedule's sample time
