@@ -42,6 +42,7 @@ linspace = [0.0, 0.11, 12]
 
 def runs_only(loaded, folder: Path, dask=None) -> tuple[float, list[dict]]:
     """Seconds for the runs alone (no planning, tables or figures): here, or on `dask`."""
+    folder.mkdir(parents=True, exist_ok=True)
     plan = engine.plan(loaded, folder, keep_logs=False)
     store = engine.Store(folder)
     rows = []

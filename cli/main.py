@@ -363,7 +363,7 @@ def run(scenario: str, out: str | None, fmi: str, gui: bool) -> None:
     from vic.workflows.run import run as run_scenario
 
     loaded = _scenario(scenario)
-    n = int(round(loaded.duration / loaded.step))
+    n = numbers.steps(loaded.duration, loaded.step)
     with stop_on_signals() as stop, click.progressbar(length=n, label=f"{loaded.name}",
                                                       file=sys.stderr) as bar:
         done = [0]

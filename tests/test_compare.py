@@ -100,7 +100,7 @@ def test_tolerance_file_overrides_by_pattern(tmp_path, base):
     cand.q[:, 3] += 1e-3
     assert compare(base, cand, tols).passed
     path.write_text("[default]\nabs = -1\n")
-    with pytest.raises(CompareError, match="default.abs: expected a number >= 0"):
+    with pytest.raises(CompareError, match="default.abs: expected a finite number >= 0"):
         load_tolerances(path)
 
 

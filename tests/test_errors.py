@@ -55,7 +55,7 @@ def _compare_error(tmp, mp):
     (tmp / "tol.toml").write_text("[default]\nabs = -1\n")
     push = str(BASELINES / "push.mcap")
     return ["compare", push, push, "--tolerances", str(tmp / "tol.toml")], 2, \
-        "tol.toml: default.abs: expected a number >= 0"
+        "tol.toml: default.abs: expected a finite number >= 0"
 
 
 def _input_error(tmp, mp):

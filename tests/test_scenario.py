@@ -54,9 +54,9 @@ BAD = [
     (_with(lambda s: s.replace("duration = 1.0", 'duration = "long"')),
      "duration, line 2: expected a number"),
     (_with(lambda s: s.replace("duration = 1.0", "duration = 1.0\nstep = 0")),
-     "step, line 3: must be > 0.0"),
+     "step, line 3: must be > 0"),
     (_with(lambda s: s.replace("radius = 0.05", "radius = -0.05")),
-     "obstacles[0].radius, line 10: must be > 0.0"),
+     "obstacles[0].radius, line 10: must be > 0"),
     (_with(lambda s: s.replace("[controller]", "[robot]\nstart = [0, 0, 0, 3.5, 0, 0, 0]\n\n"
                                "[controller]")),
      "robot.start, line 5: joint 4 = 3.5 rad is outside its limits [-0.9, 3.1]"),
@@ -77,7 +77,7 @@ BAD = [
                          'duration = 0.1\n'),
      "pushes[0].link, line 14: unknown link 'hand'"),
     (_with(lambda s: s + '\n[[pushes]]\nforce = [1, 0, 0]\nstart = 0.1\nduration = 0\n'),
-     "pushes[0].duration, line 16: must be > 0.0"),
+     "pushes[0].duration, line 16: must be > 0"),
     (_with(lambda s: s.replace("position = [0.5, 0.0, 0.4]",
                                "waypoints = [[1.0, 0.5, 0, 0.4], [0.5, 0.5, 0, 0.4]]")),
      "obstacles[0].waypoints, line 11: waypoint times must increase"),
@@ -110,6 +110,6 @@ def test_vic_run_rejects_a_bad_scenario_with_exit_2_and_no_traceback(tmp_path):
     exe = Path(sys.executable).with_name("vic-run")
     result = subprocess.run([str(exe), "run", str(path)], capture_output=True, text=True)
     assert result.returncode == 2
-    assert "obstacles[0].radius, line 10: must be > 0.0" in result.stderr
+    assert "obstacles[0].radius, line 10: must be > 0" in result.stderr
     assert "Traceback" not in result.stderr + result.stdout
     assert not (tmp_path / "runs").exists()  # nothing was written

@@ -249,7 +249,7 @@ def _cli(args):
     ('[signals.x]\nsignal = "force"\n[[axes]]\nkey = "duration"\nvalues = [1.0]\n',
      "signals.x.signal, line 3: force has 3 components"),
     ('pass = ["tracking_max_pos > big"]\n[[axes]]\nkey = "duration"\nvalues = [1.0]\n',
-     "pass, line 2: 'big' is not a number"),
+     "pass, line 2: 'tracking_max_pos > big': expected a finite number, got 'big'"),
     ('combine = "zip"\n[[axes]]\nkey = "duration"\nvalues = [1.0]\n[[axes]]\nkey = "step"\n'
      'values = [0.001, 0.002]\n', "axes, line 3: combine = 'zip' needs axes of one length"),
 ])

@@ -33,7 +33,7 @@ class Range:
 
     def text(self) -> str:
         """'a number > 0 and <= 0.1', 'an integer >= 0', 'a number'."""
-        kind = "an integer" if self.integer else "a number"
+        kind = "an integer" if self.integer else "a number" if self.infinite else "a finite number"
         bounds = []
         if self.low is not None:
             bounds.append(f"{'>' if self.open_low else '>='} {self.low:g}")
@@ -72,6 +72,11 @@ def parse(text: str, where: str, allowed: Range, error: type):
         raise error(f"{where}: {why}")
     return value
 
+
+
+def steps(duration: float, step: float) -> int:
+    """Co-simulation steps of a run of `duration` s at `step` s."""
+    return int(round(duration / step))
 
 
 SEED = Range(0, MAX_SEED, integer=True)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vic import resources
+from vic import numbers, resources
 from vic.controller import contract
 from vic.errors import InputError
 from vic.model import robot
@@ -150,19 +150,20 @@ class Checker:
             self.fail(keys, f"expected a number, got {type(value).__name__} {value!r}")
         value = float(value)
         if not np.isfinite(value):
-            self.fail(keys, "must be finite")
-        if low is not None and (value <= low if open_low else value < low):
-            self.fail(keys, f"must be {'>' if open_low else '>='} {low}, got {value:g}")
-        if high is not None and value > high:
-            self.fail(keys, f"must be <= {high}, got {value:g}")
+            self.fail(keys, f"must be finite, got {value}")
+        allowed = numbers.Range(low, high, open_low=open_low)
+        if allowed.why(value):
+            self.fail(keys, f"must be {allowed.text().removeprefix('a number ')}, got {value:g}")
         return value
 
-    def integer(self, data, keys, default, *, choices=None):
+    def integer(self, data, keys, default, *, choices=None, allowed=None):
         value = data.get(keys[-1], default)
         if isinstance(value, bool) or not isinstance(value, int):
             self.fail(keys, f"expected an integer, got {value!r}")
         if choices is not None and value not in choices:
             self.fail(keys, f"must be one of {', '.join(map(str, choices))}, got {value}")
+        if allowed is not None and allowed.why(value):
+            self.fail(keys, allowed.why(value))
         return value
 
     def boolean(self, data, keys, default):
@@ -300,6 +301,9 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
 
     duration = c.number(data, ("duration",), low=0.0, open_low=True)
     step = c.number(data, ("step",), 0.001, low=0.0, high=0.1, open_low=True)
+    if not 1 <= numbers.steps(duration, step) <= numbers.MAX_STEPS:
+        c.fail(("duration",), f"{duration:g} s at step = {step:g} s is "
+               f"{duration / step:.3g} steps; a run has 1 to {numbers.MAX_STEPS} steps")
     obstacles_data = data.get("obstacles", [])
     if not isinstance(obstacles_data, list):
         c.fail(("obstacles",), "expected an array of tables ([[obstacles]])")
@@ -325,6 +329,8 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
                     for p in wp)):
                 c.fail(keys + ("waypoints",), "expected a list of [t, x, y, z] lists")
             waypoints = np.array(wp, float)
+            if not np.all(np.isfinite(waypoints)):
+                c.fail(keys + ("waypoints",), "must be finite")
             if np.any(np.diff(waypoints[:, 0]) <= 0):
                 c.fail(keys + ("waypoints",), "waypoint times must increase")
         else:
@@ -364,13 +370,15 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
         else Path.cwd() / "runs" / f"{name}.mcap"
     return Scenario(
         path=path, text=text, name=name, description=c.string(data, ("description",), ""),
-        duration=duration, step=step, seed=c.integer(data, ("seed",), 0), output=output,
+        duration=duration, step=step, seed=c.integer(data, ("seed",), 0, allowed=numbers.SEED),
+        output=output,
         start=start, joint_damping=c.number(arm, ("robot", "joint_damping"), 0.0, low=0.0),
         mode=c.integer(ctrl, ("controller", "mode"), 1, choices=tuple(range(len(contract.MODES)))),
         schedule=c.file(ctrl, ("controller", "schedule")) if "schedule" in ctrl else None,
         demonstrations=(c.file(ctrl, ("controller", "demonstrations"))
                         if "demonstrations" in ctrl else None),
-        period=c.number(ctrl, ("controller", "period"), 0.1, low=0.0, open_low=True),
+        period=c.number(ctrl, ("controller", "period"), 0.1, low=numbers.PERIOD.low,
+                        high=numbers.PERIOD.high),
         parameters=parameters, obstacles=tuple(obstacles), pushes=tuple(pushes),
         pauses=tuple(pauses),
         mouth=c.vector(scene, ("scene", "mouth"), 3) if "mouth" in scene else None,

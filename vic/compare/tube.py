@@ -18,10 +18,13 @@ import numpy as np
 from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
 from vic.compare.signals import Group, groups
+from vic import numbers
 from vic.errors import InputError
 from vic.logs.reader import Run
 
 DEFAULTS = {"abs": 1e-6, "rel": 1e-3, "time": 0.002}
+RANGES = {"abs": numbers.Range(0), "rel": numbers.Range(0),
+          "time": numbers.Range(0, 10.0)}  # s: the window the tube is widened over
 
 
 class CompareError(InputError):
@@ -64,10 +67,10 @@ def load_tolerances(path: str | Path) -> Tolerances:
         values = dict(base)
         for key in ("abs", "rel", "time"):
             if key in table:
-                v = table[key]
-                if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0:
-                    raise CompareError(f"{path}: {where}.{key}: expected a number >= 0, got {v!r}")
-                values[key] = float(v)
+                why = RANGES[key].why(table[key])
+                if why:
+                    raise CompareError(f"{path}: {where}.{key}: {why}")
+                values[key] = float(table[key])
         return Tolerance(**values)
 
     unknown = set(data) - {"default", "signals"}

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vic import cache, outputs
+from vic import cache, numbers, outputs
 from vic.controller.export import export
 from vic.cosim.fmu import FmuController
 from vic.cosim.row import layout
@@ -116,7 +116,7 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
     then. A signal in `stop` (seen at the next step boundary), Ctrl-C and errors of the FMU,
     the log or the plant stop the loop (the rows so far stay)."""
     scenario = setup.scenario
-    n = int(round(scenario.duration / scenario.step))
+    n = numbers.steps(scenario.duration, scenario.step)
     script = Script(scenario)
     row_of = layout()
     state, applied, outputs = row_of.span("q", "dq"), row_of["applied"], row_of.outputs

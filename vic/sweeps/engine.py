@@ -9,6 +9,7 @@ every finished row, and a sweep run again into DIR skips the runs it holds (by i
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import hashlib
 import json
 import logging
@@ -36,6 +37,35 @@ class Plan:
     files: dict[str, bytes]  # digest -> FMU or schedule bytes
     done: dict[str, dict]  # id -> row, finished before
     executed: int = 0  # runs done by this call
+    warning: str = ""  # lines of runs.jsonl set aside (Store.set_aside)
+
+
+@contextlib.contextmanager
+def lock(folder: Path):
+    """Hold DIR/.lock for a whole sweep: a second sweep into DIR is refused (InputError
+    naming the process that holds it). The lock is the kernel's (flock): a process that died
+    holds none, so its stale lock file is simply taken over."""
+    path = folder / ".lock"
+    try:
+        handle = open(path, "a+")
+    except OSError as exc:
+        raise RunError(f"{path}: cannot write the sweep's lock: {exc.strerror}") from None
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.seek(0)
+        holder = handle.read().strip() or "unknown"
+        handle.close()
+        raise InputError(f"{folder}: another sweep is writing into this folder (process "
+                         f"{holder}, {path}); wait for it to end or give another -o") from None
+    try:
+        handle.seek(0)
+        handle.truncate()
+        handle.write(f"{os.getpid()}\n")
+        handle.flush()
+        yield
+    finally:
+        handle.close()  # releases the lock
 
 
 class Store:
@@ -46,18 +76,49 @@ class Store:
         self.path = folder / RUNS
         self.logs = folder / "logs"
 
+    def _lines(self) -> tuple[list[dict], list[bytes]]:
+        """The rows of the file, and its lines that are none (cut short by a crash while
+        writing, not UTF-8, not JSON, or a JSON value that is no row)."""
+        rows, bad = [], []
+        if not self.path.exists():
+            return rows, bad
+        for line in self.path.read_bytes().splitlines():
+            try:
+                row = json.loads(line.decode())
+            except (UnicodeDecodeError, json.JSONDecodeError):
+                row = None
+            if isinstance(row, dict) and isinstance(row.get("id"), str):
+                rows.append(row)
+            elif line.strip():
+                bad.append(line)
+        return rows, bad
+
     def read(self) -> dict[str, dict]:
-        """id -> row; a last line cut short (the sweep was killed while writing) is skipped."""
-        rows = {}
-        if self.path.exists():
-            for line in self.path.read_text().splitlines():
-                try:
-                    row = json.loads(line)
-                except json.JSONDecodeError:
-                    continue
-                if isinstance(row, dict) and "id" in row:
-                    rows[row["id"]] = row
-        return rows
+        """id -> row (the last row of an id), the lines that are no row skipped."""
+        return {row["id"]: row for row in self._lines()[0]}
+
+    def set_aside(self) -> str:
+        """Move the lines that are no row to DIR/runs.rejected-N.jsonl and keep the rows,
+        one JSON object a line (their runs then run again); a warning naming the file, or
+        '' if every line was a row. The file is rewritten whole or not at all."""
+        rows, bad = self._lines()
+        if not bad and (not self.path.exists() or self.path.read_bytes().endswith(b"\n")
+                        or not self.path.stat().st_size):
+            return ""
+        rejected = ""
+        if bad:
+            n = 1
+            while (self.folder / f"runs.rejected-{n}.jsonl").exists():
+                n += 1
+            rejected = self.folder / f"runs.rejected-{n}.jsonl"
+            rejected.write_bytes(b"\n".join(bad) + b"\n")
+        partial = self.path.with_name(RUNS + ".partial")
+        partial.write_text("".join(json.dumps(row, allow_nan=True) + "\n" for row in rows))
+        os.replace(partial, self.path)
+        if not bad:
+            return ""
+        return (f"{self.path}: {len(bad)} lines were no run's row (cut short, or not JSON); "
+                f"set aside in {rejected}: their runs run again")
 
     def append(self, row: dict) -> dict:
         log = row.pop("log", None)
@@ -77,19 +138,18 @@ class Store:
         return row
 
 
-def plan(sweep: Sweep, folder: Path, keep_logs: bool) -> Plan:
-    """The tasks of the points not finished in `folder`, with the files they need."""
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise RunError(f"{folder}: cannot write the sweep's files: {exc.strerror}") from None
-    done = Store(folder).read()
+def plan(sweep: Sweep, folder: Path, keep_logs: bool, points=None) -> Plan:
+    """The tasks of the points (default: all of the sweep's) not finished in `folder`, with
+    the files they need."""
+    store = Store(folder)
+    warning = store.set_aside()
+    done = store.read()
     names = set(sweep.metrics.names)
     finished = {i: r for i, r in done.items()
                 if names <= set(r.get("metrics", {})) and (not keep_logs or r.get("log"))}
     builds, files, tasks = {}, {}, []
     with tempfile.TemporaryDirectory(prefix="vic-sweep-build-") as build:
-        for point in sweep.points:
+        for point in sweep.points if points is None else points:
             if point.id in finished:
                 continue
             scenario = point.scenario
@@ -108,7 +168,7 @@ def plan(sweep: Sweep, folder: Path, keep_logs: bool) -> Plan:
             q0 = runner.start_configuration(scenario, schedule)
             tasks.append(Task(point.index, point.id, scenario, q0, sweep.fmi, fmu_digest,
                               schedule_digest, sweep.metrics, keep_logs))
-    return Plan(tasks, files, finished)
+    return Plan(tasks, files, finished, warning=warning)
 
 
 def run_here(plan: Plan, store: Store, on_row, stop: StopRequest | None = None) -> None:

@@ -7,6 +7,7 @@ import time as clock
 from dataclasses import dataclass
 from pathlib import Path
 
+from vic import outputs
 from vic.sweeps import engine, figures, results
 from vic.sweeps.spec import Sweep
 
@@ -53,8 +54,18 @@ def sweep(spec: Sweep, folder: Path, *, scheduler: str | None = None,
     """Run every point of `spec` not finished in `folder`; write the tables, the figures and
     index.html, also when a signal (vic.stop.Stopped; `stop`, a vic.stop.StopRequest, lets
     the in-process runs stop at a step boundary) or Ctrl-C stopped it."""
-    folder = Path(folder)
-    plan = engine.plan(spec, folder, keep_logs)
+    points = list(spec.points)  # each point checked: a bad one is refused before any write
+    folder = outputs.folder(folder, what="sweep's folder")
+    with engine.lock(folder):
+        return _sweep(spec, points, folder, scheduler, workers, keep_logs, in_process,
+                      progress, stop)
+
+
+def _sweep(spec, points, folder, scheduler, workers, keep_logs, in_process, progress,
+           stop) -> Outcome:
+    plan = engine.plan(spec, folder, keep_logs, points)
+    if plan.warning:
+        print(f"Warning: {plan.warning}", file=sys.stderr, flush=True)
     store = engine.Store(folder)
     skipped = len(plan.done)
     bar = Progress(spec.name, len(spec.points), skipped) if progress else None

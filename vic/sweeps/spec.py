@@ -12,13 +12,14 @@ import hashlib
 import itertools
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import tomli_w
 
-from vic import resources
+from vic import numbers, resources
 from vic.controller.export import sources_digest
 from vic.errors import InputError
 from vic.scenario import Checker, Scenario, ScenarioError, find, find_file, parse, read_toml
@@ -38,6 +39,7 @@ TOP = {"name", "description", "base", "fmi", "set", "axes", "combine", "samples"
 AXIS = {"key", "values", "linspace", "uniform", "normal", "integers", "count", "seed", "with"}
 SIGNAL = {"signal", "stat", "from", "to"}
 PLOT = {"metrics", "x", "y"}
+COUNT = numbers.Range(1, numbers.MAX_POINTS, integer=True)  # an axis's or a sweep's points
 COMBINE = ("grid", "zip", "random")
 DISTRIBUTIONS = ("uniform", "normal", "integers")
 FILE_KEYS = (("controller", "schedule"), ("controller", "demonstrations"))
@@ -91,7 +93,7 @@ class Sweep:
     criteria: tuple[Criterion, ...]
     plot_metrics: tuple[str, ...]
     plot_axes: tuple[str, ...]  # x (and y) of the figures: axis keys
-    points: tuple[Point, ...]
+    points: Points
 
     @property
     def columns(self) -> list[str]:
@@ -183,7 +185,7 @@ def load(name_or_path: str | Path) -> Sweep:
     combine = c.string(data, ("combine",), "grid")
     if combine not in COMBINE:
         c.fail(("combine",), f"must be one of {', '.join(COMBINE)}, got {combine!r}")
-    seed = c.integer(data, ("seed",), 0)
+    seed = c.integer(data, ("seed",), 0, allowed=numbers.SEED)
     axes_data = data.get("axes", [])
     if not isinstance(axes_data, list) or not axes_data \
             or any(not isinstance(a, dict) for a in axes_data):
@@ -198,11 +200,17 @@ def load(name_or_path: str | Path) -> Sweep:
                + ", ".join(str(len(a.values)) for a in axes))
     samples = 0
     if combine == "random":
-        samples = c.integer(data, ("samples",), None if "samples" in data else 0)
-        if samples < 1:
+        if "samples" not in data:
             c.fail(("samples",), "combine = 'random' needs samples >= 1")
+        samples = c.integer(data, ("samples",), None, allowed=COUNT)
     elif "samples" in data:
         c.fail(("samples",), "only with combine = 'random'")
+    count = _count(axes, combine, samples)
+    if count > numbers.MAX_POINTS:
+        sizes = " x ".join(str(len(a.values)) for a in axes) if combine == "grid" else ""
+        c.fail(("axes",) if combine != "random" else ("samples",),
+               f"{count} points{f' ({sizes})' if sizes else ''}: a sweep has at most "
+               f"{numbers.MAX_POINTS}")
 
     for k, axis in enumerate(axes):  # each axis alone on the base: a bad key is named here
         trial = copy.deepcopy(base_data)
@@ -235,7 +243,7 @@ def load(name_or_path: str | Path) -> Sweep:
             c.fail(("plot", a), f"{key!r} is not a column of this sweep ({', '.join(keys)})")
     fmi = c.integer(data, ("fmi",), 3, choices=(2, 3))
 
-    points = _points(c, axes, combine, samples, seed, base_data, name, metrics)
+    points = Points(c, axes, combine, samples, seed, base_data, name, metrics, count)
     return Sweep(path=path, name=name, description=c.string(data, ("description",), ""),
                  base=base, fmi=fmi, axes=axes, combine=combine, samples=samples, seed=seed,
                  metrics=metrics, criteria=tuple(criteria), plot_metrics=tuple(plot_metrics),
@@ -247,9 +255,10 @@ def _criterion(c: _Checker, rule) -> Criterion:
     if not m:
         c.fail(("pass",), f"expected rules like 'clearance.ball >= 0.005', got {rule!r}")
     try:
-        return Criterion(m.group(1), m.group(2), float(m.group(3)))
-    except ValueError:
-        c.fail(("pass",), f"{m.group(3)!r} is not a number")
+        value = numbers.parse(m.group(3), f"{rule!r}", numbers.Range(), SweepError)
+    except SweepError as exc:
+        c.fail(("pass",), str(exc))
+    return Criterion(m.group(1), m.group(2), value)
 
 
 def _flat(table: dict, prefix: str = "") -> dict:
@@ -304,11 +313,17 @@ def _axis(c: _Checker, axis: dict, keys: tuple, combine: str, seed: int) -> Axis
             c.fail(keys + ("values",), "expected a list of at least one value")
     elif kind == "linspace":
         start, stop, n = _numbers(c, axis, keys, "linspace", 3)
-        if isinstance(n, float) and not n.is_integer() or n < 1:
-            c.fail(keys + ("linspace",), f"expected [start, stop, count >= 1], got count {n!r}")
+        for what, v, allowed in (("start", start, numbers.Range()),
+                                 ("stop", stop, numbers.Range()), ("count", n, COUNT)):
+            why = allowed.why(v)
+            if why:
+                c.fail(keys + ("linspace",), f"[start, stop, count]: {what}: {why}")
         values = [float(f"{v:.12g}") for v in np.linspace(start, stop, int(n))]
     else:
         a, b = _numbers(c, axis, keys, kind, 2)
+        for v in (a, b):
+            if numbers.Range().why(v):
+                c.fail(keys + (kind,), f"{numbers.Range().why(v)}")
         if kind in ("uniform", "integers") and not a < b or kind == "normal" and b <= 0:
             c.fail(keys + (kind,), "expected [low, high] with low < high" if kind != "normal"
                    else "expected [mean, std] with std > 0")
@@ -316,11 +331,12 @@ def _axis(c: _Checker, axis: dict, keys: tuple, combine: str, seed: int) -> Axis
             c.fail(keys + (kind,), "expected two integers")
         distribution = (kind, a, b)
         if combine != "random" or "count" in axis:
-            count = c.integer(axis, keys + ("count",), None if "count" in axis else 0)
-            if count < 1:
+            if "count" not in axis:
                 c.fail(keys + ("count",), f"a {kind} axis needs count >= 1 (or combine = "
                        "'random')")
-            rng = np.random.default_rng(c.integer(axis, keys + ("seed",), seed))
+            count = c.integer(axis, keys + ("count",), None, allowed=COUNT)
+            rng = np.random.default_rng(c.integer(axis, keys + ("seed",), seed,
+                                                  allowed=numbers.SEED))
             values = [_plain(v) for v in _draw(rng, distribution, count)]
             distribution = None
     linked = {}
@@ -379,40 +395,86 @@ def _metrics(c: _Checker, data: dict, rules: list[str]) -> Metrics:
         end = c.number(spec, keys + ("to",), math.inf) if "to" in spec else math.inf
         if end <= start:
             c.fail(keys + ("to",), f"must be later than from ({start:g} s)")
-        if name in summary:
-            c.fail(keys, f"{name!r} is a summary metric already")
+        if summary_metric(name) is not None:  # a pass rule naming it would be ambiguous
+            c.fail(keys, f"{name!r} is the name of a summary metric; give the signal metric "
+                   "another name")
         signals.append(SignalMetric(name, text, signal, stat, start, end))
     if not names and not signals:
         summary = ["tracking_rms_pos", "tracking_max_pos", "tracking_rms_ori", "saturated_steps"]
     return Metrics(tuple(summary), tuple(signals))
 
 
-def _combinations(axes, combine: str, samples: int, seed: int) -> list[dict]:
-    def at(axis, i):
-        return {axis.key: axis.values[i], **{k: v[i] for k, v in axis.linked.items()}}
+def _count(axes, combine: str, samples: int) -> int:
+    """The number of points, from the axes alone (Python integers: no overflow)."""
     if combine == "grid":
-        return [{k: v for axis, i in zip(axes, idx) for k, v in at(axis, i).items()}
-                for idx in itertools.product(*(range(len(a.values)) for a in axes))]
-    if combine == "zip":
-        return [{k: v for axis in axes for k, v in at(axis, i).items()}
-                for i in range(len(axes[0].values))]
+        return math.prod(len(a.values) for a in axes)
+    return len(axes[0].values) if combine == "zip" else samples
+
+
+def _at(axis, i) -> dict:
+    return {axis.key: axis.values[i], **{k: v[i] for k, v in axis.linked.items()}}
+
+
+def _random(axes, seed: int):
+    """The values of the random combination's points, one after another (an endless
+    generator: one draw sequence, so point k is the k-th draw)."""
     rng = np.random.default_rng(seed)
-    out = []
-    for _ in range(samples):
+    while True:
         point = {}
         for axis in axes:
             if axis.values is None:
                 point[axis.key] = _plain(_draw(rng, axis.distribution, 1)[0])
             else:
-                point.update(at(axis, int(rng.integers(len(axis.values)))))
-        out.append(point)
-    return out
+                point.update(_at(axis, int(rng.integers(len(axis.values)))))
+        yield point
 
 
-def _points(c, axes, combine, samples, seed, base_data, name, metrics) -> tuple[Point, ...]:
-    points, controller = [], sources_digest()
-    for index, values in enumerate(_combinations(axes, combine, samples, seed)):
-        data = copy.deepcopy(base_data)
+class Points(Sequence):
+    """A sweep's points, made (and checked) when asked for: a sweep of many points costs no
+    memory until it runs, and `--point K` checks only point K."""
+
+    def __init__(self, c, axes, combine, samples, seed, base_data, name, metrics, count):
+        self._c, self._axes, self._combine, self._seed = c, axes, combine, seed
+        self._base, self._name, self._metrics, self._count = base_data, name, metrics, count
+        self._controller = None
+
+    def __len__(self) -> int:
+        return self._count
+
+    def _values(self, index: int) -> dict:
+        axes = self._axes
+        if self._combine == "grid":  # itertools.product's order: the last axis fastest
+            at, rest = [], index
+            for axis in reversed(axes):
+                rest, i = divmod(rest, len(axis.values))
+                at.append(i)
+            return {k: v for axis, i in zip(axes, reversed(at)) for k, v in _at(axis, i).items()}
+        if self._combine == "zip":
+            return {k: v for axis in axes for k, v in _at(axis, index).items()}
+        return next(itertools.islice(_random(axes, self._seed), index, None))
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(self._count))]
+        if not -self._count <= index < self._count:
+            raise IndexError(index)
+        index %= self._count
+        return self._point(index, self._values(index))
+
+    def __iter__(self):
+        if self._combine == "random":
+            for index, values in zip(range(self._count), _random(self._axes, self._seed)):
+                yield self._point(index, values)
+        else:
+            for index in range(self._count):
+                yield self[index]
+
+    def _point(self, index: int, values: dict) -> Point:
+        c, name, metrics = self._c, self._name, self._metrics
+        if self._controller is None:
+            self._controller = sources_digest()
+        controller = self._controller
+        data = copy.deepcopy(self._base)
         data.pop("name", None)
         for key, value in values.items():
             assign(data, key, _plain(value))
@@ -431,5 +493,4 @@ def _points(c, axes, combine, samples, seed, base_data, name, metrics) -> tuple[
         missing = metrics.missing(scenario)
         if missing:
             c.fail(("metrics",), f"point {index} ({where}): {missing}")
-        points.append(Point(index, run_id, {k: _plain(v) for k, v in values.items()}, scenario))
-    return tuple(points)
+        return Point(index, run_id, {k: _plain(v) for k, v in values.items()}, scenario)

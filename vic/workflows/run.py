@@ -12,8 +12,9 @@ import vic
 from vic.cosim import runner
 from vic.cosim.script import Script
 from vic.cosim.summary import Summary, Tally
-from vic import outputs
+from vic import numbers, outputs
 from vic.errors import InputError, RunError
+from vic.logs import size
 from vic.logs.recorder import Recorder
 from vic.model import cached, robot
 from vic.scenario import Scenario
@@ -57,6 +58,8 @@ def check_outputs(scenario: Scenario, output: Path) -> Path:
         raise InputError(f"{output}: the log's file name must end in .mcap (its schedule "
                          "and FMU are written beside it as .vics and .fmi3.fmu)")
     outputs.check(output, scenario.inputs, what="log", stream=True)
+    size.check_room(output, numbers.steps(scenario.duration, scenario.step),
+                    len(scenario.obstacles))
     for sibling in (output.with_suffix(".vics"), output.with_suffix(".fmi3.fmu"),
                     output.with_suffix(".fmi2.fmu")):
         outputs.check(sibling, scenario.inputs, what="run's file")
