@@ -72,6 +72,8 @@ class _Group(click.Group):
             click.echo(f"Error: {exc}; nothing was left half-written", err=True)
             code = 128 + exc.signum
         if standalone_mode:
+            if args is None:  # the process's own command line: its work is done, and a
+                _stop.ignore_signals()  # signal while Python exits must not hide its code
             sys.exit(code)
         return code
 
@@ -122,10 +124,16 @@ def _log_path(name_or_path: str) -> str:
     return name_or_path
 
 
-def _read_log(name_or_path: str):
-    from vic.logs.reader import read
+def _read_log(name_or_path: str, steps: bool = True):
+    """A log; one without a step (a run stopped before its first, a recovered stub) is bad
+    input unless `steps` is False."""
+    from vic.logs.reader import LogError, read
 
-    return read(_log_path(name_or_path))
+    log = read(_log_path(name_or_path))
+    if steps and not len(log.t):
+        raise LogError(f"{log.path}: the log holds no control step (its run stopped before "
+                       "the first): nothing to show")
+    return log
 
 
 @main.command()
@@ -227,7 +235,8 @@ def demos_from_log(log_file: str, out: str, every: int) -> None:
     keep = slice(0, None, every)
     quat = log.ee_quat[keep] / np.linalg.norm(log.ee_quat[keep], axis=1, keepdims=True)
     save(Trajectory(log.t[keep] - log.t[0], log.ee_pos[keep], quat), out)
-    load(out)  # what we wrote passes the loader's checks
+    if Path(out).is_file():  # (not a device or a FIFO written through)
+        load(out)  # what we wrote passes the loader's checks
     click.echo(f"wrote {out} ({len(quat)} samples)")
 
 
@@ -387,7 +396,7 @@ def run(scenario: str, out: str | None, fmi: str, gui: bool) -> None:
 def info(log_file: str) -> None:
     """Describe a run's MCAP log (a file, or a shipped scenario's name for its default log):
     topics, rates, metadata and the run's summary."""
-    log = _read_log(log_file)
+    log = _read_log(log_file, steps=False)
     meta = log.metadata
     click.echo(f"log        {log.path}")
     click.echo(f"scenario   {meta.get('scenario_path', '?')}")

@@ -16,6 +16,7 @@ MAX_STEPS = 10_000_000  # co-simulation steps of one run (2.8 h at 1 kHz)
 MAX_POINTS = 100_000  # points of one sweep
 MAX_FRAMES = 100_000  # frames of one render (55 min at 30 fps)
 MAX_SCALAR_SAMPLES = 10_000  # samples per schedule time of the quaternion scalar part
+MAX_SCALAR_WORK = 10_000_000  # scalar samples over a whole schedule (about 20 s of fitting)
 MAX_SEED = 2**63 - 1  # seeds are numpy's: integers >= 0
 
 
@@ -31,15 +32,19 @@ class Range:
     integer: bool = False
     infinite: bool = False
 
-    def text(self) -> str:
-        """'a number > 0 and <= 0.1', 'an integer >= 0', 'a number'."""
-        kind = "an integer" if self.integer else "a number" if self.infinite else "a finite number"
+    def bounds(self) -> str:
+        """'> 0 and <= 0.1', '>= 0', ''."""
         bounds = []
         if self.low is not None:
             bounds.append(f"{'>' if self.open_low else '>='} {self.low:g}")
         if self.high is not None:
             bounds.append(f"{'<' if self.open_high else '<='} {self.high:g}")
-        return f"{kind} {' and '.join(bounds)}".rstrip()
+        return " and ".join(bounds)
+
+    def text(self) -> str:
+        """'a finite number > 0 and <= 0.1', 'an integer >= 0', 'a number'."""
+        kind = "an integer" if self.integer else "a number" if self.infinite else "a finite number"
+        return f"{kind} {self.bounds()}".rstrip()
 
     def why(self, value) -> str:
         """'' if `value` (an int or a float, not a bool) is in range, else what was expected."""

@@ -153,7 +153,7 @@ class Checker:
             self.fail(keys, f"must be finite, got {value}")
         allowed = numbers.Range(low, high, open_low=open_low)
         if allowed.why(value):
-            self.fail(keys, f"must be {allowed.text().removeprefix('a number ')}, got {value:g}")
+            self.fail(keys, f"must be {allowed.bounds()}, got {value:g}")
         return value
 
     def integer(self, data, keys, default, *, choices=None, allowed=None):

@@ -67,6 +67,13 @@ def hold_early_signals() -> None:
             signal.signal(s, _hold)
 
 
+def ignore_signals() -> None:
+    """Ignore the stopping signals from now on (a process about to exit)."""
+    if threading.current_thread() is threading.main_thread():
+        for s in SIGNALS:
+            signal.signal(s, signal.SIG_IGN)
+
+
 @contextlib.contextmanager
 def stopping_at_once():
     """A stopping signal raises Stopped at once (a signal held since hold_early_signals():

@@ -12,7 +12,9 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 import vic
+from vic import numbers
 from vic.demos.trajectory import Trajectory
+from vic.errors import InputError
 from vic.learning import drpromp, orientation, promp, stability, stiffness
 from vic.learning.options import FitOptions
 from vic.learning.schedule import Schedule
@@ -53,6 +55,11 @@ def fit_schedule(demos: list[Trajectory], options: FitOptions = FitOptions()) ->
 
     duration = prior.duration
     t = np.arange(0.0, duration + 1e-9, options.period)
+    if len(t) < 2 or options.scalar_samples * len(t) > numbers.MAX_SCALAR_WORK:
+        raise InputError(f"period {options.period:g} s over the demonstrations' {duration:.3f} s "
+                         f"gives {len(t)} samples, with {options.scalar_samples} scalar samples "
+                         f"each: expected at least 2, and at most {numbers.MAX_SCALAR_WORK:.0e} "
+                         "scalar samples in all")
     z = t / duration
     mean, rate, cov = prior.mean(z), prior.velocity(z), prior.cov(z)
     cov_pos = cov[:, :3, :3]

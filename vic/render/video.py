@@ -10,7 +10,7 @@ import numpy as np
 from PIL import Image, ImageDraw
 from tqdm import tqdm
 
-from vic import outputs
+from vic import numbers, outputs
 from vic.logs.reader import Run
 from vic.render.camera import Camera, RenderError
 from vic.render.frames import Renderer
@@ -46,7 +46,13 @@ def render(run: Run, out: str | Path, camera: Camera, fps: float = 30.0,
     if camera.width % 2 or camera.height % 2:
         raise RenderError(f"size {camera.width}x{camera.height}: width and height must be "
                           "even (H.264 and the GIF alike, for one rule)")
-    times = frame_times(*_span(run, start, stop), fps, speed)
+    span = _span(run, start, stop)
+    count = (span[1] - span[0]) * fps / speed
+    if count > numbers.MAX_FRAMES:
+        raise RenderError(f"{out}: {count:.3g} frames ({span[1] - span[0]:.3f} s at --fps {fps:g} "
+                          f"and --speed {speed:g}); a render has at most {numbers.MAX_FRAMES}: "
+                          "raise --speed or narrow --from and --to")
+    times = frame_times(*span, fps, speed)
     progress = sys.stderr.isatty() if progress is None else progress
     # a failure or a signal (vic.stop.Stopped) leaves no partial file behind
     with outputs.writing(out, [run.path], what="video") as partial, \

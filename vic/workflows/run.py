@@ -54,10 +54,10 @@ def check_outputs(scenario: Scenario, output: Path) -> Path:
     siblings, the schedule and the FMU: none may be a folder, a device or one of the
     scenario's inputs (vic.outputs); the log is written as the run goes, so it must be a
     regular file. InputError otherwise."""
+    outputs.check(output, scenario.inputs, what="log", stream=True)
     if output.suffix != ".mcap":
         raise InputError(f"{output}: the log's file name must end in .mcap (its schedule "
                          "and FMU are written beside it as .vics and .fmi3.fmu)")
-    outputs.check(output, scenario.inputs, what="log", stream=True)
     size.check_room(output, numbers.steps(scenario.duration, scenario.step),
                     len(scenario.obstacles))
     for sibling in (output.with_suffix(".vics"), output.with_suffix(".fmi3.fmu"),
