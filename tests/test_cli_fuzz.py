@@ -24,7 +24,7 @@ TIMEOUT = 180  # s a case may take (a hang fails it)
 SEED = 20
 VALUES = ["nan", "inf", "-inf", "0", "-1", "1e300", "-1e300", "1e-300", "99999999999999999999",
           "2.5", "0.5", "3", "'text'", "true", "[]"]  # TOML literals; options take them bare
-PER_FAMILY = 24
+PER_FAMILY = 60
 
 SCENARIO = """duration = {duration}
 step = {step}

@@ -85,7 +85,7 @@ def test_a_second_sweep_into_a_folder_in_use_is_refused(done):
     assert f"another sweep is writing into this folder (process {holder.pid}" in result.stderr
     assert (out / "runs.jsonl").read_bytes() == before
     holder.send_signal(signal.SIGKILL)  # dead: its lock file stays, its lock does not
-    holder.wait()
+    holder.communicate()
     assert (out / ".lock").exists()
     result = vic_run("sweep", path, "--in-process", "-o", out)
     assert result.returncode == 0, result.stderr
@@ -99,8 +99,8 @@ def test_two_sweeps_at_once_write_each_run_once(tmp_path):
     both = [subprocess.Popen([str(EXE), "sweep", str(path), "--in-process", "-o", str(out)],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
             for _ in range(2)]
-    results = [(p.wait(300), p.stderr.read()) for p in both]
-    codes = sorted(code for code, _ in results)
+    results = [(p.communicate(timeout=300)[1], p.returncode) for p in both]
+    codes = sorted(code for _, code in results)
     assert codes in ([0, 0], [0, 2]), results  # the second waited its turn or was refused
     rows = _rows(out)
     assert len(rows) == 3 and len({r["id"] for r in rows}) == 3

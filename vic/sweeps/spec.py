@@ -40,6 +40,7 @@ AXIS = {"key", "values", "linspace", "uniform", "normal", "integers", "count", "
 SIGNAL = {"signal", "stat", "from", "to"}
 PLOT = {"metrics", "x", "y"}
 COUNT = numbers.Range(1, numbers.MAX_POINTS, integer=True)  # an axis's or a sweep's points
+INT64 = numbers.Range(-2**63, 2**63 - 1, integer=True)  # an integers axis's bounds (numpy's)
 COMBINE = ("grid", "zip", "random")
 DISTRIBUTIONS = ("uniform", "normal", "integers")
 FILE_KEYS = (("controller", "schedule"), ("controller", "demonstrations"))
@@ -318,12 +319,15 @@ def _axis(c: _Checker, axis: dict, keys: tuple, combine: str, seed: int) -> Axis
             why = allowed.why(v)
             if why:
                 c.fail(keys + ("linspace",), f"[start, stop, count]: {what}: {why}")
-        values = [float(f"{v:.12g}") for v in np.linspace(start, stop, int(n))]
+        values = [float(f"{v:.12g}") for v in np.linspace(float(start), float(stop), int(n))]
     else:
         a, b = _numbers(c, axis, keys, kind, 2)
+        allowed = INT64 if kind == "integers" else numbers.Range()
         for v in (a, b):
-            if numbers.Range().why(v):
-                c.fail(keys + (kind,), f"{numbers.Range().why(v)}")
+            if allowed.why(v):
+                c.fail(keys + (kind,), allowed.why(v))
+        if kind != "integers":
+            a, b = float(a), float(b)
         if kind in ("uniform", "integers") and not a < b or kind == "normal" and b <= 0:
             c.fail(keys + (kind,), "expected [low, high] with low < high" if kind != "normal"
                    else "expected [mean, std] with std > 0")
