@@ -18,7 +18,8 @@ FOLDERS = {"vic": "vic", "plant": "vic.plant", "cli": "vic.cli", "fmu_src": "vic
            "scenarios": "vic.scenarios"}
 # Lowest first: a module may import its own layer and the layers below, never one above.
 LAYERS = (
-    ("foundation", ("vic", "vic.errors", "vic.stop", "vic.resources", "vic.cache", "vic.checkout",
+    ("foundation", ("vic", "vic.errors", "vic.stop", "vic.numbers", "vic.outputs", "vic.resources",
+                    "vic.cache", "vic.checkout",
                     "vic.plant", "vic.fmu_src", "vic.scenarios")),
     ("model", ("vic.model",)),
     ("controller", ("vic.controller",)),

@@ -20,6 +20,11 @@ MAX_SCALAR_WORK = 10_000_000  # scalar samples over a whole schedule (about 20 s
 MAX_SEED = 2**63 - 1  # seeds are numpy's: integers >= 0
 
 
+def _show(x: float) -> str:
+    """A bound as written: integers in full (2**63 - 1, 100000), others as %g."""
+    return str(int(x)) if float(x).is_integer() and abs(x) < 1e19 else f"{x:g}"
+
+
 @dataclass(frozen=True)
 class Range:
     """Where a number may lie: [low, high], either end open or absent; `integer` for counts
@@ -36,9 +41,9 @@ class Range:
         """'> 0 and <= 0.1', '>= 0', ''."""
         bounds = []
         if self.low is not None:
-            bounds.append(f"{'>' if self.open_low else '>='} {self.low:g}")
+            bounds.append(f"{'>' if self.open_low else '>='} {_show(self.low)}")
         if self.high is not None:
-            bounds.append(f"{'<' if self.open_high else '<='} {self.high:g}")
+            bounds.append(f"{'<' if self.open_high else '<='} {_show(self.high)}")
         return " and ".join(bounds)
 
     def text(self) -> str:
