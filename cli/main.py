@@ -95,7 +95,8 @@ class _Group(click.Group):
         except BrokenPipeError:  # the reader of our output went away (`| head`): stop quietly
             ctx.exit(1)
         except OSError as exc:  # reading is checked where files are read: this is writing
-            click.echo(f"Error: {exc.filename or ''}: {exc.strerror or exc}", err=True)
+            where = f"{exc.filename}: " if exc.filename else ""
+            click.echo(f"Error: {where}cannot write: {exc.strerror or exc}", err=True)
             ctx.exit(1)
 
 
@@ -189,8 +190,8 @@ def scenarios_copy(folder: str, force: bool) -> None:
         raise InputError(f"{existing[0]} exists already ({len(existing)} files would be "
                          "overwritten); give --force to overwrite them")
     for f in files:
-        (target / f).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(source / f, target / f)
+        with outputs.writing(target / f, [source / f]) as partial:
+            shutil.copyfile(source / f, partial)
     sweeps = sum(f.parts[0] == "sweeps" for f in files)
     click.echo(f"wrote {sum(f.suffix == '.toml' for f in files) - sweeps} scenarios, {sweeps} "
                f"sweeps and {sum(f.suffix == '.csv' for f in files)} demonstrations to {target}")

@@ -211,3 +211,12 @@ def small_sweep(tmp_path) -> Path:
     path.write_text('base = "one_obstacle"\n[set]\nduration = 0.2\n[[axes]]\n'
                     'key = "controller.k_avoid"\nvalues = [1.0, 2.0]\n')
     return path
+
+
+def test_a_sweep_whose_writes_fail_names_the_file_and_leaves_no_partial_file(tmp_path,
+                                                                            small_sweep):
+    out = tmp_path / "out"
+    line = _one_error_line(_vic_run("sweep", small_sweep, "--in-process", "-o", out,
+                                    limit_bytes=300), 1)
+    assert line.startswith("Error: /") and ": cannot write: File too large" in line, line
+    assert _leftovers(tmp_path) == []

@@ -19,6 +19,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from vic import outputs
 from vic.controller.export import export
 from vic.cosim import runner
 from vic.errors import InputError, RunError
@@ -124,17 +125,18 @@ class Store:
         log = row.pop("log", None)
         if log is not None:
             self.logs.mkdir(exist_ok=True)
-            path = self.logs / f"{row['id']}.mcap"
-            partial = path.with_name(path.name + ".partial")
-            partial.write_bytes(log)
-            partial.replace(path)
-            row["log"] = str(path.relative_to(self.folder))
+            with outputs.writing(self.logs / f"{row['id']}.mcap") as partial:
+                partial.write_bytes(log)
+            row["log"] = f"logs/{row['id']}.mcap"
         else:
             row["log"] = ""
-        with open(self.path, "a") as out:
-            out.write(json.dumps(row, allow_nan=True) + "\n")
-            out.flush()
-            os.fsync(out.fileno())
+        try:
+            with open(self.path, "a") as out:
+                out.write(json.dumps(row, allow_nan=True) + "\n")
+                out.flush()
+                os.fsync(out.fileno())
+        except OSError as exc:
+            raise outputs.OutputError(f"{self.path}: cannot write: {exc.strerror}") from None
         return row
 
 

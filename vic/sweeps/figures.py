@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from vic import outputs
 from vic.sweeps.spec import Sweep
 
 
@@ -48,7 +49,8 @@ def draw(sweep: Sweep, rows: list[dict], folder: Path) -> list[Path]:
             _line(right, sweep.plot_axes[0], sweep.plot_axes[1], metric, rows)
         fig.suptitle(f"{sweep.name}: {metric}")
         paths.append(folder / _file(metric))
-        fig.savefig(paths[-1], dpi=110)
+        with outputs.writing(paths[-1], [sweep.path]) as partial:
+            fig.savefig(partial, dpi=110)
     return paths
 
 

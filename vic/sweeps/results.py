@@ -13,6 +13,7 @@ import json
 import math
 from pathlib import Path
 
+from vic import outputs
 from vic.sweeps.spec import Sweep
 
 FIXED = ("passed", "error", "wall_time_s", "loop_time_s", "worker", "log")
@@ -64,18 +65,16 @@ def write(sweep: Sweep, rows: list[dict], folder: Path) -> None:
             arrays[n] = pa.array([json.dumps(v) for v in values], pa.string())
         else:
             arrays[n] = pa.array(values)
-    partial = folder / "results.parquet.partial"
-    pq.write_table(pa.table(arrays) if rows else pa.table({n: pa.array([]) for n in names}),
-                   partial)
-    partial.replace(folder / "results.parquet")
-    partial = folder / "results.csv.partial"
-    with open(partial, "w", newline="") as out:
+    with outputs.writing(folder / "results.parquet", [sweep.path]) as partial:
+        pq.write_table(pa.table(arrays) if rows else pa.table({n: pa.array([]) for n in names}),
+                       partial)
+    with outputs.writing(folder / "results.csv", [sweep.path]) as partial, \
+            open(partial, "w", newline="") as out:
         writer = csv.writer(out)
         writer.writerow(names)
         for r in rows:
             writer.writerow([repr(v) if isinstance(v, float) else _cell(v)
                              for v in (r[n] for n in names)])
-    partial.replace(folder / "results.csv")
 
 
 def _fmt(value) -> str:
@@ -136,6 +135,5 @@ a run passes when {criteria}. {html.escape(note)}</p>
 {chr(10).join(body)}
 </table></body></html>
 """
-    partial = folder / "index.html.partial"
-    partial.write_text(page)
-    partial.replace(folder / "index.html")
+    with outputs.writing(folder / "index.html", [sweep.path]) as partial:
+        partial.write_text(page)
