@@ -89,6 +89,14 @@ def test_a_fifo_is_written_through(tmp_path):
     assert got[0] == (tmp_path / "plain.mcap").read_bytes()
 
 
+def test_a_fifo_that_no_process_reads_is_an_error_not_a_hang(tmp_path):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    line = _one_error_line(_vic_run("recover", LOG, "-o", fifo), 1)
+    assert f"{fifo}: a FIFO that no process reads" in line
+    assert stat.S_ISFIFO(fifo.lstat().st_mode) and _leftovers(tmp_path) == []
+
+
 @pytest.mark.parametrize("kind", ["folder", "socket"])
 def test_a_folder_or_a_socket_is_refused(tmp_path, kind):
     target = tmp_path / "target"

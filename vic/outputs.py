@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import shutil
 import stat
@@ -93,12 +94,25 @@ def writing(path: str | Path, inputs: Iterable[str | Path] = (), *,
         if regular:
             os.replace(partial, target)
         else:
-            with open(partial, "rb") as source, open(target, "wb") as sink:
+            with open(partial, "rb") as source, _open_through(target) as sink:
                 shutil.copyfileobj(source, sink)
     except OSError as exc:
         raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from None
     finally:
         partial.unlink(missing_ok=True)
+
+
+def _open_through(target: Path):
+    """A device or a FIFO opened for writing; a FIFO that no process reads is an
+    OutputError, not a wait without end."""
+    try:
+        fd = os.open(target, os.O_WRONLY | os.O_NONBLOCK)
+    except OSError as exc:
+        if exc.errno == errno.ENXIO:
+            raise OutputError(f"{target}: a FIFO that no process reads") from None
+        raise
+    os.set_blocking(fd, True)
+    return os.fdopen(fd, "wb")
 
 
 def folder(path: str | Path, *, what: str = "output folder") -> Path:

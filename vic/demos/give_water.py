@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from vic import outputs
 from vic.demos.trajectory import Trajectory, save
 
 
@@ -97,6 +98,5 @@ def demonstrations(n: int = 20, seed: int = 0, task: GiveWater = GiveWater()) ->
 
 def write_set(folder: str | Path, n: int = 20, seed: int = 0) -> list[Path]:
     """Write a demonstration set into `folder` (created if missing)."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    folder = outputs.folder(folder, what="demonstrations' folder")
     return [save(d, folder / d.source) for d in demonstrations(n, seed)]
