@@ -370,9 +370,11 @@ def run(scenario: str, out: str | None, fmi: str, gui: bool) -> None:
     """Run a scenario (a file, or a shipped scenario's name): the controller FMU and the
     PyBullet WAM, logged to MCAP."""
     from vic.stop import stop_on_signals
+    from vic.workflows.run import check_outputs
     from vic.workflows.run import run as run_scenario
 
     loaded = _scenario(scenario)
+    check_outputs(loaded, Path(out) if out else loaded.output)  # before the progress bar
     n = numbers.steps(loaded.duration, loaded.step)
     with stop_on_signals() as stop, click.progressbar(length=n, label=f"{loaded.name}",
                                                       file=sys.stderr) as bar:

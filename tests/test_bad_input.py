@@ -220,3 +220,8 @@ def test_a_signal_at_start_up_exits_128_plus_n_and_leaves_nothing(tmp_path, comm
         assert not (out / "r.mcap").exists() or subprocess.run(
             [str(EXE), "info", out / "r.mcap"], capture_output=True).returncode == 0
     assert _digest(DEMOS) == inputs
+
+
+def test_a_run_into_a_device_is_refused_in_one_line():
+    refused(vic_run("run", "give_water", "-o", "/dev/null"), "/dev/null",
+            "the log must be a regular file")

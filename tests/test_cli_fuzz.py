@@ -2,7 +2,8 @@
 compare, sweep and demos, and the numbers of scenario, sweep and tolerance files, mutated to
 NaN, infinities, 0, negatives, 1e300, 1e-300, huge counts and wrong types. Each case runs
 `vic-run` under a memory limit and a timeout and must end with exit 0, 1 or 2, no traceback,
-one error line, no partial file, and its inputs unchanged. CASES cases in all (README)."""
+one error line, no partial file, and its inputs unchanged. Tables given values of other
+types too. CASES cases in all (README)."""
 
 import concurrent.futures
 import hashlib
@@ -109,6 +110,45 @@ def _option_case(rng, family):
     return {"id": f"{' '.join(before[:2])} {option} {value}".strip(), "files": {}, "args": args}
 
 
+STRUCTURE = {  # file -> its tables and arrays, each replaced by a value of another type
+    "x.toml": (SCENARIO, SCENARIO_DEFAULTS, ["run", "x.toml", "-o", "out/r.mcap"],
+               ["robot", "controller", "obstacles", "pushes", "scene"]),
+    "s.toml": (SWEEP, SWEEP_DEFAULTS, ["sweep", "s.toml", "--point", "1", "-o", "out/p.toml"],
+               ["set", "signals", "axes", "pass", "seed"]),
+    "t.toml": (TOLERANCES, TOLERANCE_DEFAULTS,
+               ["compare", "log.mcap", "log.mcap", "--tolerances", "t.toml"],
+               ["default", "signals"]),
+}
+WRONG_TYPES = ["3", "'text'", "[1]", "{}", "[{}]"]
+
+
+def _without(text: str, key: str) -> str:
+    """`text` without its table or array of tables `key` ([key], [key.x], [[key]]) or its
+    top-level `key = ...` line."""
+    out, skipping = [], False
+    for line in text.splitlines():
+        header = line.strip("[]") if line.startswith("[") else None
+        if header is not None:
+            skipping = header == key or header.startswith(key + ".")
+        elif not skipping and line.split(" = ")[0] == key and not any(
+                o.startswith("[") for o in out):
+            continue
+        if not skipping:
+            out.append(line)
+    return "\n".join(out) + "\n"
+
+
+def _structure_cases() -> list[dict]:
+    out = []
+    for name, (template, defaults, command, keys) in STRUCTURE.items():
+        for key in keys:
+            for value in WRONG_TYPES:
+                text = f"{key} = {value}\n" + _without(template.format(**defaults), key)
+                out.append({"id": f"{name}:{key}={value}", "files": {name: text},
+                            "args": command})
+    return out
+
+
 def cases() -> dict[str, list[dict]]:
     rng = random.Random(SEED)
     return {
@@ -122,6 +162,7 @@ def cases() -> dict[str, list[dict]]:
                                    "--report", "out/report"]) for _ in range(PER_FAMILY)],
         "options": [_option_case(rng, rng.choice(sorted(OPTIONS)))
                     for _ in range(2 * PER_FAMILY)],
+        "structure": _structure_cases(),
     }
 
 

@@ -59,7 +59,7 @@ class Range:
         if isinstance(value, float) and math.isnan(value):
             return f"{expected}, got nan"
         if isinstance(value, float) and math.isinf(value) and not self.infinite:
-            return f"{expected} (finite), got {value}"
+            return f"{expected}, got {value}"
         if self.integer and not (isinstance(value, int) or float(value).is_integer()):
             return f"{expected}, got {value!r}"
         if self.low is not None and (value <= self.low if self.open_low else value < self.low):

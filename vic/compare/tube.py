@@ -76,6 +76,10 @@ def load_tolerances(path: str | Path) -> Tolerances:
     unknown = set(data) - {"default", "signals"}
     if unknown:
         raise CompareError(f"{path}: {sorted(unknown)[0]}: unknown key (default, signals)")
+    if not isinstance(data.get("default", {}), dict):
+        raise CompareError(f"{path}: default: expected a table ([default])")
+    if not isinstance(data.get("signals", []), list):
+        raise CompareError(f"{path}: signals: expected an array of tables ([[signals]])")
     default = tolerance(data.get("default", {}), "default", DEFAULTS)
     base = {"abs": default.abs, "rel": default.rel, "time": default.time}
     overrides = []

@@ -374,8 +374,9 @@ def _first(axis: Axis) -> dict:
 def _metrics(c: _Checker, data: dict, rules: list[str]) -> Metrics:
     """The declared metrics, and the summary metrics the pass rules name."""
     names = _list(c, data, "metrics")
+    declared = c.table(data.get("signals", {}), ("signals",), data.get("signals", {}))
     names = names + [r for r in rules if r not in names and summary_metric(r) is not None
-                     and r not in data.get("signals", {})]
+                     and r not in declared]
     summary = []
     for name in names:
         if not isinstance(name, str) or summary_metric(name) is None:
@@ -383,8 +384,7 @@ def _metrics(c: _Checker, data: dict, rules: list[str]) -> Metrics:
                    f"{', '.join(SUMMARY)}, clearance.<obstacle>)")
         summary.append(name)
     signals = []
-    for name, spec in c.table(data.get("signals", {}), ("signals",),
-                              data.get("signals", {})).items():
+    for name, spec in declared.items():
         keys = ("signals", name)
         c.table(spec, keys, SIGNAL)
         text = c.string(spec, keys + ("signal",))
