@@ -18,9 +18,9 @@ def fmu_sources() -> Path:
     return path("vic.fmu_src")
 
 
-def urdf() -> Path:
-    """The WAM's URDF (plant/wam7.urdf of the checkout)."""
-    return path("vic.plant", "wam7.urdf")
+def urdf(name: str = "wam7.urdf") -> Path:
+    """A shipped robot's URDF (plant/NAME of the checkout; default the WAM's)."""
+    return path("vic.plant", name)
 
 
 def scenarios() -> Path:

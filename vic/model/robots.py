@@ -1,0 +1,69 @@
+"""The shipped robots as data: a URDF, the links that bound the controlled chain, and the
+poses and damping vic uses with it (docs/model.md says where every number comes from).
+Angles in rad, damping in N m s/rad."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from vic import resources
+from vic.model.urdf import Chain, read_chain
+
+
+@dataclass(frozen=True)
+class Robot:
+    name: str
+    urdf: Path
+    base_link: str
+    tool_link: str  # the TCP: the controlled frame
+    ready: tuple[float, ...]  # the IK seed near the task's start
+    home: tuple[float, ...]
+    joint_damping: float  # viscous friction the plant applies at each joint
+    source: str  # where its numbers come from
+
+    @cached_property
+    def chain(self) -> Chain:
+        return read_chain(self.urdf, self.tool_link)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(j.name for j in self.chain.revolute)
+
+    @property
+    def torque_limits(self) -> np.ndarray:
+        """(N,) N m, the URDF's efforts."""
+        return np.array([j.effort for j in self.chain.revolute])
+
+    @property
+    def reach(self) -> float:
+        """m, an upper bound of the TCP's distance from the first joint: the lengths of the
+        joint offsets after it, added up."""
+        first = next(k for k, j in enumerate(self.chain.joints) if j.type == "revolute")
+        return float(sum(np.linalg.norm(j.origin.xyz) for j in self.chain.joints[first + 1:]))
+
+
+# WAM: ready is a posture near the start of the give-water task (tool forward, elbow bent,
+# wrist clear of its singularity); home is Barrett's "Standard" home (0, -1.9, 0, 3.14, 0, 0,
+# 0) with J4 clamped to the manual's 3.1 rad limit (wrist-singular: theta_6 = 0).
+WAM = Robot(
+    name="wam", urdf=resources.urdf("wam7.urdf"), base_link="wam_base", tool_link="wam_tool",
+    ready=(0.0, 0.4, 0.0, 2.2, 0.0, -1.0, 0.0), home=(0.0, -1.9, 0.0, 3.1, 0.0, 0.0, 0.0),
+    joint_damping=0.0,
+    source="Barrett WAM: Barrett's DH table and libbarrett's inertial specifications (2008)")
+
+# Panda: ready and home are Franka's "ready" pose (elbow up, hand down, flange square).
+PANDA = Robot(
+    name="panda", urdf=resources.urdf("panda.urdf"), base_link="panda_link0",
+    tool_link="panda_tcp",
+    ready=(0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4),
+    home=(0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4),
+    joint_damping=0.0,
+    source="Franka Emika Panda: Franka's modified DH table and limits; dynamics identified "
+           "by Gaz et al., RA-L 2019; the hand a rigid body")
+
+SHIPPED = {r.name: r for r in (WAM, PANDA)}
