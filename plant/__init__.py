@@ -1,3 +1,3 @@
-"""The simulated Barrett WAM (installed as vic.plant): wam7.urdf, the robot description that
-vic.model.robot shares with the symbolic model, and vic.plant.wam.WamPlant, a PyBullet
-simulation of it under torque control."""
+"""The simulated arms (installed as vic.plant): the shipped robots' URDFs (wam7.urdf, the
+Barrett WAM; panda.urdf, the Franka Panda; vic.model.robots describes both) and
+vic.plant.arm.ArmPlant, a PyBullet simulation of any of them under torque control."""

@@ -24,7 +24,7 @@ LAYERS = (
     ("model", ("vic.model",)),
     ("controller", ("vic.controller",)),
     ("learning and scenario", ("vic.demos", "vic.learning", "vic.scenario")),
-    ("co-simulation", ("vic.cosim", "vic.plant.wam")),
+    ("co-simulation", ("vic.cosim", "vic.plant.arm")),
     ("logs, comparison and rendering", ("vic.logs", "vic.compare", "vic.plots", "vic.render")),
     ("workflows", ("vic.workflows",)),
     ("sweeps", ("vic.sweeps",)),
@@ -73,7 +73,7 @@ def _imports(module: str, path: Path) -> set[str]:
 
 def test_every_import_goes_down_the_layers():
     modules = _modules()
-    assert "vic.plant.wam" in modules and "vic.cli.main" in modules
+    assert "vic.plant.arm" in modules and "vic.cli.main" in modules
     upward = []
     for module, path in modules.items():
         for imported in _imports(module, path):

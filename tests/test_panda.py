@@ -156,3 +156,19 @@ def test_the_ready_pose_is_inside_the_limits_and_holds_the_hand_down(model):
     assert np.all((q > LOWER) & (q < UPPER))
     _, quat = (np.array(v).ravel() for v in model.tcp_pose(q))
     assert _rotation(quat)[2, 2] == pytest.approx(-1, abs=1e-9)  # the TCP's z points down
+
+
+def test_the_panda_plant_holds_still_under_the_models_gravity_compensation(model):
+    from vic.plant.arm import ArmPlant
+
+    q0 = np.array(PANDA.ready) + 0.2
+    with ArmPlant(robot=PANDA, q0=q0) as plant:
+        assert plant.joint_names == PANDA.joint_names and plant.n == 7
+        for _ in range(2000):  # 2 s at 1 kHz
+            plant.step(np.array(model.gravity(plant.state()[0])).ravel())
+        q, dq = plant.state()
+    assert np.abs(q - q0).max() < 1e-4 and np.abs(dq).max() < 1e-4
+    with ArmPlant(robot=PANDA, q0=q0) as plant:  # and without it, it falls
+        for _ in range(500):
+            plant.step(np.zeros(7))
+        assert np.abs(plant.state()[0] - q0).max() > 0.05

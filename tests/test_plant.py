@@ -5,12 +5,12 @@ import pybullet
 import pytest
 
 from vic.model import robot as description
-from vic.plant.wam import WamPlant
+from vic.plant.arm import ArmPlant
 
 
 @pytest.fixture
 def wam():
-    with WamPlant() as w:
+    with ArmPlant() as w:
         yield w
 
 
@@ -52,7 +52,7 @@ def test_torque_is_clipped_at_the_peak_torques_and_reported(wam):
 
 def test_a_joint_driven_into_its_limit_stops_there(model):
     # J4 pushed at its peak torque towards its 3.1 rad upper limit from 0.1 rad away.
-    with WamPlant(q0=(0, 0, 0, 3.0, 0, 0, 0)) as wam:
+    with ArmPlant(q0=(0, 0, 0, 3.0, 0, 0, 0)) as wam:
         highest = 0.0
         for _ in range(1500):
             q, _ = wam.state()
@@ -71,7 +71,7 @@ def test_joint_damping_is_an_explicit_viscous_torque(model):
     dq0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
     energies = {}
     for damping in (0.0, 0.05):
-        with WamPlant(q0=(0, 0, 0, 1.0, 0, 0.5, 0), joint_damping=damping) as wam:
+        with ArmPlant(q0=(0, 0, 0, 1.0, 0, 0.5, 0), joint_damping=damping) as wam:
             wam.set_state((0, 0, 0, 1.0, 0, 0.5, 0), dq0)
             for _ in range(500):
                 q, _ = wam.state()
@@ -86,7 +86,7 @@ def test_joint_damping_is_an_explicit_viscous_torque(model):
 def test_a_push_accelerates_the_arm_by_inverse_mass_times_jacobian_transpose(model):
     q = np.array(description.HOME) + np.array([0.2, 0.3, -0.1, -0.4, 0.3, 0.6, 0.1])
     wrench = np.array([5.0, -3.0, 8.0, 0.4, 0.2, -0.3])
-    with WamPlant(q0=q) as wam:
+    with ArmPlant(q0=q) as wam:
         wam.push("wam_tool", wrench[:3], wrench[3:], start=0.0, duration=0.002)
         assert len(wam.active_pushes()) == 1
         wam.step(_gravity(model, q))
@@ -137,7 +137,7 @@ def test_visual_obstacle_does_not_touch_the_arm(model):
     # A visual safety sphere right on the TCP must not change the motion at all.
     runs = []
     for with_sphere in (False, True):
-        with WamPlant() as wam:
+        with ArmPlant() as wam:
             if with_sphere:
                 wam.add_obstacle("on_tcp", wam.tcp_pose()[0], 0.1)
             for _ in range(300):
@@ -170,7 +170,7 @@ def test_tcp_pose_is_the_models(wam, model):
 
 
 def _scripted_run():
-    with WamPlant(q0=(0.1, -1.5, 0.2, 2.5, 0.1, 0.3, 0.0), joint_damping=0.1) as wam:
+    with ArmPlant(q0=(0.1, -1.5, 0.2, 2.5, 0.1, 0.3, 0.0), joint_damping=0.1) as wam:
         wam.push("wam_tool", (3.0, 0, -2.0), (0, 0.1, 0), start=0.05, duration=0.1)
         wam.add_obstacle("ball", (0.5, 0, 0.5), 0.05)
         trace = []
@@ -194,7 +194,7 @@ def test_bad_commands_are_rejected(wam):
     with pytest.raises(ValueError, match="shape"):
         wam.set_state(np.zeros(3))
     with pytest.raises(ValueError, match="time_step must be > 0"):
-        WamPlant(time_step=0.0)
+        ArmPlant(time_step=0.0)
 
 
 def test_importing_the_plant_prints_nothing():
@@ -202,6 +202,6 @@ def test_importing_the_plant_prints_nothing():
     import subprocess
     import sys
 
-    done = subprocess.run([sys.executable, "-c", "import vic.plant.wam"], capture_output=True,
+    done = subprocess.run([sys.executable, "-c", "import vic.plant.arm"], capture_output=True,
                           text=True, check=True)
     assert done.stdout == "" and done.stderr == ""

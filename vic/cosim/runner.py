@@ -96,9 +96,9 @@ def prepare(scenario: Scenario, fmi: int, output: Path) -> Setup:
 
 
 def _plant(scenario: Scenario, q0: np.ndarray, gui: bool):
-    from vic.plant.wam import WamPlant  # PyBullet, only once a run starts
+    from vic.plant.arm import ArmPlant  # PyBullet, only once a run starts
 
-    wam = WamPlant(time_step=scenario.step, gui=gui, joint_damping=scenario.joint_damping, q0=q0)
+    wam = ArmPlant(time_step=scenario.step, gui=gui, joint_damping=scenario.joint_damping, q0=q0)
     for ob in scenario.obstacles:
         wam.add_obstacle(ob.name, ob.centre(0.0), ob.radius)
     for p in scenario.pushes:

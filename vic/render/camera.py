@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vic.errors import InputError
-from vic.plant.wam import pybullet_module
+from vic.plant.arm import pybullet_module
 
 TARGET = (0.3, 0.0, 0.42)  # m, base frame: between the robot and the person's mouth
 PRESETS = {  # name: (azimuth, elevation) deg, distance m

@@ -16,7 +16,7 @@ from scipy.spatial import ConvexHull
 from vic.controller.contract import MODES
 from vic.logs.ellipsoid import principal_axes
 from vic.logs.reader import Run
-from vic.plant.wam import WamPlant
+from vic.plant.arm import ArmPlant
 from vic.render.camera import Camera
 
 AWAY = (0.0, 0.0, -50.0)  # m: where an inactive obstacle waits, out of every view
@@ -45,7 +45,7 @@ class Renderer:
         self._folder = tempfile.TemporaryDirectory(prefix="vic-render-")
         urdf = Path(self._folder.name) / "robot.urdf"
         urdf.write_text(run.urdf)
-        self.plant = WamPlant(urdf=urdf, q0=run.q[0])
+        self.plant = ArmPlant(urdf=urdf, q0=run.q[0])
         mouth = _mouth(run)
         if mouth is not None:
             self.plant.add_head(mouth)

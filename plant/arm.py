@@ -1,9 +1,10 @@
-"""A PyBullet simulation of the Barrett WAM under joint-torque control.
+"""A PyBullet simulation of a serial arm (a vic.model.robots.Robot: the WAM by default) under
+joint-torque control.
 
 Torque control done right: the default velocity motors are switched off, inertias come from
 the URDF, Bullet's own link damping is zeroed and joint damping is an explicit viscous term
 (tau_damping = -D dq) that the plant adds itself. Commanded torques are clipped at the URDF's
-peak torques (Barrett's); each step reports which joints saturated and which sit at a limit.
+peak torques; each step reports which joints saturated and which sit at a limit.
 URDF joint limits are hard stops (Bullet joint-limit constraints).
 
 The same sequence of calls gives bit-identical states (DIRECT mode, fixed step).
@@ -22,7 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from vic.model import robot
+from vic.model.robot import GRAVITY
+from vic.model.robots import WAM, Robot
 
 
 @functools.cache
@@ -52,11 +54,11 @@ class StepReport:
 
     command: list  # the commanded torques, Nm
     applied: list  # the motor torques after saturation, Nm (damping not included)
-    _plant: "WamPlant"
+    _plant: "ArmPlant"
 
     @property
     def tau(self) -> np.ndarray:
-        """(7,) motor torque after saturation, Nm (damping not included)."""
+        """(N,) motor torque after saturation, Nm (damping not included)."""
         return np.array(self.applied)
 
     @property
@@ -65,12 +67,12 @@ class StepReport:
 
     @property
     def saturated(self) -> np.ndarray:
-        """(7,) bool, the command exceeded the peak torque."""
+        """(N,) bool, the command exceeded the peak torque."""
         return np.array(self.applied) != np.array(self.command)
 
     @property
     def at_limit(self) -> np.ndarray:
-        """(7,) bool, the joint is at a position limit after the step."""
+        """(N,) bool, the joint is at a position limit after the step."""
         q = self._plant.state()[0]
         p = self._plant
         return (q <= p.lower + LIMIT_TOLERANCE) | (q >= p.upper - LIMIT_TOLERANCE)
@@ -113,21 +115,24 @@ class _Client:
         return value
 
 
-class WamPlant:
-    """The WAM in its own PyBullet world (one physics client per plant)."""
+class ArmPlant:
+    """A robot in its own PyBullet world (one physics client per plant). `urdf` replaces the
+    robot's URDF (the same joints: a log's own copy, for rendering)."""
 
     def __init__(self, *, time_step: float = 1e-3, gui: bool = False, joint_damping=0.0,
-                 q0=robot.HOME, urdf: str | Path = robot.URDF_PATH):
+                 q0=None, robot: Robot = WAM, urdf: str | Path | None = None):
+        urdf = robot.urdf if urdf is None else urdf
+        q0 = robot.home if q0 is None else q0
         if time_step <= 0:
             raise ValueError(f"time_step must be > 0 s, got {time_step}")
         self._p = _Client(gui)
         self._p.setPhysicsEngineParameter(fixedTimeStep=time_step, deterministicOverlappingPairs=1)
-        self._p.setGravity(*robot.GRAVITY)
+        self._p.setGravity(*GRAVITY)
         self.time_step = time_step
         self._steps = 0
         self.robot = self._p.loadURDF(str(urdf), useFixedBase=True,
                                       flags=self._p.URDF_USE_INERTIA_FROM_FILE)
-        self.link_index = {robot.BASE_LINK: -1}
+        self.link_index = {robot.base_link: -1}
         joints = []
         for j in range(self._p.getNumJoints(self.robot)):
             info = self._p.getJointInfo(self.robot, j)
@@ -135,22 +140,25 @@ class WamPlant:
             if info[2] == self._p.JOINT_REVOLUTE:
                 joints.append(info)
         self.joint_names = tuple(info[1].decode() for info in joints)
-        if self.joint_names != robot.JOINT_NAMES:
-            raise ValueError(f"{urdf}: revolute joints {self.joint_names}, expected {robot.JOINT_NAMES}")
+        if self.joint_names != robot.joint_names:
+            raise ValueError(f"{urdf}: revolute joints {self.joint_names}, expected "
+                             f"{robot.joint_names}")
+        self.n = n = len(joints)
         self._joints = [info[0] for info in joints]
         self.lower = np.array([info[8] for info in joints])
         self.upper = np.array([info[9] for info in joints])
         self.peak_torque = np.array([info[10] for info in joints])
-        self.joint_damping = np.broadcast_to(np.asarray(joint_damping, float), (7,)).copy()
+        self.joint_damping = np.broadcast_to(np.asarray(joint_damping, float), (n,)).copy()
         self._damped = bool(self.joint_damping.any())
         self._peak = self.peak_torque.tolist()
-        self._tool = self.link_index[robot.TOOL_LINK]
+        self.tool_link = robot.tool_link
+        self._tool = self.link_index[robot.tool_link]
         for link in self.link_index.values():
             self._p.changeDynamics(self.robot, link, linearDamping=0.0, angularDamping=0.0,
                                    jointDamping=0.0)
         # Velocity motors are on by default and would fight the torque command.
         self._p.setJointMotorControlArray(self.robot, self._joints, self._p.VELOCITY_CONTROL,
-                                          forces=[0.0] * 7)
+                                          forces=[0.0] * n)
         self.pushes: list[Push] = []
         self.obstacles: dict[str, Sphere] = {}
         self.saturation_count = 0  # steps in which at least one joint saturated
@@ -165,23 +173,24 @@ class WamPlant:
         return self._steps * self.time_step
 
     def set_state(self, q, dq=None) -> None:
-        """Teleport the joints to q (7,) rad with velocities dq (7,) rad/s (default zero)."""
+        """Teleport the joints to q (N,) rad with velocities dq (N,) rad/s (default zero)."""
+        n = self.n
         q = np.asarray(q, float)
-        dq = np.zeros(7) if dq is None else np.asarray(dq, float)
-        if q.shape != (7,) or dq.shape != (7,):
-            raise ValueError(f"q and dq must have shape (7,), got {q.shape} and {dq.shape}")
+        dq = np.zeros(n) if dq is None else np.asarray(dq, float)
+        if q.shape != (n,) or dq.shape != (n,):
+            raise ValueError(f"q and dq must have shape ({n},), got {q.shape} and {dq.shape}")
         for j, qj, dqj in zip(self._joints, q, dq):
             self._p.resetJointState(self.robot, j, float(qj), float(dqj))
         self._state = None
         self._sync_glass()
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
-        """Joint positions (7,) rad and velocities (7,) rad/s (read-only arrays)."""
+        """Joint positions (N,) rad and velocities (N,) rad/s (read-only arrays)."""
         both = self.state_vector()
-        return both[:7], both[7:]
+        return both[:self.n], both[self.n:]
 
     def state_vector(self) -> np.ndarray:
-        """(14,) joint positions then velocities, read-only (one array: cheap to copy on)."""
+        """(2N,) joint positions then velocities, read-only (one array: cheap to copy on)."""
         if self._state is None:
             states = self._p.getJointStates(self.robot, self._joints)
             self._state = np.array([s[0] for s in states] + [s[1] for s in states])
@@ -200,14 +209,14 @@ class WamPlant:
 
     def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """TCP (link wam_tool) position (3,) m and quaternion (4,) w,x,y,z."""
-        return self.link_pose(robot.TOOL_LINK)
+        return self.link_pose(self.tool_link)
 
     # -- stepping ------------------------------------------------------------------------
     def step(self, tau) -> StepReport:
-        """Apply joint torques tau (7,) Nm for one time step and advance the simulation."""
+        """Apply joint torques tau (N,) Nm for one time step and advance the simulation."""
         command = np.asarray(tau, float).tolist()  # plain floats: the per-step checks stay cheap
-        if len(command) != 7 or not math.isfinite(sum(command)):
-            raise ValueError(f"tau must be 7 finite torques, got {tau!r}")
+        if len(command) != self.n or not math.isfinite(sum(command)):
+            raise ValueError(f"tau must be {self.n} finite torques, got {tau!r}")
         applied = [p if t > p else (-p if t < -p else t) for t, p in zip(command, self._peak)]
         if applied != command:
             self.saturation_count += 1
@@ -342,7 +351,7 @@ class WamPlant:
             self._p.disconnect()
             self._p = None
 
-    def __enter__(self) -> "WamPlant":
+    def __enter__(self) -> "ArmPlant":
         return self
 
     def __exit__(self, *exc) -> None:
