@@ -12,7 +12,9 @@ from pathlib import Path
 import numpy as np
 
 from vic import resources
-from vic.model.urdf import Chain, read_chain
+from vic.model.urdf import Chain, UrdfError, read_chain
+
+MIN_JOINTS = 6  # revolute joints: a 6-D task space needs them
 
 
 @dataclass(frozen=True)
@@ -28,7 +30,14 @@ class Robot:
 
     @cached_property
     def chain(self) -> Chain:
-        return read_chain(self.urdf, self.tool_link)
+        """The controlled chain from the base to the tool link; UrdfError if it has fewer
+        than MIN_JOINTS revolute joints (a task space of 6 needs them)."""
+        chain = read_chain(self.urdf, self.tool_link, self.base_link)
+        if len(chain.revolute) < MIN_JOINTS:
+            raise UrdfError(f"{self.urdf}: {len(chain.revolute)} revolute joints from "
+                            f"{self.base_link!r} to {self.tool_link!r}; vic needs at least "
+                            f"{MIN_JOINTS}")
+        return chain
 
     @property
     def joint_names(self) -> tuple[str, ...]:

@@ -93,13 +93,26 @@ def _inertial(link: ET.Element, where: str) -> Inertial:
     tensor = np.array(
         [[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]], [i["ixz"], i["iyz"], i["izz"]]]
     )
+    moments = np.linalg.eigvalsh(tensor) if np.all(np.isfinite(tensor)) else np.array([np.nan])
+    if not (np.isfinite(m) and m > 0):
+        raise UrdfError(f"{where}: the mass must be > 0, got {m}")
+    # principal moments >= 0 and each at most the sum of the others (PyBullet silently zeroes
+    # an inertia that is not, and the plant would then differ from the model)
+    if not (moments.min() >= 0 and 2 * moments.max() <= moments.sum() * (1 + 1e-9)):
+        raise UrdfError(f"{where}: the inertia is not physically feasible (principal moments "
+                        f"{', '.join(f'{v:.3g}' for v in moments)}: each must be >= 0 and at "
+                        "most the sum of the other two)")
     return Inertial(_origin(elem.find("origin"), where), m, tensor)
 
 
 def _joint(elem: ET.Element, where: str) -> Joint:
     kind = elem.get("type")
+    if kind == "continuous":
+        raise UrdfError(f"{where}: a continuous joint has no limits; vic needs a revolute "
+                        "joint with <limit lower upper effort>")
     if kind not in ("revolute", "fixed"):
-        raise UrdfError(f"{where}: joint type {kind!r} is not supported (revolute or fixed)")
+        raise UrdfError(f"{where}: joint type {kind!r} in the chain from base to tool is not "
+                        "supported (revolute or fixed)")
     parent, child = elem.find("parent"), elem.find("child")
     if parent is None or child is None:
         raise UrdfError(f"{where}: needs <parent> and <child>")
@@ -126,8 +139,10 @@ def _joint(elem: ET.Element, where: str) -> Joint:
     )
 
 
-def read_chain(path: str | Path, tip: str) -> Chain:
-    """Parse `path` and return the chain of joints from its root link to link `tip`."""
+def read_chain(path: str | Path, tip: str, base: str | None = None) -> Chain:
+    """Parse `path` and return the chain of joints from link `base` (default: the URDF's
+    root) to link `tip`. Only the chain's joints and links are checked: joints after the
+    tool or in other branches (a gripper's fingers) may be of any type."""
     path = Path(path)
     try:
         robot = ET.parse(path).getroot()
@@ -136,16 +151,23 @@ def read_chain(path: str | Path, tip: str) -> Chain:
     links = {link.get("name"): link for link in robot.iter("link")}
     by_child = {}
     for elem in robot.iter("joint"):
-        joint = _joint(elem, f"{path}: joint {elem.get('name')!r}")
-        by_child[joint.child] = joint
-    if tip not in links:
-        raise UrdfError(f"{path}: no link named {tip!r}")
-    joints, link = [], tip
-    while link in by_child:
-        joints.append(by_child[link])
-        link = by_child[link].parent
-        if len(joints) > len(by_child):
+        child = elem.find("child")
+        if child is not None:
+            by_child[child.get("link", "")] = elem
+    for name, what in ((tip, "tool"), (base, "base")):
+        if name is not None and name not in links:
+            raise UrdfError(f"{path}: no link named {name!r} (the {what} link)")
+    elements, link = [], tip
+    while link in by_child and link != base:
+        elements.append(by_child[link])
+        parent = by_child[link].find("parent")
+        link = parent.get("link", "") if parent is not None else ""
+        if len(elements) > len(by_child):
             raise UrdfError(f"{path}: the joints form a loop")
-    joints.reverse()
+    if base is not None and link != base:
+        raise UrdfError(f"{path}: link {base!r} (the base) is not on the way from the root to "
+                        f"{tip!r}")
+    elements.reverse()
+    joints = tuple(_joint(e, f"{path}: joint {e.get('name')!r}") for e in elements)
     inertials = {j.child: _inertial(links[j.child], f"{path}: link {j.child!r}") for j in joints}
-    return Chain(root=link, joints=tuple(joints), inertials=inertials)
+    return Chain(root=link, joints=joints, inertials=inertials)

@@ -72,9 +72,10 @@ def _links(chain: Chain, q: ca.SX):
 
 
 def build_model(urdf: str | Path = robot.URDF_PATH, tip: str = robot.TOOL_LINK,
-                gravity=robot.GRAVITY) -> WamModel:
-    """Build the symbolic model of the chain from the URDF's root to link `tip`."""
-    chain = read_chain(urdf, tip)
+                gravity=robot.GRAVITY, base: str | None = None) -> WamModel:
+    """Build the symbolic model of the chain from link `base` (default: the URDF's root) to
+    link `tip`; links after `tip` are not part of it."""
+    chain = read_chain(urdf, tip, base)
     n = len(chain.revolute)
     q = ca.SX.sym("q", n)
     frames = _links(chain, q)
