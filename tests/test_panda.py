@@ -172,3 +172,46 @@ def test_the_panda_plant_holds_still_under_the_models_gravity_compensation(model
         for _ in range(500):
             plant.step(np.zeros(7))
         assert np.abs(plant.state()[0] - q0).max() > 0.05
+
+
+@pytest.fixture(scope="module")
+def panda_fmus(tmp_path_factory):
+    from vic.controller.export import export
+    from vic.demos.give_water import demonstrations
+    from vic.learning.fit import fit_schedule
+    from vic.learning.schedule import save
+
+    tmp = tmp_path_factory.mktemp("panda")
+    schedule = save(fit_schedule(demonstrations(5, seed=0)), tmp / "s.vics")
+    return {fmi: export(schedule, tmp / f"panda{fmi}.fmu", fmi, robot=PANDA) for fmi in (3, 2)}
+
+
+@pytest.mark.parametrize("fmi", [3, 2])
+def test_the_panda_fmu_is_pybullets_inverse_dynamics_in_mode_0(panda_fmus, panda, configs,
+                                                              fmi):
+    """The Panda's own controller FMU (its C generated from panda.urdf), loaded by FMPy."""
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+
+    from fmu_driver import Driver
+
+    assert validate_fmu(str(panda_fmus[fmi])) == []
+    md = read_model_description(panda_fmus[fmi])
+    assert "Franka Emika Panda" in md.description and "panda_joint7" in md.description
+    starts = [v.start for v in md.modelVariables if v.name.startswith("torque_limit")]
+    assert " ".join(map(str, starts)).replace(".0", "").split() == \
+        ["87", "87", "87", "87", "12", "12", "12"]
+    client, body, names = panda
+    fmu = Driver(panda_fmus[fmi], fmi).initialize(mode=0)
+    try:
+        for q in configs[:10]:
+            fmu.set("q", q)
+            fmu.set("dq", np.zeros(7))
+            ref = np.array(pybullet.calculateInverseDynamics(body, list(q), [0.0] * 7, [0.0] * 7,
+                                                             physicsClientId=client))
+            free = np.abs(ref) < TORQUE  # below the torque limits the FMU applies
+            assert np.allclose(fmu.get("tau")[free], ref[free], atol=1e-6)
+            _set(panda, q)
+            assert np.allclose(fmu.get("ee_pos"), _pose(panda, PANDA.tool_link)[0], atol=1e-6)
+    finally:
+        fmu.free()

@@ -71,7 +71,7 @@ def arm_urdf(n: int, seed: int, **changes) -> str:
 
 
 def _robot(path, base="base", tool="tool") -> Robot:
-    return Robot(name="user", urdf=path, base_link=base, tool_link=tool, ready=(0.0,) * 7,
+    return Robot(name="user", title="user's arm", urdf=path, base_link=base, tool_link=tool, ready=(0.0,) * 7,
                  home=(0.0,) * 7, joint_damping=0.0, source="a test")
 
 

@@ -42,24 +42,26 @@ def _generate(basename: str, functions) -> dict[str, str]:
         return {name: (Path(tmp) / name).read_text() for name in (f"{basename}.c", f"{basename}.h")}
 
 
-def generate() -> dict[str, str]:
-    """The generated files' names and texts."""
-    model = build_model()
+def generate(robot=None) -> dict[str, str]:
+    """The generated files' names and texts, for `robot` (a vic.model.robots.Robot; default
+    the WAM, whose files are fmu_src/generated/)."""
+    model = build_model() if robot is None else build_model(robot.urdf, robot.tool_link,
+                                                             base=robot.base_link)
     files = _generate("wam_model", (model.tcp_pose, model.jacobian, model.gravity,
                                     model.mass_matrix, model.quat_rate))
     for name, null_space in (("vic_law", 0), ("vic_law_dynamic", 1)):
         law = laws(model, null_space)
         files.update(_generate(name, (*law.values(), *torque_directions(law).values())))
-    files["contract.h"] = contract.c_header()
+    files["contract.h"] = contract.c_header(robot)
     return files
 
 
-def write(folder: str | Path) -> list[Path]:
+def write(folder: str | Path, robot=None) -> list[Path]:
     """Write the generated files into `folder` (created if missing); return their paths."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, text in generate().items():
+    for name, text in generate(robot).items():
         (folder / name).write_text(text)
         paths.append(folder / name)
     return paths

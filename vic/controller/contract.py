@@ -97,13 +97,15 @@ class Var:
 
 
 @functools.cache
-def variables() -> tuple[Var, ...]:
-    """The FMU's variables, in value-reference order."""
-    from vic.model import robot
-    from vic.model.urdf import read_chain
-
-    # the default torque limits are the URDF's peak torques (Barrett's)
-    peak_torque = tuple(j.effort for j in read_chain(robot.URDF_PATH, robot.TOOL_LINK).revolute)
+def variables(robot=None) -> tuple[Var, ...]:
+    """The FMU's variables, in value-reference order, for `robot` (a vic.model.robots.Robot;
+    default the WAM): its joints and, as the torque limits' start, its URDF's efforts."""
+    if robot is None:
+        from vic.model.robots import WAM as robot
+    if len(robot.joint_names) != N_JOINTS:
+        raise ValueError(f"{robot.urdf}: {len(robot.joint_names)} joints; the controller "
+                         f"FMU is built for {N_JOINTS}")
+    peak_torque = tuple(float(t) for t in robot.torque_limits)
     return (
         # parameters
         Var("mode", "Int32", "parameter", 1, "0 gravity compensation, 1 Cartesian impedance, 2 latent",
@@ -201,10 +203,11 @@ def outputs(kind: str = "Float64") -> tuple[Var, ...]:
     return tuple(v for v in variables() if v.causality == "output" and v.type == kind)
 
 
-def token() -> str:
-    """Instantiation token (FMI 3) and GUID (FMI 2): a hash of the interface, so the binary
-    and the model description always agree and no scenario or schedule enters it."""
-    digest = hashlib.sha256(repr(variables()).encode()).digest()
+def token(robot=None) -> str:
+    """Instantiation token (FMI 3) and GUID (FMI 2): a hash of the interface (the robot's
+    included), so the binary and the model description always agree and no scenario or
+    schedule enters it."""
+    digest = hashlib.sha256(repr(variables(robot)).encode()).digest()
     return "{" + str(uuid.UUID(bytes=digest[:16], version=5)) + "}"
 
 
@@ -220,13 +223,13 @@ def _enum(prefix: str, names) -> list[str]:
     return [f"#define {prefix}_{_c_name(n)} {k}" for k, n in enumerate(names)]
 
 
-def _c_variables() -> list[str]:
+def _c_variables(robot) -> list[str]:
     off = offsets()
     sizes = {t: 0 for t in TYPE_ARRAY}
-    for v in variables():
+    for v in variables(robot):
         sizes[v.type] += v.count
-    lines = [f'#define VIC_TOKEN "{token()}"', ""]
-    for v in variables():
+    lines = [f'#define VIC_TOKEN "{token(robot)}"', ""]
+    for v in variables(robot):
         define = f"#define {TYPE_ARRAY[v.type].upper()}_{_c_name(v.name)} {off[v.name]}"
         lines.append(define + (f"  /* {v.name}[{v.count}] */" if v.count > 1 else ""))
     lines += ["", f"#define N_REAL {sizes['Float64']}", f"#define N_INTEGER {sizes['Int32']}",
@@ -236,16 +239,16 @@ def _c_variables() -> list[str]:
               "typedef struct { unsigned vr3; VarType type; unsigned offset; unsigned count;",
               "                 Causality causality; const char *name; int min, max; } VarInfo;",
               "",
-              f"#define N_VARIABLES {len(variables())}",
+              f"#define N_VARIABLES {len(variables(robot))}",
               "static const VarInfo VARIABLES[N_VARIABLES] = {"]
-    for k, v in enumerate(variables()):
+    for k, v in enumerate(variables(robot)):
         lines.append(f"    {{{fmi3_value_reference(k)}, T_{v.type.upper()}, {off[v.name]}, "
                      f"{v.count}, C_{v.causality.upper()}, \"{v.name}\", {v.min or 0}, "
                      f"{v.max or 0}}},")
     lines += ["};", ""]
     for kind, ctype in (("Float64", "double"), ("Int32", "int"), ("Boolean", "bool")):
         starts = []
-        for v in variables():
+        for v in variables(robot):
             if v.type == kind:
                 vals = v.starts() or [False if kind == "Boolean" else 0] * v.count
                 starts += [str(x).lower() if kind == "Boolean" else repr(float(x)) if
@@ -290,8 +293,8 @@ def _c_schedule() -> list[str]:
     return lines
 
 
-def c_header() -> str:
-    """fmu_src/generated/contract.h."""
+def c_header(robot=None) -> str:
+    """fmu_src/generated/contract.h (for `robot`, default the WAM)."""
     obstacle = [name for name, *_ in OBSTACLE_FIELDS]
     lines = ["/* Generated from vic/controller/contract.py by `vic-run codegen`; do not edit. */",
              "#ifndef VIC_CONTRACT_H", "#define VIC_CONTRACT_H", "", "#include <stdbool.h>", "",
@@ -301,5 +304,5 @@ def c_header() -> str:
              *(f"#define SMOOTHSTEP_{k + 3} {c!r}" for k, c in enumerate(SMOOTHSTEP)),
              "/* An obstacle: a column of the law's obstacle matrix. */",
              f"#define OBSTACLE_ROW {len(obstacle)}", *_enum("OBSTACLE", obstacle), "",
-             *_c_variables(), "", *_c_law(), "", *_c_schedule(), "", "#endif", ""]
+             *_c_variables(robot), "", *_c_law(), "", *_c_schedule(), "", "#endif", ""]
     return "\n".join(lines)

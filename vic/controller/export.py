@@ -168,12 +168,25 @@ def _common(root: ET.Element, stop_time: float) -> None:
                   stepSize="0.001")
 
 
-def model_description_fmi3(stop_time: float) -> str:
-    """modelDescription.xml of FMI 3.0; `stop_time` (s) is the schedule's end."""
+def _robot(robot):
+    from vic.model.robots import WAM
+
+    return WAM if robot is None else robot
+
+
+def _describe(robot) -> str:
+    return (f"Variable impedance control of the {robot.title}; joints "
+            f"{', '.join(robot.joint_names)}")
+
+
+def model_description_fmi3(stop_time: float, robot=None) -> str:
+    """modelDescription.xml of FMI 3.0 for `robot` (default the WAM); `stop_time` (s) is the
+    schedule's end."""
+    robot = _robot(robot)
     root = ET.Element("fmiModelDescription", fmiVersion="3.0", modelName=MODEL_IDENTIFIER,
-                      instantiationToken=V.token(), generationTool=f"vic {vic.__version__}",
-                      variableNamingConvention="structured",
-                      description="Variable impedance control of the Barrett WAM")
+                      instantiationToken=V.token(robot),
+                      generationTool=f"vic {vic.__version__}",
+                      variableNamingConvention="structured", description=_describe(robot))
     ET.SubElement(root, "CoSimulation", modelIdentifier=MODEL_IDENTIFIER,
                   canHandleVariableCommunicationStepSize="true", canGetAndSetFMUState="true",
                   canSerializeFMUState="true", providesDirectionalDerivatives="true",
@@ -182,7 +195,7 @@ def model_description_fmi3(stop_time: float) -> str:
     variables = ET.SubElement(root, "ModelVariables")
     ET.SubElement(variables, "Float64", name="time", valueReference="0",
                   causality="independent", variability="continuous")
-    for k, v in enumerate(V.variables()):
+    for k, v in enumerate(V.variables(robot)):
         attrs = {"name": v.name, "valueReference": str(V.fmi3_value_reference(k)),
                  "causality": v.causality, "variability": v.variability,
                  "description": v.description}
@@ -205,12 +218,14 @@ def model_description_fmi3(stop_time: float) -> str:
     return _xml(root)
 
 
-def model_description_fmi2(stop_time: float) -> str:
-    """modelDescription.xml of FMI 2.0; `stop_time` (s) is the schedule's end."""
+def model_description_fmi2(stop_time: float, robot=None) -> str:
+    """modelDescription.xml of FMI 2.0 for `robot` (default the WAM); `stop_time` (s) is the
+    schedule's end."""
+    robot = _robot(robot)
     root = ET.Element("fmiModelDescription", fmiVersion="2.0", modelName=MODEL_IDENTIFIER,
-                      guid=V.token(), generationTool=f"vic {vic.__version__}",
+                      guid=V.token(robot), generationTool=f"vic {vic.__version__}",
                       variableNamingConvention="structured", numberOfEventIndicators="0",
-                      description="Variable impedance control of the Barrett WAM")
+                      description=_describe(robot))
     cs = ET.SubElement(root, "CoSimulation", modelIdentifier=MODEL_IDENTIFIER,
                        canHandleVariableCommunicationStepSize="true",
                        canGetAndSetFMUstate="true", canSerializeFMUstate="true",
@@ -221,7 +236,7 @@ def model_description_fmi2(stop_time: float) -> str:
     _common(root, stop_time)
     variables = ET.SubElement(root, "ModelVariables")
     off, outputs, index = V.offsets(), [], 0
-    for v in V.variables():
+    for v in V.variables(robot):
         for e, name in enumerate(v.fmi2_names()):
             index += 1
             elem = ET.SubElement(variables, "ScalarVariable", name=name,
@@ -268,13 +283,45 @@ def _schedule_end(schedule: Path) -> float:
         raise ExportError(f"{schedule}: its last line holds no sample time") from None
 
 
-def export(schedule: str | Path, out: str | Path, fmi: int = 3, src: Path | None = None) -> Path:
-    """Write the controller FMU with `schedule` as its resource, built from the C sources in
-    `src` (default: vic's own); return its path."""
-    src = resources.fmu_sources() if src is None else Path(src)
+def robot_sources(robot=None) -> Path:
+    """The C sources of the controller of `robot`: vic's own for the WAM (fmu_src/), else
+    vic's hand-written C with the robot's generated C (vic.controller.codegen), written once
+    into vic's cache, keyed by the URDF's bytes, its links and vic's own model and law code."""
+    robot = _robot(robot)
+    shipped = resources.fmu_sources()
+    if robot.name == "wam" and robot.urdf == resources.urdf("wam7.urdf"):
+        return shipped
+    from vic.controller import codegen
+
+    digest = hashlib.sha256(f"{robot.base_link} {robot.tool_link} {sources_digest()}".encode()
+                            + robot.urdf.read_bytes())
+    for module in sorted((Path(__file__).parents[1] / "model").glob("*.py")) + sorted(
+            Path(__file__).parent.glob("*.py")):
+        digest.update(module.read_bytes())
+    folder = cache.folder("robots") / f"{robot.name}-{digest.hexdigest()[:16]}"
+    if not (folder / "generated" / "contract.h").is_file():
+        partial = Path(tempfile.mkdtemp(prefix=f"{folder.name}.", dir=folder.parent))
+        try:
+            for name in (*HAND_WRITTEN, "fmi3.c", "fmi2.c", "controller.h", "schedule.h"):
+                shutil.copyfile(shipped / name, partial / name)
+            codegen.write(partial / "generated", robot)
+            with contextlib.suppress(OSError):  # another process made it first: use that
+                partial.rename(folder)
+        finally:
+            shutil.rmtree(partial, ignore_errors=True)
+    return folder
+
+
+def export(schedule: str | Path, out: str | Path, fmi: int = 3, src: Path | None = None,
+           robot=None) -> Path:
+    """Write the controller FMU of `robot` (default the WAM) with `schedule` as its resource,
+    built from the C sources in `src` (default: the robot's, robot_sources); return its
+    path."""
+    src = robot_sources(robot) if src is None else Path(src)
     binary = build_binary(fmi, src)
     stop_time = _schedule_end(Path(schedule))
-    description = model_description_fmi3(stop_time) if fmi == 3 else model_description_fmi2(stop_time)
+    description = (model_description_fmi3(stop_time, robot) if fmi == 3
+                   else model_description_fmi2(stop_time, robot))
     files = {"modelDescription.xml": description.encode(),
              binary_path(fmi): binary.read_bytes(),
              "resources/schedule.vics": Path(schedule).read_bytes()}

@@ -20,6 +20,7 @@ MIN_JOINTS = 6  # revolute joints: a 6-D task space needs them
 @dataclass(frozen=True)
 class Robot:
     name: str
+    title: str  # what it is, for people: "Barrett WAM"
     urdf: Path
     base_link: str
     tool_link: str  # the TCP: the controlled frame
@@ -60,14 +61,14 @@ class Robot:
 # wrist clear of its singularity); home is Barrett's "Standard" home (0, -1.9, 0, 3.14, 0, 0,
 # 0) with J4 clamped to the manual's 3.1 rad limit (wrist-singular: theta_6 = 0).
 WAM = Robot(
-    name="wam", urdf=resources.urdf("wam7.urdf"), base_link="wam_base", tool_link="wam_tool",
+    name="wam", title="Barrett WAM", urdf=resources.urdf("wam7.urdf"), base_link="wam_base", tool_link="wam_tool",
     ready=(0.0, 0.4, 0.0, 2.2, 0.0, -1.0, 0.0), home=(0.0, -1.9, 0.0, 3.1, 0.0, 0.0, 0.0),
     joint_damping=0.0,
     source="Barrett WAM: Barrett's DH table and libbarrett's inertial specifications (2008)")
 
 # Panda: ready and home are Franka's "ready" pose (elbow up, hand down, flange square).
 PANDA = Robot(
-    name="panda", urdf=resources.urdf("panda.urdf"), base_link="panda_link0",
+    name="panda", title="Franka Emika Panda", urdf=resources.urdf("panda.urdf"), base_link="panda_link0",
     tool_link="panda_tcp",
     ready=(0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4),
     home=(0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4),
