@@ -197,6 +197,16 @@ def scenarios_copy(folder: str, force: bool) -> None:
                f"sweeps and {sum(f.suffix == '.csv' for f in files)} demonstrations to {target}")
 
 
+@main.command()
+def robots() -> None:
+    """List the shipped robots: name, joints, reach, where their numbers come from."""
+    from vic.model.robots import SHIPPED
+
+    for robot in SHIPPED.values():
+        click.echo(f"{robot.name:<7} {len(robot.joint_names)} joints, reach {robot.reach:.2f} m "
+                   f"(base to TCP, at most): {robot.source}")
+
+
 @main.group()
 def demos() -> None:
     """Demonstrations of the give-water task."""

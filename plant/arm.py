@@ -133,16 +133,19 @@ class ArmPlant:
         self.robot = self._p.loadURDF(str(urdf), useFixedBase=True,
                                       flags=self._p.URDF_USE_INERTIA_FROM_FILE)
         self.link_index = {robot.base_link: -1}
-        joints = []
+        by_name, others = {}, []
         for j in range(self._p.getNumJoints(self.robot)):
             info = self._p.getJointInfo(self.robot, j)
             self.link_index[info[12].decode()] = j
-            if info[2] == self._p.JOINT_REVOLUTE:
-                joints.append(info)
-        self.joint_names = tuple(info[1].decode() for info in joints)
-        if self.joint_names != robot.joint_names:
-            raise ValueError(f"{urdf}: revolute joints {self.joint_names}, expected "
-                             f"{robot.joint_names}")
+            if info[2] != self._p.JOINT_FIXED:
+                by_name[info[1].decode()] = info
+        missing = [name for name in robot.joint_names if name not in by_name]
+        if missing:
+            raise ValueError(f"{urdf}: no movable joint {missing[0]!r} (the robot's joints: "
+                             f"{robot.joint_names})")
+        joints = [by_name[name] for name in robot.joint_names]  # the chain, in order
+        others = [info[0] for name, info in by_name.items() if name not in robot.joint_names]
+        self.joint_names = robot.joint_names
         self.n = n = len(joints)
         self._joints = [info[0] for info in joints]
         self.lower = np.array([info[8] for info in joints])
@@ -159,6 +162,11 @@ class ArmPlant:
         # Velocity motors are on by default and would fight the torque command.
         self._p.setJointMotorControlArray(self.robot, self._joints, self._p.VELOCITY_CONTROL,
                                           forces=[0.0] * n)
+        # Joints off the chain (a gripper's fingers, a camera's pan) are held where they are.
+        if others:
+            self._p.setJointMotorControlArray(self.robot, others, self._p.POSITION_CONTROL,
+                                              targetPositions=[0.0] * len(others),
+                                              forces=[1e4] * len(others))
         self.pushes: list[Push] = []
         self.obstacles: dict[str, Sphere] = {}
         self.saturation_count = 0  # steps in which at least one joint saturated

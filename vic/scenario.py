@@ -6,6 +6,7 @@ the line. Paths in a scenario are relative to the scenario file.
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import tomllib
 from dataclasses import dataclass, field
@@ -16,8 +17,8 @@ import numpy as np
 from vic import numbers, resources
 from vic.controller import contract
 from vic.errors import InputError
-from vic.model import robot
-from vic.model.urdf import read_chain
+from vic.model.robots import SHIPPED, WAM, Robot
+from vic.model.urdf import UrdfError
 
 
 def fmu_parameters() -> dict:
@@ -84,11 +85,14 @@ class Scenario:
     pauses: tuple[Pause, ...] = ()
     mouth: np.ndarray | None = None  # head model at this mouth position
     glass: bool = False
+    robot: Robot = WAM
 
     @property
     def inputs(self) -> tuple[Path, ...]:
         """The files (and folders of files) a run of it reads: no output may be one."""
-        return tuple(p for p in (self.path, self.schedule, self.demonstrations) if p)
+        return tuple(p for p in (self.path, self.schedule, self.demonstrations,
+                                 None if self.robot in SHIPPED.values() else self.robot.urdf)
+                     if p)
 
 
 class Checker:
@@ -204,7 +208,7 @@ class Checker:
 
 TOP = {"name", "description", "duration", "step", "seed", "output", "robot", "controller",
        "obstacles", "pushes", "pauses", "scene"}
-ROBOT = {"start", "joint_damping"}
+ROBOT = {"start", "joint_damping", "name", "urdf", "base_link", "tool_link", "ready"}
 CONTROLLER = {"mode", "schedule", "demonstrations", "period"}  # and the FMU's parameters
 OBSTACLE = {"name", "radius", "position", "velocity", "waypoints", "appear", "disappear"}
 PUSH = {"link", "force", "torque", "start", "duration"}
@@ -254,11 +258,11 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
     c = Checker(path, text)
     c.table(data, (), TOP)
     parameters_allowed = fmu_parameters()
-    chain = read_chain(robot.URDF_PATH, robot.TOOL_LINK)
+    arm = c.table(data.get("robot", {}), ("robot",), ROBOT)
+    robot = _robot(c, arm)
+    chain = robot.chain
     lower = np.array([j.lower for j in chain.revolute])
     upper = np.array([j.upper for j in chain.revolute])
-
-    arm = c.table(data.get("robot", {}), ("robot",), ROBOT)
     start = None
     if "start" in arm:
         if arm["start"] != "reference":
@@ -271,9 +275,11 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
 
     ctrl = c.table(data.get("controller", {}), ("controller",),
                    CONTROLLER | set(parameters_allowed))
-    if ("schedule" in ctrl) == ("demonstrations" in ctrl):
+    mode = c.integer(ctrl, ("controller", "mode"), 1, choices=tuple(range(len(contract.MODES))))
+    if "schedule" in ctrl and "demonstrations" in ctrl or (
+            mode and "schedule" not in ctrl and "demonstrations" not in ctrl):
         c.fail(("controller",), "give exactly one of 'schedule' (a file) or 'demonstrations' "
-               "(a folder to fit)")
+               "(a folder to fit); mode = 0 (gravity compensation) needs neither")
     parameters = {}
     for key in sorted(set(ctrl) & set(parameters_allowed)):
         var = parameters_allowed[key]
@@ -349,7 +355,7 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
     for k, p in enumerate(_array(c, data, "pushes")):
         keys = ("pushes", k)
         c.table(p, keys, PUSH)
-        link = c.string(p, keys + ("link",), robot.TOOL_LINK)
+        link = c.string(p, keys + ("link",), robot.tool_link)
         if link not in links:
             c.fail(keys + ("link",), f"unknown link {link!r} (links: {', '.join(sorted(links))})")
         pushes.append(Push(link, c.vector(p, keys + ("force",), 3, (0.0, 0.0, 0.0)),
@@ -372,8 +378,9 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
         path=path, text=text, name=name, description=c.string(data, ("description",), ""),
         duration=duration, step=step, seed=c.integer(data, ("seed",), 0, allowed=numbers.SEED),
         output=output,
-        start=start, joint_damping=c.number(arm, ("robot", "joint_damping"), 0.0, low=0.0),
-        mode=c.integer(ctrl, ("controller", "mode"), 1, choices=tuple(range(len(contract.MODES)))),
+        start=start, joint_damping=c.number(arm, ("robot", "joint_damping"),
+                                            robot.joint_damping, low=0.0),
+        mode=mode,
         schedule=c.file(ctrl, ("controller", "schedule")) if "schedule" in ctrl else None,
         demonstrations=(c.file(ctrl, ("controller", "demonstrations"))
                         if "demonstrations" in ctrl else None),
@@ -382,7 +389,43 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
         parameters=parameters, obstacles=tuple(obstacles), pushes=tuple(pushes),
         pauses=tuple(pauses),
         mouth=c.vector(scene, ("scene", "mouth"), 3) if "mouth" in scene else None,
-        glass=c.boolean(scene, ("scene", "glass"), False))
+        glass=c.boolean(scene, ("scene", "glass"), False), robot=robot)
+
+
+def _robot(c: Checker, arm: dict) -> Robot:
+    """[robot] name (a shipped robot, default the WAM), or urdf, base_link, tool_link and
+    ready (a user's arm; the file relative to the scenario)."""
+    own = [k for k in ("urdf", "base_link", "tool_link", "ready") if k in arm]
+    if "name" in arm and own:
+        c.fail(("robot", own[0]), "give either name (a shipped robot) or urdf, base_link, "
+               "tool_link and ready (your own)")
+    if own:
+        missing = [k for k in ("urdf", "base_link", "tool_link", "ready") if k not in arm]
+        if missing:
+            c.fail(("robot", missing[0]), "missing (your own robot needs urdf, base_link, "
+                   "tool_link and ready)")
+        urdf = c.file(arm, ("robot", "urdf"))
+        robot = Robot(name=urdf.stem, title=f"arm of {urdf.name}", urdf=urdf,
+                      base_link=c.string(arm, ("robot", "base_link")),
+                      tool_link=c.string(arm, ("robot", "tool_link")), ready=(), home=(),
+                      joint_damping=0.0, source=f"{urdf}")
+    else:
+        name = c.string(arm, ("robot", "name"), "wam")
+        if name not in SHIPPED:
+            c.fail(("robot", "name"), f"unknown robot {name!r} (shipped: {', '.join(SHIPPED)})")
+        robot = SHIPPED[name]
+    try:
+        n = len(robot.chain.revolute)
+    except UrdfError as exc:
+        c.fail(("robot", "urdf" if own else "name"), str(exc))
+    if n != contract.N_JOINTS:
+        c.fail(("robot", "urdf"), f"{robot.urdf}: {n} revolute joints from {robot.base_link!r} "
+               f"to {robot.tool_link!r}; vic's controller is built for {contract.N_JOINTS} "
+               "joints today")
+    if own:
+        ready = tuple(c.vector(arm, ("robot", "ready"), n))
+        robot = dataclasses.replace(robot, ready=ready, home=ready)
+    return robot
 
 
 def _array(c: Checker, data: dict, key: str) -> list:

@@ -28,7 +28,7 @@ from vic.errors import RunError
 from vic.learning.fitted import fitted_schedule
 from vic.learning.options import FitOptions
 from vic.learning.schedule import load
-from vic.model import cached, robot
+from vic.model import cached
 from vic.scenario import Scenario
 from vic.stop import Stopped, StopRequest
 
@@ -55,10 +55,21 @@ class Outcome:
 
 def prepare_schedule(scenario: Scenario, out: Path) -> Path:
     """The scenario's schedule: its file, or fitted from its demonstrations (once: the fit
-    is cached) and copied to `out`."""
+    is cached) and copied to `out`, or (mode 0 without either) one that holds the TCP's
+    pose at the start configuration (vic.learning.schedule.hold), written to `out`."""
     if scenario.schedule is not None:
         load(scenario.schedule)  # checked, so a bad file fails before the run
         return scenario.schedule
+    if scenario.demonstrations is None:
+        from vic.learning.schedule import hold, save
+        from vic.model.wam import build_model
+
+        robot = scenario.robot
+        model = build_model(robot.urdf, robot.tool_link, base=robot.base_link)
+        q0 = scenario.start if scenario.start is not None else np.array(robot.ready)
+        pos, quat = (np.array(v).ravel() for v in model.tcp_pose(q0))
+        return save(hold(pos, quat / np.linalg.norm(quat), scenario.duration), out,
+                    scenario.inputs)
     fitted = fitted_schedule(scenario.demonstrations, FitOptions(period=scenario.period))
     with outputs.writing(out, scenario.inputs, what="schedule") as partial:
         shutil.copyfile(fitted, partial)
@@ -66,19 +77,22 @@ def prepare_schedule(scenario: Scenario, out: Path) -> Path:
 
 
 def start_configuration(scenario: Scenario, schedule_path: Path) -> np.ndarray:
-    """The scenario's start, or IK's solution for the schedule's first pose from robot.READY
+    """The scenario's start, or IK's solution for the schedule's first pose from the robot's
+    ready pose
     (solved once per schedule and model, then taken from vic's cache)."""
     if scenario.start is not None:
         return scenario.start
-    digest = hashlib.sha256(cached.model_key().encode() + schedule_path.read_bytes())
+    robot = scenario.robot
+    digest = hashlib.sha256(cached.model_key(robot).encode() + schedule_path.read_bytes())
     path = cache.folder("model") / f"start-{digest.hexdigest()[:16]}.json"
     if not path.exists():
         from vic.model import ik  # CasADi, only when the start is not known yet
         from vic.model.wam import build_model
 
         schedule = load(schedule_path)
-        q, error = ik.solve(build_model(), schedule.ref_pos[0], schedule.ref_quat[0],
-                            robot.READY)
+        model = build_model(robot.urdf, robot.tool_link, base=robot.base_link)
+        q, error = ik.solve(model, schedule.ref_pos[0], schedule.ref_quat[0],
+                            np.array(robot.ready))
         cached.write(path, {"q": q.tolist(), "error": error})
     solved = json.loads(path.read_text())
     q, error = np.array(solved["q"]), solved["error"]
@@ -91,14 +105,15 @@ def start_configuration(scenario: Scenario, schedule_path: Path) -> np.ndarray:
 def prepare(scenario: Scenario, fmi: int, output: Path) -> Setup:
     """The schedule and the FMU (beside `output`) and the start configuration."""
     schedule = prepare_schedule(scenario, output.with_suffix(".vics"))
-    fmu = export(schedule, output.with_suffix(f".fmi{fmi}.fmu"), fmi)
+    fmu = export(schedule, output.with_suffix(f".fmi{fmi}.fmu"), fmi, robot=scenario.robot)
     return Setup(scenario, fmi, schedule, fmu, start_configuration(scenario, schedule))
 
 
 def _plant(scenario: Scenario, q0: np.ndarray, gui: bool):
     from vic.plant.arm import ArmPlant  # PyBullet, only once a run starts
 
-    wam = ArmPlant(time_step=scenario.step, gui=gui, joint_damping=scenario.joint_damping, q0=q0)
+    wam = ArmPlant(time_step=scenario.step, gui=gui, joint_damping=scenario.joint_damping, q0=q0,
+                   robot=scenario.robot)
     for ob in scenario.obstacles:
         wam.add_obstacle(ob.name, ob.centre(0.0), ob.radius)
     for p in scenario.pushes:

@@ -171,3 +171,20 @@ def check(schedule: Schedule, path: str | Path = "schedule") -> None:
             row = int(np.argmin(eig.min(axis=1)))
             raise ScheduleError(f"{path}: {name} at t = {schedule.t[row]} s is not positive "
                                 f"definite")
+
+
+def hold(pos: np.ndarray, quat: np.ndarray, duration: float) -> Schedule:
+    """A schedule that holds one TCP pose (3,) m, (4,) w,x,y,z for `duration` s: what a
+    mode-0 scenario without demonstrations carries (the FMU reads a schedule; in mode 0 it
+    uses only its end time). Mid-range stiffness, unit covariances, the first three
+    Cartesian directions as its latent space."""
+    t = np.array([0.0, float(duration)])
+    kp = np.diag([500.0] * 3 + [3.0] * 3)
+    kd = 2 * np.sqrt(np.diag([3.0] * 3 + [0.0005] * 3) * kp)
+    omega = np.eye(6)[:, :3]
+    return Schedule(t=t, ref_pos=np.tile(pos, (2, 1)), ref_quat=np.tile(quat, (2, 1)),
+                    ref_vel=np.zeros((2, 6)), kp=np.tile(kp, (2, 1, 1)),
+                    kd=np.tile(kd, (2, 1, 1)), cov_pos=np.tile(np.eye(3), (2, 1, 1)),
+                    cov_ori=np.tile(np.eye(3), (2, 1, 1)), omega=omega, omega_pinv=omega.T,
+                    online=np.array([1.0, 2.0, 1.0, 2.0, 3.0, 0.0005, 1.0]),
+                    meta={"hold": True, "duration": float(duration), "r": 3})

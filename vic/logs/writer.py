@@ -57,8 +57,9 @@ class LogWriter:
     """One MCAP file. Call the topic methods with integer log times in ns, then close().
     `failure` is the first write that failed (the file then holds what came before)."""
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, joint_names=robot.JOINT_NAMES, frame: str = T.FRAME):
         self.path = Path(path)
+        self.frame = frame  # the robot's base link: the frame of every pose and scene
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._context = foxglove.Context()
         self._file = File(self.path)
@@ -76,8 +77,8 @@ class LogWriter:
                                 (T.EE_REFERENCE, fm.PoseInFrame)))
         # the SDK's own log calls, past its Python wrapper's type checks (bytes are given)
         self._log_step = [channel.base.log for channel in (self._joints, self._ee, self._ref)]
-        self._joint_layout = protobuf.joint_states(list(robot.JOINT_NAMES))
-        self._pose_layout = protobuf.pose_in_frame(T.FRAME)
+        self._joint_layout = protobuf.joint_states(list(joint_names))
+        self._pose_layout = protobuf.pose_in_frame(frame)
         self._tf = foxglove.Channel(T.TF, schema=fm.FrameTransforms.get_schema(),
                                     message_encoding="protobuf", context=ctx)
         self._log_tf, self._tf_layouts = self._tf.base.log, {}
@@ -130,7 +131,7 @@ class LogWriter:
         bodies = []
         for j, link in enumerate(links):
             if link not in self._tf_layouts:
-                self._tf_layouts[link] = protobuf.frame_transform(T.FRAME, link)
+                self._tf_layouts[link] = protobuf.frame_transform(self.frame, link)
             bodies.append(self._tf_layouts[link].rows(dict(zip(
                 ("x", "y", "z", "qw", "qx", "qy", "qz"), frames[:, j, :].T))))
         return [list(row) for row in zip(*bodies)]
@@ -145,7 +146,7 @@ class LogWriter:
         for name, centre, radius, active in spheres:
             if active:
                 entities.append(fm.SceneEntity(
-                    timestamp=_stamp(ns), frame_id=T.FRAME, id=name, frame_locked=False,
+                    timestamp=_stamp(ns), frame_id=self.frame, id=name, frame_locked=False,
                     spheres=[fm.SpherePrimitive(
                         pose=fm.Pose(position=fm.Vector3(x=float(centre[0]), y=float(centre[1]),
                                                          z=float(centre[2])),
@@ -168,7 +169,7 @@ class LogWriter:
             size=fm.Vector3(x=float(size[0]), y=float(size[1]), z=float(size[2])),
             color=fm.Color(r=0.1, g=0.4, b=0.9, a=0.35))
         self._ellipsoid.log(fm.SceneUpdate(entities=[fm.SceneEntity(
-            timestamp=_stamp(ns), frame_id=T.FRAME, id="stiffness", frame_locked=False,
+            timestamp=_stamp(ns), frame_id=self.frame, id="stiffness", frame_locked=False,
             spheres=[sphere])]), log_time=ns)
 
     def push(self, ns: int, time: float, link: str, force, torque, active: bool) -> None:

@@ -37,7 +37,7 @@ def serve(conn, runner_end, init: dict, ring: np.ndarray) -> None:
     path, runner = init["path"], os.getppid()
     writer, failure = None, ""
     try:
-        writer = LogWriter(path)
+        writer = LogWriter(path, init["joint_names"], init["base_link"])
         writer.robot_description(init["urdf"])
         # at the start too: a log cut short by a crash still says what ran
         writer.metadata(dict(init["metadata"], stop_reason=T.UNFINISHED))

@@ -11,26 +11,30 @@ from importlib import metadata
 from pathlib import Path
 
 from vic import cache
-from vic.model import robot
+from vic.model.robots import WAM
 
 
 @functools.cache
-def model_key() -> str:
+def model_key(robot=WAM) -> str:
+    """A digest of what the model of `robot` is made from: its URDF and links, the model's
+    code and CasADi's version."""
     digest = hashlib.sha256(metadata.version("casadi").encode())
-    digest.update(robot.URDF_PATH.read_bytes())
+    digest.update(robot.urdf.read_bytes())
+    if robot != WAM:  # (the WAM's key stays what it was: its cached files stay valid)
+        digest.update(f"{robot.base_link} {robot.tool_link}".encode())
     for path in sorted(Path(__file__).parent.glob("*.py")):
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
 
 
-def link_frames() -> tuple[list[str], str]:
+def link_frames(robot=WAM) -> tuple[list[str], str]:
     """The links of the chain to the tool (child order) and `WamModel.link_frames`,
     serialized (casadi.Function.deserialize restores it)."""
-    path = cache.folder("model") / f"link_frames-{model_key()}.json"
+    path = cache.folder("model") / f"link_frames-{model_key(robot)}.json"
     if not path.exists():
         from vic.model.wam import build_model
 
-        model = build_model()
+        model = build_model(robot.urdf, robot.tool_link, base=robot.base_link)
         write(path, {"links": [j.child for j in model.chain.joints],
                       "function": model.link_frames.serialize()})
     data = json.loads(path.read_text())

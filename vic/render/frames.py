@@ -5,6 +5,8 @@ ellipsoid at the TCP and a caption drawn over it."""
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import tempfile
 import tomllib
 from pathlib import Path
@@ -16,6 +18,7 @@ from scipy.spatial import ConvexHull
 from vic.controller.contract import MODES
 from vic.logs.ellipsoid import principal_axes
 from vic.logs.reader import Run
+from vic.model.robots import SHIPPED, WAM, Robot
 from vic.plant.arm import ArmPlant
 from vic.render.camera import Camera
 
@@ -34,6 +37,19 @@ def _mouth(run: Run):
     return scene.get("mouth")
 
 
+def _robot(run: Run, urdf: Path) -> Robot:
+    """The logged robot, its URDF the log's own copy at `urdf` (logs from before the robot
+    was logged are the WAM's)."""
+    try:
+        logged = json.loads(run.metadata.get("robot", "{}"))
+    except json.JSONDecodeError:
+        logged = {}
+    shipped = SHIPPED.get(logged.get("name", "wam"), WAM)
+    return dataclasses.replace(shipped, urdf=urdf,
+                               base_link=logged.get("base_link", shipped.base_link),
+                               tool_link=logged.get("tool_link", shipped.tool_link))
+
+
 class Renderer:
     """Draws frames of `run` through `camera`. Use as a context manager (it owns a PyBullet
     client)."""
@@ -45,7 +61,7 @@ class Renderer:
         self._folder = tempfile.TemporaryDirectory(prefix="vic-render-")
         urdf = Path(self._folder.name) / "robot.urdf"
         urdf.write_text(run.urdf)
-        self.plant = ArmPlant(urdf=urdf, q0=run.q[0])
+        self.plant = ArmPlant(robot=_robot(run, urdf), q0=run.q[0])
         mouth = _mouth(run)
         if mouth is not None:
             self.plant.add_head(mouth)

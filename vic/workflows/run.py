@@ -5,26 +5,29 @@ configuration), co-simulate it (vic.cosim.runner) and record every step to MCAP
 from __future__ import annotations
 
 import hashlib
+import json
 from dataclasses import asdict
 from pathlib import Path
 
 import vic
+from vic import numbers, outputs
 from vic.cosim import runner
 from vic.cosim.script import Script
 from vic.cosim.summary import Summary, Tally
-from vic import numbers, outputs
 from vic.errors import InputError, RunError
 from vic.logs import size
 from vic.logs.recorder import Recorder
-from vic.model import cached, robot
+from vic.model import cached
 from vic.scenario import Scenario
 from vic.stop import StopRequest
 
 
 def writer_init(scenario: Scenario, script: Script) -> dict:
     """What the log's writer process needs besides the rows (vic.logs.writer_process)."""
-    links, link_frames = cached.link_frames()
-    return {"urdf": robot.URDF_PATH.read_text(), "step_ns": int(round(scenario.step * 1e9)),
+    robot = scenario.robot
+    links, link_frames = cached.link_frames(robot)
+    return {"urdf": robot.urdf.read_text(), "joint_names": list(robot.joint_names),
+            "base_link": robot.base_link, "step_ns": int(round(scenario.step * 1e9)),
             "step": scenario.step, "mode": scenario.mode, "links": links,
             "link_frames": link_frames,
             "obstacles": [(ob.name, ob.radius) for ob in scenario.obstacles],
@@ -84,6 +87,8 @@ def record(setup: runner.Setup, output: Path, *, gui: bool = False, progress=Non
         "vic_version": vic.__version__, "fmi_version": str(fmi),
         "fmu_sha256": hashlib.sha256(setup.fmu.read_bytes()).hexdigest(),
         "schedule_sha256": hashlib.sha256(setup.schedule.read_bytes()).hexdigest(),
+        "robot": json.dumps({"name": scenario.robot.name, "base_link": scenario.robot.base_link,
+                             "tool_link": scenario.robot.tool_link}),
         "step": repr(scenario.step)}
     recorder = Recorder(output, writer_init(scenario, script), metadata, on_chunk=chunk)
     if stop is not None:

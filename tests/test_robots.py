@@ -1,0 +1,89 @@
+"""A scenario names its robot (issue 21): `[robot] name = "panda"`, or a user's URDF with its
+base and tool links and ready pose; mode 0 needs no demonstrations. The Panda and a user's
+7-joint arm run end to end (their own controller FMU through FMPy, their own PyBullet plant,
+the log, render) and hold still under gravity compensation; what cannot run is refused."""
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from test_user_urdf import arm_urdf
+
+from vic.cli.main import main
+from vic.logs.reader import read
+
+
+def _run(tmp_path, text, name="s.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    out = tmp_path / "runs" / "r.mcap"
+    result = CliRunner().invoke(main, ["run", str(path), "-o", str(out)])
+    return result, out
+
+
+def _holds_still(log, q0, tol=1e-4):
+    assert len(log.t) == 2000
+    assert np.abs(log.q - q0).max() < tol and np.abs(log.dq).max() < tol
+
+
+def test_the_panda_holds_still_in_mode_0_from_a_three_line_scenario(tmp_path):
+    from vic.model.robots import PANDA
+
+    result, out = _run(tmp_path, 'duration = 2.0\n[robot]\nname = "panda"\n[controller]\n'
+                                 'mode = 0\n')
+    assert result.exit_code == 0, result.output
+    log = read(out)
+    _holds_still(log, np.array(PANDA.ready))
+    assert log.urdf == PANDA.urdf.read_text()
+    assert json.loads(log.metadata["robot"]) == {"name": "panda", "base_link": "panda_link0",
+                                                 "tool_link": "panda_tcp"}
+    from fmpy import read_model_description
+
+    assert "Franka Emika Panda" in read_model_description(out.with_suffix(".fmi3.fmu")).description
+    frames = CliRunner().invoke(main, ["render", str(out), "-o", str(tmp_path / "p.gif"),
+                                       "--size", "160x90", "--fps", "2"])
+    assert frames.exit_code == 0, frames.output
+
+
+def test_a_users_urdf_runs_from_the_scenario(tmp_path):
+    (tmp_path / "arm.urdf").write_text(arm_urdf(7, seed=7))
+    ready = [0.1, -0.4, 0.3, 0.8, -0.2, 0.5, 0.1]
+    result, out = _run(tmp_path, f'duration = 2.0\n[robot]\nurdf = "arm.urdf"\n'
+                                 f'base_link = "base"\ntool_link = "tool"\nready = {ready}\n'
+                                 '[controller]\nmode = 0\n')
+    assert result.exit_code == 0, result.output
+    log = read(out)
+    _holds_still(log, np.array(ready))
+    assert log.urdf == (tmp_path / "arm.urdf").read_text()
+
+
+@pytest.mark.parametrize("robot, controller, message", [
+    ('name = "ur5"', "mode = 0", "robot.name, line 3: unknown robot 'ur5' (shipped: wam, panda)"),
+    ('name = "panda"\nurdf = "arm.urdf"', "mode = 0", "give either name"),
+    ('urdf = "arm.urdf"\nbase_link = "base"\nready = [0, 0, 0, 0, 0, 0, 0]', "mode = 0",
+     "robot.tool_link, line 2: missing"),
+    ('urdf = "six.urdf"\nbase_link = "base"\ntool_link = "tool"\nready = [0, 0, 0, 0, 0, 0]',
+     "mode = 0", "6 revolute joints from 'base' to 'tool'; vic's controller is built for 7"),
+    ('urdf = "arm.urdf"\nbase_link = "base"\ntool_link = "hand"\nready = [0, 0, 0, 0, 0, 0, 0]',
+     "mode = 0", "no link named 'hand' (the tool link)"),
+    ('name = "panda"', "mode = 1", "mode = 0 (gravity compensation) needs neither"),
+    ('name = "panda"\nstart = [0, 0, 0, 0, 0, 0, 0]', "mode = 0",
+     "joint 4 = 0 rad is outside its limits [-3.0718, -0.0698]"),
+])
+def test_a_robot_that_cannot_run_is_refused(tmp_path, robot, controller, message):
+    (tmp_path / "arm.urdf").write_text(arm_urdf(7, seed=1))
+    (tmp_path / "six.urdf").write_text(arm_urdf(6, seed=1))
+    result, out = _run(tmp_path, f"duration = 1.0\n[robot]\n{robot}\n[controller]\n"
+                                 f"{controller}\n")
+    assert result.exit_code == 2, result.output
+    assert message in result.output, result.output
+    assert not out.parent.exists()
+
+
+def test_vic_run_robots_lists_the_shipped_robots():
+    result = CliRunner().invoke(main, ["robots"])
+    assert result.exit_code == 0
+    lines = result.output.splitlines()
+    assert lines[0].startswith("wam     7 joints, reach 0.96 m") and "Barrett" in lines[0]
+    assert lines[1].startswith("panda   7 joints, reach 1.09 m") and "Gaz" in lines[1]
