@@ -87,3 +87,21 @@ def test_vic_run_robots_lists_the_shipped_robots():
     lines = result.output.splitlines()
     assert lines[0].startswith("wam     7 joints, reach 0.96 m") and "Barrett" in lines[0]
     assert lines[1].startswith("panda   7 joints, reach 1.09 m") and "Gaz" in lines[1]
+
+
+def test_a_sweep_runs_the_robot_of_its_base(tmp_path):
+    (tmp_path / "panda0.toml").write_text('duration = 0.5\n[robot]\nname = "panda"\n'
+                                          '[controller]\nmode = 0\n')
+    (tmp_path / "s.toml").write_text('base = "panda0.toml"\nmetrics = ["tracking_max_pos"]\n'
+                                     '[[axes]]\nkey = "robot.joint_damping"\n'
+                                     'values = [0.0, 0.5]\n')
+    result = CliRunner().invoke(main, ["sweep", str(tmp_path / "s.toml"), "--in-process",
+                                       "-o", str(tmp_path / "out"), "--keep-logs"])
+    assert result.exit_code == 0, result.output
+    rows = [json.loads(line) for line in (tmp_path / "out" / "runs.jsonl").read_text()
+            .splitlines()]
+    assert len(rows) == 2 and not any(r["error"] for r in rows)
+    for row in rows:
+        log = read(tmp_path / "out" / row["log"])
+        assert json.loads(log.metadata["robot"])["name"] == "panda"
+        assert row["metrics"]["tracking_max_pos"] < 1e-6  # it held still

@@ -155,11 +155,14 @@ def plan(sweep: Sweep, folder: Path, keep_logs: bool, points=None) -> Plan:
             if point.id in finished:
                 continue
             scenario = point.scenario
-            key = (scenario.schedule, scenario.demonstrations, scenario.period)
+            key = (scenario.schedule, scenario.demonstrations, scenario.period, scenario.robot,
+                   None if scenario.schedule or scenario.demonstrations else
+                   (scenario.duration, None if scenario.start is None else tuple(scenario.start)))
             if key not in builds:  # fitted (once: cached) and built here, not on the workers
                 out = Path(build) / f"build{len(builds)}"
                 schedule = runner.prepare_schedule(scenario, out.with_suffix(".vics"))
-                fmu = export(schedule, out.with_suffix(f".fmi{sweep.fmi}.fmu"), sweep.fmi)
+                fmu = export(schedule, out.with_suffix(f".fmi{sweep.fmi}.fmu"), sweep.fmi,
+                             robot=scenario.robot)
                 digests = []
                 for path in (fmu, schedule):
                     data = path.read_bytes()
