@@ -18,6 +18,7 @@ import functools
 import math
 import os
 import sys
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -121,17 +122,27 @@ class ArmPlant:
 
     def __init__(self, *, time_step: float = 1e-3, gui: bool = False, joint_damping=0.0,
                  q0=None, robot: Robot = WAM, urdf: str | Path | None = None):
-        urdf = robot.urdf if urdf is None else urdf
-        q0 = robot.home if q0 is None else q0
         if time_step <= 0:
             raise ValueError(f"time_step must be > 0 s, got {time_step}")
+        q0 = robot.home if q0 is None else q0
+        self._p, self._folder = None, None
+        if urdf is None:
+            urdf = robot.urdf
+            if robot.description != urdf.read_text():  # meshes resolved: load that copy
+                self._folder = tempfile.TemporaryDirectory(prefix="vic-plant-")
+                urdf = Path(self._folder.name) / urdf.name
+                urdf.write_text(robot.description)
         self._p = _Client(gui)
         self._p.setPhysicsEngineParameter(fixedTimeStep=time_step, deterministicOverlappingPairs=1)
         self._p.setGravity(*GRAVITY)
         self.time_step = time_step
         self._steps = 0
-        self.robot = self._p.loadURDF(str(urdf), useFixedBase=True,
-                                      flags=self._p.URDF_USE_INERTIA_FROM_FILE)
+        try:
+            self.robot = self._p.loadURDF(str(urdf), useFixedBase=True,
+                                          flags=self._p.URDF_USE_INERTIA_FROM_FILE)
+        except self._p.module.error:
+            self.close()
+            raise ValueError(f"{robot.urdf}: PyBullet cannot load this URDF") from None
         self.link_index = {robot.base_link: -1}
         by_name, others = {}, []
         for j in range(self._p.getNumJoints(self.robot)):
@@ -358,6 +369,9 @@ class ArmPlant:
         if self._p is not None:
             self._p.disconnect()
             self._p = None
+        if self._folder is not None:
+            self._folder.cleanup()
+            self._folder = None
 
     def __enter__(self) -> "ArmPlant":
         return self

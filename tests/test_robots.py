@@ -105,3 +105,66 @@ def test_a_sweep_runs_the_robot_of_its_base(tmp_path):
         log = read(tmp_path / "out" / row["log"])
         assert json.loads(log.metadata["robot"])["name"] == "panda"
         assert row["metrics"]["tracking_max_pos"] < 1e-6  # it held still
+
+
+CUBE = """v -0.02 -0.02 -0.02
+v 0.02 -0.02 -0.02
+v 0.02 0.02 -0.02
+v -0.02 0.02 -0.02
+v -0.02 -0.02 0.02
+v 0.02 -0.02 0.02
+v 0.02 0.02 0.02
+v -0.02 0.02 0.02
+f 1 2 3 4
+f 5 6 7 8
+f 1 2 6 5
+f 2 3 7 6
+f 3 4 8 7
+f 4 1 5 8
+"""
+
+
+def _with_meshes(text: str, uri: str) -> str:
+    shape = f'<geometry><mesh filename="{uri}"/></geometry>'
+    return text.replace("</inertial></link>", f"</inertial><visual>{shape}</visual>"
+                                              f"<collision>{shape}</collision></link>")
+
+
+@pytest.mark.parametrize("uri, packages", [
+    ("package://my_arm/meshes/cube.obj", '["pkgs"]'),  # a package folder the scenario names
+    ("package://description/meshes/cube.obj", "[]"),  # the URDF's own package, above it
+    ("meshes/cube.obj", "[]"),  # relative to the URDF
+])
+def test_a_urdf_with_meshes_loads_as_users_have_it(tmp_path, uri, packages):
+    for folder in (tmp_path / "pkgs" / "my_arm" / "meshes",
+                   tmp_path / "description" / "meshes", tmp_path / "description" / "urdf" /
+                   "meshes"):
+        folder.mkdir(parents=True)
+        (folder / "cube.obj").write_text(CUBE)
+    urdf = tmp_path / "description" / "urdf" / "arm.urdf"
+    urdf.write_text(_with_meshes(arm_urdf(7, seed=7), uri))
+    ready = [0.1, -0.4, 0.3, 0.8, -0.2, 0.5, 0.1]
+    robot = (f'[robot]\nurdf = "description/urdf/arm.urdf"\nbase_link = "base"\n'
+             f'tool_link = "tool"\nready = {ready}\n')
+    if packages != "[]":
+        robot += f"packages = {packages}\n"
+    result, out = _run(tmp_path, f"duration = 2.0\n{robot}[controller]\nmode = 0\n")
+    assert result.exit_code == 0, result.output
+    log = read(out)
+    _holds_still(log, np.array(ready))
+    assert "package://" not in log.urdf and str(tmp_path) in log.urdf  # resolved for render
+    frames = CliRunner().invoke(main, ["render", str(out), "-o", str(tmp_path / "v.gif"),
+                                       "--size", "160x90", "--fps", "2"])
+    assert frames.exit_code == 0, frames.output
+
+
+def test_a_mesh_that_cannot_be_found_is_refused_naming_it(tmp_path):
+    (tmp_path / "arm.urdf").write_text(_with_meshes(arm_urdf(7, seed=7),
+                                                    "package://nowhere/meshes/cube.obj"))
+    result, out = _run(tmp_path, 'duration = 1.0\n[robot]\nurdf = "arm.urdf"\n'
+                                 'base_link = "base"\ntool_link = "tool"\n'
+                                 'ready = [0, 0, 0, 0, 0, 0, 0]\n[controller]\nmode = 0\n')
+    assert result.exit_code == 2, result.output
+    assert "mesh 'package://nowhere/meshes/cube.obj': package 'nowhere' not found" in \
+        result.output
+    assert not out.parent.exists()

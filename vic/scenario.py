@@ -208,7 +208,8 @@ class Checker:
 
 TOP = {"name", "description", "duration", "step", "seed", "output", "robot", "controller",
        "obstacles", "pushes", "pauses", "scene"}
-ROBOT = {"start", "joint_damping", "name", "urdf", "base_link", "tool_link", "ready"}
+ROBOT = {"start", "joint_damping", "name", "urdf", "base_link", "tool_link", "ready",
+         "packages"}
 CONTROLLER = {"mode", "schedule", "demonstrations", "period"}  # and the FMU's parameters
 OBSTACLE = {"name", "radius", "position", "velocity", "waypoints", "appear", "disappear"}
 PUSH = {"link", "force", "torque", "start", "duration"}
@@ -405,10 +406,16 @@ def _robot(c: Checker, arm: dict) -> Robot:
             c.fail(("robot", missing[0]), "missing (your own robot needs urdf, base_link, "
                    "tool_link and ready)")
         urdf = c.file(arm, ("robot", "urdf"))
+        packages = arm.get("packages", [])
+        if not isinstance(packages, list) or any(not isinstance(p, str) for p in packages):
+            c.fail(("robot", "packages"), "expected a list of folders")
         robot = Robot(name=urdf.stem, title=f"arm of {urdf.name}", urdf=urdf,
                       base_link=c.string(arm, ("robot", "base_link")),
                       tool_link=c.string(arm, ("robot", "tool_link")), ready=(), home=(),
-                      joint_damping=0.0, source=f"{urdf}")
+                      joint_damping=0.0, source=f"{urdf}",
+                      packages=tuple((c.path.parent / p).resolve() for p in packages))
+    elif "packages" in arm:
+        c.fail(("robot", "packages"), "only with your own urdf")
     else:
         name = c.string(arm, ("robot", "name"), "wam")
         if name not in SHIPPED:
@@ -416,6 +423,7 @@ def _robot(c: Checker, arm: dict) -> Robot:
         robot = SHIPPED[name]
     try:
         n = len(robot.chain.revolute)
+        robot.description  # noqa: B018 - resolving it finds every mesh, before any work
     except UrdfError as exc:
         c.fail(("robot", "urdf" if own else "name"), str(exc))
     if n != contract.N_JOINTS:

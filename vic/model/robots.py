@@ -28,6 +28,15 @@ class Robot:
     home: tuple[float, ...]
     joint_damping: float  # viscous friction the plant applies at each joint
     source: str  # where its numbers come from
+    packages: tuple[Path, ...] = ()  # folders holding the packages its meshes name
+
+    @cached_property
+    def description(self) -> str:
+        """The URDF's text, its meshes' files resolved (vic.model.meshes); UrdfError naming
+        a mesh that cannot be found."""
+        from vic.model.meshes import resolved_text
+
+        return resolved_text(self.urdf, self.packages)
 
     @cached_property
     def chain(self) -> Chain:

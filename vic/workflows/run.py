@@ -26,7 +26,7 @@ def writer_init(scenario: Scenario, script: Script) -> dict:
     """What the log's writer process needs besides the rows (vic.logs.writer_process)."""
     robot = scenario.robot
     links, link_frames = cached.link_frames(robot)
-    return {"urdf": robot.urdf.read_text(), "joint_names": list(robot.joint_names),
+    return {"urdf": robot.description, "joint_names": list(robot.joint_names),
             "base_link": robot.base_link, "step_ns": int(round(scenario.step * 1e9)),
             "step": scenario.step, "mode": scenario.mode, "links": links,
             "link_frames": link_frames,
