@@ -39,11 +39,11 @@ def _schedule_error(tmp, mp):
 
 
 def _urdf_error(tmp, mp):
-    from vic.model import robot
-
-    (tmp / "wam7.urdf").write_text("<robot name='wam'><link name='wam_base'/></robot>")
-    mp.setattr(robot, "URDF_PATH", tmp / "wam7.urdf")
-    return ["run", "give_water"], 2, "wam7.urdf: no link named 'wam_tool'"
+    (tmp / "arm.urdf").write_text("<robot name='arm'><link name='base'/></robot>")
+    (tmp / "arm.toml").write_text("duration = 1.0\n[robot]\nurdf = 'arm.urdf'\n"
+                                  "base_link = 'base'\ntool_link = 'tool'\n"
+                                  "ready = [0, 0, 0, 0, 0, 0, 0]\n[controller]\nmode = 0\n")
+    return ["run", str(tmp / "arm.toml")], 2, "arm.urdf: no link named 'tool' (the tool link)"
 
 
 def _log_error(tmp, mp):

@@ -16,7 +16,8 @@ from vic.model import cached, robot as description
 def _recorder(path, on_chunk=None):
     links, link_frames = cached.link_frames()
     return R.Recorder(path, {
-        "urdf": description.URDF_PATH.read_text(), "step_ns": 1_000_000, "step": 1e-3, "mode": 1,
+        "urdf": description.URDF_PATH.read_text(), "joint_names": list(description.JOINT_NAMES),
+        "base_link": description.BASE_LINK, "step_ns": 1_000_000, "step": 1e-3, "mode": 1,
         "links": links, "link_frames": link_frames,
         "obstacles": [], "script": None, "pushes": []}, {"step": "0.001"}, on_chunk=on_chunk)
 
