@@ -20,21 +20,32 @@ from vic.learning.schedule import save
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def schedule(folder: Path) -> Path:
+    """The give-water schedule, fitted into `folder`."""
+    return save(fit_schedule(load_folder(ROOT / "scenarios" / "demos" / "give_water")),
+                folder / "s.vics")
+
+
+def build(src: Path, folder: Path) -> Path:
+    """The benchmark executable of the controller sources in `src`, built in `folder`."""
+    folder.mkdir(parents=True, exist_ok=True)
+    objects = []
+    for path in (*(src / n for n in (*HAND_WRITTEN, *GENERATED)), ROOT / "bench" / "fmu_step.c"):
+        obj = folder / (path.stem + ".o")
+        flags = GENERATED_CFLAGS if path.name in [Path(g).name for g in GENERATED] else CFLAGS
+        subprocess.run(["cc", *flags, f"-I{src}", "-c", str(path), "-o", str(obj)], check=True)
+        objects.append(str(obj))
+    exe = folder / "fmu_step"
+    subprocess.run(["cc", "-o", str(exe), *objects, "-lm"], check=True)
+    return exe
+
+
 def main(steps: str = "100000") -> None:
-    src = resources.fmu_sources()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        schedule = save(fit_schedule(load_folder(ROOT / "scenarios" / "demos" / "give_water")), tmp / "s.vics")
-        objects = []
-        for path in (*(src / n for n in (*HAND_WRITTEN, *GENERATED)), ROOT / "bench" / "fmu_step.c"):
-            obj = tmp / (path.stem + ".o")
-            flags = GENERATED_CFLAGS if path.name in [Path(g).name for g in GENERATED] else CFLAGS
-            subprocess.run(["cc", *flags, f"-I{src}", "-c", str(path), "-o", str(obj)], check=True)
-            objects.append(str(obj))
-        exe = tmp / "fmu_step"
-        subprocess.run(["cc", "-o", str(exe), *objects, "-lm"], check=True)
-        print(subprocess.run([str(exe), str(schedule), steps], check=True, capture_output=True,
-                             text=True).stdout)
+        exe = build(resources.fmu_sources(), tmp / "wam")
+        print(subprocess.run([str(exe), str(schedule(tmp)), steps], check=True,
+                             capture_output=True, text=True).stdout)
 
 
 if __name__ == "__main__":
