@@ -70,6 +70,8 @@ def test_a_users_urdf_runs_from_the_scenario(tmp_path):
     ('name = "panda"', "mode = 1", "mode = 0 (gravity compensation) needs neither"),
     ('name = "panda"\nstart = [0, 0, 0, 0, 0, 0, 0]', "mode = 0",
      "joint 4 = 0 rad is outside its limits [-3.0718, -0.0698]"),
+    ('urdf = "arm.urdf"\nbase_link = "base"\ntool_link = "tool"\nready = [0, 0, 3, 0, 0, 0, 0]',
+     "mode = 0", "robot.ready, line 6: joint 3 = 3 rad is outside its limits [-2.5, 2.5]"),
 ])
 def test_a_robot_that_cannot_run_is_refused(tmp_path, robot, controller, message):
     (tmp_path / "arm.urdf").write_text(arm_urdf(7, seed=1))

@@ -431,8 +431,15 @@ def _robot(c: Checker, arm: dict) -> Robot:
                f"to {robot.tool_link!r}; vic's controller is built for {contract.N_JOINTS} "
                "joints today")
     if own:
-        ready = tuple(c.vector(arm, ("robot", "ready"), n))
-        robot = dataclasses.replace(robot, ready=ready, home=ready)
+        ready = c.vector(arm, ("robot", "ready"), n)
+        lower = np.array([j.lower for j in robot.chain.revolute])
+        upper = np.array([j.upper for j in robot.chain.revolute])
+        bad = np.flatnonzero((ready < lower) | (ready > upper))
+        if bad.size:
+            j = bad[0]
+            c.fail(("robot", "ready"), f"joint {j + 1} = {ready[j]:g} rad is outside its "
+                   f"limits [{lower[j]:g}, {upper[j]:g}]")
+        robot = dataclasses.replace(robot, ready=tuple(ready), home=tuple(ready))
     return robot
 
 
