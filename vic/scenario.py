@@ -262,17 +262,10 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
     arm = c.table(data.get("robot", {}), ("robot",), ROBOT)
     robot = _robot(c, arm)
     chain = robot.chain
-    lower = np.array([j.lower for j in chain.revolute])
-    upper = np.array([j.upper for j in chain.revolute])
     start = None
     if "start" in arm:
         if arm["start"] != "reference":
-            start = c.vector(arm, ("robot", "start"), contract.N_JOINTS)
-            bad = np.flatnonzero((start < lower) | (start > upper))
-            if bad.size:
-                j = bad[0]
-                c.fail(("robot", "start"), f"joint {j + 1} = {start[j]:g} rad is outside its "
-                       f"limits [{lower[j]:g}, {upper[j]:g}]")
+            start = _configuration(c, arm, ("robot", "start"), robot)
 
     ctrl = c.table(data.get("controller", {}), ("controller",),
                    CONTROLLER | set(parameters_allowed))
@@ -431,16 +424,22 @@ def _robot(c: Checker, arm: dict) -> Robot:
                f"to {robot.tool_link!r}; vic's controller is built for {contract.N_JOINTS} "
                "joints today")
     if own:
-        ready = c.vector(arm, ("robot", "ready"), n)
-        lower = np.array([j.lower for j in robot.chain.revolute])
-        upper = np.array([j.upper for j in robot.chain.revolute])
-        bad = np.flatnonzero((ready < lower) | (ready > upper))
-        if bad.size:
-            j = bad[0]
-            c.fail(("robot", "ready"), f"joint {j + 1} = {ready[j]:g} rad is outside its "
-                   f"limits [{lower[j]:g}, {upper[j]:g}]")
-        robot = dataclasses.replace(robot, ready=tuple(ready), home=tuple(ready))
+        ready = tuple(_configuration(c, arm, ("robot", "ready"), robot))
+        robot = dataclasses.replace(robot, ready=ready, home=ready)
     return robot
+
+
+def _configuration(c: Checker, data: dict, keys: tuple, robot: Robot) -> np.ndarray:
+    """Joint angles (N,) rad at key path `keys`, inside the robot's limits."""
+    q = c.vector(data, keys, len(robot.joint_names))
+    lower = np.array([j.lower for j in robot.chain.revolute])
+    upper = np.array([j.upper for j in robot.chain.revolute])
+    bad = np.flatnonzero((q < lower) | (q > upper))
+    if bad.size:
+        j = bad[0]
+        c.fail(keys, f"joint {j + 1} = {q[j]:g} rad is outside its limits "
+               f"[{lower[j]:g}, {upper[j]:g}]")
+    return q
 
 
 def _array(c: Checker, data: dict, key: str) -> list:
