@@ -32,7 +32,8 @@ def arm_urdf(n: int, seed: int, **changes) -> str:
     parts = ['<?xml version="1.0"?><robot name="user_arm">', '<link name="world"/>',
              f'<link name="base">{_inertial(rng, 5.0)}</link>',
              '<joint name="world_joint" type="fixed"><parent link="world"/>'
-             '<child link="base"/><origin xyz="0 0 0" rpy="0 0 0"/></joint>',
+             '<child link="base"/><origin xyz="0 0 {z}" rpy="0 0 0"/></joint>'
+             .format(z=0.5 if changes.get("world_offset") else 0),
              f'<link name="camera">{_inertial(rng, 0.2)}</link>',
              '<joint name="camera_pan" type="continuous"><parent link="base"/>'
              '<child link="camera"/><axis xyz="0 0 1"/></joint>']
@@ -134,7 +135,9 @@ def test_a_users_arm_is_read_from_base_to_tool_and_modelled_as_pybullet_does(tmp
     ({}, "camera", "tool", "link 'camera' (the base) is not on the way"),
     ({"massless_tool": True}, "base", "tool", "link 'tool': no <inertial>"),
     ({"bad_inertia": True}, "base", "tool", "link 'link5': the inertia is not physically"),
-    ({}, "link2", "tool", "5 revolute joints from 'link2' to 'tool'; vic needs at least 6"),
+    ({"world_offset": True}, "base", "tool",
+     "joint 'world_joint' above the base link 'base' must be fixed at the origin"),
+    ({}, "link2", "tool", "joint 'joint2' above the base link 'link2' must be fixed"),
 ])
 def test_a_users_urdf_that_cannot_be_controlled_is_refused(tmp_path, changes, base, tool,
                                                           message):
@@ -143,3 +146,11 @@ def test_a_users_urdf_that_cannot_be_controlled_is_refused(tmp_path, changes, ba
     with pytest.raises(UrdfError) as err:
         _robot(path, base, tool).chain
     assert str(path) in str(err.value) and message in str(err.value), str(err.value)
+
+
+def test_an_arm_of_fewer_than_six_joints_is_refused(tmp_path):
+    path = tmp_path / "arm.urdf"
+    path.write_text(arm_urdf(5, seed=1))
+    with pytest.raises(UrdfError, match="5 revolute joints from 'base' to 'tool'; vic needs at "
+                                        "least 6"):
+        _robot(path).chain

@@ -167,6 +167,16 @@ def read_chain(path: str | Path, tip: str, base: str | None = None) -> Chain:
     if base is not None and link != base:
         raise UrdfError(f"{path}: link {base!r} (the base) is not on the way from the root to "
                         f"{tip!r}")
+    above = base
+    while above in by_child:  # the base is the world frame: it must sit at the root's origin
+        elem = by_child[above]
+        joint = _joint(elem, f"{path}: joint {elem.get('name')!r}") \
+            if elem.get("type") in ("fixed", "revolute") else None
+        if joint is None or joint.type != "fixed" or np.abs(joint.origin.xyz).max() > 1e-12 \
+                or np.abs(joint.origin.rpy).max() > 1e-12:
+            raise UrdfError(f"{path}: joint {elem.get('name')!r} above the base link {base!r} "
+                            "must be fixed at the origin (vic's base frame is the world's)")
+        above = joint.parent
     elements.reverse()
     joints = tuple(_joint(e, f"{path}: joint {e.get('name')!r}") for e in elements)
     inertials = {j.child: _inertial(links[j.child], f"{path}: link {j.child!r}") for j in joints}
