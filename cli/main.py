@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import signal
 import sys
+from pathlib import Path
 
 from vic import stop as _stop
 
-_stop.hold_early_signals()  # a signal while click and vic import is seen when main() starts
-
-from pathlib import Path  # noqa: E402
+if Path(sys.argv[0]).name in ("vic-run", "__main__.py"):  # the command line, not an import
+    _stop.hold_early_signals()  # a signal while click and vic import is seen when main() starts
 
 import click  # noqa: E402
 
