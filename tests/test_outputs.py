@@ -163,7 +163,6 @@ def test_a_scenario_whose_output_is_its_own_input_or_a_folder_is_refused_first(t
     before = sorted(p.name for p in tmp_path.iterdir())
     for output, message in [(".", "is a folder"), ("x.toml", "is an input of this command"),
                             ("x.txt", "must end in .mcap"),
-                            ("s.mcap", "is an input of this command"),
                             ("runs", "is a folder")]:
         scenario = tmp_path / "x.toml"
         scenario.write_text(f'duration = 0.5\noutput = "{output}"\n[controller]\n'
@@ -172,6 +171,11 @@ def test_a_scenario_whose_output_is_its_own_input_or_a_folder_is_refused_first(t
         assert result.exit_code == 2 and message in result.output, (output, result.output)
         assert sorted(p.name for p in tmp_path.iterdir()) == sorted({*before, "x.toml"})
         assert not any((tmp_path / "runs").iterdir())
+    assert schedule.read_text().startswith("vic-schedule")
+    # a given schedule is not written: a log beside it with its name is fine
+    scenario.write_text('duration = 0.05\noutput = "s.mcap"\n[controller]\nschedule = "s.vics"\n')
+    result = _cli(["run", scenario])
+    assert result.exit_code == 0, result.output
     assert schedule.read_text().startswith("vic-schedule")
 
 

@@ -63,8 +63,10 @@ def check_outputs(scenario: Scenario, output: Path) -> Path:
                          "and FMU are written beside it as .vics and .fmi3.fmu)")
     size.check_room(output, numbers.steps(scenario.duration, scenario.step),
                     len(scenario.obstacles))
-    for sibling in (output.with_suffix(".vics"), output.with_suffix(".fmi3.fmu"),
-                    output.with_suffix(".fmi2.fmu")):
+    written = [output.with_suffix(".fmi3.fmu"), output.with_suffix(".fmi2.fmu")]
+    if scenario.schedule is None:  # a fitted (or holding) schedule is written beside the log
+        written.append(output.with_suffix(".vics"))
+    for sibling in written:
         outputs.check(sibling, scenario.inputs, what="run's file")
     return output
 
