@@ -35,15 +35,10 @@ class Number(click.ParamType):
         self.name = "integer" if allowed.integer else "number"
 
     def convert(self, value, param, ctx):
-        if isinstance(value, str):
-            try:
-                value = int(value) if self.allowed.integer else float(value)
-            except ValueError:
-                self.fail(f"expected {self.allowed.text()}, got {value!r}", param, ctx)
-        why = self.allowed.why(value)
-        if why:
-            self.fail(why, param, ctx)
-        return value
+        try:
+            return numbers.read(value, self.allowed)
+        except ValueError as exc:
+            self.fail(str(exc), param, ctx)
 
 
 def number(*decls, allowed: numbers.Range, help: str, **kwargs):
@@ -305,13 +300,14 @@ def fit(source: str, out: str, period: float, latent: int | None, keep: float,
 
     from vic.learning.stability import schedule_checks
 
-    outputs.check(out, _inputs(source), what="schedule")
+    inputs = _inputs(source)
+    outputs.check(out, inputs, what="schedule")
     trajectories = _demonstrations(source)
     options = FitOptions(period=period, r=latent, keep=keep, scalar_samples=scalar_samples,
                          apparent_mass=apparent_mass, apparent_inertia=apparent_inertia,
                          limit_stiffness_rate=limit_stiffness_rate)
     schedule = fit_schedule(trajectories, options)
-    save(schedule, out, _inputs(source))
+    save(schedule, out, inputs)
     ratio = schedule.meta["information_ratio"][schedule.r - 1]
     click.echo(f"fitted {len(trajectories)} demonstrations: r = {schedule.r} "
                f"({100 * ratio:.1f} % of the singular values), {len(schedule.t)} samples "
@@ -478,8 +474,8 @@ def _size(ctx, param, value: str) -> tuple[int, int]:
               help="WIDTHxHEIGHT in pixels (both even).")
 @click.option("--camera", "camera_name", default="oblique", show_default=True,
               help="oblique, front, side, top, or AZIMUTH,ELEVATION,DISTANCE (deg, deg, m).")
-@number("--from", "start", allowed=numbers.Range(), default=None, help="First frame's time, s")
-@number("--to", "stop", allowed=numbers.Range(), default=None, help="Last frame's time, s")
+@number("--from", "start", allowed=numbers.FINITE, default=None, help="First frame's time, s")
+@number("--to", "stop", allowed=numbers.FINITE, default=None, help="Last frame's time, s")
 @number("--speed", allowed=numbers.Range(1e-3, 1e3), default=1.0, show_default=True,
         help=f"Seconds of the run per second of video; at most {numbers.MAX_FRAMES} frames")
 def render(log_file: str, out: str, fps: float, size: tuple, camera_name: str,

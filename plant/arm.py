@@ -117,21 +117,19 @@ class _Client:
 
 
 class ArmPlant:
-    """A robot in its own PyBullet world (one physics client per plant). `urdf` replaces the
-    robot's URDF (the same joints: a log's own copy, for rendering)."""
+    """A robot in its own PyBullet world (one physics client per plant)."""
 
     def __init__(self, *, time_step: float = 1e-3, gui: bool = False, joint_damping=0.0,
-                 q0=None, robot: Robot = WAM, urdf: str | Path | None = None):
+                 q0=None, robot: Robot = WAM):
         if time_step <= 0:
             raise ValueError(f"time_step must be > 0 s, got {time_step}")
         q0 = robot.home if q0 is None else q0
         self._p, self._folder = None, None
-        if urdf is None:
-            urdf = robot.urdf
-            if robot.description != urdf.read_text():  # meshes resolved: load that copy
-                self._folder = tempfile.TemporaryDirectory(prefix="vic-plant-")
-                urdf = Path(self._folder.name) / urdf.name
-                urdf.write_text(robot.description)
+        urdf = robot.urdf
+        if robot.description != urdf.read_text():  # meshes resolved: load that copy
+            self._folder = tempfile.TemporaryDirectory(prefix="vic-plant-")
+            urdf = Path(self._folder.name) / urdf.name
+            urdf.write_text(robot.description)
         self._p = _Client(gui)
         self._p.setPhysicsEngineParameter(fixedTimeStep=time_step, deterministicOverlappingPairs=1)
         self._p.setGravity(*GRAVITY)

@@ -198,6 +198,9 @@ def test_the_panda_fmu_is_pybullets_inverse_dynamics_in_mode_0(panda_fmus, panda
     assert validate_fmu(str(panda_fmus[fmi])) == []
     md = read_model_description(panda_fmus[fmi])
     assert "Franka Emika Panda" in md.description and "panda_joint7" in md.description
+    from vic.controller.contract import token
+
+    assert (md.instantiationToken if fmi == 3 else md.guid) == token(PANDA) != token()
     starts = [v.start for v in md.modelVariables if v.name.startswith("torque_limit")]
     assert " ".join(map(str, starts)).replace(".0", "").split() == \
         ["87", "87", "87", "87", "12", "12", "12"]

@@ -1,10 +1,9 @@
 """The ranges of the numbers vic reads: one check for options, scenario, sweep and tolerance
 files alike (docs/errors.md).
 
-NaN is never a number here. Infinity is one only where a range says so (`infinite=True`:
-an obstacle that never disappears, a signal metric to the end of the run). Numbers that size
-work (counts, durations over steps, frame rates) have an upper bound, checked before the
-work starts.
+NaN and infinity are never numbers here ("never", as an obstacle's disappear or a signal
+metric's end, is written by leaving the key out). Numbers that size work (counts, durations
+over steps, frame rates) have an upper bound, checked before the work starts.
 """
 
 from __future__ import annotations
@@ -27,15 +26,14 @@ def _show(x: float) -> str:
 
 @dataclass(frozen=True)
 class Range:
-    """Where a number may lie: [low, high], either end open or absent; `integer` for counts
-    and seeds; `infinite` lets +-inf through (when in range)."""
+    """Where a finite number may lie: [low, high], either end open or absent; `integer` for
+    counts and seeds."""
 
     low: float | None = None
     high: float | None = None
     open_low: bool = False
     open_high: bool = False
     integer: bool = False
-    infinite: bool = False
 
     def bounds(self) -> str:
         """'> 0 and <= 0.1', '>= 0', ''."""
@@ -47,9 +45,8 @@ class Range:
         return " and ".join(bounds)
 
     def text(self) -> str:
-        """'a finite number > 0 and <= 0.1', 'an integer >= 0', 'a number'."""
-        kind = "an integer" if self.integer else "a number" if self.infinite else "a finite number"
-        return f"{kind} {self.bounds()}".rstrip()
+        """'a finite number > 0 and <= 0.1', 'an integer >= 0', 'a finite number'."""
+        return f"{'an integer' if self.integer else 'a finite number'} {self.bounds()}".rstrip()
 
     def why(self, value) -> str:
         """'' if `value` (an int or a float, not a bool) is in range, else what was expected."""
@@ -58,7 +55,7 @@ class Range:
             return f"{expected}, got {type(value).__name__} {value!r}"
         if isinstance(value, float) and math.isnan(value):
             return f"{expected}, got nan"
-        if isinstance(value, float) and math.isinf(value) and not self.infinite:
+        if isinstance(value, float) and math.isinf(value):
             return f"{expected}, got {value}"
         if self.integer and not (isinstance(value, int) or float(value).is_integer()):
             return f"{expected}, got {value!r}"
@@ -70,18 +67,18 @@ class Range:
         return ""
 
 
-def parse(text: str, where: str, allowed: Range, error: type):
-    """A number written as text (an option, a pass rule's value), checked against `allowed`;
-    `error(message)` naming `where` otherwise."""
-    try:
-        value = int(text) if allowed.integer else float(text)
-    except ValueError:
-        raise error(f"{where}: expected {allowed.text()}, got {text!r}") from None
-    why = allowed.why(value)
+def read(text, allowed: Range):
+    """A number written as text (an option, a pass rule's value), or given as one, checked
+    against `allowed`; ValueError saying what was expected otherwise."""
+    if isinstance(text, str):
+        try:
+            text = int(text) if allowed.integer else float(text)
+        except ValueError:
+            raise ValueError(f"expected {allowed.text()}, got {text!r}") from None
+    why = allowed.why(text)
     if why:
-        raise error(f"{where}: {why}")
-    return value
-
+        raise ValueError(why)
+    return text
 
 
 def steps(duration: float, step: float) -> int:
@@ -89,5 +86,6 @@ def steps(duration: float, step: float) -> int:
     return int(round(duration / step))
 
 
+FINITE = Range()
 SEED = Range(0, MAX_SEED, integer=True)
 PERIOD = Range(0.001, 1.0)  # s, a schedule's sample time

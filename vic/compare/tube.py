@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
-from vic.compare.signals import Group, groups
 from vic import numbers
+from vic.compare.signals import Group, groups
 from vic.errors import InputError
 from vic.logs.reader import Run
 

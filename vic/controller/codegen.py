@@ -27,7 +27,7 @@ import casadi as ca
 
 from vic.controller import contract
 from vic.controller.law import laws, torque_directions
-from vic.model.wam import build_model
+from vic.model.wam import build_model, model_of
 
 GENERATED = ("wam_model.c", "wam_model.h", "vic_law.c", "vic_law.h", "vic_law_dynamic.c",
              "vic_law_dynamic.h", "contract.h")
@@ -45,8 +45,7 @@ def _generate(basename: str, functions) -> dict[str, str]:
 def generate(robot=None) -> dict[str, str]:
     """The generated files' names and texts, for `robot` (a vic.model.robots.Robot; default
     the WAM, whose files are fmu_src/generated/)."""
-    model = build_model() if robot is None else build_model(robot.urdf, robot.tool_link,
-                                                             base=robot.base_link)
+    model = build_model() if robot is None else model_of(robot)
     files = _generate("wam_model", (model.tcp_pose, model.jacobian, model.gravity,
                                     model.mass_matrix, model.quat_rate))
     for name, null_space in (("vic_law", 0), ("vic_law_dynamic", 1)):

@@ -286,17 +286,18 @@ def _schedule_end(schedule: Path) -> float:
 def robot_sources(robot=None) -> Path:
     """The C sources of the controller of `robot`: vic's own for the WAM (fmu_src/), else
     vic's hand-written C with the robot's generated C (vic.controller.codegen), written once
-    into vic's cache, keyed by the URDF's bytes, its links and vic's own model and law code."""
-    robot = _robot(robot)
+    into vic's cache, keyed by the robot's model (vic.model.cached.model_key: its URDF and
+    links, the model's code, CasADi's version), the C sources and the law's code."""
+    from vic.model.robots import WAM
+
     shipped = resources.fmu_sources()
-    if robot.name == "wam" and robot.urdf == resources.urdf("wam7.urdf"):
+    if robot is None or robot == WAM:
         return shipped
     from vic.controller import codegen
+    from vic.model.cached import model_key
 
-    digest = hashlib.sha256(f"{robot.base_link} {robot.tool_link} {sources_digest()}".encode()
-                            + robot.urdf.read_bytes())
-    for module in sorted((Path(__file__).parents[1] / "model").glob("*.py")) + sorted(
-            Path(__file__).parent.glob("*.py")):
+    digest = hashlib.sha256(f"{model_key(robot)} {sources_digest()}".encode())
+    for module in sorted(Path(__file__).parent.glob("*.py")):  # the laws and the contract
         digest.update(module.read_bytes())
     folder = cache.folder("robots") / f"{robot.name}-{digest.hexdigest()[:16]}"
     if not (folder / "generated" / "contract.h").is_file():

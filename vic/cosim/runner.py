@@ -62,12 +62,11 @@ def prepare_schedule(scenario: Scenario, out: Path) -> Path:
         return scenario.schedule
     if scenario.demonstrations is None:
         from vic.learning.schedule import hold, save
-        from vic.model.wam import build_model
+        from vic.model.wam import model_of
 
         robot = scenario.robot
-        model = build_model(robot.urdf, robot.tool_link, base=robot.base_link)
         q0 = scenario.start if scenario.start is not None else np.array(robot.ready)
-        pos, quat = (np.array(v).ravel() for v in model.tcp_pose(q0))
+        pos, quat = (np.array(v).ravel() for v in model_of(robot).tcp_pose(q0))
         return save(hold(pos, quat / np.linalg.norm(quat), scenario.duration), out,
                     scenario.inputs)
     fitted = fitted_schedule(scenario.demonstrations, FitOptions(period=scenario.period))
@@ -78,8 +77,7 @@ def prepare_schedule(scenario: Scenario, out: Path) -> Path:
 
 def start_configuration(scenario: Scenario, schedule_path: Path) -> np.ndarray:
     """The scenario's start, or IK's solution for the schedule's first pose from the robot's
-    ready pose
-    (solved once per schedule and model, then taken from vic's cache)."""
+    ready pose (solved once per schedule and model, then taken from vic's cache)."""
     if scenario.start is not None:
         return scenario.start
     robot = scenario.robot
@@ -87,11 +85,10 @@ def start_configuration(scenario: Scenario, schedule_path: Path) -> np.ndarray:
     path = cache.folder("model") / f"start-{digest.hexdigest()[:16]}.json"
     if not path.exists():
         from vic.model import ik  # CasADi, only when the start is not known yet
-        from vic.model.wam import build_model
+        from vic.model.wam import model_of
 
         schedule = load(schedule_path)
-        model = build_model(robot.urdf, robot.tool_link, base=robot.base_link)
-        q, error = ik.solve(model, schedule.ref_pos[0], schedule.ref_quat[0],
+        q, error = ik.solve(model_of(robot), schedule.ref_pos[0], schedule.ref_quat[0],
                             np.array(robot.ready))
         cached.write(path, {"q": q.tolist(), "error": error})
     solved = json.loads(path.read_text())

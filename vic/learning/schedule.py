@@ -27,11 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
+from vic import outputs
 from vic.controller.contract import SCHEDULE_COLUMNS as COLUMNS
 from vic.controller.contract import SCHEDULE_HEADER_LINES, SCHEDULE_ONLINE
 from vic.controller.contract import SCHEDULE_WIDTH as WIDTH
-from vic import outputs
 from vic.errors import InputError
+from vic.learning.options import FitOptions
+from vic.learning.stiffness import damping
 
 MAGIC, VERSION = "vic-schedule", 1
 
@@ -176,15 +178,20 @@ def check(schedule: Schedule, path: str | Path = "schedule") -> None:
 def hold(pos: np.ndarray, quat: np.ndarray, duration: float) -> Schedule:
     """A schedule that holds one TCP pose (3,) m, (4,) w,x,y,z for `duration` s: what a
     mode-0 scenario without demonstrations carries (the FMU reads a schedule; in mode 0 it
-    uses only its end time). Mid-range stiffness, unit covariances, the first three
-    Cartesian directions as its latent space."""
-    t = np.array([0.0, float(duration)])
-    kp = np.diag([500.0] * 3 + [3.0] * 3)
-    kd = 2 * np.sqrt(np.diag([3.0] * 3 + [0.0005] * 3) * kp)
+    uses only its end time). The fit's lowest stiffness and its damping design, unit
+    covariances, the first three Cartesian directions as its latent space."""
+    design = FitOptions()
+    kp = np.zeros((2, 6, 6))
+    kp[:, :3, :3] = design.position_range[0] * np.eye(3)
+    kp[:, 3:, 3:] = design.orientation_range[0] * np.eye(3)
+    kd = np.zeros_like(kp)
+    kd[:, :3, :3] = damping(kp[:, :3, :3], design.mass, design.zeta)
+    kd[:, 3:, 3:] = damping(kp[:, 3:, 3:], design.inertia, design.zeta)
     omega = np.eye(6)[:, :3]
-    return Schedule(t=t, ref_pos=np.tile(pos, (2, 1)), ref_quat=np.tile(quat, (2, 1)),
-                    ref_vel=np.zeros((2, 6)), kp=np.tile(kp, (2, 1, 1)),
-                    kd=np.tile(kd, (2, 1, 1)), cov_pos=np.tile(np.eye(3), (2, 1, 1)),
-                    cov_ori=np.tile(np.eye(3), (2, 1, 1)), omega=omega, omega_pinv=omega.T,
-                    online=np.array([1.0, 2.0, 1.0, 2.0, 3.0, 0.0005, 1.0]),
+    return Schedule(t=np.array([0.0, float(duration)]), ref_pos=np.tile(pos, (2, 1)),
+                    ref_quat=np.tile(quat, (2, 1)), ref_vel=np.zeros((2, 6)), kp=kp, kd=kd,
+                    cov_pos=np.tile(np.eye(3), (2, 1, 1)), cov_ori=np.tile(np.eye(3), (2, 1, 1)),
+                    omega=omega, omega_pinv=omega.T,
+                    online=np.array([1.0, 2.0, 1.0, 2.0, design.mass, design.inertia,
+                                     design.zeta]),
                     meta={"hold": True, "duration": float(duration), "r": 3})

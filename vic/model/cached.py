@@ -19,9 +19,7 @@ def model_key(robot=WAM) -> str:
     """A digest of what the model of `robot` is made from: its URDF and links, the model's
     code and CasADi's version."""
     digest = hashlib.sha256(metadata.version("casadi").encode())
-    digest.update(robot.urdf.read_bytes())
-    if robot != WAM:  # (the WAM's key stays what it was: its cached files stay valid)
-        digest.update(f"{robot.base_link} {robot.tool_link}".encode())
+    digest.update(robot.urdf.read_bytes() + f"{robot.base_link} {robot.tool_link}".encode())
     for path in sorted(Path(__file__).parent.glob("*.py")):
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
@@ -32,9 +30,9 @@ def link_frames(robot=WAM) -> tuple[list[str], str]:
     serialized (casadi.Function.deserialize restores it)."""
     path = cache.folder("model") / f"link_frames-{model_key(robot)}.json"
     if not path.exists():
-        from vic.model.wam import build_model
+        from vic.model.wam import model_of
 
-        model = build_model(robot.urdf, robot.tool_link, base=robot.base_link)
+        model = model_of(robot)
         write(path, {"links": [j.child for j in model.chain.joints],
                       "function": model.link_frames.serialize()})
     data = json.loads(path.read_text())

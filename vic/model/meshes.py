@@ -12,18 +12,13 @@ from vic.model.urdf import UrdfError
 
 
 def _package(name: str, urdf: Path, packages: tuple[Path, ...]) -> Path | None:
-    """The folder of package `name`: NAME inside one of `packages`, a package folder named
-    NAME itself, or NAME beside or above the URDF (its own description package)."""
-    for folder in packages:
+    """The folder of package `name`: one of `packages` or of the URDF's ancestors (its own
+    description package) named NAME, or holding a folder NAME; `packages` first."""
+    for folder in (*packages, *urdf.resolve().parents):
         if folder.name == name and folder.is_dir():
             return folder
         if (folder / name).is_dir():
             return folder / name
-    for ancestor in urdf.resolve().parents:
-        if ancestor.name == name:
-            return ancestor
-        if (ancestor / name).is_dir():
-            return ancestor / name
     return None
 
 

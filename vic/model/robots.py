@@ -70,7 +70,8 @@ class Robot:
 # wrist clear of its singularity); home is Barrett's "Standard" home (0, -1.9, 0, 3.14, 0, 0,
 # 0) with J4 clamped to the manual's 3.1 rad limit (wrist-singular: theta_6 = 0).
 WAM = Robot(
-    name="wam", title="Barrett WAM", urdf=resources.urdf("wam7.urdf"), base_link="wam_base", tool_link="wam_tool",
+    name="wam", title="Barrett WAM", urdf=resources.urdf("wam7.urdf"), base_link="wam_base",
+    tool_link="wam_tool",
     ready=(0.0, 0.4, 0.0, 2.2, 0.0, -1.0, 0.0), home=(0.0, -1.9, 0.0, 3.1, 0.0, 0.0, 0.0),
     joint_damping=0.0,
     source="Barrett WAM: Barrett's DH table and libbarrett's inertial specifications (2008)")

@@ -157,27 +157,27 @@ def read_chain(path: str | Path, tip: str, base: str | None = None) -> Chain:
     for name, what in ((tip, "tool"), (base, "base")):
         if name is not None and name not in links:
             raise UrdfError(f"{path}: no link named {name!r} (the {what} link)")
-    elements, link = [], tip
-    while link in by_child and link != base:
-        elements.append(by_child[link])
+    path_up, links_up, link = [], [tip], tip  # the joints from the tip up to the root
+    while link in by_child:
+        path_up.append(by_child[link])
         parent = by_child[link].find("parent")
         link = parent.get("link", "") if parent is not None else ""
-        if len(elements) > len(by_child):
+        links_up.append(link)
+        if len(path_up) > len(by_child):
             raise UrdfError(f"{path}: the joints form a loop")
-    if base is not None and link != base:
+    if base is None:
+        base = link
+    elif base not in links_up:
         raise UrdfError(f"{path}: link {base!r} (the base) is not on the way from the root to "
                         f"{tip!r}")
-    above = base
-    while above in by_child:  # the base is the world frame: it must sit at the root's origin
-        elem = by_child[above]
-        joint = _joint(elem, f"{path}: joint {elem.get('name')!r}") \
-            if elem.get("type") in ("fixed", "revolute") else None
-        if joint is None or joint.type != "fixed" or np.abs(joint.origin.xyz).max() > 1e-12 \
-                or np.abs(joint.origin.rpy).max() > 1e-12:
-            raise UrdfError(f"{path}: joint {elem.get('name')!r} above the base link {base!r} "
-                            "must be fixed at the origin (vic's base frame is the world's)")
-        above = joint.parent
-    elements.reverse()
-    joints = tuple(_joint(e, f"{path}: joint {e.get('name')!r}") for e in elements)
+    cut = links_up.index(base)
+    for elem in path_up[cut:]:  # the base is the world frame: it must sit at the root's origin
+        where = f"{path}: joint {elem.get('name')!r}"
+        origin = _origin(elem.find("origin"), where)
+        if elem.get("type") != "fixed" or np.abs([*origin.xyz, *origin.rpy]).max() > 1e-12:
+            raise UrdfError(f"{where} above the base link {base!r} must be fixed at the origin "
+                            "(vic's base frame is the world's)")
+    joints = tuple(_joint(e, f"{path}: joint {e.get('name')!r}")
+                   for e in reversed(path_up[:cut]))
     inertials = {j.child: _inertial(links[j.child], f"{path}: link {j.child!r}") for j in joints}
-    return Chain(root=link, joints=joints, inertials=inertials)
+    return Chain(root=base, joints=joints, inertials=inertials)

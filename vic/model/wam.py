@@ -130,3 +130,8 @@ def build_model(urdf: str | Path = robot.URDF_PATH, tip: str = robot.TOOL_LINK,
         link_frames=ca.Function("wam_link_frames", [q], [dense(ca.horzcat(*(
             ca.vertcat(pos, quat) for _, pos, quat, *_ in frames.values())))], ["q"], ["frames"]),
     )
+
+
+def model_of(robot) -> WamModel:
+    """The symbolic model of a vic.model.robots.Robot: its chain from base to tool link."""
+    return build_model(robot.urdf, robot.tool_link, base=robot.base_link)

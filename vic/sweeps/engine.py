@@ -155,9 +155,10 @@ def plan(sweep: Sweep, folder: Path, keep_logs: bool, points=None) -> Plan:
             if point.id in finished:
                 continue
             scenario = point.scenario
+            hold = scenario.schedule is None and scenario.demonstrations is None  # mode 0
             key = (scenario.schedule, scenario.demonstrations, scenario.period, scenario.robot,
-                   None if scenario.schedule or scenario.demonstrations else
-                   (scenario.duration, None if scenario.start is None else tuple(scenario.start)))
+                   (scenario.duration, None if scenario.start is None else tuple(scenario.start))
+                   if hold else None)  # what the schedule and the FMU are made from
             if key not in builds:  # fitted (once: cached) and built here, not on the workers
                 out = Path(build) / f"build{len(builds)}"
                 schedule = runner.prepare_schedule(scenario, out.with_suffix(".vics"))

@@ -244,7 +244,7 @@ def load(name_or_path: str | Path) -> Sweep:
             c.fail(("plot", a), f"{key!r} is not a column of this sweep ({', '.join(keys)})")
     fmi = c.integer(data, ("fmi",), 3, choices=(2, 3))
 
-    points = Points(c, axes, combine, samples, seed, base_data, name, metrics, count)
+    points = Points(c, axes, combine, seed, base_data, name, metrics, count)
     return Sweep(path=path, name=name, description=c.string(data, ("description",), ""),
                  base=base, fmi=fmi, axes=axes, combine=combine, samples=samples, seed=seed,
                  metrics=metrics, criteria=tuple(criteria), plot_metrics=tuple(plot_metrics),
@@ -256,9 +256,9 @@ def _criterion(c: _Checker, rule) -> Criterion:
     if not m:
         c.fail(("pass",), f"expected rules like 'clearance.ball >= 0.005', got {rule!r}")
     try:
-        value = numbers.parse(m.group(3), f"{rule!r}", numbers.Range(), SweepError)
-    except SweepError as exc:
-        c.fail(("pass",), str(exc))
+        value = numbers.read(m.group(3), numbers.FINITE)
+    except ValueError as exc:
+        c.fail(("pass",), f"{rule!r}: {exc}")
     return Criterion(m.group(1), m.group(2), value)
 
 
@@ -314,15 +314,15 @@ def _axis(c: _Checker, axis: dict, keys: tuple, combine: str, seed: int) -> Axis
             c.fail(keys + ("values",), "expected a list of at least one value")
     elif kind == "linspace":
         start, stop, n = _numbers(c, axis, keys, "linspace", 3)
-        for what, v, allowed in (("start", start, numbers.Range()),
-                                 ("stop", stop, numbers.Range()), ("count", n, COUNT)):
+        for what, v, allowed in (("start", start, numbers.FINITE),
+                                 ("stop", stop, numbers.FINITE), ("count", n, COUNT)):
             why = allowed.why(v)
             if why:
                 c.fail(keys + ("linspace",), f"[start, stop, count]: {what}: {why}")
         values = [float(f"{v:.12g}") for v in np.linspace(float(start), float(stop), int(n))]
     else:
         a, b = _numbers(c, axis, keys, kind, 2)
-        allowed = INT64 if kind == "integers" else numbers.Range()
+        allowed = INT64 if kind == "integers" else numbers.FINITE
         for v in (a, b):
             if allowed.why(v):
                 c.fail(keys + (kind,), allowed.why(v))
@@ -437,10 +437,10 @@ class Points(Sequence):
     """A sweep's points, made (and checked) when asked for: a sweep of many points costs no
     memory until it runs, and `--point K` checks only point K."""
 
-    def __init__(self, c, axes, combine, samples, seed, base_data, name, metrics, count):
+    def __init__(self, c, axes, combine, seed, base_data, name, metrics, count):
         self._c, self._axes, self._combine, self._seed = c, axes, combine, seed
         self._base, self._name, self._metrics, self._count = base_data, name, metrics, count
-        self._controller = None
+        self._controller = sources_digest()
 
     def __len__(self) -> int:
         return self._count
@@ -457,9 +457,7 @@ class Points(Sequence):
             return {k: v for axis in axes for k, v in _at(axis, index).items()}
         return next(itertools.islice(_random(axes, self._seed), index, None))
 
-    def __getitem__(self, index):
-        if isinstance(index, slice):
-            return [self[i] for i in range(*index.indices(self._count))]
+    def __getitem__(self, index: int) -> Point:
         if not -self._count <= index < self._count:
             raise IndexError(index)
         index %= self._count
@@ -474,10 +472,7 @@ class Points(Sequence):
                 yield self[index]
 
     def _point(self, index: int, values: dict) -> Point:
-        c, name, metrics = self._c, self._name, self._metrics
-        if self._controller is None:
-            self._controller = sources_digest()
-        controller = self._controller
+        c, name, metrics, controller = self._c, self._name, self._metrics, self._controller
         data = copy.deepcopy(self._base)
         data.pop("name", None)
         for key, value in values.items():
