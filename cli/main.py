@@ -90,9 +90,15 @@ class _Group(click.Group):
         except BrokenPipeError:  # the reader of our output went away (`| head`): stop quietly
             ctx.exit(1)
         except OSError as exc:  # reading is checked where files are read: this is writing
+            if stopped := _stop.stopped_within(exc):
+                raise stopped from None
             where = f"{exc.filename}: " if exc.filename else ""
             click.echo(f"Error: {where}cannot write: {exc.strerror or exc}", err=True)
             ctx.exit(1)
+        except Exception as exc:
+            if stopped := _stop.stopped_within(exc):  # a signal inside a C extension
+                raise stopped from None
+            raise
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})

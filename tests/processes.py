@@ -23,3 +23,16 @@ def wait_until_gone(group: int, seconds: float = 20.0) -> list[int]:
     while alive(group) and time.monotonic() < deadline:
         time.sleep(0.05)
     return alive(group)
+
+
+def wait_until_catching(pid: int, signum: int, seconds: float = 20.0) -> None:
+    """Return once process `pid` has a handler for `signum` (the SigCgt mask of
+    /proc/PID/status): before that, a signal acts the operating system's default way."""
+    deadline = time.monotonic() + seconds
+    status = Path(f"/proc/{pid}/status")
+    while time.monotonic() < deadline:
+        for line in status.read_text().splitlines():
+            if line.startswith("SigCgt:") and int(line.split()[1], 16) >> (signum - 1) & 1:
+                return
+        time.sleep(0.002)
+    raise TimeoutError(f"process {pid} installed no handler for signal {signum}")

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
-from processes import wait_until_gone
+from processes import wait_until_catching, wait_until_gone
 
 ROOT = Path(__file__).resolve().parents[1]
 LOG = ROOT / "tests" / "baselines" / "push.mcap"
@@ -204,6 +204,8 @@ def test_a_signal_at_start_up_exits_128_plus_n_and_leaves_nothing(tmp_path, comm
     inputs = _digest(DEMOS)
     process = subprocess.Popen([str(EXE), *map(str, args)], stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True, start_new_session=True)
+    # From vic-run's first line on (before it, Python's start-up: the OS's default action).
+    wait_until_catching(process.pid, signal.SIGTERM)
     time.sleep(delay)
     process.send_signal(signum)
     _, err = process.communicate(timeout=120)
@@ -225,3 +227,25 @@ def test_a_signal_at_start_up_exits_128_plus_n_and_leaves_nothing(tmp_path, comm
 def test_a_run_into_a_device_is_refused_in_one_line():
     refused(vic_run("run", "give_water", "-o", "/dev/null"), "/dev/null",
             "the log must be a regular file")
+
+
+def test_a_signal_inside_a_c_extension_callback_is_a_stop(tmp_path, monkeypatch):
+    """CasADi's DM -> numpy conversion calls back into Python; a signal handler's Stopped
+    raised there comes out as SystemError (seen once in CI). It is still a stop: 128 + N, one
+    line, nothing written."""
+    import vic.learning.fit as fit
+    from vic.cli.main import main
+    from vic.stop import Stopped
+
+    def stopped_in_c(*args, **kwargs):
+        try:
+            raise Stopped(signal.SIGTERM)
+        except Stopped as exc:
+            raise SystemError("<function DM.__array__> returned a result with an exception "
+                              "set") from exc
+
+    monkeypatch.setattr(fit, "fit_schedule", stopped_in_c)
+    out = tmp_path / "s.vics"
+    code = main(["fit", str(DEMOS), "-o", str(out)], standalone_mode=False)
+    assert code == 128 + signal.SIGTERM
+    assert list(tmp_path.iterdir()) == []

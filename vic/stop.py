@@ -47,6 +47,19 @@ class StopRequest:
             raise Stopped(signum)
 
 
+def stopped_within(exc: BaseException) -> Stopped | None:
+    """The Stopped that `exc` was raised from, if any: a signal handler's exception raised
+    inside a C extension's callback (CasADi's DM -> numpy) comes out as that extension's
+    own error (SystemError) with the Stopped as its cause."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, Stopped):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
 _held: list[int] = []  # a signal received before stopping_at_once() began
 
 
