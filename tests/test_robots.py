@@ -63,8 +63,8 @@ def test_a_users_urdf_runs_from_the_scenario(tmp_path):
     ('name = "panda"\nurdf = "arm.urdf"', "mode = 0", "give either name"),
     ('urdf = "arm.urdf"\nbase_link = "base"\nready = [0, 0, 0, 0, 0, 0, 0]', "mode = 0",
      "robot.tool_link, line 2: missing"),
-    ('urdf = "six.urdf"\nbase_link = "base"\ntool_link = "tool"\nready = [0, 0, 0, 0, 0, 0]',
-     "mode = 0", "6 revolute joints from 'base' to 'tool'; vic's controller is built for 7"),
+    ('urdf = "arm.urdf"\nbase_link = "base"\ntool_link = "tool"\nready = [0, 0, 0, 0, 0, 0]',
+     "mode = 0", "robot.ready, line 6: expected a list of 7 numbers"),
     ('urdf = "arm.urdf"\nbase_link = "base"\ntool_link = "hand"\nready = [0, 0, 0, 0, 0, 0, 0]',
      "mode = 0", "no link named 'hand' (the tool link)"),
     ('name = "panda"', "mode = 1", "mode = 0 (gravity compensation) needs neither"),
@@ -75,7 +75,6 @@ def test_a_users_urdf_runs_from_the_scenario(tmp_path):
 ])
 def test_a_robot_that_cannot_run_is_refused(tmp_path, robot, controller, message):
     (tmp_path / "arm.urdf").write_text(arm_urdf(7, seed=1))
-    (tmp_path / "six.urdf").write_text(arm_urdf(6, seed=1))
     result, out = _run(tmp_path, f"duration = 1.0\n[robot]\n{robot}\n[controller]\n"
                                  f"{controller}\n")
     assert result.exit_code == 2, result.output
@@ -170,3 +169,42 @@ def test_a_mesh_that_cannot_be_found_is_refused_naming_it(tmp_path):
     assert "mesh 'package://nowhere/meshes/cube.obj': package 'nowhere' not found" in \
         result.output
     assert not out.parent.exists()
+
+
+def test_a_six_joint_arm_with_package_meshes_runs_every_mode(tmp_path):
+    """Six joints: J is square, so the joint null-space term is empty (tau_null = 0); modes
+    1 and 2 hold the TCP against a push and bring it back, through FMI 3 and FMI 2."""
+    from vic.learning.schedule import hold, save
+    from vic.model.robots import Robot
+    from vic.model.wam import model_of
+
+    folder = tmp_path / "pkgs" / "six_arm" / "meshes"
+    folder.mkdir(parents=True)
+    (folder / "cube.obj").write_text(CUBE)
+    urdf = tmp_path / "six.urdf"
+    urdf.write_text(_with_meshes(arm_urdf(6, seed=3), "package://six_arm/meshes/cube.obj"))
+    ready = [0.1, -0.4, 0.3, 0.8, -0.2, 0.5]
+    robot = Robot("six", "six", urdf, "base", "tool", tuple(ready), tuple(ready), 0.0, "test")
+    pos, quat = (np.array(v).ravel() for v in model_of(robot).tcp_pose(ready))
+    save(hold(pos, quat, 3.0), tmp_path / "hold.vics")
+    arm = (f'[robot]\nurdf = "six.urdf"\nbase_link = "base"\ntool_link = "tool"\n'
+           f'ready = {ready}\npackages = ["pkgs"]\n')
+    result, out = _run(tmp_path, f"duration = 2.0\n{arm}[controller]\nmode = 0\n")
+    assert result.exit_code == 0, result.output
+    log = read(out)
+    _holds_still(log, np.array(ready))
+    assert log.q.shape == (2000, 6) and json.loads(log.metadata["robot"])["tool_link"] == "tool"
+    push = '[[pushes]]\nlink = "tool"\nforce = [10.0, 0.0, 0.0]\nstart = 0.5\nduration = 0.3\n'
+    for mode, fmi in ((1, "3"), (2, "2")):
+        path = tmp_path / f"m{mode}.toml"
+        path.write_text(f'duration = 3.0\n{arm}[controller]\nmode = {mode}\n'
+                        f'schedule = "hold.vics"\n{push}')
+        out = tmp_path / f"m{mode}.mcap"
+        result = CliRunner().invoke(main, ["run", str(path), "-o", str(out), "--fmi", fmi])
+        assert result.exit_code == 0, result.output
+        log = read(out)
+        error = np.linalg.norm(log.ee_pos - log.ref_pos, axis=1)
+        assert error[:500].max() < 1e-5  # held before the push
+        assert 0.02 < error.max() < 0.07  # 10 N on 150 N/m for 0.3 s: pushed, not thrown
+        assert error[-1] < 1e-3 and np.abs(log.dq[-1]).max() < 0.05  # and back
+        assert not np.any(log.controller["tau_null"])  # no joint null space

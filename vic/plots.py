@@ -128,11 +128,11 @@ def run_figures(run, folder: str | Path) -> list[Path]:
 
     fig = Figure(figsize=(8, 3.5), constrained_layout=True)
     ax = fig.subplots()
-    for j in range(7):
+    for j in range(run.tau.shape[1]):
         ax.plot(run.t, run.tau[:, j], lw=0.8, label=f"J{j + 1}")
     ax.set(xlabel="t (s)", ylabel="torque (N m)", title="Applied joint torques")
     ax.grid(alpha=0.3)
-    ax.legend(ncol=7, fontsize=7)
+    ax.legend(ncol=run.tau.shape[1], fontsize=7)
     paths.append(folder / "torques.png")
     _save(fig, paths[-1], run.path)
     return paths

@@ -21,10 +21,10 @@ from vic.model.robots import SHIPPED, WAM, Robot
 from vic.model.urdf import UrdfError
 
 
-def fmu_parameters() -> dict:
+def fmu_parameters(robot: Robot = WAM) -> dict:
     """FMU parameters a scenario may set in [controller] (mode and the schedule have keys of
-    their own)."""
-    return {v.name: v for v in contract.variables() if v.causality == "parameter"
+    their own), for `robot`'s FMU."""
+    return {v.name: v for v in contract.variables(robot) if v.causality == "parameter"
             and v.name not in ("mode", "schedule")}
 
 
@@ -258,9 +258,9 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
     and relative paths in it are relative to its folder."""
     c = Checker(path, text)
     c.table(data, (), TOP)
-    parameters_allowed = fmu_parameters()
     arm = c.table(data.get("robot", {}), ("robot",), ROBOT)
     robot = _robot(c, arm)
+    parameters_allowed = fmu_parameters(robot)
     chain = robot.chain
     start = None
     if "start" in arm:
@@ -415,14 +415,10 @@ def _robot(c: Checker, arm: dict) -> Robot:
             c.fail(("robot", "name"), f"unknown robot {name!r} (shipped: {', '.join(SHIPPED)})")
         robot = SHIPPED[name]
     try:
-        n = len(robot.chain.revolute)
+        robot.chain  # noqa: B018 - reading it checks the chain (joints, inertias, links)
         robot.description  # noqa: B018 - resolving it finds every mesh, before any work
     except UrdfError as exc:
         c.fail(("robot", "urdf" if own else "name"), str(exc))
-    if n != contract.N_JOINTS:
-        c.fail(("robot", "urdf"), f"{robot.urdf}: {n} revolute joints from {robot.base_link!r} "
-               f"to {robot.tool_link!r}; vic's controller is built for {contract.N_JOINTS} "
-               "joints today")
     if own:
         ready = tuple(_configuration(c, arm, ("robot", "ready"), robot))
         robot = dataclasses.replace(robot, ready=ready, home=ready)

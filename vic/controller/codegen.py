@@ -27,7 +27,7 @@ import casadi as ca
 
 from vic.controller import contract
 from vic.controller.law import laws, torque_directions
-from vic.model.wam import build_model, model_of
+from vic.model.wam import model_of
 
 GENERATED = ("wam_model.c", "wam_model.h", "vic_law.c", "vic_law.h", "vic_law_dynamic.c",
              "vic_law_dynamic.h", "contract.h")
@@ -45,11 +45,13 @@ def _generate(basename: str, functions) -> dict[str, str]:
 def generate(robot=None) -> dict[str, str]:
     """The generated files' names and texts, for `robot` (a vic.model.robots.Robot; default
     the WAM, whose files are fmu_src/generated/)."""
-    model = build_model() if robot is None else model_of(robot)
+    if robot is None:
+        from vic.model.robots import WAM as robot
+    model = model_of(robot)
     files = _generate("wam_model", (model.tcp_pose, model.jacobian, model.gravity,
                                     model.mass_matrix, model.quat_rate))
     for name, null_space in (("vic_law", 0), ("vic_law_dynamic", 1)):
-        law = laws(model, null_space)
+        law = laws(model, null_space, robot.wrist)
         files.update(_generate(name, (*law.values(), *torque_directions(law).values())))
     files["contract.h"] = contract.c_header(robot)
     return files

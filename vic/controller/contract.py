@@ -21,7 +21,7 @@ import math
 import uuid
 from dataclasses import dataclass
 
-N_JOINTS = 7
+N_JOINTS = 7  # the WAM's; a robot's own count is len(robot.joint_names) (variables(robot))
 MODES = ("gravity compensation", "Cartesian impedance", "latent-space impedance")  # by number
 N_OBSTACLES = 8  # obstacle inputs of the FMU; unused ones stay inactive
 # An obstacle, as FMU inputs obstacle.NAME[N_OBSTACLES] and as a column of the law's
@@ -96,16 +96,18 @@ class Var:
         return [f"{self.name}[{k}]" for k in range(1, self.count + 1)]
 
 
-@functools.cache
 def variables(robot=None) -> tuple[Var, ...]:
     """The FMU's variables, in value-reference order, for `robot` (a vic.model.robots.Robot;
     default the WAM): its joints and, as the torque limits' start, its URDF's efforts."""
     if robot is None:
         from vic.model.robots import WAM as robot
-    if len(robot.joint_names) != N_JOINTS:
-        raise ValueError(f"{robot.urdf}: {len(robot.joint_names)} joints; the controller "
-                         f"FMU is built for {N_JOINTS}")
-    peak_torque = tuple(float(t) for t in robot.torque_limits)
+    return _table(tuple(float(t) for t in robot.torque_limits))
+
+
+@functools.cache
+def _table(peak_torque: tuple[float, ...]) -> tuple[Var, ...]:
+    """The variables of a robot with these torque limits (one per joint)."""
+    n = len(peak_torque)
     return (
         # parameters
         Var("mode", "Int32", "parameter", 1, "0 gravity compensation, 1 Cartesian impedance, 2 latent",
@@ -134,7 +136,7 @@ def variables(robot=None) -> tuple[Var, ...]:
             "N.m.s/rad"),
         Var("error_scale", "Float64", "parameter", 0.02,
             "position error that halves the phase rate (Eq. 14)", "m"),
-        Var("torque_limit", "Float64", "parameter", peak_torque, "torque saturation", "N.m", N_JOINTS),
+        Var("torque_limit", "Float64", "parameter", peak_torque, "torque saturation", "N.m", n),
         Var("torque_rate_limit", "Float64", "parameter", 5000.0, "torque rate limit", "N.m/s"),
         Var("null_space", "Int32", "parameter", 0,
             "null-space projector: 0 kinematic (Eq. 3), 1 dynamically consistent", min=0,
@@ -151,13 +153,13 @@ def variables(robot=None) -> tuple[Var, ...]:
         Var("schedule", "String", "parameter", "",
             "schedule file; empty: resources/schedule.vics of the FMU"),
         # inputs
-        Var("q", "Float64", "input", 0.0, "joint positions", "rad", N_JOINTS),
-        Var("dq", "Float64", "input", 0.0, "joint velocities", "rad/s", N_JOINTS),
+        Var("q", "Float64", "input", 0.0, "joint positions", "rad", n),
+        Var("dq", "Float64", "input", 0.0, "joint velocities", "rad/s", n),
         Var("pause", "Boolean", "input", False, "hold the phase (Eq. 14)"),
         *(Var(f"obstacle.{name}", kind, "input", start, text, unit, N_OBSTACLES)
           for name, kind, start, text, unit in OBSTACLE_FIELDS),
         # outputs
-        Var("tau", "Float64", "output", None, "joint torques after saturation", "N.m", N_JOINTS),
+        Var("tau", "Float64", "output", None, "joint torques after saturation", "N.m", n),
         Var("ee_pos", "Float64", "output", None, "TCP position", "m", 3),
         Var("ee_quat", "Float64", "output", None, "TCP quaternion (w, x, y, z)", "", 4),
         Var("ref_pos", "Float64", "output", None, "reference position", "m", 3),
@@ -166,7 +168,7 @@ def variables(robot=None) -> tuple[Var, ...]:
         Var("force", "Float64", "output", None, "Cartesian force at the TCP, base frame", "N", 3),
         Var("moment", "Float64", "output", None, "Cartesian moment at the TCP, base frame",
             "N.m", 3),
-        Var("tau_null", "Float64", "output", None, "joint-space null-space torque", "N.m", N_JOINTS),
+        Var("tau_null", "Float64", "output", None, "joint-space null-space torque", "N.m", n),
         Var("phase", "Float64", "output", None, "reference time t_k (Eq. 14)", "s"),
         Var("stiffness_pos", "Float64", "output", None, "K_P in use, position block, row-major",
             "N/m", 9),
@@ -184,23 +186,30 @@ def variables(robot=None) -> tuple[Var, ...]:
 TYPE_ARRAY = {"Float64": "r", "Int32": "i", "Boolean": "b", "String": "s"}
 
 
-def by_name() -> dict[str, Var]:
-    return {v.name: v for v in variables()}
+def _layout(n: int) -> tuple[Var, ...]:
+    """The variables of any robot of n joints: names, types and counts (not starts)."""
+    return _table((0.0,) * n)
 
 
 @functools.cache
-def offsets() -> dict[str, int]:
-    """Offset of each variable in its type's value array."""
+def by_name(n: int = N_JOINTS) -> dict[str, Var]:
+    """The variables of an FMU for n joints, by name."""
+    return {v.name: v for v in _layout(n)}
+
+
+@functools.cache
+def offsets(n: int = N_JOINTS) -> dict[str, int]:
+    """Offset of each variable in its type's value array (n joints)."""
     out, used = {}, {}
-    for v in variables():
+    for v in _layout(n):
         out[v.name] = used.get(v.type, 0)
         used[v.type] = out[v.name] + v.count
     return out
 
 
-def outputs(kind: str = "Float64") -> tuple[Var, ...]:
-    """The FMU's outputs of one type, in order (contiguous in their value array)."""
-    return tuple(v for v in variables() if v.causality == "output" and v.type == kind)
+def outputs(kind: str = "Float64", n: int = N_JOINTS) -> tuple[Var, ...]:
+    """The FMU's outputs of one type, in order (contiguous in their value array; n joints)."""
+    return tuple(v for v in _layout(n) if v.causality == "output" and v.type == kind)
 
 
 def token(robot=None) -> str:
@@ -224,7 +233,7 @@ def _enum(prefix: str, names) -> list[str]:
 
 
 def _c_variables(robot) -> list[str]:
-    off = offsets()
+    off = offsets(len(robot.joint_names))
     sizes = {t: 0 for t in TYPE_ARRAY}
     for v in variables(robot):
         sizes[v.type] += v.count
@@ -259,7 +268,7 @@ def _c_variables(robot) -> list[str]:
 
 
 def _c_law() -> list[str]:
-    kinds = by_name()
+    kinds = by_name()  # the law's parameters are scalars: any joint count gives the offsets
     params = ", ".join(f"{{'{TYPE_ARRAY[kinds[name].type]}', "
                        f"{TYPE_ARRAY[kinds[name].type].upper()}_{_c_name(name)}}}"
                        for name in LAW_PARAMS)
@@ -295,10 +304,12 @@ def _c_schedule() -> list[str]:
 
 def c_header(robot=None) -> str:
     """fmu_src/generated/contract.h (for `robot`, default the WAM)."""
+    if robot is None:
+        from vic.model.robots import WAM as robot
     obstacle = [name for name, *_ in OBSTACLE_FIELDS]
     lines = ["/* Generated from vic/controller/contract.py by `vic-run codegen`; do not edit. */",
              "#ifndef VIC_CONTRACT_H", "#define VIC_CONTRACT_H", "", "#include <stdbool.h>", "",
-             f"#define N_JOINTS {N_JOINTS}", f"#define N_MODES {len(MODES)}", "#define N_TWIST (2 * 3)  /* linear over angular */",
+             f"#define N_JOINTS {len(robot.joint_names)}", f"#define N_MODES {len(MODES)}", "#define N_TWIST (2 * 3)  /* linear over angular */",
              f"#define N_OBSTACLES {N_OBSTACLES}",
              "/* the C2 smoothstep's coefficients of s^3, s^4, s^5 (law.py) */",
              *(f"#define SMOOTHSTEP_{k + 3} {c!r}" for k, c in enumerate(SMOOTHSTEP)),

@@ -16,6 +16,7 @@ import casadi as ca
 
 from vic.controller import contract
 from vic.model.quaternion import pose_error, pose_error_rate
+from vic.model.robots import WAM
 from vic.model.wam import WamModel, build_model
 
 
@@ -70,9 +71,8 @@ def smoothstep(s):
     return c3 * s**3 + c4 * s**4 + c5 * s**5
 
 
-def _symbols():
-    """The law's inputs (contract.LAW_INPUTS) as CasADi symbols."""
-    n = contract.N_JOINTS
+def _symbols(n: int):
+    """The law's inputs (contract.LAW_INPUTS) as CasADi symbols, for n joints."""
     return {
         "q": ca.SX.sym("q", n), "dq": ca.SX.sym("dq", n), "ref_pos": ca.SX.sym("ref_pos", 3),
         "ref_quat": ca.SX.sym("ref_quat", 4), "ref_vel": ca.SX.sym("ref_vel", 6),
@@ -140,11 +140,27 @@ def _escape(r, dist, null_pos, previous):
     return direction, weight
 
 
-def laws(model: WamModel | None = None, null_space: int = 0) -> dict[int, ca.Function]:
+def _joint_damping(par, q, dq, wrist):
+    """tau_0 of Eq. (3): a plain joint damping, plus Eq. (10)'s wrist term where the robot
+    has a wrist singularity: `wrist` = (a, c, b), joints a and b line up when joint c is at 0
+    (the WAM's J5 and J7 at J6 = 0), their swap damped as q_c nears it."""
+    tau0 = -par["self_motion_damping"] * dq
+    if wrist is not None:
+        a, c, b = wrist
+        mu = ca.exp(-4 * q[c] ** 2)
+        tau0[a] -= par["wrist_damping"] * mu * 2 * dq[a]
+        tau0[b] -= par["wrist_damping"] * mu * 2 * dq[b]
+    return tau0
+
+
+def laws(model: WamModel | None = None, null_space: int = 0,
+         wrist: tuple[int, int, int] | None = WAM.wrist) -> dict[int, ca.Function]:
     """The torque laws, by mode, for the null-space projector `null_space` (0 kinematic, 1
-    dynamic; mode 0 has none). Each maps contract.LAW_INPUTS to LAW_OUTPUTS (dense)."""
+    dynamic; mode 0 has none) and the robot's `wrist` (its Robot.wrist). Each maps
+    contract.LAW_INPUTS to LAW_OUTPUTS (dense), for the model's joints."""
     model = build_model() if model is None else model
-    x = _symbols()
+    n = len(model.chain.revolute)
+    x = _symbols(n)
     par = dict(zip(contract.LAW_PARAMS, ca.vertsplit(x["params"])))
     field = {name: k for k, (name, *_) in enumerate(contract.OBSTACLE_FIELDS)}
     q, dq = x["q"], x["dq"]
@@ -156,15 +172,14 @@ def laws(model: WamModel | None = None, null_space: int = 0) -> dict[int, ca.Fun
     derr = x["ref_vel"] - twist
     err_rate = pose_error_rate(quat, x["ref_quat"], twist, x["ref_vel"])
 
-    # Eq. (10): damp the J5/J7 swap near the wrist singularity; plus a plain joint damping.
-    mu = ca.exp(-4 * q[5] ** 2)
-    tau0 = -par["self_motion_damping"] * dq
-    tau0[4] -= par["wrist_damping"] * mu * 2 * dq[4]
-    tau0[6] -= par["wrist_damping"] * mu * 2 * dq[6]
-    if null_space == 0:
+    tau0 = _joint_damping(par, q, dq, wrist)
+    if null_space == 1:
+        inertia_inv, m_solve = _cartesian_inertia_inverse(model, q, jac)
+    if n == 6:  # J is square: its null space is empty, and so is Eq. (3)'s term
+        tau_null = ca.SX.zeros(n)
+    elif null_space == 0:
         tau_null = tau0 - jac.T @ _chol_solve(jac @ jac.T, jac @ tau0)  # Eq. (3)
     else:  # Khatib: I - J^T Lambda J M^-1, Lambda = (J M^-1 J^T)^-1
-        inertia_inv, m_solve = _cartesian_inertia_inverse(model, q, jac)
         tau_null = tau0 - jac.T @ _chol_solve(inertia_inv, jac @ m_solve(tau0))
 
     # The energy tank's split K_P = K_min + K_var; the valve scales K_var (exactly K_P at 1).
@@ -209,14 +224,14 @@ def laws(model: WamModel | None = None, null_space: int = 0) -> dict[int, ca.Fun
         f_free = f_null - (_chol_solve(p @ inertia_inv @ p + c * free, y) - free @ y / c)
     f_latent = f_lat + f_free
 
-    zeros6, zeros7 = ca.SX.zeros(6), ca.SX.zeros(contract.N_JOINTS)
+    zeros6, zeros_n = ca.SX.zeros(6), ca.SX.zeros(n)
     zeros8, zeros38 = ca.SX.zeros(contract.N_OBSTACLES), ca.SX.zeros(3, contract.N_OBSTACLES)
     # The variable part's wrench in each law, and the power of the damper that acts
     f_var = {0: zeros6, 1: x["valve"] * k_var @ err, 2: p @ (x["valve"] * k_var @ (p @ err))}
     damper = {0: ca.SX(0), 1: ca.dot(derr, x["kd"] @ derr),
               2: ca.dot(p @ derr, x["kd"] @ (p @ derr))}
     cases = {
-        0: (grav, zeros6, zeros7, zeros8, zeros8),
+        0: (grav, zeros6, zeros_n, zeros8, zeros8),
         1: (grav + jac.T @ f_cart + tau_null, f_cart, tau_null, zeros8, zeros8),
         2: (grav + jac.T @ f_latent + tau_null, f_latent, tau_null, ca.vertcat(*lambdas),
             ca.vertcat(*alphas)),
@@ -237,14 +252,15 @@ def laws(model: WamModel | None = None, null_space: int = 0) -> dict[int, ca.Fun
 
 
 def torque_directions(law_functions: dict[int, ca.Function]) -> dict[int, ca.Function]:
-    """d tau / d (q, dq) times a seed (14,), (7,), of each law, with the law's inputs and the
-    seed: forward mode, about a third of the code of the full (7, 14) Jacobian; the FMU
+    """d tau / d (q, dq) times a seed (2N,), (N,), of each law, with the law's inputs and the
+    seed: forward mode, about a third of the code of the full (N, 2N) Jacobian; the FMU
     builds that column by column from unit seeds."""
     out = {}
     for mode, law in law_functions.items():
-        x = _symbols()
+        n = law.size1_in(0)
+        x = _symbols(n)
         inputs = [x[name] for name in contract.LAW_INPUTS]
-        seed = ca.SX.sym("seed", 2 * contract.N_JOINTS)
+        seed = ca.SX.sym("seed", 2 * n)
         tau = law(*inputs)[0]
         dtau = ca.jtimes(tau, ca.vertcat(x["q"], x["dq"]), seed)
         out[mode] = ca.Function(f"{law.name()}_fwd", [*inputs, seed], [ca.densify(dtau)],

@@ -27,25 +27,33 @@ from vic.errors import RunError
 MESSAGES_KEPT = 100  # the FMU's latest log messages; older ones are counted, not kept
 
 
-def _names(causality: str, kind: str) -> tuple[str, ...]:
-    return tuple(v.name for v in contract.variables() if v.causality == causality
+def _names(causality: str, kind: str, n: int) -> tuple[str, ...]:
+    return tuple(v.name for v in contract.by_name(n).values() if v.causality == causality
                  and v.type == kind)
 
 
-def _span(names) -> tuple[int, int]:
-    off, count = contract.offsets(), contract.by_name()
+def _span(names, n: int) -> tuple[int, int]:
+    off, count = contract.offsets(n), contract.by_name(n)
     start = off[names[0]]
-    end = start + sum(count[n].count for n in names)
+    end = start + sum(count[name].count for name in names)
     assert end == off[names[-1]] + count[names[-1]].count, "variables must be contiguous"
     return start, end
 
 
-def _slices(names) -> dict[str, slice]:
-    count, out, start = contract.by_name(), {}, 0
+def _slices(names, n: int) -> dict[str, slice]:
+    count, out, start = contract.by_name(n), {}, 0
     for name in names:
         out[name] = slice(start, start + count[name].count)
         start += count[name].count
     return out
+
+
+def joint_count(md) -> int:
+    """The joints of the controller FMU whose model description is `md` (the input q)."""
+    for v in md.modelVariables:
+        if v.name == "q":  # FMI 3: one array
+            return int(v.dimensions[0].start)
+    return sum(v.name.startswith("q[") for v in md.modelVariables)  # FMI 2: its elements
 
 
 class ControllerError(RunError):
@@ -77,6 +85,7 @@ class FmuController:
         self._dir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="vic-fmu-")) \
             if self._owned else str(path)
         md = read_model_description(self._dir)
+        self.n_joints = joint_count(md)
         vr = {v.name: v.valueReference for v in md.modelVariables}
         if fmi == 3:
             self.fmu = FMU3Slave(guid=md.instantiationToken, unzipDirectory=self._dir,
@@ -107,7 +116,7 @@ class FmuController:
         self._calls(names, vr)
 
     def _set_parameters(self, vr, parameters: dict) -> None:
-        kinds = contract.by_name()
+        kinds = contract.by_name(self.n_joints)
         for name, value in parameters.items():
             var = kinds[name]
             values = list(np.atleast_1d(value)) if var.type != "String" else [value]
@@ -123,34 +132,35 @@ class FmuController:
             setter(refs, [cast(v) for v in values])
 
     def _calls(self, names, vr) -> None:
-        real_in, bool_in = _names("input", "Float64"), _names("input", "Boolean")
-        real_out = _names("output", "Float64")
-        in_lo, in_hi = _span(real_in)
-        out_lo, out_hi = _span(real_out)
-        b_lo, b_hi = _span(bool_in)
+        n = self.n_joints
+        real_in, bool_in = _names("input", "Float64", n), _names("input", "Boolean", n)
+        real_out = _names("output", "Float64", n)
+        in_lo, in_hi = _span(real_in, n)
+        out_lo, out_hi = _span(real_out, n)
+        b_lo, b_hi = _span(bool_in, n)
         if self.fmi == 3:
             refs = lambda group: names(group)  # noqa: E731
         else:
-            refs = lambda group: list(range(*_span(group)))  # noqa: E731
+            refs = lambda group: list(range(*_span(group, n)))  # noqa: E731
         vr_type = ctypes.c_uint32
         def array(kind, values):  # noqa: E306
             return (kind * len(values))(*values)
         self._in_vr, self._out_vr = array(vr_type, refs(real_in)), array(vr_type, refs(real_out))
         self._b_vr = array(vr_type, refs(bool_in))
-        self._sat_vr = array(vr_type, refs(_names("output", "Boolean")))
+        self._sat_vr = array(vr_type, refs(_names("output", "Boolean", n)))
         self._in = (ctypes.c_double * (in_hi - in_lo))()
         self._out = (ctypes.c_double * (out_hi - out_lo))()
         bool_type = ctypes.c_bool if self.fmi == 3 else ctypes.c_int
         self._b = (bool_type * (b_hi - b_lo))()
         self._sat = (bool_type * 1)()
         self.inputs = np.ctypeslib.as_array(self._in)
-        lo, hi = _span(("q", "dq"))
-        self.joint_state = self.inputs[lo - in_lo:hi - in_lo]  # (14,) q then dq, one copy a step
+        lo, hi = _span(("q", "dq"), n)
+        self.joint_state = self.inputs[lo - in_lo:hi - in_lo]  # (2N,) q then dq, one copy a step
         self.outputs = np.ctypeslib.as_array(self._out)
         self.bools = np.ctypeslib.as_array(self._b)
-        self._slices = _slices(real_out)
-        self._in_index = _slices(real_in)
-        self._b_index = _slices(bool_in)
+        self._slices = _slices(real_out, n)
+        self._in_index = _slices(real_in, n)
+        self._b_index = _slices(bool_in, n)
         # The step's calls go to fresh ctypes pointers into the FMU's library, without
         # argtypes, on arguments converted to ctypes once here: that halves ctypes' cost per
         # call (about 0.5 us instead of 1 us). Without argtypes ctypes checks nothing, so

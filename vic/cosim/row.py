@@ -1,8 +1,9 @@
 """One control step as a row of floats: what the runner writes, the summary tallies, the
 recorder hands over and the log writer encodes (docs/log.md).
 
-    q, dq      (N_JOINTS each) the plant's joint state the FMU was given, rad and rad/s
-    applied    (N_JOINTS) the motor torque the plant applied after its own saturation, N m
+    q, dq      (N each, the robot's joints) the plant's joint state the FMU was given, rad
+               and rad/s
+    applied    (N) the motor torque the plant applied after its own saturation, N m
     <outputs>  every Float64 output of the FMU, in the variable table's order
     saturated  1 if the FMU or the plant limited a torque
     paused     1 if the reference was paused
@@ -20,6 +21,7 @@ from vic.controller import contract
 class RowLayout:
     slices: dict  # name -> slice of the row
     width: int
+    n_joints: int
 
     def __getitem__(self, name: str) -> slice:
         return self.slices[name]
@@ -31,18 +33,18 @@ class RowLayout:
     @property
     def outputs(self) -> slice:
         """Where the FMU's Float64 outputs sit, in the order one get call returns them."""
-        names = [v.name for v in contract.outputs("Float64")]
+        names = [v.name for v in contract.outputs("Float64", self.n_joints)]
         return self.span(names[0], names[-1])
 
 
 @functools.cache
-def layout() -> RowLayout:
-    n = contract.N_JOINTS
+def layout(n: int = contract.N_JOINTS) -> RowLayout:
+    """The row of a robot of n joints."""
     fields = [("q", n), ("dq", n), ("applied", n),
-              *((v.name, v.count) for v in contract.outputs("Float64")),
+              *((v.name, v.count) for v in contract.outputs("Float64", n)),
               ("saturated", 1), ("paused", 1)]
     slices, start = {}, 0
     for name, count in fields:
         slices[name] = slice(start, start + count)
         start += count
-    return RowLayout(slices, start)
+    return RowLayout(slices, start, n)

@@ -130,7 +130,7 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
     scenario = setup.scenario
     n = numbers.steps(scenario.duration, scenario.step)
     script = Script(scenario)
-    row_of = layout()
+    row_of = layout(len(scenario.robot.joint_names))
     state, applied, outputs = row_of.span("q", "dq"), row_of["applied"], row_of.outputs
     saturated, paused = row_of["saturated"].start, row_of["paused"].start
     stopping = stop if stop is not None else StopRequest()

@@ -62,6 +62,7 @@ class Tally:
 
     def __init__(self, scenario: Scenario, script: Script):
         self.scenario, self.script = scenario, script
+        self.row = layout(len(scenario.robot.joint_names))
         self.steps, self.sq_pos, self.sq_ori, self.max_pos, self.phase = 0, 0.0, 0.0, 0.0, 0.0
         self.saturated = 0
         self.clearance: dict[str, float] = {}
@@ -69,7 +70,7 @@ class Tally:
 
     def add(self, start: int, rows: np.ndarray) -> None:
         """Rows (n, width) of steps start .. start + n - 1."""
-        row = layout()
+        row = self.row
         ee = rows[:, row["ee_pos"]]
         err = np.linalg.norm(ee - rows[:, row["ref_pos"]], axis=1)
         dots = np.abs(np.sum(rows[:, row["ee_quat"]] * rows[:, row["ref_quat"]], axis=1))
@@ -91,7 +92,7 @@ class Tally:
     def _stiffness_energy(self, rows: np.ndarray) -> float:
         """The sum over the rows of 1/2 e^T (K_k - K_k-1) e_k: the energy a changing stiffness
         puts into its spring at the pose error e_k (position and orientation blocks)."""
-        row = layout()
+        row = self.row
         k = np.stack([rows[:, row["stiffness_pos"]].reshape(-1, 3, 3),
                       rows[:, row["stiffness_ori"]].reshape(-1, 3, 3)], axis=1)
         before = np.concatenate([k[:1] if self.last_k is None else self.last_k[None], k[:-1]])

@@ -35,7 +35,7 @@ class Run:
     metadata: dict
     counts: dict  # topic -> number of messages
     times: dict  # topic -> (n,) log times, s
-    q: np.ndarray = field(repr=False, default=None)  # (n, N_JOINTS)
+    q: np.ndarray = field(repr=False, default=None)  # (n, N), N the robot's joints
     dq: np.ndarray = field(repr=False, default=None)
     tau: np.ndarray = field(repr=False, default=None)
     ee_pos: np.ndarray = field(repr=False, default=None)  # (n, 3)
@@ -89,7 +89,8 @@ def read(path: str | Path) -> Run:
             metadata[key] = json.loads(metadata[key])
     run = Run(path, metadata, {k: len(v) for k, v in raw.items()},
               {k: np.array(v) for k, v in times.items()})
-    js, n = raw.get(T.JOINT_STATES, []), N_JOINTS
+    js = raw.get(T.JOINT_STATES, [])
+    n = len(js[0].joints) if js else N_JOINTS  # the robot's joints
     run.q = np.array([[j.position for j in m.joints] for m in js]).reshape(-1, n)
     run.dq = np.array([[j.velocity for j in m.joints] for m in js]).reshape(-1, n)
     run.tau = np.array([[j.effort for j in m.joints] for m in js]).reshape(-1, n)

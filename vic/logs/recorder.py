@@ -39,7 +39,7 @@ class Recorder:
     handed over."""
 
     def __init__(self, path: Path, init: dict, metadata: dict, on_chunk=None):
-        self.width = layout().width
+        self.width = layout(len(init["joint_names"])).width
         self._init = dict(init, path=str(path), metadata=metadata)
         # Anonymous shared memory: the forked writer sees the same pages, and nothing is
         # left behind to clean up, whatever way the run ends.

@@ -30,9 +30,9 @@ ROUTED = {"tau": JOINT_STATES, "ee_pos": EE_POSE, "ee_quat": EE_POSE, "ref_pos":
           "ref_quat": EE_REFERENCE, "stiffness_pos": STIFFNESS, "stiffness_ori": STIFFNESS}
 
 
-def controller_fields() -> list[tuple[str, int]]:
-    """(name, count) of the FMU outputs that /controller carries, in the table's order."""
-    return [(v.name, v.count) for v in contract.outputs("Float64") if v.name not in ROUTED]
+def controller_fields() -> list[str]:
+    """The FMU outputs that /controller carries, in the table's order."""
+    return [v.name for v in contract.outputs("Float64") if v.name not in ROUTED]
 
 
 def controller_schema() -> dict:

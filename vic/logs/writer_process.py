@@ -117,11 +117,11 @@ def _reply(conn, message) -> None:
         pass  # the runner is gone: the file is finished all the same
 
 
-def _json_columns() -> tuple[list, list]:
+def _json_columns(n_joints: int) -> tuple[list, list]:
     """The row's columns that /controller and /stiffness carry, and per field its name and
     where it sits among those columns (an int for a scalar, a slice for an array)."""
-    sl = layout()
-    fields = [("tau", sl["applied"]), *((name, sl[name]) for name, _ in T.controller_fields()),
+    sl = layout(n_joints)
+    fields = [("tau", sl["applied"]), *((name, sl[name]) for name in T.controller_fields()),
               ("saturated", sl["saturated"]), ("paused", sl["paused"]),
               ("stiffness_pos", sl["stiffness_pos"]), ("stiffness_ori", sl["stiffness_ori"])]
     columns, places = [], []
@@ -140,7 +140,7 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
     names, links = init["obstacles"], init["links"]
     if names:
         centres, active, _ = init["script"](start, start + len(rows))
-    sl = layout()
+    sl = layout(len(init["joint_names"]))
     q = sl["q"]
     # /tf as robot_state_publisher makes it: the URDF's forward kinematics of the logged q
     tf_rows = [i for i in range(len(rows)) if (start + i) % T.TF_EVERY == 0]
@@ -158,7 +158,7 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
     joints, ee_poses, references = writer.encode(
         rows[:, q], rows[:, sl["dq"]], rows[:, sl["applied"]],
         rows[:, sl.span("ee_pos", "ee_quat")], rows[:, sl.span("ref_pos", "ref_quat")])
-    columns, places = _json_columns()
+    columns, places = _json_columns(len(init["joint_names"]))
     *fields, (_, saturated), (_, paused), (_, k_pos), (_, k_ori) = places
     # plain floats for the JSON, of the columns it needs only: far cheaper than numpy scalars
     for i, row in enumerate(rows[:, columns].tolist()):
@@ -186,7 +186,7 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
 
 
 def _link_frames(init: dict, q: np.ndarray) -> np.ndarray:
-    """Per row of q (n, 7): the links' frames (n, L, 7), in one call of the model's
+    """Per row of q (n, N): the links' frames (n, L, 7: position, quaternion), in one call of the model's
     link_frames (given serialized: the runner need not import CasADi)."""
     if "frames_function" not in init:
         import casadi

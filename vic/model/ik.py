@@ -11,9 +11,9 @@ from vic.model.wam import WamModel
 
 def solve(model: WamModel, pos, quat, q0, *, iterations: int = 500, tol: float = 1e-10,
           damping: float = 1e-4) -> tuple[np.ndarray, float]:
-    """Joint angles (7,) putting the TCP at pos (3,), quat (4,) (w, x, y, z), by damped
+    """Joint angles (N,) putting the TCP at pos (3,), quat (4,) (w, x, y, z), by damped
     least-squares steps from q0; returns (q, final error norm). Limits are kept."""
-    q_sym = ca.SX.sym("q", 7)
+    q_sym = ca.SX.sym("q", len(model.lower))
     p, Q = model.tcp_pose(q_sym)
     error = ca.Function("error", [q_sym], [pose_error(p, Q, ca.DM(pos), ca.DM(quat))])
     lower, upper = model.lower, model.upper

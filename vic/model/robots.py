@@ -29,6 +29,9 @@ class Robot:
     joint_damping: float  # viscous friction the plant applies at each joint
     source: str  # where its numbers come from
     packages: tuple[Path, ...] = ()  # folders holding the packages its meshes name
+    # Eq. (10)'s wrist term, 0-based joints (a, c, b): a and b line up when c is at 0; None:
+    # no such singularity in the workspace
+    wrist: tuple[int, int, int] | None = None
 
     @cached_property
     def description(self) -> str:
@@ -73,10 +76,11 @@ WAM = Robot(
     name="wam", title="Barrett WAM", urdf=resources.urdf("wam7.urdf"), base_link="wam_base",
     tool_link="wam_tool",
     ready=(0.0, 0.4, 0.0, 2.2, 0.0, -1.0, 0.0), home=(0.0, -1.9, 0.0, 3.1, 0.0, 0.0, 0.0),
-    joint_damping=0.0,
+    joint_damping=0.0, wrist=(4, 5, 6),
     source="Barrett WAM: Barrett's DH table and libbarrett's inertial specifications (2008)")
 
-# Panda: ready and home are Franka's "ready" pose (elbow up, hand down, flange square).
+# Panda: ready and home are Franka's "ready" pose (elbow up, hand down, flange square). No
+# wrist term: its J5 and J7 are parallel at J6 = 0 but 88 mm apart, so they never line up.
 PANDA = Robot(
     name="panda", title="Franka Emika Panda", urdf=resources.urdf("panda.urdf"), base_link="panda_link0",
     tool_link="panda_tcp",

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vic.cosim.row import layout
+from vic.controller.contract import N_JOINTS
+from vic.cosim.row import RowLayout, layout
 from vic.cosim.summary import Summary
 from vic.scenario import Scenario
 
@@ -41,9 +42,8 @@ class Signal:
     fields: tuple  # row field names
     index: int = 0
 
-    def values(self, rows: np.ndarray) -> np.ndarray:
-        """(n,) values of the signal in rows (n, width)."""
-        row = layout()
+    def values(self, rows: np.ndarray, row: RowLayout) -> np.ndarray:
+        """(n,) values of the signal in rows (n, width) of layout `row`."""
         first = rows[:, row[self.fields[0]]]
         if self.form == "field":
             return first[:, 0]
@@ -54,9 +54,10 @@ class Signal:
         return np.linalg.norm(first - rows[:, row[self.fields[1]]], axis=1)
 
 
-def parse_signal(text: str) -> tuple[Signal | None, str]:
-    """A signal from its text, or None and why it is not one."""
-    fields = layout().slices
+def parse_signal(text: str, n_joints: int = N_JOINTS) -> tuple[Signal | None, str]:
+    """A signal from its text (the row of a robot of n_joints), or None and why it is not
+    one."""
+    fields = layout(n_joints).slices
     known = f"row fields: {', '.join(fields)}"
     for pattern, form in _FORMS:
         m = pattern.match(text.strip())
@@ -117,8 +118,8 @@ class Metrics:
 class Accumulator:
     """The signal statistics of a run, from its rows a chunk at a time."""
 
-    def __init__(self, metrics: Metrics, step: float):
-        self.metrics, self.step = metrics, step
+    def __init__(self, metrics: Metrics, step: float, row: RowLayout):
+        self.metrics, self.step, self.row = metrics, step, row
         n = len(metrics.signals)
         self.count = np.zeros(n, int)
         self.sum, self.sq = np.zeros(n), np.zeros(n)
@@ -130,7 +131,7 @@ class Accumulator:
             inside = (t >= s.start - 1e-12) & (t <= s.end + 1e-12)
             if not inside.any():
                 continue
-            v = s.signal.values(rows[inside])
+            v = s.signal.values(rows[inside], self.row)
             self.count[k] += len(v)
             self.sum[k] += float(np.sum(v))
             self.sq[k] += float(np.sum(v * v))

@@ -138,7 +138,8 @@ def run_task(task: Task, stop: StopRequest | None = None) -> dict:
         fmu = local_file(task.fmu) if task.keep_log else extracted(task.fmu)
         setup = runner.Setup(task.scenario, task.fmi, local_file(task.schedule), fmu, task.q0)
         scenario = setup.scenario
-        signals = Accumulator(task.metrics, scenario.step)
+        row_layout = layout(len(scenario.robot.joint_names))
+        signals = Accumulator(task.metrics, scenario.step, row_layout)
         if task.keep_log:
             from vic.workflows.run import record
 
@@ -153,7 +154,7 @@ def run_task(task: Task, stop: StopRequest | None = None) -> dict:
             def chunk(start, rows):
                 tally.add(start, rows)
                 signals.add(start, rows)
-            sink = RowSink(layout().width, chunk)
+            sink = RowSink(row_layout.width, chunk)
             outcome = runner.simulate(setup, sink, progress=_kill_hook(), stop=stop)
             sink.flush()
             summary = tally.summary(Path(f"{task.id}.mcap"), outcome.stop_reason,

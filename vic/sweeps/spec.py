@@ -172,7 +172,7 @@ def load(name_or_path: str | Path) -> Sweep:
     try:
         base = find(candidate if candidate.exists() else base_name)
         base_text, base_data = read_toml(base, ScenarioError)
-        parse(base_text, base_data, base)
+        n_joints = len(parse(base_text, base_data, base).robot.joint_names)
     except ScenarioError as exc:
         c.fail(("base",), f"the base scenario cannot be used: {exc}")
     _absolute_files(base_data, base.parent)
@@ -227,7 +227,7 @@ def load(name_or_path: str | Path) -> Sweep:
                    f"run: {_tail(exc)}")
 
     criteria = [_criterion(c, rule) for rule in _list(c, data, "pass")]
-    metrics = _metrics(c, data, [rule.metric for rule in criteria])
+    metrics = _metrics(c, data, [rule.metric for rule in criteria], n_joints)
     for rule in criteria:
         if rule.metric not in metrics.names:
             c.fail(("pass",), f"{rule.metric!r} is not a metric of this sweep (metrics: "
@@ -371,7 +371,7 @@ def _first(axis: Axis) -> dict:
     return {axis.key: axis.values[0], **{k: v[0] for k, v in axis.linked.items()}}
 
 
-def _metrics(c: _Checker, data: dict, rules: list[str]) -> Metrics:
+def _metrics(c: _Checker, data: dict, rules: list[str], n_joints: int) -> Metrics:
     """The declared metrics, and the summary metrics the pass rules name."""
     names = _list(c, data, "metrics")
     declared = c.table(data.get("signals", {}), ("signals",), data.get("signals", {}))
@@ -388,7 +388,7 @@ def _metrics(c: _Checker, data: dict, rules: list[str]) -> Metrics:
         keys = ("signals", name)
         c.table(spec, keys, SIGNAL)
         text = c.string(spec, keys + ("signal",))
-        signal, why = parse_signal(text)
+        signal, why = parse_signal(text, n_joints)
         if why:
             c.fail(keys + ("signal",), why)
         stat = c.string(spec, keys + ("stat",), "max")
