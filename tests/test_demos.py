@@ -17,9 +17,10 @@ def test_shipped_set_is_the_generators_output():
     demos = load_folder(SHIPPED)
     fresh = give_water.demonstrations(20, seed=0)
     assert len(demos) == 20
-    for d, f in zip(demos, fresh):
-        assert np.array_equal(d.t, f.t) and np.array_equal(d.position, f.position)
-        assert np.array_equal(d.quat, f.quat)
+    for d, f in zip(demos, fresh):  # up to the last bit: numpy 2.4.6 made positions
+        assert np.array_equal(d.t, f.t)  # 7e-16 m apart from the shipped files
+        assert np.allclose(d.position, f.position, rtol=0, atol=1e-14)
+        assert np.allclose(d.quat, f.quat, rtol=0, atol=1e-14)
 
 
 def test_generator_is_seeded_and_durations_differ():
