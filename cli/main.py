@@ -259,17 +259,35 @@ def _inputs(source: str) -> list:
     return list(_scenario(source).inputs)
 
 
-def _demonstrations(source: str):
-    """Trajectories from a demonstration folder, or from the demonstrations of a scenario."""
+def _demonstrations(source: str, robot_name: str | None):
+    """Trajectories from a demonstration folder, or from the demonstrations of a scenario,
+    and the robot they are for: the scenario's, else `robot_name` (default the WAM)."""
     from vic.demos.trajectory import load_folder
 
     if Path(source).is_dir():
-        return load_folder(source)
+        return load_folder(source), _shipped_robot(robot_name)
     scenario = _scenario(source)
+    if robot_name is not None:
+        raise InputError(f"{source}: --robot is for a folder; the scenario names its robot "
+                         f"([robot], here {scenario.robot.name!r})")
     if scenario.demonstrations is None:
         raise InputError(f"{scenario.path}: the scenario names a schedule ({scenario.schedule}), "
                          "not demonstrations to fit")
-    return load_folder(scenario.demonstrations)
+    return load_folder(scenario.demonstrations), scenario.robot
+
+
+def _shipped_robot(name: str | None):
+    from vic.model.robots import SHIPPED
+
+    if (name or "wam") not in SHIPPED:
+        raise click.BadParameter(f"unknown robot {name!r} (shipped: {', '.join(SHIPPED)})",
+                                 param_hint="'--robot'")
+    return SHIPPED[name or "wam"]
+
+
+ROBOT = click.option("--robot", "robot_name", default=None, metavar="NAME",
+                     help="The shipped robot it is for (`vic-run robots`; default: the "
+                          "scenario's, else wam): its gains (docs/fmu.md).")
 
 
 @main.command()
@@ -287,31 +305,33 @@ def _demonstrations(source: str):
         help="Samples for the quaternion scalar part's covariance (0: linearised)")
 @number("--apparent-mass", allowed=numbers.Range(0, 1e4, open_low=True), default=None,
         help="M of the position block in the stability check, kg (default: the damping "
-             "design's 3 kg)")
+             "design's, the WAM's 3 kg)")
 @number("--apparent-inertia", allowed=numbers.Range(0, 1e4, open_low=True), default=None,
         help="M of the orientation block in the stability check, kg m^2 (default: the "
-             "damping design's 0.0005)")
+             "damping design's, the WAM's 0.0005)")
 @click.option("--limit-stiffness-rate", is_flag=True,
               help="Cut the rises of K(t) so that the Kronander-Billard condition holds.")
+@ROBOT
 def fit(source: str, out: str, period: float, latent: int | None, keep: float,
         scalar_samples: int, apparent_mass: float | None, apparent_inertia: float | None,
-        limit_stiffness_rate: bool) -> None:
+        limit_stiffness_rate: bool, robot_name: str | None) -> None:
     """Fit ProMP, DR-ProMP and the stiffness schedule to demonstrations.
 
     SOURCE is a folder of demonstration files, a scenario file or a shipped scenario's name
     (its demonstrations).
     """
-    from vic.learning.fit import FitOptions, fit_schedule
+    from vic.controller.gains import fit_options
+    from vic.learning.fit import fit_schedule
     from vic.learning.schedule import save
-
     from vic.learning.stability import schedule_checks
 
     inputs = _inputs(source)
     outputs.check(out, inputs, what="schedule")
-    trajectories = _demonstrations(source)
-    options = FitOptions(period=period, r=latent, keep=keep, scalar_samples=scalar_samples,
-                         apparent_mass=apparent_mass, apparent_inertia=apparent_inertia,
-                         limit_stiffness_rate=limit_stiffness_rate)
+    trajectories, robot = _demonstrations(source, robot_name)
+    options = fit_options(robot, period=period, r=latent, keep=keep,
+                          scalar_samples=scalar_samples, apparent_mass=apparent_mass,
+                          apparent_inertia=apparent_inertia,
+                          limit_stiffness_rate=limit_stiffness_rate)
     schedule = fit_schedule(trajectories, options)
     save(schedule, out, inputs)
     ratio = schedule.meta["information_ratio"][schedule.r - 1]
@@ -334,11 +354,12 @@ def fit(source: str, out: str, period: float, latent: int | None, keep: float,
               help="FMU file to write.")
 @click.option("--fmi", type=click.Choice(["3", "2"]), default="3", show_default=True,
               help="FMI version.")
-def export(source: str, out: str, fmi: str) -> None:
+@ROBOT
+def export(source: str, out: str, fmi: str, robot_name: str | None) -> None:
     """Build the controller FMU with a schedule inside (resources/schedule.vics).
 
     SOURCE is a schedule file, or a scenario file or a shipped scenario's name (its
-    schedule, fitted if it names demonstrations).
+    schedule, fitted if it names demonstrations; its robot).
     """
     import tempfile
 
@@ -348,11 +369,19 @@ def export(source: str, out: str, fmi: str) -> None:
     outputs.check(out, _inputs(source), what="FMU")
     with tempfile.TemporaryDirectory() as tmp:
         schedule_file = Path(source)
-        if not (schedule_file.is_file() and schedule_file.suffix != ".toml"):
+        if schedule_file.is_file() and schedule_file.suffix != ".toml":
+            robot = _shipped_robot(robot_name)
+        else:
             from vic.cosim.runner import prepare_schedule
-            schedule_file = prepare_schedule(_scenario(source), Path(tmp) / "s.vics")
+
+            scenario = _scenario(source)
+            if robot_name is not None:
+                raise InputError(f"{source}: --robot is for a schedule file; the scenario "
+                                 f"names its robot ([robot], here {scenario.robot.name!r})")
+            robot = scenario.robot
+            schedule_file = prepare_schedule(scenario, Path(tmp) / "s.vics")
         load(schedule_file)
-        path = build(schedule_file, out, int(fmi))
+        path = build(schedule_file, out, int(fmi), robot=robot)
     click.echo(f"wrote {path} (FMI {fmi}.0 co-simulation)")
 
 

@@ -21,6 +21,8 @@ import math
 import uuid
 from dataclasses import dataclass
 
+from vic.learning.stiffness import ORIENTATION_RANGE, POSITION_RANGE
+
 N_JOINTS = 7  # the WAM's; a robot's own count is len(robot.joint_names) (variables(robot))
 MODES = ("gravity compensation", "Cartesian impedance", "latent-space impedance")  # by number
 N_OBSTACLES = 8  # obstacle inputs of the FMU; unused ones stay inactive
@@ -47,6 +49,14 @@ LAW_OUTPUTS = ("tau", "wrench", "tau_null", "lambda", "alpha", "ee_pos", "ee_qua
                "port_power", "damper_power", "escape")
 LAW_PARAMS = ("null_stiffness_pos", "null_stiffness_ori", "null_damping_pos", "null_damping_ori",
               "k_avoid", "avoid_distance", "wrist_damping", "self_motion_damping", "avoid_escape")
+# The FMU parameters that are gains: their WAM values and the block of the apparent inertia
+# whose ratio to the WAM's scales them for another robot (vic/controller/gains.py).
+# The online stiffness ranges are the fit's (Eq. 12).
+GAINS = {"k_pos_min": (POSITION_RANGE[0], "pos"), "k_pos_max": (POSITION_RANGE[1], "pos"),
+         "k_ori_min": (ORIENTATION_RANGE[0], "ori"), "k_ori_max": (ORIENTATION_RANGE[1], "ori"),
+         "null_stiffness_pos": (100.0, "pos"), "null_stiffness_ori": (0.5, "ori"),
+         "null_damping_pos": (35.0, "pos"), "null_damping_ori": (0.03, "ori"),
+         "k_avoid": (5.0, "pos")}
 NULL_SPACES = ("kinematic", "dynamic")  # the parameter null_space, by number
 PASSIVITY = ("none", "energy tank")  # the parameter passivity, by number
 # The C2 smoothstep 10 s^3 - 15 s^4 + 6 s^5 (the lambda of Eq. 22, the escape's weight, the
@@ -99,15 +109,20 @@ class Var:
 def variables(robot=None) -> tuple[Var, ...]:
     """The FMU's variables, in value-reference order, for `robot` (a vic.model.robots.Robot;
     default the WAM): its joints and, as the torque limits' start, its URDF's efforts."""
+    from vic.controller.gains import parameter_starts
+
     if robot is None:
         from vic.model.robots import WAM as robot
-    return _table(tuple(float(t) for t in robot.torque_limits))
+    return _table(tuple(float(t) for t in robot.torque_limits),
+                  tuple(sorted(parameter_starts(robot).items())))
 
 
 @functools.cache
-def _table(peak_torque: tuple[float, ...]) -> tuple[Var, ...]:
-    """The variables of a robot with these torque limits (one per joint)."""
+def _table(peak_torque: tuple[float, ...], gains: tuple = ()) -> tuple[Var, ...]:
+    """The variables of a robot with these torque limits (one per joint) and gains
+    ((name, start) of vic.controller.gains.SCALED; the WAM's where not given)."""
     n = len(peak_torque)
+    g = {name: value for name, (value, _) in GAINS.items()} | dict(gains)
     return (
         # parameters
         Var("mode", "Int32", "parameter", 1, "0 gravity compensation, 1 Cartesian impedance, 2 latent",
@@ -115,19 +130,19 @@ def _table(peak_torque: tuple[float, ...]) -> tuple[Var, ...]:
         Var("online_stiffness", "Boolean", "parameter", False,
             "compute K_P and K_D every step from the covariance (Eqs. 12-13)"),
         Var("time_scaling", "Boolean", "parameter", True, "slow the phase with the error (Eq. 14)"),
-        Var("k_pos_min", "Float64", "parameter", 150.0, "position stiffness range (online)", "N/m"),
-        Var("k_pos_max", "Float64", "parameter", 1000.0, "position stiffness range (online)", "N/m"),
-        Var("k_ori_min", "Float64", "parameter", 0.5, "orientation stiffness range (online)", "N.m/rad"),
-        Var("k_ori_max", "Float64", "parameter", 6.0, "orientation stiffness range (online)", "N.m/rad"),
-        Var("null_stiffness_pos", "Float64", "parameter", 100.0,
+        Var("k_pos_min", "Float64", "parameter", g["k_pos_min"], "position stiffness range (online)", "N/m"),
+        Var("k_pos_max", "Float64", "parameter", g["k_pos_max"], "position stiffness range (online)", "N/m"),
+        Var("k_ori_min", "Float64", "parameter", g["k_ori_min"], "orientation stiffness range (online)", "N.m/rad"),
+        Var("k_ori_max", "Float64", "parameter", g["k_ori_max"], "orientation stiffness range (online)", "N.m/rad"),
+        Var("null_stiffness_pos", "Float64", "parameter", g["null_stiffness_pos"],
             "latent null-space stiffness, position (Eq. 20)", "N/m"),
-        Var("null_stiffness_ori", "Float64", "parameter", 0.5,
+        Var("null_stiffness_ori", "Float64", "parameter", g["null_stiffness_ori"],
             "latent null-space stiffness, orientation (Eq. 20)", "N.m/rad"),
-        Var("null_damping_pos", "Float64", "parameter", 35.0,
+        Var("null_damping_pos", "Float64", "parameter", g["null_damping_pos"],
             "latent null-space damping, position (added to Eq. 20)", "N.s/m"),
-        Var("null_damping_ori", "Float64", "parameter", 0.03,
+        Var("null_damping_ori", "Float64", "parameter", g["null_damping_ori"],
             "latent null-space damping, orientation (added to Eq. 20)", "N.m.s/rad"),
-        Var("k_avoid", "Float64", "parameter", 5.0, "obstacle repulsion force (Eq. 21)", "N"),
+        Var("k_avoid", "Float64", "parameter", g["k_avoid"], "obstacle repulsion force (Eq. 21)", "N"),
         Var("avoid_distance", "Float64", "parameter", 0.05,
             "avoidance starts this far from an obstacle's surface (Eq. 22)", "m"),
         Var("wrist_damping", "Float64", "parameter", 0.02, "gain of the wrist term (Eq. 10)",

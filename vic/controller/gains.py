@@ -1,0 +1,77 @@
+"""vic's gains, tuned on the WAM, carried over to any robot by its apparent inertia.
+
+A Cartesian impedance K on a TCP of apparent inertia Lambda = (J M^-1 J^T)^-1 rings at
+omega = sqrt(K / Lambda) with damping ratio D / (2 sqrt(K Lambda)). Scaling every
+stiffness and every damping by Lambda_robot / Lambda_WAM (per block: position, orientation)
+keeps both, so the robot tracks, yields and is damped as the WAM does; a force scaled the
+same way (the obstacle repulsion) deflects it as far. Lambda's block is taken as the mean of
+its diagonal at the robot's ready pose (docs/fmu.md, "Another robot"). The Panda's hand
+puts its TCP 0.21 m beyond the wrist: about 3 times the WAM's apparent mass, 40 times its
+apparent rotational inertia.
+
+The scale is computed once per robot model and ready pose and kept in vic's cache.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+
+from vic import cache
+from vic.controller.contract import GAINS
+from vic.learning.options import FitOptions
+from vic.model.robots import WAM, Robot
+
+
+def apparent_inertia(robot: Robot) -> tuple[float, float]:
+    """(kg, kg m^2): the mean diagonal of the position and of the orientation block of the
+    TCP's apparent inertia (J M^-1 J^T)^-1 at the robot's ready pose."""
+    from vic.model.cached import model_key
+
+    path = cache.folder("model") / f"apparent-{model_key(robot)}-{_digest(robot.ready)}.json"
+    if not path.exists():
+        import numpy as np
+
+        from vic.model.cached import write
+        from vic.model.wam import model_of
+
+        model = model_of(robot)
+        jac = np.array(model.jacobian(robot.ready))
+        mass = np.array(model.mass_matrix(robot.ready))
+        apparent = np.linalg.inv(jac @ np.linalg.solve(mass, jac.T))
+        write(path, [float(np.trace(apparent[:3, :3]) / 3), float(np.trace(apparent[3:, 3:]) / 3)])
+    pos, ori = json.loads(path.read_text())
+    return pos, ori
+
+
+def _digest(values) -> str:
+    import hashlib
+
+    return hashlib.sha256(repr(tuple(float(v) for v in values)).encode()).hexdigest()[:12]
+
+
+@functools.cache
+def scale(robot: Robot) -> dict[str, float]:
+    """{"pos": s, "ori": s}: the robot's apparent inertia over the WAM's (exactly 1 for the
+    WAM, its gains being the reference)."""
+    if robot == WAM:
+        return {"pos": 1.0, "ori": 1.0}
+    (pos, ori), (wam_pos, wam_ori) = apparent_inertia(robot), apparent_inertia(WAM)
+    return {"pos": pos / wam_pos, "ori": ori / wam_ori}
+
+
+def parameter_starts(robot: Robot) -> dict[str, float]:
+    """The robot's values of the FMU's gain parameters (contract.GAINS)."""
+    s = scale(robot)
+    return {name: s[block] * value for name, (value, block) in GAINS.items()}
+
+
+def fit_options(robot: Robot, **options) -> FitOptions:
+    """FitOptions for `robot`: the stiffness ranges of Eq. (12) and the damping design's mass
+    and inertia scaled to it (the other options as given)."""
+    s, wam = scale(robot), FitOptions()
+    return dataclasses.replace(
+        FitOptions(**options), position_range=tuple(s["pos"] * k for k in wam.position_range),
+        orientation_range=tuple(s["ori"] * k for k in wam.orientation_range),
+        mass=s["pos"] * wam.mass, inertia=s["ori"] * wam.inertia)
