@@ -220,11 +220,13 @@ def demos() -> None:
         show_default=True, help="Demonstrations to write")
 @number("--seed", allowed=numbers.SEED, default=0, show_default=True,
         help="Seed of the random variation")
-def demos_generate(out: str, count: int, seed: int) -> None:
+@click.option("--robot", type=click.Choice(["wam", "panda"]), default="wam", show_default=True,
+              help="The robot whose workspace and grasp the task is laid out for.")
+def demos_generate(out: str, count: int, seed: int, robot: str) -> None:
     """Write a seeded set of synthetic give-water demonstrations."""
-    from vic.demos.give_water import write_set
+    from vic.demos.give_water import TASKS, write_set
 
-    paths = write_set(out, count, seed)
+    paths = write_set(out, count, seed, TASKS[robot])
     click.echo(f"wrote {len(paths)} demonstrations to {out}")
 
 

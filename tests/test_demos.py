@@ -10,12 +10,14 @@ from vic.cli.main import main
 from vic.demos import give_water
 from vic.demos.trajectory import DemoError, Trajectory, load, load_folder, save
 
-SHIPPED = Path(__file__).resolve().parents[1] / "scenarios" / "demos" / "give_water"
+DEMOS = Path(__file__).resolve().parents[1] / "scenarios" / "demos"
+SHIPPED = DEMOS / "give_water"
 
 
-def test_shipped_set_is_the_generators_output():
-    demos = load_folder(SHIPPED)
-    fresh = give_water.demonstrations(20, seed=0)
+@pytest.mark.parametrize("robot, folder", [("wam", "give_water"), ("panda", "give_water_panda")])
+def test_shipped_set_is_the_generators_output(robot, folder):
+    demos = load_folder(DEMOS / folder)
+    fresh = give_water.demonstrations(20, seed=0, task=give_water.TASKS[robot])
     assert len(demos) == 20
     for d, f in zip(demos, fresh):  # up to the last bit: numpy 2.4.6 made positions
         assert np.array_equal(d.t, f.t)  # 7e-16 m apart from the shipped files
@@ -90,3 +92,18 @@ def test_demos_generate_command(tmp_path):
     assert result.exit_code == 0, result.output
     assert len(load_folder(tmp_path)) == 3
     assert isinstance(load_folder(tmp_path)[0], Trajectory)
+
+
+def test_demos_generate_lays_the_task_out_for_each_robot(tmp_path):
+    from vic.model.robots import SHIPPED as ROBOTS
+
+    assert set(give_water.TASKS) == set(ROBOTS)
+    option = next(p for p in main.commands["demos"].commands["generate"].params
+                  if p.name == "robot")
+    assert list(option.type.choices) == list(ROBOTS)
+    result = CliRunner().invoke(main, ["demos", "generate", "-o", str(tmp_path), "-n", "2",
+                                       "--robot", "panda"])
+    assert result.exit_code == 0, result.output
+    first = load(tmp_path / "give_water_00.csv")
+    assert first.position[0] == pytest.approx(give_water.PANDA_TASK.start, abs=0.05)
+    assert first.quat[0] @ [0, 1, 0, 0] == pytest.approx(1, abs=0.01)  # hand down

@@ -7,8 +7,11 @@ are made up, seeded, to have the structure the paper describes:
   2. drinking (0.4 .. 0.7): the glass held at the mouth (a few mm of position variability)
      and tilted towards the person about the base y axis; the tilt angle varies a lot;
   3. back-off (0.7 .. 1): back towards the start, position varying again.
-The tool z axis points forward (+x, towards the person); the person faces the robot along
--x. Durations differ between demonstrations.
+On the WAM the tool z axis points forward (+x, towards the person), the glass held upright
+across it; the person faces the robot along -x. On the Panda (PANDA_TASK) the hand points
+down and holds the glass along its z axis, as a Panda grasps a glass from above, in the
+Panda's workspace: its sixth joint bends one way only, so a hand pointing forward would run
+the task within 0.1 rad of that joint's limit. Durations differ between demonstrations.
 """
 
 from __future__ import annotations
@@ -88,6 +91,13 @@ def demonstration(task: GiveWater, rng: np.random.Generator, source: str = "") -
     return Trajectory(t, position, quat, source=source)
 
 
+# The Panda's: the person 0.5 m in front of the base, the glass from above (tool z down; the
+# tilt about the base y axis still turns the glass's rim towards the person).
+PANDA_TASK = GiveWater(start=(0.40, 0.0, 0.30), mouth=(0.50, 0.0, 0.50),
+                       orientation=(np.pi, 0.0, 0.0))
+TASKS = {"wam": GiveWater(), "panda": PANDA_TASK}  # by robot name
+
+
 def demonstrations(n: int = 20, seed: int = 0, task: GiveWater = GiveWater()) -> list[Trajectory]:
     """`n` demonstrations, the same for the same seed."""
     if n < 2:
@@ -96,7 +106,8 @@ def demonstrations(n: int = 20, seed: int = 0, task: GiveWater = GiveWater()) ->
     return [demonstration(task, rng, source=f"give_water_{i:02d}.csv") for i in range(n)]
 
 
-def write_set(folder: str | Path, n: int = 20, seed: int = 0) -> list[Path]:
-    """Write a demonstration set into `folder` (created if missing)."""
+def write_set(folder: str | Path, n: int = 20, seed: int = 0,
+              task: GiveWater = GiveWater()) -> list[Path]:
+    """Write a demonstration set of `task` into `folder` (created if missing)."""
     folder = outputs.folder(folder, what="demonstrations' folder")
-    return [save(d, folder / d.source) for d in demonstrations(n, seed)]
+    return [save(d, folder / d.source) for d in demonstrations(n, seed, task)]

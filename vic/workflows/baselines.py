@@ -17,7 +17,7 @@ from vic.workflows.run import run
 
 FOLDER = Path("tests") / "baselines"  # in the checkout
 # long enough for the first push (push: 2.0 to 2.3 s; push_entering_drinking: from 2.8 s)
-DURATION = {"push": 2.4, "push_entering_drinking": 3.2}
+DURATION = {"push": 2.4, "push_panda": 2.4, "push_entering_drinking": 3.2}
 DEFAULT_DURATION = 1.5  # s
 
 
