@@ -619,7 +619,8 @@ def reproduce(checkout: str | None, out: str, report_name: str, into_docs: bool)
         out, report_name = str(repo.find(checkout) / "docs"), "reproduction.md"
     report = run_all(out, report_name)
     for c in report.claims:
-        click.echo(f"{'holds ' if c.holds else 'FAILS '} {c.claim}: {c.measured}")
+        for robot, (measured, holds) in c.measured.items():
+            click.echo(f"{'holds ' if holds else 'FAILS '} {robot:<6} {c.claim}: {measured}")
     click.echo(f"wrote {Path(out) / report_name}")
 
 

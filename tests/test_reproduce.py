@@ -16,10 +16,16 @@ def report(tmp_path_factory):
 
 
 def test_every_claim_holds(report):
+    """On the WAM all of them; on the Panda all but its orientation's 2 deg tracking bound
+    (3.6 deg where the glass tilts fastest: the report's discussion says why)."""
     _, rep = report
-    failing = [(c.claim, c.measured) for c in rep.claims if not c.holds]
-    assert not failing
+    failing = [(c.claim, robot) for c in rep.claims
+               for robot, (_, holds) in c.measured.items() if not holds]
+    assert failing == [("accurate tracking without obstacles (mode 1 and 2)", "panda")]
     assert len(rep.claims) >= 12
+    ran = {c.claim: set(c.measured) for c in rep.claims}
+    assert ran["one obstacle: the TCP keeps out of the obstacle"] == {"wam", "panda"}
+    assert ran["two obstacles: the TCP keeps out of the obstacles"] == {"wam"}
 
 
 def test_the_claims_the_issue_names(report):
@@ -34,12 +40,17 @@ def test_the_claims_the_issue_names(report):
         assert approach > drinking  # compliant where the demonstrations varied
     assert n["time_scaling"]["paused_advance"] == 0
     assert n["time_scaling"]["held_rate"] < 0.2
+    panda = rep.by_robot["panda"]
+    assert panda["r"] == 3 and panda["ratio"][2] >= 0.95
+    assert min(panda["fig6_one_obstacle"]["clearance"]) > 0
+    for approach, drinking in panda["push"].values():
+        assert approach > drinking
 
 
 def test_the_report_is_written_with_its_figures(report):
     out, rep = report
     text = (out / "reproduction.md").read_text()
-    assert "| claim | paper | vic measured | holds? |" in text
+    assert "| claim | paper | WAM | holds? | Panda | holds? |" in text
     for path in rep.figures:
         assert path.exists() and path.read_bytes()[:4] == b"\x89PNG"
         assert path.relative_to(out).as_posix() in text

@@ -3,7 +3,8 @@
     vic-run reproduce [-o DIR]        writes DIR/report.md and DIR/figures/*.png
 
 Every number in the table is measured here, from the shipped demonstrations and scenarios
-(docs/reproduction.md is this report as committed).
+(docs/reproduction.md is this report as committed): the WAM's, the paper's robot, in full,
+and the Panda's where it has the scenario (a column each).
 """
 
 from __future__ import annotations
@@ -17,8 +18,9 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from vic import resources
+from vic.controller import gains
 from vic.demos.trajectory import load_folder
-from vic.learning import drpromp, orientation, stiffness
+from vic.learning import drpromp, orientation
 from vic.learning.fit import fit_schedule, learning_states
 from vic.learning.schedule import Schedule, load as load_schedule
 from vic.cosim.summary import orientation_error
@@ -30,22 +32,38 @@ from vic.workflows.run import run
 PHASES = ((0.0, 0.4, "approach"), (0.4, 0.7, "drinking"), (0.7, 1.0, "back-off"))
 
 
+ROBOTS = ("wam", "panda")  # the report's columns
+
+
 @dataclass
 class Claim:
     claim: str
     paper: str
-    measured: str
-    holds: bool
+    measured: dict  # robot name -> (what was measured, whether the claim holds)
+
+    @property
+    def holds(self) -> bool:
+        return all(holds for _, holds in self.measured.values())
 
 
 @dataclass
 class Report:
     claims: list[Claim] = field(default_factory=list)
     figures: list[Path] = field(default_factory=list)
-    numbers: dict = field(default_factory=dict)
+    by_robot: dict = field(default_factory=lambda: {name: {} for name in ROBOTS})
+    robot: str = "wam"  # whose measurements add() records
+
+    @property
+    def numbers(self) -> dict:
+        """The numbers measured on `robot`."""
+        return self.by_robot[self.robot]
 
     def add(self, claim, paper, measured, holds):
-        self.claims.append(Claim(claim, paper, measured, bool(holds)))
+        for c in self.claims:
+            if c.claim == claim:
+                c.measured[self.robot] = (measured, bool(holds))
+                return
+        self.claims.append(Claim(claim, paper, {self.robot: (measured, bool(holds))}))
 
 
 def _scenario(name: str, out: Path, **changes) -> Scenario:
@@ -65,7 +83,7 @@ def _shade(ax, duration):
                 ha="center", va="bottom", fontsize=8)
 
 
-def _stiffness(report: Report, schedule: Schedule, figures: Path) -> None:
+def _stiffness(report: Report, schedule: Schedule, ranges: tuple, figures: Path) -> None:
     duration = schedule.t[-1]
     fig = Figure(figsize=(11, 3.8), constrained_layout=True)
     axes = fig.subplots(1, 2)
@@ -82,10 +100,12 @@ def _stiffness(report: Report, schedule: Schedule, figures: Path) -> None:
 
     eig_pos = np.linalg.eigvalsh(schedule.kp[:, :3, :3])
     eig_ori = np.linalg.eigvalsh(schedule.kp[:, 3:, 3:])
-    (p_lo, p_hi), (o_lo, o_hi) = stiffness.POSITION_RANGE, stiffness.ORIENTATION_RANGE
+    (p_lo, p_hi), (o_lo, o_hi) = ranges
+    scaled = "" if report.robot == "wam" else \
+        f" (ranges [{p_lo:.0f}, {p_hi:.0f}] N/m, [{o_lo:.1f}, {o_hi:.1f}] Nm/rad: docs/fmu.md)"
     report.add("K_P eigenvalues inside the ranges", "[150, 1000] N/m, [0.5, 6] Nm/rad",
                f"position {eig_pos.min():.1f} .. {eig_pos.max():.1f} N/m, orientation "
-               f"{eig_ori.min():.2f} .. {eig_ori.max():.2f} Nm/rad",
+               f"{eig_ori.min():.2f} .. {eig_ori.max():.2f} Nm/rad{scaled}",
                eig_pos.min() >= p_lo - 1e-9 and eig_pos.max() <= p_hi + 1e-9
                and eig_ori.min() >= o_lo - 1e-9 and eig_ori.max() <= o_hi + 1e-9)
     masks = _phase_masks(schedule.t, duration)
@@ -298,14 +318,40 @@ def _null_space(report: Report, logs: dict, schedule: Schedule) -> None:
     report.numbers["null_space"] = share
 
 
+def _task_runs(folder: Path, names: dict[str, str]) -> dict[str, Scenario]:
+    """The runs every robot makes: its give-water task in modes 1 and 2, held and paused, one
+    obstacle, and pushed in modes 1 and 2. `names`: the robot's scenario of each of
+    give_water, one_obstacle and push."""
+    tag = names["tag"]
+    task = _scenario(names["give_water"], folder, tag=f"{tag}give_water")
+    push = _scenario(names["push"], folder, tag=f"{tag}push")
+    tool = task.robot.tool_link
+    return {
+        "give_water": task,
+        "give_water_latent": dataclasses.replace(
+            task, mode=2, output=folder / "runs" / f"{tag}give_water_latent.mcap"),
+        "one_obstacle": _scenario(names["one_obstacle"], folder, tag=f"{tag}one_obstacle"),
+        "push": push,
+        "push_latent": dataclasses.replace(_scenario(names["push"], folder,
+                                                     tag=f"{tag}push_latent"), mode=2),
+        "held": dataclasses.replace(_scenario(names["give_water"], folder, tag=f"{tag}held"),
+                                    pushes=(Push(tool, np.array([0.0, 0.0, -60.0]), np.zeros(3),
+                                                 HOLD[0], HOLD[1] - HOLD[0]),)),
+        "paused": dataclasses.replace(_scenario(names["give_water"], folder, tag=f"{tag}paused"),
+                                      pauses=(Pause(HOLD[0], HOLD[1] - HOLD[0]),)),
+    }
+
+
+PANDA = {"tag": "panda_", "give_water": "give_water_panda", "one_obstacle": "one_obstacle_panda",
+         "push": "push_panda"}
+
+
 def _runs(folder: Path) -> dict[str, Scenario]:
-    runs = {name: _scenario(name, folder) for name in
-            ("give_water", "give_water_latent", "one_obstacle", "two_obstacles", "push")}
-    runs["push_latent"] = dataclasses.replace(_scenario("push", folder, tag="push_latent"), mode=2)
-    runs["held"] = dataclasses.replace(_scenario("give_water", folder, tag="held"), pushes=(
-        Push("wam_tool", np.array([0.0, 0.0, -60.0]), np.zeros(3), HOLD[0], HOLD[1] - HOLD[0]),))
-    runs["paused"] = dataclasses.replace(_scenario("give_water", folder, tag="paused"),
-                                         pauses=(Pause(HOLD[0], HOLD[1] - HOLD[0]),))
+    """The WAM's runs: the task's, and the paper's other experiments and vic's additions."""
+    runs = _task_runs(folder, {"tag": "", "give_water": "give_water",
+                               "one_obstacle": "one_obstacle", "push": "push"})
+    runs["give_water_latent"] = _scenario("give_water_latent", folder)  # the shipped one
+    runs["two_obstacles"] = _scenario("two_obstacles", folder)
     runs["on_path"] = _scenario("one_obstacle_on_path", folder)
     runs["on_path_paper"] = _with("one_obstacle_on_path", folder, "on_path_paper",
                                   avoid_escape=False)
@@ -317,35 +363,51 @@ def _runs(folder: Path) -> dict[str, Scenario]:
     return runs
 
 
-def reproduce(out: str | Path, report_name: str = "report.md") -> Report:
-    """Run everything and write `out/report_name` with its figures in `out/figures`."""
-    out = Path(out)
-    figures = out / "figures"
-    figures.mkdir(parents=True, exist_ok=True)
-    report = Report()
-    demos = load_folder(resources.scenarios() / "demos" / "give_water")
-    schedule = fit_schedule(demos)
-    _stiffness(report, schedule, figures)
+def _logs(runs: dict[str, Scenario]) -> dict[str, Run]:
+    for scenario in runs.values():
+        run(scenario)
+    return {name: read(scenario.output) for name, scenario in runs.items()}
+
+
+def _learning(report: Report, folder: str, robot, figures: Path) -> None:
+    demos = load_folder(resources.scenarios() / "demos" / folder)
+    options = gains.fit_options(robot)
+    _stiffness(report, fit_schedule(demos, options), (options.position_range,
+                                                      options.orientation_range), figures)
     _information(report, demos, figures)
 
+
+def reproduce(out: str | Path, report_name: str = "report.md") -> Report:
+    """Run everything and write `out/report_name` with its figures in `out/figures` (the
+    Panda's in `out/figures/panda`)."""
+    out = Path(out)
+    figures = {"wam": out / "figures", "panda": out / "figures" / "panda"}
+    for folder in figures.values():
+        folder.mkdir(parents=True, exist_ok=True)
+    report = Report()
     with tempfile.TemporaryDirectory() as tmp:  # the logs: only the figures are kept
-        runs = _runs(Path(tmp))
-        logs = {}
-        for name, scenario in runs.items():
-            run(scenario)
-            logs[name] = read(scenario.output)
-        used = load_schedule(runs["one_obstacle"].output.with_suffix(".vics"))
-    _obstacles(report, logs["one_obstacle"], runs["one_obstacle"], used, "fig6_one_obstacle",
-               "one obstacle", figures)
-    _obstacles(report, logs["two_obstacles"], runs["two_obstacles"], used, "fig7_two_obstacles",
-               "two obstacles", figures)
-    _compliance(report, {1: logs["push"], 2: logs["push_latent"]}, runs["push"], figures)
-    _tracking(report, {1: logs["give_water"], 2: logs["give_water_latent"]})
-    _time_scaling(report, logs["held"], logs["paused"], HOLD, figures)
-    _on_path(report, logs["on_path"], logs["on_path_paper"], runs["on_path"])
-    _tank(report, logs["push_entering"], logs["push_entering_tank"])
-    _null_space(report, {"kinematic": logs["one_obstacle"], "dynamic": logs["one_obstacle_dynamic"]},
-                used)
+        wam_runs, panda_runs = _runs(Path(tmp)), _task_runs(Path(tmp), PANDA)
+        for robot, folder, runs in (("wam", "give_water", wam_runs),
+                                    ("panda", "give_water_panda", panda_runs)):
+            report.robot = robot
+            _learning(report, folder, runs["give_water"].robot, figures[robot])
+            logs = _logs(runs)
+            used = load_schedule(runs["one_obstacle"].output.with_suffix(".vics"))
+            _obstacles(report, logs["one_obstacle"], runs["one_obstacle"], used,
+                       "fig6_one_obstacle", "one obstacle", figures[robot])
+            if robot == "wam":
+                _obstacles(report, logs["two_obstacles"], runs["two_obstacles"], used,
+                           "fig7_two_obstacles", "two obstacles", figures[robot])
+            _compliance(report, {1: logs["push"], 2: logs["push_latent"]}, runs["push"],
+                        figures[robot])
+            _tracking(report, {1: logs["give_water"], 2: logs["give_water_latent"]})
+            _time_scaling(report, logs["held"], logs["paused"], HOLD, figures[robot])
+            if robot == "wam":
+                _on_path(report, logs["on_path"], logs["on_path_paper"], runs["on_path"])
+                _tank(report, logs["push_entering"], logs["push_entering_tank"])
+                _null_space(report, {"kinematic": logs["one_obstacle"],
+                                     "dynamic": logs["one_obstacle_dynamic"]}, used)
+    report.robot = "wam"
     (out / report_name).write_text(_markdown(report, out))
     return report
 
@@ -381,6 +443,14 @@ DISCUSSION = """\
   avoidance from 5 cm beyond the surface, null-space stiffness 100 N/m, K_D by critical
   damping.
 - **Tracking** is compared between vic's two modes; the paper reports it only in its video.
+- **The Panda** runs the task's claims with its own demonstrations (the glass from above, in
+  its workspace) and gains scaled from the WAM's by its apparent inertia at its ready pose
+  (docs/fmu.md). They hold but one: its orientation lags up to 3.6 deg where the glass tilts
+  fastest (the 2 deg bound is vic's, set on the WAM). The scale is measured at ready (x43 in
+  orientation); in the drinking pose the Panda's apparent inertia about the tilt axis is 97
+  times the WAM's there, so the tilt is less stiff, relative to its inertia, than on the WAM.
+  Gains twice as stiff in orientation track within 1.7 deg; vic keeps the rule that carries
+  over to any arm rather than tuning the Panda by hand.
 """
 
 
@@ -389,10 +459,16 @@ def _markdown(report: Report, out: Path) -> str:
     lines = ["# Reproducing the paper's experiments", "",
              "Made by `vic-run reproduce`: every number below was measured on vic's own runs "
              "of the shipped demonstrations and scenarios, full length.", "",
-             f"**{held} of {len(report.claims)} claims hold.**", "",
-             "| claim | paper | vic measured | holds? |", "|---|---|---|---|"]
-    lines += [f"| {c.claim} | {c.paper} | {c.measured} | {'yes' if c.holds else '**no**'} |"
-              for c in report.claims]
+             f"**{held} of {len(report.claims)} claims hold** (on every robot that ran "
+             "them; the Panda runs the task's: its own demonstrations, give_water_panda, "
+             "one_obstacle_panda, push_panda).", "",
+             "| claim | paper | WAM | holds? | Panda | holds? |", "|---|---|---|---|---|---|"]
+    for c in report.claims:
+        cells = []
+        for robot in ROBOTS:
+            text, holds = c.measured.get(robot, ("not run", None))
+            cells += [text, "" if holds is None else "yes" if holds else "**no**"]
+        lines.append(f"| {c.claim} | {c.paper} | {' | '.join(cells)} |")
     lines += ["", "## Figures", ""]
     for path in report.figures:
         rel = path.relative_to(out)
