@@ -322,15 +322,15 @@ def fit(source: str, out: str, period: float, latent: int | None, keep: float,
     SOURCE is a folder of demonstration files, a scenario file or a shipped scenario's name
     (its demonstrations).
     """
-    from vic.controller.gains import fit_options
     from vic.learning.fit import fit_schedule
+    from vic.learning.options import FitOptions
     from vic.learning.schedule import save
     from vic.learning.stability import schedule_checks
 
     inputs = _inputs(source)
     outputs.check(out, inputs, what="schedule")
     trajectories, robot = _demonstrations(source, robot_name)
-    options = fit_options(robot, period=period, r=latent, keep=keep,
+    options = FitOptions.for_robot(robot, period=period, r=latent, keep=keep,
                           scalar_samples=scalar_samples, apparent_mass=apparent_mass,
                           apparent_inertia=apparent_inertia,
                           limit_stiffness_rate=limit_stiffness_rate)

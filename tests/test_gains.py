@@ -54,7 +54,7 @@ def test_the_scale_is_the_apparent_inertia_over_the_wams_by_pybullet():
 
 def test_the_wams_gains_are_the_reference_and_unchanged():
     assert gains.scale(WAM) == {"pos": 1.0, "ori": 1.0}
-    assert gains.fit_options(WAM, period=0.2) == FitOptions(period=0.2)
+    assert FitOptions.for_robot(WAM, period=0.2) == FitOptions(period=0.2)
     starts = {v.name: v.start for v in contract.variables(WAM)}
     assert {k: starts[k] for k in contract.GAINS} == {
         "k_pos_min": 150.0, "k_pos_max": 1000.0, "k_ori_min": 0.5, "k_ori_max": 6.0,
@@ -64,7 +64,7 @@ def test_the_wams_gains_are_the_reference_and_unchanged():
 
 def test_another_robots_gains_scale_stiffness_damping_and_force_together():
     s = gains.scale(PANDA)
-    options = gains.fit_options(PANDA, period=0.2)
+    options = FitOptions.for_robot(PANDA, period=0.2)
     assert options.period == 0.2
     assert options.position_range == pytest.approx((150 * s["pos"], 1000 * s["pos"]))
     assert options.orientation_range == pytest.approx((0.5 * s["ori"], 6 * s["ori"]))

@@ -23,8 +23,9 @@ from vic.model.urdf import UrdfError
 
 def fmu_parameters(robot: Robot = WAM) -> dict:
     """FMU parameters a scenario may set in [controller] (mode and the schedule have keys of
-    their own), for `robot`'s FMU."""
-    return {v.name: v for v in contract.variables(robot) if v.causality == "parameter"
+    their own), for `robot`'s FMU (their counts; the starts of the gains are the WAM's)."""
+    return {v.name: v for v in contract.by_name(len(robot.joint_names)).values()
+            if v.causality == "parameter"
             and v.name not in ("mode", "schedule")}
 
 

@@ -21,8 +21,6 @@ import math
 import uuid
 from dataclasses import dataclass
 
-from vic.learning.stiffness import ORIENTATION_RANGE, POSITION_RANGE
-
 N_JOINTS = 7  # the WAM's; a robot's own count is len(robot.joint_names) (variables(robot))
 MODES = ("gravity compensation", "Cartesian impedance", "latent-space impedance")  # by number
 N_OBSTACLES = 8  # obstacle inputs of the FMU; unused ones stay inactive
@@ -51,9 +49,9 @@ LAW_PARAMS = ("null_stiffness_pos", "null_stiffness_ori", "null_damping_pos", "n
               "k_avoid", "avoid_distance", "wrist_damping", "self_motion_damping", "avoid_escape")
 # The FMU parameters that are gains: their WAM values and the block of the apparent inertia
 # whose ratio to the WAM's scales them for another robot (vic/controller/gains.py).
-# The online stiffness ranges are the fit's (Eq. 12).
-GAINS = {"k_pos_min": (POSITION_RANGE[0], "pos"), "k_pos_max": (POSITION_RANGE[1], "pos"),
-         "k_ori_min": (ORIENTATION_RANGE[0], "ori"), "k_ori_max": (ORIENTATION_RANGE[1], "ori"),
+# The stiffness ranges (Eq. 12) are also the fit's (vic.learning.stiffness).
+GAINS = {"k_pos_min": (150.0, "pos"), "k_pos_max": (1000.0, "pos"),
+         "k_ori_min": (0.5, "ori"), "k_ori_max": (6.0, "ori"),
          "null_stiffness_pos": (100.0, "pos"), "null_stiffness_ori": (0.5, "ori"),
          "null_damping_pos": (35.0, "pos"), "null_damping_ori": (0.03, "ori"),
          "k_avoid": (5.0, "pos")}

@@ -14,13 +14,11 @@ The scale is computed once per robot model and ready pose and kept in vic's cach
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import json
 
 from vic import cache
 from vic.controller.contract import GAINS
-from vic.learning.options import FitOptions
 from vic.model.robots import WAM, Robot
 
 
@@ -67,11 +65,3 @@ def parameter_starts(robot: Robot) -> dict[str, float]:
     return {name: s[block] * value for name, (value, block) in GAINS.items()}
 
 
-def fit_options(robot: Robot, **options) -> FitOptions:
-    """FitOptions for `robot`: the stiffness ranges of Eq. (12) and the damping design's mass
-    and inertia scaled to it (the other options as given)."""
-    s, wam = scale(robot), FitOptions()
-    return dataclasses.replace(
-        FitOptions(**options), position_range=tuple(s["pos"] * k for k in wam.position_range),
-        orientation_range=tuple(s["ori"] * k for k in wam.orientation_range),
-        mass=s["pos"] * wam.mass, inertia=s["ori"] * wam.inertia)

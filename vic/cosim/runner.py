@@ -20,13 +20,13 @@ from pathlib import Path
 import numpy as np
 
 from vic import cache, numbers, outputs
-from vic.controller import gains
 from vic.controller.export import export
 from vic.cosim.fmu import FmuController
 from vic.cosim.row import layout
 from vic.cosim.script import Script
 from vic.errors import RunError
 from vic.learning.fitted import fitted_schedule
+from vic.learning.options import FitOptions
 from vic.learning.schedule import load
 from vic.model import cached
 from vic.scenario import Scenario
@@ -68,9 +68,9 @@ def prepare_schedule(scenario: Scenario, out: Path) -> Path:
         q0 = scenario.start if scenario.start is not None else np.array(robot.ready)
         pos, quat = (np.array(v).ravel() for v in model_of(robot).tcp_pose(q0))
         return save(hold(pos, quat / np.linalg.norm(quat), scenario.duration,
-                         gains.fit_options(robot)), out, scenario.inputs)
+                         FitOptions.for_robot(robot)), out, scenario.inputs)
     fitted = fitted_schedule(scenario.demonstrations,
-                             gains.fit_options(scenario.robot, period=scenario.period))
+                             FitOptions.for_robot(scenario.robot, period=scenario.period))
     with outputs.writing(out, scenario.inputs, what="schedule") as partial:
         shutil.copyfile(fitted, partial)
     return out

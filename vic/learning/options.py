@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 from vic.learning import stiffness
@@ -24,6 +25,19 @@ class FitOptions:
     apparent_mass: float | None = None  # kg
     apparent_inertia: float | None = None  # kg m^2
     limit_stiffness_rate: bool = False
+
+    @classmethod
+    def for_robot(cls, robot, **options) -> FitOptions:
+        """The options for a vic.model.robots.Robot: the stiffness ranges of Eq. (12) and the
+        damping design's mass and inertia scaled to it from the WAM's by its apparent
+        inertia (vic.controller.gains); the other options as given."""
+        from vic.controller.gains import scale
+
+        s, wam = scale(robot), cls()
+        return dataclasses.replace(
+            cls(**options), position_range=tuple(s["pos"] * k for k in wam.position_range),
+            orientation_range=tuple(s["ori"] * k for k in wam.orientation_range),
+            mass=s["pos"] * wam.mass, inertia=s["ori"] * wam.inertia)
 
     def check_masses(self) -> tuple[float, float]:
         """The M of the position and orientation blocks in the stability condition."""

@@ -180,7 +180,7 @@ def hold(pos: np.ndarray, quat: np.ndarray, duration: float,
     """A schedule that holds one TCP pose (3,) m, (4,) w,x,y,z for `duration` s: what a
     mode-0 scenario without demonstrations carries (the FMU reads a schedule; in mode 0 it
     uses only its end time). The lowest stiffness and the damping design of the fit options
-    `design` (the robot's: vic.controller.gains.fit_options), unit covariances, the first
+    `design` (the robot's: FitOptions.for_robot), unit covariances, the first
     three Cartesian directions as its latent space."""
     kp = np.zeros((2, 6, 6))
     kp[:, :3, :3] = design.position_range[0] * np.eye(3)

@@ -11,8 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
-POSITION_RANGE = (150.0, 1000.0)  # N/m
-ORIENTATION_RANGE = (0.5, 6.0)  # Nm/rad
+from vic.controller.contract import GAINS
+
+# The WAM's ranges (another robot's: vic.learning.options.FitOptions.for_robot)
+POSITION_RANGE = (GAINS["k_pos_min"][0], GAINS["k_pos_max"][0])  # N/m
+ORIENTATION_RANGE = (GAINS["k_ori_min"][0], GAINS["k_ori_max"][0])  # Nm/rad
 
 
 def eigen_range(covs: np.ndarray) -> tuple[float, float]:

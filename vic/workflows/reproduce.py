@@ -18,10 +18,10 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from vic import resources
-from vic.controller import gains
 from vic.demos.trajectory import load_folder
 from vic.learning import drpromp, orientation
 from vic.learning.fit import fit_schedule, learning_states
+from vic.learning.options import FitOptions
 from vic.learning.schedule import Schedule, load as load_schedule
 from vic.cosim.summary import orientation_error
 from vic.logs.reader import Run, read
@@ -371,7 +371,7 @@ def _logs(runs: dict[str, Scenario]) -> dict[str, Run]:
 
 def _learning(report: Report, folder: str, robot, figures: Path) -> None:
     demos = load_folder(resources.scenarios() / "demos" / folder)
-    options = gains.fit_options(robot)
+    options = FitOptions.for_robot(robot)
     _stiffness(report, fit_schedule(demos, options), (options.position_range,
                                                       options.orientation_range), figures)
     _information(report, demos, figures)
