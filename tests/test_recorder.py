@@ -18,7 +18,7 @@ def _recorder(path, on_chunk=None):
     return R.Recorder(path, {
         "urdf": description.URDF_PATH.read_text(), "joint_names": list(description.JOINT_NAMES),
         "base_link": description.BASE_LINK, "step_ns": 1_000_000, "step": 1e-3, "mode": 1,
-        "links": links, "link_frames": link_frames,
+        "links": links, "link_frames": link_frames, "ellipsoid_scale": 1e-4,
         "obstacles": [], "script": None, "pushes": []}, {"step": "0.001"}, on_chunk=on_chunk)
 
 

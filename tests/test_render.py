@@ -141,3 +141,21 @@ def test_a_render_stopped_by_sigterm_leaves_no_file_and_no_process(tmp_path, suf
     assert "the render was stopped by SIGTERM; nothing was written" in stderr
     assert wait_until_gone(process.pid) == []  # ffmpeg, if it ran, went with it
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_preset_camera_is_framed_on_the_robots_reach():
+    from vic.logs.reader import read
+    from vic.model.robots import PANDA, WAM
+    from vic.render.camera import camera
+    from vic.render.frames import Renderer
+
+    oblique, own = camera("oblique", 64, 36), camera("40,-20,1.15", 64, 36)
+    assert oblique.framed(1.0) == oblique
+    assert oblique.framed(2.0).distance == 2 * oblique.distance
+    assert oblique.framed(2.0).target == tuple(2 * x for x in oblique.target)
+    assert own.framed(2.0) == own  # a camera the user placed stays where it is
+    baselines = Path(__file__).resolve().parent / "baselines"
+    with Renderer(read(baselines / "one_obstacle.mcap"), oblique) as renderer:
+        assert renderer.camera == oblique
+    with Renderer(read(baselines / "one_obstacle_panda.mcap"), oblique) as renderer:
+        assert renderer.camera.distance == pytest.approx(oblique.distance * PANDA.reach / WAM.reach)

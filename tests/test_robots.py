@@ -36,8 +36,11 @@ def test_the_panda_holds_still_in_mode_0_from_a_three_line_scenario(tmp_path):
     log = read(out)
     _holds_still(log, np.array(PANDA.ready))
     assert log.urdf == PANDA.urdf.read_text()
-    assert json.loads(log.metadata["robot"]) == {"name": "panda", "base_link": "panda_link0",
-                                                 "tool_link": "panda_tcp"}
+    from vic.controller.gains import scale
+
+    assert json.loads(log.metadata["robot"]) == {
+        "name": "panda", "base_link": "panda_link0", "tool_link": "panda_tcp",
+        "ellipsoid_scale": 1e-4 / scale(PANDA)["pos"]}  # the WAM's picture at its gains
     from fmpy import read_model_description
 
     assert "Franka Emika Panda" in read_model_description(out.with_suffix(".fmi3.fmu")).description

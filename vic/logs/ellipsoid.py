@@ -29,18 +29,26 @@ def quaternion_from_matrix(rot: np.ndarray) -> np.ndarray:
     return quat / np.linalg.norm(quat, axis=1, keepdims=True)
 
 
-def principal_axes(k_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def principal_axes(k_pos: np.ndarray, scale: float = T.ELLIPSOID_SCALE
+                   ) -> tuple[np.ndarray, np.ndarray]:
     """Per K_P position block (n, 3, 3), N/m: the ellipsoid's axes, a rotation (n, 3, 3) with
     the eigenvectors as columns (right-handed), and its diameters along them (n, 3), m:
-    T.ELLIPSOID_SCALE times the eigenvalues, smallest first."""
+    `scale` (m per N/m; the robot's, ellipsoid_scale) times the eigenvalues, smallest first."""
     k = (k_pos + np.swapaxes(k_pos, 1, 2)) / 2
     values, vectors = np.linalg.eigh(k)
     vectors[:, :, 2] *= np.sign(np.linalg.det(vectors))[:, None]  # a rotation, not a reflection
-    return vectors, T.ELLIPSOID_SCALE * values
+    return vectors, scale * values
 
 
-def stiffness_ellipsoids(k_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def ellipsoid_scale(gain_scale: float) -> float:
+    """m per N/m for a robot whose position gains are `gain_scale` times the WAM's
+    (vic.controller.gains): the same ellipsoid at the same share of its stiffness range."""
+    return T.ELLIPSOID_SCALE / gain_scale
+
+
+def stiffness_ellipsoids(k_pos: np.ndarray, scale: float = T.ELLIPSOID_SCALE
+                         ) -> tuple[np.ndarray, np.ndarray]:
     """Per K_P position block (n, 3, 3): principal_axes as a quaternion (n, 4), w, x, y, z, and
     the diameters (n, 3), m."""
-    axes, sizes = principal_axes(k_pos)
+    axes, sizes = principal_axes(k_pos, scale)
     return quaternion_from_matrix(axes), sizes

@@ -154,7 +154,8 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
     # the stiffness ellipsoids, for the rows that log them, at once
     e_rows = [i for i in range(len(rows)) if (start + i) % T.ELLIPSOID_EVERY == 0]
     ellipsoids = dict(zip(e_rows, zip(*stiffness_ellipsoids(
-        rows[e_rows, sl["stiffness_pos"]].reshape(-1, 3, 3))))) if e_rows else {}
+        rows[e_rows, sl["stiffness_pos"]].reshape(-1, 3, 3), init["ellipsoid_scale"])))) \
+        if e_rows else {}
     joints, ee_poses, references = writer.encode(
         rows[:, q], rows[:, sl["dq"]], rows[:, sl["applied"]],
         rows[:, sl.span("ee_pos", "ee_quat")], rows[:, sl.span("ref_pos", "ref_quat")])

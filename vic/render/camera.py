@@ -3,6 +3,7 @@ the projection of base-frame points to pixels with the same matrices."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -10,8 +11,8 @@ import numpy as np
 from vic.errors import InputError
 from vic.plant.arm import pybullet_module
 
-TARGET = (0.3, 0.0, 0.42)  # m, base frame: between the robot and the person's mouth
-PRESETS = {  # name: (azimuth, elevation) deg, distance m
+TARGET = (0.3, 0.0, 0.42)  # m, base frame: between the WAM and the person's mouth
+PRESETS = {  # name: (azimuth, elevation) deg, distance m, for the WAM (Camera.framed)
     "oblique": (40.0, -20.0, 1.15),  # the default
     "front": (90.0, -10.0, 1.3),  # from +x, facing the robot: the sideways detours
     "side": (0.0, -5.0, 1.3),  # from -y: the approach and the way back in profile
@@ -34,6 +35,15 @@ class Camera:
     width: int  # px
     height: int  # px
     target: tuple = TARGET
+    preset: bool = False  # a preset: framed on the robot's reach (framed())
+
+    def framed(self, scale: float) -> Camera:
+        """A preset's view of a robot `scale` times the WAM's reach: its target and distance
+        scaled (the angles kept); any other camera as it is."""
+        if not self.preset:
+            return self
+        return dataclasses.replace(self, distance=scale * self.distance,
+                                   target=tuple(scale * x for x in self.target))
 
     @property
     def view(self) -> list:
@@ -59,7 +69,7 @@ class Camera:
 def camera(text: str, width: int, height: int) -> Camera:
     """A preset's name (front, side, top, oblique) or 'az,el,dist' (deg, deg, m)."""
     if text in PRESETS:
-        return Camera(*PRESETS[text], width, height)
+        return Camera(*PRESETS[text], width, height, preset=True)
     try:
         azimuth, elevation, distance = (float(x) for x in text.split(","))
     except ValueError:

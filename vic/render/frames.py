@@ -16,6 +16,7 @@ from PIL import Image, ImageDraw, ImageFont
 from scipy.spatial import ConvexHull
 
 from vic.controller.contract import MODES
+from vic.logs import topics as T
 from vic.logs.ellipsoid import principal_axes
 from vic.logs.reader import Run
 from vic.model.robots import SHIPPED, WAM, Robot
@@ -37,13 +38,19 @@ def _mouth(run: Run):
     return scene.get("mouth")
 
 
-def _robot(run: Run, urdf: Path) -> Robot:
-    """The logged robot, its URDF the log's own copy at `urdf` (logs from before the robot
-    was logged are the WAM's)."""
+def _logged_robot(run: Run) -> dict:
+    """The log's `robot` metadata (empty in logs from before the robot was logged)."""
     try:
         logged = json.loads(run.metadata.get("robot", "{}"))
     except json.JSONDecodeError:
-        logged = {}
+        return {}
+    return logged if isinstance(logged, dict) else {}
+
+
+def _robot(run: Run, urdf: Path) -> Robot:
+    """The logged robot, its URDF the log's own copy at `urdf` (logs from before the robot
+    was logged are the WAM's)."""
+    logged = _logged_robot(run)
     shipped = SHIPPED.get(logged.get("name", "wam"), WAM)
     return dataclasses.replace(shipped, urdf=urdf,
                                base_link=logged.get("base_link", shipped.base_link),
@@ -57,11 +64,13 @@ class Renderer:
     def __init__(self, run: Run, camera: Camera):
         if not run.urdf or len(run.q) == 0:
             raise ValueError(f"{run.path}: the log has no robot description or joint states")
-        self.run, self.camera = run, camera
         self._folder = tempfile.TemporaryDirectory(prefix="vic-render-")
         urdf = Path(self._folder.name) / "robot.urdf"
         urdf.write_text(run.urdf)
-        self.plant = ArmPlant(robot=_robot(run, urdf), q0=run.q[0])
+        robot = _robot(run, urdf)
+        self.run, self.camera = run, camera.framed(robot.reach / WAM.reach)
+        self._ellipsoid_scale = _logged_robot(run).get("ellipsoid_scale", T.ELLIPSOID_SCALE)
+        self.plant = ArmPlant(robot=robot, q0=run.q[0])
         mouth = _mouth(run)
         if mouth is not None:
             self.plant.add_head(mouth)
@@ -122,7 +131,8 @@ class Renderer:
         if "position" not in stiffness or not len(stiffness["time"]):
             return
         j = _at_or_before(stiffness["time"], self.run.t[k])
-        axes, sizes = principal_axes(np.asarray(stiffness["position"][j]).reshape(1, 3, 3))
+        axes, sizes = principal_axes(np.asarray(stiffness["position"][j]).reshape(1, 3, 3),
+                                     self._ellipsoid_scale)
         semi = axes[0] * np.maximum(sizes[0], 0) / 2  # columns: the semi-axes
         centre = self.run.ee_pos[k]
         u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 24), np.linspace(0, np.pi, 12))

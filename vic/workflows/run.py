@@ -11,15 +11,22 @@ from pathlib import Path
 
 import vic
 from vic import numbers, outputs
+from vic.controller import gains
 from vic.cosim import runner
 from vic.cosim.script import Script
 from vic.cosim.summary import Summary, Tally
 from vic.errors import InputError, RunError
 from vic.logs import size
+from vic.logs.ellipsoid import ellipsoid_scale
 from vic.logs.recorder import Recorder
 from vic.model import cached
 from vic.scenario import Scenario
 from vic.stop import StopRequest
+
+
+def _ellipsoid_scale(robot) -> float:
+    """m per N/m of the robot's stiffness ellipsoid (the WAM's 1e-4, the others' scaled)."""
+    return ellipsoid_scale(gains.scale(robot)["pos"])
 
 
 def writer_init(scenario: Scenario, script: Script) -> dict:
@@ -27,6 +34,7 @@ def writer_init(scenario: Scenario, script: Script) -> dict:
     robot = scenario.robot
     links, link_frames = cached.link_frames(robot)
     return {"urdf": robot.description, "joint_names": list(robot.joint_names),
+            "ellipsoid_scale": _ellipsoid_scale(robot),
             "base_link": robot.base_link, "step_ns": int(round(scenario.step * 1e9)),
             "step": scenario.step, "mode": scenario.mode, "links": links,
             "link_frames": link_frames,
@@ -90,7 +98,8 @@ def record(setup: runner.Setup, output: Path, *, gui: bool = False, progress=Non
         "fmu_sha256": hashlib.sha256(setup.fmu.read_bytes()).hexdigest(),
         "schedule_sha256": hashlib.sha256(setup.schedule.read_bytes()).hexdigest(),
         "robot": json.dumps({"name": scenario.robot.name, "base_link": scenario.robot.base_link,
-                             "tool_link": scenario.robot.tool_link}),
+                             "tool_link": scenario.robot.tool_link,
+                             "ellipsoid_scale": _ellipsoid_scale(scenario.robot)}),
         "step": repr(scenario.step)}
     recorder = Recorder(output, writer_init(scenario, script), metadata, on_chunk=chunk)
     if stop is not None:
