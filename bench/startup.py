@@ -1,5 +1,6 @@
-"""Start-up cost of vic-run: `vic-run --help`, and a whole warm `vic-run run give_water`
-(schedule and FMU from the cache), each against a bare `python -c pass`, interleaved.
+"""Start-up cost of vic-run: `vic-run --help`, and whole warm runs (schedule and FMU from the
+cache) of give_water, of give_water_panda and of a user's URDF (a copy of the Panda's, mode 0,
+11 s), each against a bare `python -c pass`, interleaved.
 
     python bench/startup.py [REPEATS]      (default 9)
 
@@ -21,7 +22,19 @@ COMMANDS = {
     "python -c pass": [sys.executable, "-c", "pass"],
     "vic-run --help": [VIC_RUN, "--help"],
     "vic-run run give_water (warm)": [VIC_RUN, "run", "give_water"],
+    "vic-run run give_water_panda (warm)": [VIC_RUN, "run", "give_water_panda"],
+    "vic-run run of a user's URDF, mode 0 (warm)": [VIC_RUN, "run", "user.toml"],
 }
+
+
+def _user_scenario(folder: str) -> None:
+    """user.toml: the Panda's URDF as a user would bring it (a file of their own)."""
+    from vic.model.robots import PANDA
+
+    (Path(folder) / "user.urdf").write_text(PANDA.urdf.read_text())
+    (Path(folder) / "user.toml").write_text(
+        'duration = 11.0\n[robot]\nurdf = "user.urdf"\nbase_link = "panda_link0"\n'
+        f'tool_link = "panda_tcp"\nready = {list(PANDA.ready)}\n[controller]\nmode = 0\n')
 
 
 def _time(command, cwd) -> float:
@@ -34,7 +47,9 @@ def _time(command, cwd) -> float:
 def main(repeats: str = "9") -> None:
     folder = tempfile.mkdtemp(prefix="vic-startup-")
     try:
-        _time(COMMANDS["vic-run run give_water (warm)"], folder)  # fills the caches
+        _user_scenario(folder)
+        for name, command in COMMANDS.items():  # fills the caches
+            _time(command, folder)
         times = {name: [] for name in COMMANDS}
         for _ in range(int(repeats)):
             for name, command in COMMANDS.items():
