@@ -10,8 +10,9 @@ are made up, seeded, to have the structure the paper describes:
 On the WAM the tool z axis points forward (+x, towards the person), the glass held upright
 across it; the person faces the robot along -x. On the Panda (PANDA_TASK) the hand points
 down and holds the glass along its z axis, as a Panda grasps a glass from above, in the
-Panda's workspace: its sixth joint bends one way only, so a hand pointing forward would run
-the task within 0.1 rad of that joint's limit. Durations differ between demonstrations.
+Panda's workspace: its sixth joint bends one way only, and with the hand pointing forward
+the task pressed that joint or the fifth against a limit (docs/learning.md). Durations
+differ between demonstrations.
 """
 
 from __future__ import annotations
