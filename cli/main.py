@@ -591,14 +591,18 @@ def baselines(checkout: str | None, out: str | None) -> None:
 @CHECKOUT
 @click.option("-o", "--out", type=click.Path(dir_okay=False), default=None,
               help="File (default: docs/foxglove_layout.json of the checkout).")
-def layout(checkout: str | None, out: str | None) -> None:
+@ROBOT
+def layout(checkout: str | None, out: str | None, robot_name: str | None) -> None:
     """Write the Foxglove layout that shows a run (the arm, obstacles, stiffness, tracking)."""
     from vic import checkout as repo
     from vic.logs import layout as foxglove_layout
 
+    robot = _shipped_robot(robot_name)
+    if robot_name not in (None, "wam") and not out:
+        raise click.UsageError("the checkout's layout is the WAM's: give -o for another robot's")
     path = Path(out) if out else repo.find(checkout) / foxglove_layout.FILE
     with outputs.writing(path, what="layout") as partial:
-        partial.write_text(foxglove_layout.text())
+        partial.write_text(foxglove_layout.text(robot))
     click.echo(f"wrote {path}")
 
 

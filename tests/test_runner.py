@@ -132,3 +132,20 @@ def test_the_foxglove_layout_is_fresh_and_names_logged_topics():
     text = json.dumps(json.loads(committed))
     for topic in (T.ROBOT_DESCRIPTION, T.EE_POSE, T.EE_REFERENCE, T.OBSTACLES, T.STIFFNESS):
         assert topic in text
+
+
+def test_another_robots_layout_follows_its_base_frame(tmp_path):
+    import json
+
+    from click.testing import CliRunner
+
+    from vic.cli.main import main
+
+    out = tmp_path / "panda.json"
+    result = CliRunner().invoke(main, ["layout", "--robot", "panda", "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    text = out.read_text()
+    assert '"fixedFrame": "panda_link0"' in text and "wam_base" not in text
+    assert json.loads(text) and "Franka Emika Panda, reference, obstacles" in text
+    refused = CliRunner().invoke(main, ["layout", "--robot", "panda"])
+    assert refused.exit_code == 2 and "give -o" in refused.output

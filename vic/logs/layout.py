@@ -15,6 +15,7 @@ from pathlib import Path
 import foxglove.layouts as fl
 
 from vic.logs import topics as T
+from vic.model.robots import WAM, Robot
 
 FILE = Path("docs") / "foxglove_layout.json"  # in the checkout
 
@@ -25,9 +26,10 @@ def _plot(title: str, series: list[tuple[str, str]]) -> fl.PlotPanel:
         show_legend=True, is_synced=True, x_axis_val="timestamp"))
 
 
-def layout() -> fl.Layout:
-    scene = fl.ThreeDeePanel(title="WAM, reference, obstacles and stiffness", config=fl.ThreeDeeConfig(
-        follow_tf=T.FRAME, fixed_frame=T.FRAME,
+def layout(robot: Robot = WAM) -> fl.Layout:
+    """The layout for logs of `robot` (its base frame is the scene's)."""
+    scene = fl.ThreeDeePanel(title=f"{robot.title}, reference, obstacles and stiffness", config=fl.ThreeDeeConfig(
+        follow_tf=robot.base_link, fixed_frame=robot.base_link,
         layers={"grid": fl.BaseRendererGridLayerSettings(),
                 "wam": fl.BaseRendererUrdfLayerSettings(source_type="topic",
                                                         topic=T.ROBOT_DESCRIPTION,
@@ -57,6 +59,6 @@ def layout() -> fl.Layout:
     ]))
 
 
-def text() -> str:
-    return json.dumps(json.loads(layout().to_json()), indent=2) + "\n"
+def text(robot: Robot = WAM) -> str:
+    return json.dumps(json.loads(layout(robot).to_json()), indent=2) + "\n"
 
