@@ -446,6 +446,15 @@ def info(log_file: str) -> None:
     meta = log.metadata
     click.echo(f"log        {log.path}")
     click.echo(f"scenario   {meta.get('scenario_path', '?')}")
+    import json
+
+    try:
+        robot = json.loads(meta.get("robot", "{}"))
+        joints = f"{log.q.shape[1]} joints" if len(log.q) else "no joint states"
+        click.echo(f"robot      {robot['name']}, {joints} ({robot['base_link']} to "
+                   f"{robot['tool_link']})")
+    except (ValueError, KeyError, TypeError):
+        click.echo("robot      wam (a log from before the robot was logged)")
     click.echo(f"vic        {meta.get('vic_version', '?')}, FMI {meta.get('fmi_version', '?')}, "
                f"FMU sha256 {meta.get('fmu_sha256', '?')[:16]}")
     click.echo(f"stopped    {meta.get('stop_reason', '?')}")

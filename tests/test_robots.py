@@ -187,7 +187,8 @@ def test_a_six_joint_arm_with_package_meshes_runs_every_mode(tmp_path):
     urdf = tmp_path / "six.urdf"
     urdf.write_text(_with_meshes(arm_urdf(6, seed=3), "package://six_arm/meshes/cube.obj"))
     ready = [0.1, -0.4, 0.3, 0.8, -0.2, 0.5]
-    robot = Robot("six", "six", urdf, "base", "tool", tuple(ready), tuple(ready), 0.0, "test")
+    robot = Robot("six", "six", urdf, "base", "tool", tuple(ready), tuple(ready), 0.0, "test",
+                  packages=(tmp_path / "pkgs",))
     pos, quat = (np.array(v).ravel() for v in model_of(robot).tcp_pose(ready))
     save(hold(pos, quat, 3.0), tmp_path / "hold.vics")
     arm = (f'[robot]\nurdf = "six.urdf"\nbase_link = "base"\ntool_link = "tool"\n'
@@ -211,3 +212,5 @@ def test_a_six_joint_arm_with_package_meshes_runs_every_mode(tmp_path):
         assert 0.02 < error.max() < 0.07  # 10 N on 150 N/m for 0.3 s: pushed, not thrown
         assert error[-1] < 1e-3 and np.abs(log.dq[-1]).max() < 0.05  # and back
         assert not np.any(log.controller["tau_null"])  # no joint null space
+    info = CliRunner().invoke(main, ["info", str(out)])
+    assert "robot      six, 6 joints (base to tool)" in info.output, info.output
