@@ -214,3 +214,39 @@ def test_a_six_joint_arm_with_package_meshes_runs_every_mode(tmp_path):
         assert not np.any(log.controller["tau_null"])  # no joint null space
     info = CliRunner().invoke(main, ["info", str(out)])
     assert "robot      six, 6 joints (base to tool)" in info.output, info.output
+
+
+def test_a_tool_offset_moves_the_tcp_by_a_fixed_transform(tmp_path):
+    """[robot] tool_offset / tool_rpy: the TCP is the tool link's frame moved by them; what the
+    FMU reports as the TCP is PyBullet's panda_tcp frame composed with the offset."""
+    import pybullet
+
+    from vic.model.robots import PANDA
+
+    result, out = _run(tmp_path, 'duration = 1.0\n[robot]\nname = "panda"\n'
+                                 'tool_offset = [0.01, -0.02, 0.05]\ntool_rpy = [0.0, 0.0, 0.3]\n'
+                                 '[controller]\nmode = 0\n')
+    assert result.exit_code == 0, result.output
+    log = read(out)
+    assert np.abs(log.q - np.array(PANDA.ready)).max() < 1e-4  # held still
+    assert json.loads(log.metadata["robot"])["tool_link"] == "vic_tcp"
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        body = pybullet.loadURDF(str(PANDA.urdf), useFixedBase=True, physicsClientId=client)
+        names = {pybullet.getJointInfo(body, j, physicsClientId=client)[12].decode(): j
+                 for j in range(pybullet.getNumJoints(body, physicsClientId=client))}
+        for j, qj in enumerate(log.q[-1]):
+            pybullet.resetJointState(body, j, float(qj), physicsClientId=client)
+        state = pybullet.getLinkState(body, names["panda_tcp"], computeForwardKinematics=True,
+                                      physicsClientId=client)
+        pos, orn = pybullet.multiplyTransforms(
+            state[4], state[5], [0.01, -0.02, 0.05],
+            pybullet.getQuaternionFromEuler([0, 0, 0.3]), physicsClientId=client)
+    finally:
+        pybullet.disconnect(client)
+    assert np.allclose(log.ee_pos[-1], pos, atol=1e-6)
+    x, y, z, w = orn
+    assert abs(np.dot(log.ee_quat[-1], [w, x, y, z])) == pytest.approx(1, abs=1e-7)
+    bad, _ = _run(tmp_path, 'duration = 1.0\n[robot]\nname = "panda"\ntool_offset = [0.1, 0]\n'
+                            '[controller]\nmode = 0\n', name="bad.toml")
+    assert bad.exit_code == 2 and "robot.tool_offset" in bad.output and "3 numbers" in bad.output

@@ -17,7 +17,7 @@ import numpy as np
 from vic import numbers, resources
 from vic.controller import contract
 from vic.errors import InputError
-from vic.model.robots import SHIPPED, WAM, Robot
+from vic.model.robots import SHIPPED, WAM, Robot, with_tool_offset
 from vic.model.urdf import UrdfError
 
 
@@ -210,7 +210,7 @@ class Checker:
 TOP = {"name", "description", "duration", "step", "seed", "output", "robot", "controller",
        "obstacles", "pushes", "pauses", "scene"}
 ROBOT = {"start", "joint_damping", "name", "urdf", "base_link", "tool_link", "ready",
-         "packages"}
+         "packages", "tool_offset", "tool_rpy"}
 CONTROLLER = {"mode", "schedule", "demonstrations", "period"}  # and the FMU's parameters
 OBSTACLE = {"name", "radius", "position", "velocity", "waypoints", "appear", "disappear"}
 PUSH = {"link", "force", "torque", "start", "duration"}
@@ -423,6 +423,11 @@ def _robot(c: Checker, arm: dict) -> Robot:
     if own:
         ready = tuple(_configuration(c, arm, ("robot", "ready"), robot))
         robot = dataclasses.replace(robot, ready=ready, home=ready)
+    if "tool_offset" in arm or "tool_rpy" in arm:
+        zero = np.zeros(3)
+        xyz = c.vector(arm, ("robot", "tool_offset"), 3) if "tool_offset" in arm else zero
+        rpy = c.vector(arm, ("robot", "tool_rpy"), 3) if "tool_rpy" in arm else zero
+        robot = with_tool_offset(robot, xyz, rpy)
     return robot
 
 

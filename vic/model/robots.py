@@ -4,7 +4,9 @@ Angles in rad, damping in N m s/rad."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import os
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -67,6 +69,40 @@ class Robot:
         joint offsets after it, added up."""
         first = next(k for k, j in enumerate(self.chain.joints) if j.type == "revolute")
         return float(sum(np.linalg.norm(j.origin.xyz) for j in self.chain.joints[first + 1:]))
+
+
+TOOL_FRAME = "vic_tcp"  # the link a tool offset adds
+
+
+def with_tool_offset(robot: Robot, xyz, rpy=(0.0, 0.0, 0.0)) -> Robot:
+    """`robot` with its TCP moved by a fixed offset from its tool link: `xyz` (m) and `rpy`
+    (rad) in the tool link's frame, as a URDF fixed joint's origin. The URDF (its meshes
+    resolved) gains a massless link TOOL_FRAME at the offset, written once into vic's cache."""
+    import hashlib
+    import xml.etree.ElementTree as ET
+
+    from vic import cache
+
+    root = ET.fromstring(robot.description)
+    ET.SubElement(ET.SubElement(ET.SubElement(root, "link", name=TOOL_FRAME), "inertial"),
+                  "mass", value="0.000001")
+    inertial = root[-1].find("inertial")
+    ET.SubElement(inertial, "inertia", ixx="1e-12", ixy="0", ixz="0", iyy="1e-12", iyz="0",
+                  izz="1e-12")
+    joint = ET.SubElement(root, "joint", name=f"{TOOL_FRAME}_joint", type="fixed")
+    ET.SubElement(joint, "parent", link=robot.tool_link)
+    ET.SubElement(joint, "child", link=TOOL_FRAME)
+    ET.SubElement(joint, "origin", xyz=" ".join(repr(float(v)) for v in xyz),
+                  rpy=" ".join(repr(float(v)) for v in rpy))
+    ET.indent(root)
+    text = ET.tostring(root, encoding="unicode") + "\n"
+    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+    path = cache.folder("robots") / f"{robot.urdf.stem}-tcp-{digest}.urdf"
+    if not path.exists():
+        partial = path.with_name(path.name + f".{os.getpid()}.partial")
+        partial.write_text(text)
+        partial.replace(path)
+    return dataclasses.replace(robot, urdf=path, tool_link=TOOL_FRAME, packages=())
 
 
 # WAM: ready is a posture near the start of the give-water task (tool forward, elbow bent,
