@@ -5,7 +5,7 @@ omega = sqrt(K / Lambda) with damping ratio D / (2 sqrt(K Lambda)). Scaling ever
 stiffness and every damping by Lambda_robot / Lambda_WAM (per block: position, orientation)
 keeps both, so the robot tracks, yields and is damped as the WAM does; a force scaled the
 same way (the obstacle repulsion) deflects it as far. Lambda's block is taken as the mean of
-its diagonal at the robot's ready pose (docs/fmu.md, "Another robot"). The Panda's hand
+its diagonal at the robot's ready pose (docs/fmu.md, "Gains for another robot"). The Panda's hand
 puts its TCP 0.21 m beyond the wrist: about 3 times the WAM's apparent mass, 40 times its
 apparent rotational inertia.
 
@@ -15,6 +15,7 @@ The scale is computed once per robot model and ready pose and kept in vic's cach
 from __future__ import annotations
 
 import functools
+import hashlib
 import json
 
 from vic import cache
@@ -44,8 +45,6 @@ def apparent_inertia(robot: Robot) -> tuple[float, float]:
 
 
 def _digest(values) -> str:
-    import hashlib
-
     return hashlib.sha256(repr(tuple(float(v) for v in values)).encode()).hexdigest()[:12]
 
 
