@@ -468,7 +468,8 @@ def info(log_file: str) -> None:
         click.echo(f"  {topic:<20} {count:>7} messages" + (f", {rate:.0f} Hz" if rate else ""))
     summary = meta.get("summary", {})
     for key in ("duration", "real_time_factor", "tracking_rms_pos", "tracking_max_pos",
-                "tracking_rms_ori", "saturated_steps", "min_clearance", "stiffness_energy"):
+                "tracking_rms_ori", "saturated_steps", "min_clearance", "min_arm_clearance",
+                "arm_clearance_part", "stiffness_energy"):
         if key in summary:
             click.echo(f"{key:<18} {summary[key]}")
 

@@ -137,7 +137,8 @@ class ArmPlant:
         self._steps = 0
         try:
             self.robot = self._p.loadURDF(str(urdf), useFixedBase=True,
-                                          flags=self._p.URDF_USE_INERTIA_FROM_FILE)
+                                          flags=self._p.URDF_USE_INERTIA_FROM_FILE
+                                          | self._p.URDF_USE_IMPLICIT_CYLINDER)
         except self._p.module.error:
             self.close()
             raise ValueError(f"{robot.urdf}: PyBullet cannot load this URDF") from None

@@ -85,7 +85,7 @@ class Scenario:
     pushes: tuple[Push, ...] = ()
     pauses: tuple[Pause, ...] = ()
     mouth: np.ndarray | None = None  # head model at this mouth position
-    glass: bool = False
+    glass: tuple | None = None  # a held glass: (radius, height, centre along tool z) m
     robot: Robot = WAM
 
     @property
@@ -215,7 +215,8 @@ CONTROLLER = {"mode", "schedule", "demonstrations", "period"}  # and the FMU's p
 OBSTACLE = {"name", "radius", "position", "velocity", "waypoints", "appear", "disappear"}
 PUSH = {"link", "force", "torque", "start", "duration"}
 PAUSE = {"start", "duration"}
-SCENE = {"mouth", "glass"}
+SCENE = {"mouth", "glass", "glass_radius", "glass_height"}
+GLASS_OFFSET = 0.05  # m along the tool's z axis: the held glass's centre
 
 
 def find_file(name_or_path: str | Path, shipped: dict[str, Path], error: type, what: str) -> Path:
@@ -384,7 +385,19 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
         parameters=parameters, obstacles=tuple(obstacles), pushes=tuple(pushes),
         pauses=tuple(pauses),
         mouth=c.vector(scene, ("scene", "mouth"), 3) if "mouth" in scene else None,
-        glass=c.boolean(scene, ("scene", "glass"), False), robot=robot)
+        glass=_glass(c, scene), robot=robot)
+
+
+def _glass(c: Checker, scene: dict) -> tuple | None:
+    """[scene] glass (a held glass at the TCP, measured in the arm's clearance) and its size."""
+    size = [k for k in ("glass_radius", "glass_height") if k in scene]
+    if not c.boolean(scene, ("scene", "glass"), False):
+        if size:
+            c.fail(("scene", size[0]), "only with glass = true")
+        return None
+    radius = c.number(scene, ("scene", "glass_radius"), 0.035, low=0.0, open_low=True)
+    height = c.number(scene, ("scene", "glass_height"), 0.11, low=0.0, open_low=True)
+    return (radius, height, GLASS_OFFSET)
 
 
 def _robot(c: Checker, arm: dict) -> Robot:

@@ -118,8 +118,9 @@ def _plant(scenario: Scenario, q0: np.ndarray, gui: bool):
         wam.push(p.link, p.force, p.torque, start=p.start, duration=p.duration)
     if scenario.mouth is not None:
         wam.add_head(scenario.mouth)
-    if scenario.glass and gui:  # visual only: nobody sees it without the window
-        wam.attach_glass()
+    if scenario.glass is not None and gui:  # drawn only where someone sees it
+        radius, height, offset = scenario.glass
+        wam.attach_glass((0.0, 0.0, offset), radius, height)
     return wam
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vic.cosim.clearance import ArmClearance
 from vic.cosim.row import layout
 from vic.cosim.script import Script
 from vic.scenario import Scenario
@@ -25,7 +26,9 @@ class Summary:
     tracking_rms_pos: float  # m
     tracking_max_pos: float  # m
     tracking_rms_ori: float  # rad
-    min_clearance: dict = field(default_factory=dict)  # obstacle -> m (distance - radius)
+    min_clearance: dict = field(default_factory=dict)  # obstacle -> m: the TCP's (distance - radius)
+    min_arm_clearance: dict = field(default_factory=dict)  # obstacle -> m: the whole arm's
+    arm_clearance_part: dict = field(default_factory=dict)  # obstacle -> the closest link (or glass)
     saturated_steps: int = 0
     phase_end: float = 0.0  # s
     stiffness_energy: float = 0.0  # J, what the varying K_P put in: the sum of 1/2 e^T dK e
@@ -41,7 +44,13 @@ class Summary:
                  f"{np.degrees(self.tracking_rms_ori):.2f} deg",
                  f"reference phase {self.phase_end:.3f} s at the end"]
         for name, clearance in self.min_clearance.items():
-            lines.append(f"obstacle {name:<7} minimum clearance {1e3 * clearance:.1f} mm")
+            arm = ""
+            if name in self.min_arm_clearance:
+                arm = (f", arm {1e3 * self.min_arm_clearance[name]:.1f} mm "
+                       f"({self.arm_clearance_part[name]})")
+            lines.append(f"obstacle {name:<7} minimum clearance TCP {1e3 * clearance:.1f} mm{arm}")
+            if self.min_arm_clearance.get(name, 0.0) < 0:
+                lines.append(f"obstacle {name:<7} the arm went inside it")
         lines.append(f"saturation      {self.saturated_steps} steps")
         lines.append(f"varying K_P     put in {self.stiffness_energy:.4g} J (1/2 e^T dK e, summed)")
         return "\n".join(lines)
@@ -66,6 +75,8 @@ class Tally:
         self.steps, self.sq_pos, self.sq_ori, self.max_pos, self.phase = 0, 0.0, 0.0, 0.0, 0.0
         self.saturated = 0
         self.clearance: dict[str, float] = {}
+        self.arm = ArmClearance(scenario) if scenario.obstacles else None
+        self.arm_clearance: dict[str, tuple[float, str]] = {}  # obstacle -> (m, part)
         self.energy, self.last_k = 0.0, None  # J; the last row's K_P blocks (2, 3, 3)
 
     def add(self, start: int, rows: np.ndarray) -> None:
@@ -79,12 +90,19 @@ class Tally:
         self.max_pos = max(self.max_pos, float(err.max()))
         self.saturated += int(np.count_nonzero(rows[:, row["saturated"]]))
         if self.scenario.obstacles:
+            obstacles = self.scenario.obstacles
             centres, active, _ = self.script.steps(start, start + len(rows))
-            for i, ob in enumerate(self.scenario.obstacles):
+            centres, active = centres[:, :len(obstacles)], active[:, :len(obstacles)]
+            arm, part = self.arm.measure(rows[:, row["q"]], centres)
+            for i, ob in enumerate(obstacles):
                 mask = active[:, i]
                 if mask.any():
                     d = float(np.min(np.linalg.norm(ee[mask] - centres[mask, i], axis=1))) - ob.radius
                     self.clearance[ob.name] = min(self.clearance.get(ob.name, np.inf), d)
+                    k = np.flatnonzero(mask)[np.argmin(arm[mask, i])]
+                    if arm[k, i] < self.arm_clearance.get(ob.name, (np.inf,))[0]:
+                        self.arm_clearance[ob.name] = (float(arm[k, i]),
+                                                       self.arm.names[part[k, i]])
         self.energy += self._stiffness_energy(rows)
         self.steps += len(rows)
         self.phase = float(rows[-1, row["phase"].start])
@@ -113,4 +131,6 @@ class Tally:
             tracking_rms_ori=float(np.sqrt(self.sq_ori / n)),
             min_clearance={ob.name: self.clearance[ob.name] for ob in scenario.obstacles
                            if ob.name in self.clearance},
+            min_arm_clearance={name: d for name, (d, _) in self.arm_clearance.items()},
+            arm_clearance_part={name: part for name, (_, part) in self.arm_clearance.items()},
             saturated_steps=self.saturated, phase_end=self.phase, stiffness_energy=self.energy)

@@ -46,6 +46,8 @@ class Run:
     stiffness: dict = field(repr=False, default_factory=dict)
     obstacles: list = field(repr=False, default_factory=list)  # [(t, {id: (centre, radius)})]
     pushes: list = field(repr=False, default_factory=list)  # the /pushes messages
+    # /arm_clearance: time (m,), obstacles (names), distance (m, k) m, part [[name]], active
+    arm_clearance: dict = field(repr=False, default_factory=dict)
     frames: dict = field(repr=False, default_factory=dict)  # link -> (k, 7) position, w,x,y,z
     # /stiffness/ellipsoid: centre (k, 3) m, orientation (k, 4) w, x, y, z, diameters (k, 3) m
     ellipsoids: dict = field(repr=False, default_factory=dict)
@@ -117,6 +119,13 @@ def read(path: str | Path) -> Run:
                                  for s in spheres]).reshape(-1, 4),
         "size": np.array([[s.size.x, s.size.y, s.size.z] for s in spheres]).reshape(-1, 3)}
     run.pushes = raw.get(T.PUSHES, [])
+    clearance = raw.get(T.ARM_CLEARANCE, [])
+    run.arm_clearance = {
+        "time": np.array(times.get(T.ARM_CLEARANCE, []), float),
+        "obstacles": clearance[0]["obstacles"] if clearance else [],
+        "distance": np.array([m["distance"] for m in clearance], float),
+        "part": [m["part"] for m in clearance],
+        "active": np.array([m["active"] for m in clearance], bool)}
     for message in raw.get(T.TF, []):
         for tf in message.transforms:
             p, r = tf.translation, tf.rotation

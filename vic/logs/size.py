@@ -19,6 +19,7 @@ RECORD = 31  # bytes of an MCAP message record around its data
 MESSAGE = {T.JOINT_STATES: 300, T.EE_POSE: 120, T.EE_REFERENCE: 120, T.CONTROLLER: 740,
            T.STIFFNESS: 590, T.TF: 820, T.STIFFNESS_ELLIPSOID: 210}  # bytes of data
 OBSTACLE = 100  # bytes of /obstacles data per obstacle (and message)
+CLEARANCE = 90  # bytes of /arm_clearance data per obstacle, plus 40 a message
 FIXED = 64_000  # the URDF, schemas, channels, metadata, summary and index
 COMPRESSED = 0.55  # of the messages' bytes, after zstd (at most 0.49 measured)
 
@@ -30,6 +31,7 @@ def per_step(obstacles: int) -> float:
     size = sum((data + RECORD) / every.get(topic, 1) for topic, data in MESSAGE.items())
     if obstacles:
         size += (obstacles * OBSTACLE + RECORD) / T.OBSTACLES_EVERY
+        size += (obstacles * CLEARANCE + 40 + RECORD) / T.CLEARANCE_EVERY
     return size
 
 

@@ -11,12 +11,14 @@ STIFFNESS_ELLIPSOID = "/stiffness/ellipsoid"  # foxglove.SceneUpdate, every ELLI
 TF = "/tf"  # foxglove.FrameTransforms, every TF_EVERY steps
 OBSTACLES = "/obstacles"  # foxglove.SceneUpdate, every OBSTACLES_EVERY steps
 PUSHES = "/pushes"  # JSON, when a push starts and when it ends
+ARM_CLEARANCE = "/arm_clearance"  # JSON, every CLEARANCE_EVERY steps (with obstacles)
 ROBOT_DESCRIPTION = "/robot_description"  # JSON {"data": URDF text}, once at t = 0
 
 EVERY_STEP = (JOINT_STATES, EE_POSE, EE_REFERENCE, CONTROLLER)
 STIFFNESS_EVERY = 10  # 100 Hz at 1 ms
 TF_EVERY = 10
 OBSTACLES_EVERY = 20  # 50 Hz at 1 ms
+CLEARANCE_EVERY = 10  # 100 Hz at 1 ms
 ELLIPSOID_EVERY = 50  # 20 Hz at 1 ms (a multiple of STIFFNESS_EVERY: same stamps as /stiffness)
 ELLIPSOID_SCALE = 1e-4  # m: the ellipsoid's diameter along a principal axis per N/m of K_P
 FRAME = "wam_base"
@@ -67,3 +69,15 @@ PUSH_SCHEMA = {
     },
 }
 ROBOT_DESCRIPTION_SCHEMA = {"type": "object", "properties": {"data": {"type": "string"}}}
+ARM_CLEARANCE_SCHEMA = {
+    "type": "object",
+    "properties": {
+        "time": {"type": "number"},
+        "obstacles": {"type": "array", "items": {"type": "string"}},
+        "distance": {"type": "array", "items": {"type": "number"},
+                     "description": "m, per obstacle: the whole arm's clearance (negative: inside)"},
+        "part": {"type": "array", "items": {"type": "string"},
+                 "description": "per obstacle: the closest link, or glass"},
+        "active": {"type": "array", "items": {"type": "boolean"}},
+    },
+}

@@ -89,6 +89,7 @@ class LogWriter:
                       for topic, schema in ((T.CONTROLLER, T.controller_schema()),
                                             (T.STIFFNESS, T.STIFFNESS_SCHEMA),
                                             (T.PUSHES, T.PUSH_SCHEMA),
+                                            (T.ARM_CLEARANCE, T.ARM_CLEARANCE_SCHEMA),
                                             (T.ROBOT_DESCRIPTION, T.ROBOT_DESCRIPTION_SCHEMA))}
         self._log_step.append(self._json[T.CONTROLLER].base.log)
 
@@ -176,6 +177,12 @@ class LogWriter:
         self._json[T.PUSHES].log({"time": time, "link": link, "active": active,
                                   "force": list(map(float, force)),
                                   "torque": list(map(float, torque))}, log_time=ns)
+
+    def arm_clearance(self, ns: int, time: float, names: list, distance, part: list,
+                      active) -> None:
+        self._json[T.ARM_CLEARANCE].log({"time": time, "obstacles": names,
+                                         "distance": [float(d) for d in distance], "part": part,
+                                         "active": [bool(a) for a in active]}, log_time=ns)
 
     def metadata(self, metadata: dict) -> None:
         """A `vic` metadata record (strings, or JSON for anything else); a later one adds to

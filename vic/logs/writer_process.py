@@ -160,6 +160,13 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
         rows[:, q], rows[:, sl["dq"]], rows[:, sl["applied"]],
         rows[:, sl.span("ee_pos", "ee_quat")], rows[:, sl.span("ref_pos", "ref_quat")])
     columns, places = _json_columns(len(init["joint_names"]))
+    # the whole arm's clearance, for the rows that log it, at once
+    c_rows = [i for i in range(len(rows)) if names and (start + i) % T.CLEARANCE_EVERY == 0]
+    clearance = {}
+    if c_rows:
+        distance, part = init["clearance"].measure(rows[c_rows, q], centres[c_rows, :len(names)])
+        clearance = {i: (distance[j], part[j]) for j, i in enumerate(c_rows)}
+    obstacle_names = [name for name, _ in names]
     *fields, (_, saturated), (_, paused), (_, k_pos), (_, k_ori) = places
     # plain floats for the JSON, of the columns it needs only: far cheaper than numpy scalars
     for i, row in enumerate(rows[:, columns].tolist()):
@@ -176,6 +183,10 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
             writer.frames(ns, frames[i])
         if i in ellipsoids:
             writer.ellipsoid(ns, rows[i, sl["ee_pos"]], *ellipsoids[i])
+        if i in clearance:
+            distance, part = clearance[i]
+            writer.arm_clearance(ns, t, obstacle_names, distance,
+                                 [init["clearance"].names[p] for p in part], active[i, :len(names)])
         if names and k % T.OBSTACLES_EVERY == 0:
             writer.obstacles(ns, [(name, centres[i, j], radius, bool(active[i, j]))
                                   for j, (name, radius) in enumerate(names)])

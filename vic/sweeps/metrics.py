@@ -28,11 +28,14 @@ _FORMS = ((re.compile(rf"^{_FIELD}$"), "field"), (re.compile(rf"^{_FIELD}\[(\d+)
 
 
 def summary_metric(name: str) -> str | None:
-    """The summary field a metric name reads ('clearance.ball' -> min_clearance), or None."""
+    """The summary field a metric name reads ('clearance.ball' -> min_clearance, the TCP's;
+    'arm_clearance.ball' -> min_arm_clearance, the whole arm's), or None."""
     if name in SUMMARY:
         return name
     if re.fullmatch(r"clearance\.[\w-]+", name):
         return "min_clearance"
+    if re.fullmatch(r"arm_clearance\.[\w-]+", name):
+        return "min_arm_clearance"
     return None
 
 
@@ -106,7 +109,8 @@ class Metrics:
         """Why a metric cannot be measured in the scenario, or ""."""
         obstacles = {ob.name for ob in scenario.obstacles}
         for name in self.summary:
-            if name.startswith("clearance.") and name.split(".", 1)[1] not in obstacles:
+            if summary_metric(name) in ("min_clearance", "min_arm_clearance") \
+                    and name.split(".", 1)[1] not in obstacles:
                 return (f"{name}: the scenario has no obstacle {name.split('.', 1)[1]!r} "
                         f"(obstacles: {', '.join(sorted(obstacles)) or 'none'})")
         for s in self.signals:
@@ -152,8 +156,9 @@ def measure(metrics: Metrics, summary: Summary, signals: Accumulator) -> dict[st
     """Every metric of a finished (or stopped) run; NaN where the run gave none."""
     out = {}
     for name in metrics.summary:
-        if name.startswith("clearance."):
-            out[name] = float(summary.min_clearance.get(name.split(".", 1)[1], math.nan))
+        field = summary_metric(name)
+        if field in ("min_clearance", "min_arm_clearance"):
+            out[name] = float(getattr(summary, field).get(name.split(".", 1)[1], math.nan))
         else:
             value = getattr(summary, name)
             out[name] = value if isinstance(value, int) else float(value)

@@ -13,6 +13,7 @@ import vic
 from vic import numbers, outputs
 from vic.controller import gains
 from vic.cosim import runner
+from vic.cosim.clearance import ArmClearance
 from vic.cosim.script import Script
 from vic.cosim.summary import Summary, Tally
 from vic.errors import InputError, RunError
@@ -39,6 +40,7 @@ def writer_init(scenario: Scenario, script: Script) -> dict:
             "step": scenario.step, "mode": scenario.mode, "links": links,
             "link_frames": link_frames,
             "obstacles": [(ob.name, ob.radius) for ob in scenario.obstacles],
+            "clearance": ArmClearance(scenario) if scenario.obstacles else None,
             "script": script.steps,
             "pushes": [{"link": p.link, "start": p.start, "duration": p.duration,
                         "force": p.force.tolist(), "torque": p.torque.tolist()}

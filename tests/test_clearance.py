@@ -1,0 +1,123 @@
+"""The whole arm's clearance (vic.model.geometry, vic.cosim.clearance) against PyBullet's own
+closest points between the URDF's collision shapes and the obstacle, replayed from logged
+joint states: the WAM, the Panda, a user's URDF with mesh links, and a held glass. And where
+it is reported: the summary, the log's /arm_clearance, sweeps' arm_clearance metrics."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from test_robots import CUBE, _with_meshes
+from test_user_urdf import arm_urdf
+
+from vic.cli.main import main
+from vic.cosim.clearance import ArmClearance
+from vic.cosim.script import Script
+from vic.logs.reader import read
+from vic.model import geometry
+from vic.plant.arm import ArmPlant
+from vic.scenario import load
+
+BASELINES = Path(__file__).resolve().parent / "baselines"
+
+
+def _pybullet(scenario, q, centres) -> np.ndarray:
+    """(n, k) PyBullet's smallest distance between any link (and the glass) and each sphere."""
+    plant = ArmPlant(robot=scenario.robot, q0=q[0])
+    try:
+        spheres = [plant.add_obstacle(ob.name, c, ob.radius, collides=True).body
+                   for ob, c in zip(scenario.obstacles, centres[0])]
+        glass = None
+        if scenario.glass is not None:
+            radius, height, offset = scenario.glass
+            p = plant._p
+            shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=radius, height=height)
+            glass = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape)
+        out = np.empty(centres.shape[:2])
+        for i, (qi, ci) in enumerate(zip(q, centres)):
+            plant.set_state(qi)
+            if glass is not None:
+                state = plant._p.getLinkState(plant.robot, plant._tool, computeForwardKinematics=True)
+                pos, orn = plant._p.multiplyTransforms(state[4], state[5], [0, 0, offset], [0, 0, 0, 1])
+                plant._p.resetBasePositionAndOrientation(glass, pos, orn)
+            for k, (body, c) in enumerate(zip(spheres, ci)):
+                plant._p.resetBasePositionAndOrientation(body, c.tolist(), [0, 0, 0, 1])
+                points = plant._p.getClosestPoints(plant.robot, body, 5.0)
+                if glass is not None:
+                    points += plant._p.getClosestPoints(glass, body, 5.0)
+                out[i, k] = min(p[8] for p in points)
+        return out
+    finally:
+        plant.close()
+
+
+def _replay(scenario, log, every=25):
+    steps = np.arange(0, len(log.t), every)
+    centres = Script(scenario).steps(0, len(log.t))[0][steps, :len(scenario.obstacles)]
+    return log.q[steps], centres
+
+
+@pytest.mark.parametrize("name", ["one_obstacle", "two_obstacles", "one_obstacle_panda"])
+def test_the_arms_clearance_is_pybullets_on_the_shipped_robots(name):
+    scenario = load(name)
+    log = read(BASELINES / f"{name}.mcap")
+    q, centres = _replay(scenario, log)
+    vic, _ = ArmClearance(scenario).measure(q, centres)
+    assert np.abs(vic - _pybullet(scenario, q, centres)).max() < 1e-3
+    assert vic.min() < 0  # the paper's law: the arm goes into the ball (issue 22)
+
+
+def test_a_users_mesh_links_and_a_held_glass_are_measured_as_pybullet_does(tmp_path):
+    (tmp_path / "meshes").mkdir()
+    (tmp_path / "meshes" / "cube.obj").write_text(CUBE)
+    (tmp_path / "arm.urdf").write_text(_with_meshes(arm_urdf(7, seed=7), "meshes/cube.obj"))
+    ready = [0.1, -0.4, 0.3, 0.8, -0.2, 0.5, 0.1]
+    path = tmp_path / "s.toml"
+    path.write_text(f'duration = 1.0\n[robot]\nurdf = "arm.urdf"\nbase_link = "base"\n'
+                    f'tool_link = "tool"\nready = {ready}\n[controller]\nmode = 0\n'
+                    '[scene]\nglass = true\nglass_radius = 0.03\nglass_height = 0.1\n'
+                    '[[obstacles]]\nname = "ball"\nradius = 0.05\nposition = [0.0, 0.0, 0.0]\n')
+    scenario = load(path)
+    arm = ArmClearance(scenario)
+    assert arm.names[-1] == geometry.GLASS and {s.kind for s in arm.shapes} == {"hull", "cylinder"}
+    plant = ArmPlant(robot=scenario.robot, q0=ready)
+    tcp = np.array(plant._p.getLinkState(plant.robot, plant._tool)[4])
+    plant.close()
+    rng = np.random.default_rng(0)
+    q = np.array(ready) + rng.normal(0, 0.3, (40, 7))
+    centres = (tcp + rng.uniform(-0.25, 0.25, (40, 3)))[:, None, :]  # around the hand
+    vic, part = arm.measure(q, centres)
+    assert np.abs(vic - _pybullet(scenario, q, centres)).max() < 1e-3
+    assert geometry.GLASS in {arm.names[p] for p in part.ravel()}
+
+
+def test_the_summary_the_log_and_a_sweep_report_the_arms_clearance(tmp_path):
+    out = tmp_path / "o.mcap"
+    result = CliRunner().invoke(main, ["run", "two_obstacles", "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    log = read(out)
+    scenario = load("two_obstacles")
+    summary = log.metadata["summary"]
+    every, _ = ArmClearance(scenario).measure(log.q, Script(scenario).steps(0, len(log.t))[0][:, :2])
+    active = Script(scenario).steps(0, len(log.t))[1][:, :2]
+    for k, ob in enumerate(scenario.obstacles):  # every step, where the obstacle is there
+        assert summary["min_arm_clearance"][ob.name] == pytest.approx(every[active[:, k], k].min())
+        assert f"obstacle {ob.name:<7} minimum clearance TCP" in result.output
+        assert summary["arm_clearance_part"][ob.name] in ("wam_link7", "wam_link6")
+    assert "the arm went inside it" in result.output
+    logged = log.arm_clearance
+    assert logged["obstacles"] == ["first", "second"] and len(logged["time"]) == len(log.t) // 10
+    assert np.allclose(logged["distance"], every[::10])
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('base = "one_obstacle"\nmetrics = ["arm_clearance.ball", "clearance.ball"]\n'
+                     'set = { duration = 3.0 }\n[[axes]]\nkey = "obstacles[0].radius"\n'
+                     'values = [0.04, 0.05]\n')
+    result = CliRunner().invoke(main, ["sweep", str(sweep), "--in-process", "-o",
+                                       str(tmp_path / "sweep")])
+    assert result.exit_code == 0, result.output
+    rows = [json.loads(line) for line in (tmp_path / "sweep" / "runs.jsonl").read_text()
+            .splitlines()]
+    arm = sorted(r["metrics"]["arm_clearance.ball"] for r in rows)
+    assert arm[0] < arm[1] < 0 and all(r["metrics"]["clearance.ball"] > arm[0] for r in rows)
