@@ -469,7 +469,8 @@ def info(log_file: str) -> None:
     summary = meta.get("summary", {})
     for key in ("duration", "real_time_factor", "tracking_rms_pos", "tracking_max_pos",
                 "tracking_rms_ori", "saturated_steps", "min_clearance", "min_arm_clearance",
-                "arm_clearance_part", "stiffness_energy"):
+                "arm_clearance_part", "contact_steps", "peak_contact_force",
+                "stiffness_energy"):
         if key in summary:
             click.echo(f"{key:<18} {summary[key]}")
 

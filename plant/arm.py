@@ -291,7 +291,8 @@ class ArmPlant:
     # -- obstacles and the give-water scene ---------------------------------------------
     def add_obstacle(self, name: str, centre, radius: float, *, collides: bool = False,
                      rgba=(0.9, 0.2, 0.1, 0.4)) -> Sphere:
-        """Add a sphere obstacle (visual only by default: the paper's are virtual safety zones)."""
+        """Add a sphere obstacle: a static body the robot collides with if `collides`, else
+        visual only (the paper's are virtual safety zones)."""
         if name in self.obstacles:
             raise ValueError(f"obstacle {name!r} exists already")
         if not radius > 0:
@@ -308,6 +309,11 @@ class ArmPlant:
         sphere = self._obstacle(name)
         sphere.centre = np.asarray(centre, float)
         self._p.resetBasePositionAndOrientation(sphere.body, sphere.centre.tolist(), [0, 0, 0, 1])
+
+    def contact_force(self, name: str) -> float:
+        """N: the total normal force between the robot and obstacle `name` in the last step."""
+        points = self._p.getContactPoints(self.robot, self._obstacle(name).body)
+        return float(sum(p[9] for p in points))
 
     def remove_obstacle(self, name: str) -> None:
         self._p.removeBody(self._obstacle(name).body)

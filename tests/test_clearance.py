@@ -121,3 +121,39 @@ def test_the_summary_the_log_and_a_sweep_report_the_arms_clearance(tmp_path):
             .splitlines()]
     arm = sorted(r["metrics"]["arm_clearance.ball"] for r in rows)
     assert arm[0] < arm[1] < 0 and all(r["metrics"]["clearance.ball"] > arm[0] for r in rows)
+
+
+def test_a_solid_obstacle_stops_the_arm_and_the_summary_says_so(tmp_path):
+    out = tmp_path / "solid.mcap"
+    result = CliRunner().invoke(main, ["run", "one_obstacle_solid", "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    log = read(out)
+    summary = log.metadata["summary"]
+    steps, peak = summary["contact_steps"]["ball"], summary["peak_contact_force"]["ball"]
+    assert steps > 100 and 5 < peak < 200  # it leans on the ball, and is held
+    assert f"touched by the arm in {steps} steps, peak force {peak:.1f} N" in result.output
+    assert summary["min_arm_clearance"]["ball"] > -0.002  # contact keeps it out (to Bullet's slop)
+    ghost = tmp_path / "ghost.mcap"
+    assert CliRunner().invoke(main, ["run", "one_obstacle", "-o", str(ghost)]).exit_code == 0
+    ghost = read(ghost).metadata["summary"]  # the same ball, solid = false: no contact
+    assert ghost["min_arm_clearance"]["ball"] < -0.02 and ghost["contact_steps"] == {}
+    contacts = log.contacts  # every touching step, and the step each contact ends
+    touching = contacts["force"][:, 0] > 0
+    assert touching.sum() == steps and len(contacts["time"]) - steps <= 10
+
+
+def test_a_solid_obstacle_is_there_only_while_it_is_active(tmp_path):
+    from vic.model.robots import WAM
+    from vic.model.wam import model_of
+
+    tcp = np.array(model_of(WAM).tcp_pose(WAM.ready)[0]).ravel()
+    path = tmp_path / "s.toml"
+    path.write_text('duration = 1.0\n[controller]\nmode = 0\n[[obstacles]]\nname = "ball"\n'
+                    f'radius = 0.05\nposition = {tcp.tolist()}\nappear = 0.5\n')
+    out = tmp_path / "s.mcap"
+    result = CliRunner().invoke(main, ["run", str(path), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    log = read(out)
+    assert np.abs(log.q[:500] - np.array(WAM.ready)).max() < 1e-4  # nothing there yet
+    assert log.contacts["time"].min() == pytest.approx(0.5, abs=2e-3)  # then it pushes
+    assert np.abs(log.q[-1] - np.array(WAM.ready)).max() > 1e-3

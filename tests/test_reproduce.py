@@ -16,12 +16,16 @@ def report(tmp_path_factory):
 
 
 def test_every_claim_holds(report):
-    """On the WAM all of them; on the Panda all but its orientation's 2 deg tracking bound
-    (3.6 deg where the glass tilts fastest: the report's discussion says why)."""
+    """All but two. The paper's law keeps the TCP out of the obstacles, not the arm (issue
+    22: the flange goes 20-24 mm into the ball). The Panda's orientation misses its 2 deg
+    tracking bound (3.6 deg where the glass tilts fastest: the report's discussion says why)."""
     _, rep = report
     failing = [(c.claim, robot) for c in rep.claims
                for robot, (_, holds) in c.measured.items() if not holds]
-    assert failing == [("accurate tracking without obstacles (mode 1 and 2)", "panda")]
+    assert failing == [("one obstacle: the whole arm keeps out of the obstacle", "wam"),
+                       ("one obstacle: the whole arm keeps out of the obstacle", "panda"),
+                       ("two obstacles: the whole arm keeps out of the obstacles", "wam"),
+                       ("accurate tracking without obstacles (mode 1 and 2)", "panda")]
     assert len(rep.claims) >= 12
     ran = {c.claim: set(c.measured) for c in rep.claims}
     assert ran["one obstacle: the TCP keeps out of the obstacle"] == {"wam", "panda"}

@@ -40,6 +40,7 @@ class Obstacle:
     waypoints: np.ndarray  # (K, 4): t, x, y, z; position interpolated linearly, held outside
     appear: float  # s
     disappear: float  # s
+    solid: bool = True  # a body the arm collides with in the plant; False: a ghost sphere
 
     def centre(self, t: float) -> np.ndarray:
         w = self.waypoints
@@ -212,7 +213,8 @@ TOP = {"name", "description", "duration", "step", "seed", "output", "robot", "co
 ROBOT = {"start", "joint_damping", "name", "urdf", "base_link", "tool_link", "ready",
          "packages", "tool_offset", "tool_rpy"}
 CONTROLLER = {"mode", "schedule", "demonstrations", "period"}  # and the FMU's parameters
-OBSTACLE = {"name", "radius", "position", "velocity", "waypoints", "appear", "disappear"}
+OBSTACLE = {"name", "radius", "position", "velocity", "waypoints", "appear", "disappear",
+            "solid"}
 PUSH = {"link", "force", "torque", "start", "duration"}
 PAUSE = {"start", "duration"}
 SCENE = {"mouth", "glass", "glass_radius", "glass_height"}
@@ -344,7 +346,8 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
             if "disappear" in ob else np.inf
         if disappear <= appear:
             c.fail(keys + ("disappear",), f"must be later than appear ({appear:g} s)")
-        obstacles.append(Obstacle(name, radius, waypoints, appear, disappear))
+        obstacles.append(Obstacle(name, radius, waypoints, appear, disappear,
+                                  c.boolean(ob, keys + ("solid",), True)))
 
     links = {j.child for j in chain.joints}
     pushes = []

@@ -7,6 +7,7 @@ recorder hands over and the log writer encodes (docs/log.md).
     <outputs>  every Float64 output of the FMU, in the variable table's order
     saturated  1 if the FMU or the plant limited a torque
     paused     1 if the reference was paused
+    contact    (N_OBSTACLES) the normal force between the arm and each solid obstacle, N
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ def layout(n: int = contract.N_JOINTS) -> RowLayout:
     """The row of a robot of n joints."""
     fields = [("q", n), ("dq", n), ("applied", n),
               *((v.name, v.count) for v in contract.outputs("Float64", n)),
-              ("saturated", 1), ("paused", 1)]
+              ("saturated", 1), ("paused", 1), ("contact", contract.N_OBSTACLES)]
     slices, start = {}, 0
     for name, count in fields:
         slices[name] = slice(start, start + count)

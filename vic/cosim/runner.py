@@ -33,7 +33,8 @@ from vic.scenario import Scenario
 from vic.stop import Stopped, StopRequest
 
 CHUNK = 500  # steps the script is computed for at a time
-OBSTACLES_EVERY = 20  # steps between moves of the plant's (visual) obstacle spheres
+OBSTACLES_EVERY = 20  # steps between moves of the plant's ghost (visual) obstacle spheres
+AWAY = np.array([0.0, 0.0, -50.0])  # m: where a solid obstacle waits while it is not there
 
 
 @dataclass(frozen=True)
@@ -113,7 +114,8 @@ def _plant(scenario: Scenario, q0: np.ndarray, gui: bool):
     wam = ArmPlant(time_step=scenario.step, gui=gui, joint_damping=scenario.joint_damping, q0=q0,
                    robot=scenario.robot)
     for ob in scenario.obstacles:
-        wam.add_obstacle(ob.name, ob.centre(0.0), ob.radius)
+        centre = ob.centre(0.0) if ob.active(0.0) or not ob.solid else AWAY
+        wam.add_obstacle(ob.name, centre, ob.radius, collides=ob.solid)
     for p in scenario.pushes:
         wam.push(p.link, p.force, p.torque, start=p.start, duration=p.duration)
     if scenario.mouth is not None:
@@ -135,6 +137,8 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
     row_of = layout(len(scenario.robot.joint_names))
     state, applied, outputs = row_of.span("q", "dq"), row_of["applied"], row_of.outputs
     saturated, paused = row_of["saturated"].start, row_of["paused"].start
+    contact = row_of["contact"]
+    solid = [j for j, ob in enumerate(scenario.obstacles) if ob.solid]
     stopping = stop if stop is not None else StopRequest()
     controller = wam = None
     reason = "completed"
@@ -156,6 +160,11 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
             # the Boolean inputs (pause, obstacle.active) are sent only at the steps they change
             changed = script.flag_changes(block, end).tolist()
             pause_flags = pauses.tolist()
+            # a solid obstacle moves in the plant at the steps it moves or (dis)appears
+            placed = np.where(active[..., None], centres, AWAY)[:, solid]
+            moves = np.ones(len(placed), bool)
+            moves[1:] = np.any(placed[1:] != placed[:-1], axis=(1, 2))
+            moves = moves.tolist()
             for i in range(len(pause_flags)):
                 if stopping.signum:  # at a step boundary: every logged step is whole
                     raise Stopped(stopping.signum)
@@ -167,6 +176,9 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
                     active_in[:] = active[i]
                 pause_in[0] = pause_flags[i]
                 controller.evaluate(changed[i])
+                if solid and moves[i]:
+                    for j, where in zip(solid, placed[i]):
+                        wam.move_obstacle(scenario.obstacles[j].name, where)
                 report = wam.step(tau_out)
                 controller.do_step(k * step, step)
                 row = sink.row()
@@ -175,9 +187,13 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
                 row[outputs] = fmu_out
                 row[saturated] = controller.saturated or report.any_saturated
                 row[paused] = pause_flags[i]
+                row[contact] = 0.0
+                for j in solid:
+                    row[contact.start + j] = wam.contact_force(scenario.obstacles[j].name)
                 if n_obs and k % OBSTACLES_EVERY == 0:
-                    for j, ob in enumerate(scenario.obstacles):  # the plant's visual spheres
-                        wam.move_obstacle(ob.name, centres[i, j])
+                    for j, ob in enumerate(scenario.obstacles):  # the ghost spheres, seen
+                        if not ob.solid:
+                            wam.move_obstacle(ob.name, centres[i, j])
                 sink.commit()
                 if progress is not None and k % 500 == 0:
                     progress(k + 1)

@@ -29,6 +29,8 @@ class Summary:
     min_clearance: dict = field(default_factory=dict)  # obstacle -> m: the TCP's (distance - radius)
     min_arm_clearance: dict = field(default_factory=dict)  # obstacle -> m: the whole arm's
     arm_clearance_part: dict = field(default_factory=dict)  # obstacle -> the closest link (or glass)
+    contact_steps: dict = field(default_factory=dict)  # solid obstacle -> steps the arm touched it
+    peak_contact_force: dict = field(default_factory=dict)  # solid obstacle -> N
     saturated_steps: int = 0
     phase_end: float = 0.0  # s
     stiffness_energy: float = 0.0  # J, what the varying K_P put in: the sum of 1/2 e^T dK e
@@ -49,7 +51,11 @@ class Summary:
                 arm = (f", arm {1e3 * self.min_arm_clearance[name]:.1f} mm "
                        f"({self.arm_clearance_part[name]})")
             lines.append(f"obstacle {name:<7} minimum clearance TCP {1e3 * clearance:.1f} mm{arm}")
-            if self.min_arm_clearance.get(name, 0.0) < 0:
+            if self.contact_steps.get(name):
+                lines.append(f"obstacle {name:<7} touched by the arm in "
+                             f"{self.contact_steps[name]} steps, peak force "
+                             f"{self.peak_contact_force[name]:.1f} N")
+            elif self.min_arm_clearance.get(name, 0.0) < 0:
                 lines.append(f"obstacle {name:<7} the arm went inside it")
         lines.append(f"saturation      {self.saturated_steps} steps")
         lines.append(f"varying K_P     put in {self.stiffness_energy:.4g} J (1/2 e^T dK e, summed)")
@@ -77,6 +83,8 @@ class Tally:
         self.clearance: dict[str, float] = {}
         self.arm = ArmClearance(scenario) if scenario.obstacles else None
         self.arm_clearance: dict[str, tuple[float, str]] = {}  # obstacle -> (m, part)
+        solid = [ob.name for ob in scenario.obstacles if ob.solid]
+        self.contacts, self.peak = dict.fromkeys(solid, 0), dict.fromkeys(solid, 0.0)
         self.energy, self.last_k = 0.0, None  # J; the last row's K_P blocks (2, 3, 3)
 
     def add(self, start: int, rows: np.ndarray) -> None:
@@ -94,6 +102,11 @@ class Tally:
             centres, active, _ = self.script.steps(start, start + len(rows))
             centres, active = centres[:, :len(obstacles)], active[:, :len(obstacles)]
             arm, part = self.arm.measure(rows[:, row["q"]], centres)
+            force = rows[:, row["contact"]]
+            for i, ob in enumerate(obstacles):
+                if ob.solid:
+                    self.contacts[ob.name] += int(np.count_nonzero(force[:, i] > 0))
+                    self.peak[ob.name] = max(self.peak[ob.name], float(force[:, i].max()))
             for i, ob in enumerate(obstacles):
                 mask = active[:, i]
                 if mask.any():
@@ -133,4 +146,5 @@ class Tally:
                            if ob.name in self.clearance},
             min_arm_clearance={name: d for name, (d, _) in self.arm_clearance.items()},
             arm_clearance_part={name: part for name, (_, part) in self.arm_clearance.items()},
+            contact_steps=dict(self.contacts), peak_contact_force=dict(self.peak),
             saturated_steps=self.saturated, phase_end=self.phase, stiffness_energy=self.energy)

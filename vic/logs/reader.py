@@ -48,6 +48,7 @@ class Run:
     pushes: list = field(repr=False, default_factory=list)  # the /pushes messages
     # /arm_clearance: time (m,), obstacles (names), distance (m, k) m, part [[name]], active
     arm_clearance: dict = field(repr=False, default_factory=dict)
+    contacts: dict = field(repr=False, default_factory=dict)  # /contacts: time, obstacles, force
     frames: dict = field(repr=False, default_factory=dict)  # link -> (k, 7) position, w,x,y,z
     # /stiffness/ellipsoid: centre (k, 3) m, orientation (k, 4) w, x, y, z, diameters (k, 3) m
     ellipsoids: dict = field(repr=False, default_factory=dict)
@@ -119,6 +120,10 @@ def read(path: str | Path) -> Run:
                                  for s in spheres]).reshape(-1, 4),
         "size": np.array([[s.size.x, s.size.y, s.size.z] for s in spheres]).reshape(-1, 3)}
     run.pushes = raw.get(T.PUSHES, [])
+    contacts = raw.get(T.CONTACTS, [])
+    run.contacts = {"time": np.array(times.get(T.CONTACTS, []), float),
+                    "obstacles": contacts[0]["obstacles"] if contacts else [],
+                    "force": np.array([m["force"] for m in contacts], float)}
     clearance = raw.get(T.ARM_CLEARANCE, [])
     run.arm_clearance = {
         "time": np.array(times.get(T.ARM_CLEARANCE, []), float),

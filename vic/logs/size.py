@@ -20,6 +20,7 @@ MESSAGE = {T.JOINT_STATES: 300, T.EE_POSE: 120, T.EE_REFERENCE: 120, T.CONTROLLE
            T.STIFFNESS: 590, T.TF: 820, T.STIFFNESS_ELLIPSOID: 210}  # bytes of data
 OBSTACLE = 100  # bytes of /obstacles data per obstacle (and message)
 CLEARANCE = 90  # bytes of /arm_clearance data per obstacle, plus 40 a message
+CONTACT = 30  # bytes of /contacts data per obstacle, plus 40 a message: every step, when touching
 FIXED = 64_000  # the URDF, schemas, channels, metadata, summary and index
 COMPRESSED = 0.55  # of the messages' bytes, after zstd (at most 0.49 measured)
 
@@ -32,6 +33,7 @@ def per_step(obstacles: int) -> float:
     if obstacles:
         size += (obstacles * OBSTACLE + RECORD) / T.OBSTACLES_EVERY
         size += (obstacles * CLEARANCE + 40 + RECORD) / T.CLEARANCE_EVERY
+        size += obstacles * CONTACT + 40 + RECORD  # as if always touching: an upper bound
     return size
 
 

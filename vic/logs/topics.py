@@ -12,6 +12,7 @@ TF = "/tf"  # foxglove.FrameTransforms, every TF_EVERY steps
 OBSTACLES = "/obstacles"  # foxglove.SceneUpdate, every OBSTACLES_EVERY steps
 PUSHES = "/pushes"  # JSON, when a push starts and when it ends
 ARM_CLEARANCE = "/arm_clearance"  # JSON, every CLEARANCE_EVERY steps (with obstacles)
+CONTACTS = "/contacts"  # JSON, every step the arm touches a solid obstacle, and the step after
 ROBOT_DESCRIPTION = "/robot_description"  # JSON {"data": URDF text}, once at t = 0
 
 EVERY_STEP = (JOINT_STATES, EE_POSE, EE_REFERENCE, CONTROLLER)
@@ -69,6 +70,15 @@ PUSH_SCHEMA = {
     },
 }
 ROBOT_DESCRIPTION_SCHEMA = {"type": "object", "properties": {"data": {"type": "string"}}}
+CONTACTS_SCHEMA = {
+    "type": "object",
+    "properties": {
+        "time": {"type": "number"},
+        "obstacles": {"type": "array", "items": {"type": "string"}},
+        "force": {"type": "array", "items": {"type": "number"},
+                  "description": "N, per obstacle: the normal force between it and the arm"},
+    },
+}
 ARM_CLEARANCE_SCHEMA = {
     "type": "object",
     "properties": {

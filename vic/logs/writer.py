@@ -90,6 +90,7 @@ class LogWriter:
                                             (T.STIFFNESS, T.STIFFNESS_SCHEMA),
                                             (T.PUSHES, T.PUSH_SCHEMA),
                                             (T.ARM_CLEARANCE, T.ARM_CLEARANCE_SCHEMA),
+                                            (T.CONTACTS, T.CONTACTS_SCHEMA),
                                             (T.ROBOT_DESCRIPTION, T.ROBOT_DESCRIPTION_SCHEMA))}
         self._log_step.append(self._json[T.CONTROLLER].base.log)
 
@@ -183,6 +184,10 @@ class LogWriter:
         self._json[T.ARM_CLEARANCE].log({"time": time, "obstacles": names,
                                          "distance": [float(d) for d in distance], "part": part,
                                          "active": [bool(a) for a in active]}, log_time=ns)
+
+    def contacts(self, ns: int, time: float, names: list, force) -> None:
+        self._json[T.CONTACTS].log({"time": time, "obstacles": names,
+                                    "force": [float(f) for f in force]}, log_time=ns)
 
     def metadata(self, metadata: dict) -> None:
         """A `vic` metadata record (strings, or JSON for anything else); a later one adds to

@@ -167,6 +167,11 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
         distance, part = init["clearance"].measure(rows[c_rows, q], centres[c_rows, :len(names)])
         clearance = {i: (distance[j], part[j]) for j, i in enumerate(c_rows)}
     obstacle_names = [name for name, _ in names]
+    # /contacts: the steps with a contact force, and the one after each (its end)
+    contact = slice(sl["contact"].start, sl["contact"].start + len(names))
+    touching = np.any(rows[:, contact] > 0, axis=1)
+    touching_before = np.concatenate([[init.get("touching", False)], touching[:-1]])
+    init["touching"] = bool(touching[-1])  # for the next chunk
     *fields, (_, saturated), (_, paused), (_, k_pos), (_, k_ori) = places
     # plain floats for the JSON, of the columns it needs only: far cheaper than numpy scalars
     for i, row in enumerate(rows[:, columns].tolist()):
@@ -187,6 +192,8 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
             distance, part = clearance[i]
             writer.arm_clearance(ns, t, obstacle_names, distance,
                                  [init["clearance"].names[p] for p in part], active[i, :len(names)])
+        if names and (touching[i] or touching_before[i]):
+            writer.contacts(ns, t, obstacle_names, rows[i, contact])
         if names and k % T.OBSTACLES_EVERY == 0:
             writer.obstacles(ns, [(name, centres[i, j], radius, bool(active[i, j]))
                                   for j, (name, radius) in enumerate(names)])

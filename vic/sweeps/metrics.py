@@ -19,6 +19,7 @@ from vic.cosim.row import RowLayout, layout
 from vic.cosim.summary import Summary
 from vic.scenario import Scenario
 
+PER_OBSTACLE = ("min_clearance", "min_arm_clearance", "peak_contact_force")  # summary dicts
 SUMMARY = ("tracking_rms_pos", "tracking_max_pos", "tracking_rms_ori", "saturated_steps",
            "phase_end", "steps", "stiffness_energy")
 _FIELD = r"([a-z_]+)"
@@ -29,13 +30,16 @@ _FORMS = ((re.compile(rf"^{_FIELD}$"), "field"), (re.compile(rf"^{_FIELD}\[(\d+)
 
 def summary_metric(name: str) -> str | None:
     """The summary field a metric name reads ('clearance.ball' -> min_clearance, the TCP's;
-    'arm_clearance.ball' -> min_arm_clearance, the whole arm's), or None."""
+    'arm_clearance.ball' -> min_arm_clearance, the whole arm's; 'contact_force.ball' ->
+    peak_contact_force, N), or None."""
     if name in SUMMARY:
         return name
     if re.fullmatch(r"clearance\.[\w-]+", name):
         return "min_clearance"
     if re.fullmatch(r"arm_clearance\.[\w-]+", name):
         return "min_arm_clearance"
+    if re.fullmatch(r"contact_force\.[\w-]+", name):
+        return "peak_contact_force"
     return None
 
 
@@ -109,7 +113,7 @@ class Metrics:
         """Why a metric cannot be measured in the scenario, or ""."""
         obstacles = {ob.name for ob in scenario.obstacles}
         for name in self.summary:
-            if summary_metric(name) in ("min_clearance", "min_arm_clearance") \
+            if summary_metric(name) in PER_OBSTACLE \
                     and name.split(".", 1)[1] not in obstacles:
                 return (f"{name}: the scenario has no obstacle {name.split('.', 1)[1]!r} "
                         f"(obstacles: {', '.join(sorted(obstacles)) or 'none'})")
@@ -157,7 +161,7 @@ def measure(metrics: Metrics, summary: Summary, signals: Accumulator) -> dict[st
     out = {}
     for name in metrics.summary:
         field = summary_metric(name)
-        if field in ("min_clearance", "min_arm_clearance"):
+        if field in PER_OBSTACLE:
             out[name] = float(getattr(summary, field).get(name.split(".", 1)[1], math.nan))
         else:
             value = getattr(summary, name)

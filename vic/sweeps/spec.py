@@ -381,7 +381,8 @@ def _metrics(c: _Checker, data: dict, rules: list[str], n_joints: int) -> Metric
     for name in names:
         if not isinstance(name, str) or summary_metric(name) is None:
             c.fail(("metrics",), f"unknown metric {name!r} (summary metrics: "
-                   f"{', '.join(SUMMARY)}, clearance.<obstacle>, arm_clearance.<obstacle>)")
+                   f"{', '.join(SUMMARY)}, clearance.<obstacle>, arm_clearance.<obstacle>, "
+                   "contact_force.<obstacle>)")
         summary.append(name)
     signals = []
     for name, spec in declared.items():

@@ -189,6 +189,16 @@ def _obstacles(report: Report, log: Run, scenario: Scenario, schedule: Schedule,
                "Fig. 6" if n == 1 else "Fig. 7",
                "minimum clearance " + ", ".join(f"{1e3 * c:.1f} mm" for c in clearances),
                min(clearances) > 0)
+    summary = log.metadata.get("summary", {})
+    arm = summary.get("min_arm_clearance", {})
+    part = summary.get("arm_clearance_part", {})
+    report.add(f"{label}: the whole arm keeps out of the obstacle{'s' * (n > 1)}",
+               "not addressed (Eq. 21 repels the TCP alone)",
+               "minimum clearance " + ", ".join(f"{1e3 * arm[ob.name]:.1f} mm ({part[ob.name]})"
+                                                for ob in scenario.obstacles)
+               + " (the logged joints against the URDF's collision shapes; ghost ball"
+               + "s" * (n > 1) + ")",
+               min(arm.values()) > 0)
     report.add(f"{label}: avoidance happens in the null space of Omega", "Sec. III-C",
                "task-space share of the deviation near the obstacle"
                f"{'s' * (n > 1)}: " + ", ".join(f"{100 * s:.1f} %" for s in shares),
@@ -442,6 +452,12 @@ DISCUSSION = """\
 - **Parameters the paper does not give** are vic's choices (docs/fmu.md): K_avoid = 5 N,
   avoidance from 5 cm beyond the surface, null-space stiffness 100 N/m, K_D by critical
   damping.
+- **The whole arm.** Eq. (21) repels one point, the TCP. Measured every step against the
+  URDF's collision shapes (vic.model.geometry, PyBullet's numbers to 0.4 mm), the WAM's flange
+  goes 22 mm into the ball of one_obstacle while the TCP keeps 12.9 mm out; these balls are
+  ghosts (`solid = false`, the paper's virtual safety zones). With a solid ball
+  (`one_obstacle_solid`) the plant's contact stops the flange at 38 N. Avoidance with the
+  whole arm is not built yet.
 - **Tracking** is compared between vic's two modes; the paper reports it only in its video.
 - **The Panda** runs the task's claims with its own demonstrations (the glass from above, in
   its workspace) and gains scaled from the WAM's by its apparent inertia at its ready pose
