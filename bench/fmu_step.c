@@ -21,7 +21,8 @@ static double run(const char *schedule, int mode, bool online, int obstacles, in
     controller_set_schedule(c, schedule);
     c->v.i[I_MODE] = mode;
     c->v.i[I_PASSIVITY] = passivity;
-    c->v.i[I_NULL_SPACE] = null_space;
+    c->v.i[I_NULL_SPACE] = null_space % 2;
+    c->v.b[B_AVOID_ARM] = null_space == 2;  /* 2: the kinematic projector and avoid_arm */
     c->v.b[B_ONLINE_STIFFNESS] = online;
     const double home[7] = {0, -1.9, 0, 3.1, 0, 0, 0};
     for (int k = 0; k < obstacles; k++) {
@@ -73,8 +74,9 @@ int main(int argc, char **argv) {
         {"mode 2, 2 obstacles, tank", 2, false, 2, 1, 0},
         {"mode 2, 2 obstacles, dynamic projector", 2, false, 2, 0, 1},
         {"mode 2, 2 obstacles, tank, dynamic projector", 2, false, 2, 1, 1},
+        {"mode 2, 2 obstacles, whole-arm avoidance", 2, false, 2, 0, 2},
     };
-    enum { CASES = 8, ROUNDS = 7 };
+    enum { CASES = 9, ROUNDS = 7 };
     double times[CASES][ROUNDS], median[CASES];
     run(argv[1], 2, false, 2, 0, 0, steps / 4);  /* warm up caches and the CPU clock */
     for (int round = 0; round < ROUNDS; round++)  /* interleaved, so noise hits all alike */

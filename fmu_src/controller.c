@@ -28,6 +28,13 @@ static const LawFn DIRECTIONS[N_NULL_SPACES][N_MODES] = {  /* d tau / d (q, dq) 
                     vic_law1_dynamic_fwd_SZ_IW, MAX2(vic_law2_dynamic_fwd_SZ_IW, 1))
 #define FWD_W MAX5(vic_law0_fwd_SZ_W, vic_law1_fwd_SZ_W, vic_law2_fwd_SZ_W, \
                    vic_law1_dynamic_fwd_SZ_W, MAX2(vic_law2_dynamic_fwd_SZ_W, 1))
+/* Whole-arm avoidance of one obstacle, by mode (none in mode 0), and its directions. */
+static const LawFn ARMS[N_MODES] = {NULL, vic_arm1, vic_arm2};
+static const LawFn ARM_DIRECTIONS[N_MODES] = {NULL, vic_arm1_fwd, vic_arm2_fwd};
+#define ARM_IW MAX2(MAX2(vic_arm1_SZ_IW, vic_arm2_SZ_IW), 1)
+#define ARM_W MAX2(MAX2(vic_arm1_SZ_W, vic_arm2_SZ_W), 1)
+#define ARM_FWD_IW MAX2(MAX2(vic_arm1_fwd_SZ_IW, vic_arm2_fwd_SZ_IW), 1)
+#define ARM_FWD_W MAX2(MAX2(vic_arm1_fwd_SZ_W, vic_arm2_fwd_SZ_W), 1)
 #define N_CATEGORIES 3
 #define MESSAGE_SIZE 1024
 #define PATH_SIZE 2048
@@ -40,7 +47,8 @@ typedef char force_then_moment[R_MOMENT == R_FORCE + 3 ? 1 : -1];
 typedef char law_args_match_the_contract[
     vic_law0_SZ_ARG == LAW_ARGS && vic_law2_SZ_ARG == LAW_ARGS && vic_law0_SZ_RES == LAW_RESULTS &&
     vic_law2_SZ_RES == LAW_RESULTS && vic_law2_dynamic_SZ_ARG == LAW_ARGS &&
-    vic_law2_dynamic_SZ_RES == LAW_RESULTS ? 1 : -1];
+    vic_law2_dynamic_SZ_RES == LAW_RESULTS && vic_arm1_SZ_ARG == ARM_ARGS &&
+    vic_arm2_SZ_RES == ARM_RESULTS ? 1 : -1];
 
 static const char *const CATEGORIES[N_CATEGORIES] = {"logEvents", "logStatusWarning", "logStatusError"};
 
@@ -528,6 +536,41 @@ static double store_valve(const Controller *c, double tank) {
     return 1 - smoothstep((tank - c->v.r[R_TANK_MAX] + band) / band);
 }
 
+/* The arm arguments for obstacle k (a column of the law's obstacle matrix); `params` is
+ * filled with the contract's ARM_PARAMS. */
+static void arm_input(const Controller *c, const LawInput *in, int k, double params[N_ARM_PARAMS],
+                      const double *arg[ARM_ARGS]) {
+    for (int p = 0; p < N_ARM_PARAMS; p++) params[p] = c->v.r[ARM_PARAMS[p]];
+    arg[ARM_ARG_Q] = in->arg[LAW_ARG_Q];
+    arg[ARM_ARG_DQ] = in->arg[LAW_ARG_DQ];
+    arg[ARM_ARG_PROJECTOR] = c->schedule->projector;
+    arg[ARM_ARG_OBSTACLE] = &in->obstacles[OBSTACLE_ROW * k];
+    arg[ARM_ARG_PARAMS] = params;
+}
+
+/* Whole-arm avoidance (law.py arm_laws), with avoid_arm: one call per active obstacle, its
+ * torque added to tau and its closest capsule's clearance an output. */
+static void arm_avoidance(Controller *c, const LawInput *in, double tau[N_JOINTS]) {
+    double *r = c->v.r;
+    int mode = c->v.i[I_MODE];
+    for (int k = 0; k < N_OBSTACLES; k++) {
+        r[R_ARM_DISTANCE + k] = 1e3;
+        r[R_ARM_PART + k] = -1.0;
+        if (mode == 0 || !c->v.b[B_AVOID_ARM] || !c->v.b[B_OBSTACLE_ACTIVE + k]) continue;
+        const double *arg[ARM_ARGS];
+        double push[N_JOINTS], params[N_ARM_PARAMS];
+        double *res[ARM_RESULTS];
+        res[ARM_RES_TAU] = push;
+        res[ARM_RES_DISTANCE] = &r[R_ARM_DISTANCE + k];
+        res[ARM_RES_PART] = &r[R_ARM_PART + k];
+        casadi_int iw[ARM_IW];
+        double w[ARM_W];
+        arm_input(c, in, k, params, arg);
+        ARMS[mode](arg, res, iw, w, 0);
+        for (int j = 0; j < N_JOINTS; j++) tau[j] += push[j];
+    }
+}
+
 Status controller_outputs(Controller *c) {
     if (c->outputs_valid) return ST_OK;
     Status status = controller_load_schedule(c);
@@ -567,6 +610,7 @@ Status controller_outputs(Controller *c) {
         }
     }
     r[R_TANK_ENERGY] = c->v.tank;
+    arm_avoidance(c, &in, tau);
 
     bool saturated = false;
     for (int j = 0; j < N_JOINTS; j++) {
@@ -613,6 +657,24 @@ Status controller_torque_jacobian(Controller *c) {
         DIRECTIONS[c->v.i[I_NULL_SPACE]][c->v.i[I_MODE]](arg, res, iw, w, 0);
         seed[k] = 0.0;
     }
+    int mode = c->v.i[I_MODE];
+    if (mode > 0 && c->v.b[B_AVOID_ARM])  /* the arm's avoidance moves with q and dq too */
+        for (int o = 0; o < N_OBSTACLES; o++) {
+            if (!c->v.b[B_OBSTACLE_ACTIVE + o]) continue;
+            const double *arm[ARM_ARGS + 1];
+            double params[N_ARM_PARAMS];
+            arm_input(c, &in, o, params, arm);
+            casadi_int arm_iw[ARM_FWD_IW];
+            double arm_w[ARM_FWD_W], column[N_JOINTS];
+            arm[ARM_ARGS] = seed;
+            for (int k = 0; k < 2 * N_JOINTS; k++) {
+                double *res[1] = {column};
+                seed[k] = 1.0;
+                ARM_DIRECTIONS[mode](arm, res, arm_iw, arm_w, 0);
+                seed[k] = 0.0;
+                for (int j = 0; j < N_JOINTS; j++) c->dtau[N_JOINTS * k + j] += column[j];
+            }
+        }
     for (int j = 0; j < N_JOINTS; j++)  /* a clamped torque does not move with the inputs */
         if (c->clamped[j])
             for (int k = 0; k < 2 * N_JOINTS; k++) c->dtau[N_JOINTS * k + j] = 0.0;

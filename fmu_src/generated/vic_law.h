@@ -125,6 +125,78 @@ int vic_law2_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *
 #define vic_law2_fwd_SZ_RES 1
 #define vic_law2_fwd_SZ_IW 0
 #define vic_law2_fwd_SZ_W 0
+int vic_arm1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int vic_arm1_checkout(void);
+void vic_arm1_release(int mem);
+void vic_arm1_incref(void);
+void vic_arm1_decref(void);
+casadi_int vic_arm1_n_in(void);
+casadi_int vic_arm1_n_out(void);
+casadi_real vic_arm1_default_in(casadi_int i);
+const char* vic_arm1_name_in(casadi_int i);
+const char* vic_arm1_name_out(casadi_int i);
+const casadi_int* vic_arm1_sparsity_in(casadi_int i);
+const casadi_int* vic_arm1_sparsity_out(casadi_int i);
+int vic_arm1_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int vic_arm1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define vic_arm1_SZ_ARG 5
+#define vic_arm1_SZ_RES 3
+#define vic_arm1_SZ_IW 0
+#define vic_arm1_SZ_W 0
+int vic_arm2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int vic_arm2_checkout(void);
+void vic_arm2_release(int mem);
+void vic_arm2_incref(void);
+void vic_arm2_decref(void);
+casadi_int vic_arm2_n_in(void);
+casadi_int vic_arm2_n_out(void);
+casadi_real vic_arm2_default_in(casadi_int i);
+const char* vic_arm2_name_in(casadi_int i);
+const char* vic_arm2_name_out(casadi_int i);
+const casadi_int* vic_arm2_sparsity_in(casadi_int i);
+const casadi_int* vic_arm2_sparsity_out(casadi_int i);
+int vic_arm2_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int vic_arm2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define vic_arm2_SZ_ARG 5
+#define vic_arm2_SZ_RES 3
+#define vic_arm2_SZ_IW 0
+#define vic_arm2_SZ_W 0
+int vic_arm1_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int vic_arm1_fwd_checkout(void);
+void vic_arm1_fwd_release(int mem);
+void vic_arm1_fwd_incref(void);
+void vic_arm1_fwd_decref(void);
+casadi_int vic_arm1_fwd_n_in(void);
+casadi_int vic_arm1_fwd_n_out(void);
+casadi_real vic_arm1_fwd_default_in(casadi_int i);
+const char* vic_arm1_fwd_name_in(casadi_int i);
+const char* vic_arm1_fwd_name_out(casadi_int i);
+const casadi_int* vic_arm1_fwd_sparsity_in(casadi_int i);
+const casadi_int* vic_arm1_fwd_sparsity_out(casadi_int i);
+int vic_arm1_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int vic_arm1_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define vic_arm1_fwd_SZ_ARG 6
+#define vic_arm1_fwd_SZ_RES 1
+#define vic_arm1_fwd_SZ_IW 0
+#define vic_arm1_fwd_SZ_W 0
+int vic_arm2_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int vic_arm2_fwd_checkout(void);
+void vic_arm2_fwd_release(int mem);
+void vic_arm2_fwd_incref(void);
+void vic_arm2_fwd_decref(void);
+casadi_int vic_arm2_fwd_n_in(void);
+casadi_int vic_arm2_fwd_n_out(void);
+casadi_real vic_arm2_fwd_default_in(casadi_int i);
+const char* vic_arm2_fwd_name_in(casadi_int i);
+const char* vic_arm2_fwd_name_out(casadi_int i);
+const casadi_int* vic_arm2_fwd_sparsity_in(casadi_int i);
+const casadi_int* vic_arm2_fwd_sparsity_out(casadi_int i);
+int vic_arm2_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int vic_arm2_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define vic_arm2_fwd_SZ_ARG 6
+#define vic_arm2_fwd_SZ_RES 1
+#define vic_arm2_fwd_SZ_IW 0
+#define vic_arm2_fwd_SZ_W 0
 void vic_law_casadi_version(int* major, int* minor, int* patch);
 int vic_law_casadi_int_size(void);
 int vic_law_casadi_real_size(void);

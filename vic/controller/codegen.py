@@ -26,7 +26,8 @@ from pathlib import Path
 import casadi as ca
 
 from vic.controller import contract
-from vic.controller.law import laws, torque_directions
+from vic.controller.law import arm_directions, arm_laws, laws, torque_directions
+from vic.model import geometry
 from vic.model.wam import model_of
 
 GENERATED = ("wam_model.c", "wam_model.h", "vic_law.c", "vic_law.h", "vic_law_dynamic.c",
@@ -50,9 +51,13 @@ def generate(robot=None) -> dict[str, str]:
     model = model_of(robot)
     files = _generate("wam_model", (model.tcp_pose, model.jacobian, model.gravity,
                                     model.mass_matrix, model.quat_rate))
+    links = geometry.tree(robot.description, robot.chain)
+    capsules = geometry.capsules(geometry.collision_shapes(robot.description, links), links)
+    arm = arm_laws(model, capsules)
     for name, null_space in (("vic_law", 0), ("vic_law_dynamic", 1)):
         law = laws(model, null_space, robot.wrist)
-        files.update(_generate(name, (*law.values(), *torque_directions(law).values())))
+        extra = (*arm.values(), *arm_directions(arm).values()) if null_space == 0 else ()
+        files.update(_generate(name, (*law.values(), *torque_directions(law).values(), *extra)))
     files["contract.h"] = contract.c_header(robot)
     return files
 

@@ -54,7 +54,13 @@ GAINS = {"k_pos_min": (150.0, "pos"), "k_pos_max": (1000.0, "pos"),
          "k_ori_min": (0.5, "ori"), "k_ori_max": (6.0, "ori"),
          "null_stiffness_pos": (100.0, "pos"), "null_stiffness_ori": (0.5, "ori"),
          "null_damping_pos": (35.0, "pos"), "null_damping_ori": (0.03, "ori"),
-         "k_avoid": (5.0, "pos")}
+         "k_avoid": (5.0, "pos"), "k_avoid_arm": (10.0, "pos")}
+# Whole-arm avoidance of one obstacle (law.arm_laws), called per active obstacle: its inputs
+# (obstacle: one column of the law's obstacle matrix) and outputs (the closest capsule's
+# clearance, m, and index).
+ARM_INPUTS = ("q", "dq", "projector", "obstacle", "params")
+ARM_OUTPUTS = ("tau", "distance", "part")
+ARM_PARAMS = ("k_avoid_arm", "avoid_distance")  # the FMU parameters of its params, in order
 NULL_SPACES = ("kinematic", "dynamic")  # the parameter null_space, by number
 PASSIVITY = ("none", "energy tank")  # the parameter passivity, by number
 # The C2 smoothstep 10 s^3 - 15 s^4 + 6 s^5 (the lambda of Eq. 22, the escape's weight, the
@@ -156,6 +162,10 @@ def _table(peak_torque: tuple[float, ...], gains: tuple = ()) -> tuple[Var, ...]
             max=len(NULL_SPACES) - 1),
         Var("avoid_escape", "Boolean", "parameter", True,
             "steer the repulsion into the null space when it points along the task (mode 2)"),
+        Var("avoid_arm", "Boolean", "parameter", False,
+            "repel every link from the obstacles, kept out of the task (modes 1 and 2)"),
+        Var("k_avoid_arm", "Float64", "parameter", g["k_avoid_arm"],
+            "repulsion of each link from an obstacle (whole-arm avoidance)", "N"),
         Var("passivity", "Int32", "parameter", 0, "0 none, 1 energy tank for the varying K_P",
             min=0, max=len(PASSIVITY) - 1),
         Var("tank_initial", "Float64", "parameter", 0.5, "energy tank: initial energy", "J"),
@@ -189,6 +199,12 @@ def _table(peak_torque: tuple[float, ...], gains: tuple = ()) -> tuple[Var, ...]
             "N.m/rad", 9),
         Var("lambda", "Float64", "output", None, "obstacle activation (Eq. 22)", "", N_OBSTACLES),
         Var("alpha", "Float64", "output", None, "obstacle deactivation (Eq. 24)", "", N_OBSTACLES),
+        Var("arm_distance", "Float64", "output", None,
+            "per obstacle: the clearance of the closest link capsule (with avoid_arm; else 1000)",
+            "m",
+            N_OBSTACLES),
+        Var("arm_part", "Float64", "output", None,
+            "per obstacle: that capsule's index (-1 when inactive)", "", N_OBSTACLES),
         Var("tank_energy", "Float64", "output", None, "energy in the tank (passivity 1)", "J"),
         Var("port_power", "Float64", "output", None,
             "power the variable part of K_P puts into the robot", "W"),
@@ -292,7 +308,13 @@ def _c_law() -> list[str]:
             f"#define N_LAW_PARAMS {len(LAW_PARAMS)}",
             "/* a law parameter: its array ('r' or 'b') and offset */",
             "typedef struct { char array; unsigned offset; } LawParam;",
-            f"static const LawParam LAW_PARAMS[N_LAW_PARAMS] = {{{params}}};"]
+            f"static const LawParam LAW_PARAMS[N_LAW_PARAMS] = {{{params}}};",
+            "/* Whole-arm avoidance of one obstacle (law.py arm_laws): arguments, results. */",
+            f"#define ARM_ARGS {len(ARM_INPUTS)}", *_enum("ARM_ARG", ARM_INPUTS),
+            f"#define ARM_RESULTS {len(ARM_OUTPUTS)}", *_enum("ARM_RES", ARM_OUTPUTS),
+            f"#define N_ARM_PARAMS {len(ARM_PARAMS)}",
+            "static const unsigned ARM_PARAMS[N_ARM_PARAMS] = {"
+            + ", ".join(f"R_{_c_name(name)}" for name in ARM_PARAMS) + "};"]
 
 
 def _c_schedule() -> list[str]:

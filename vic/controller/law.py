@@ -17,7 +17,7 @@ import casadi as ca
 from vic.controller import contract
 from vic.model.quaternion import pose_error, pose_error_rate
 from vic.model.robots import WAM
-from vic.model.wam import WamModel, build_model
+from vic.model.wam import WamModel, build_model, link_frames_of
 
 
 CSE = {"cse": True}  # CasADi merges repeated subexpressions (a smaller, faster C)
@@ -265,4 +265,73 @@ def torque_directions(law_functions: dict[int, ca.Function]) -> dict[int, ca.Fun
         dtau = ca.jtimes(tau, ca.vertcat(x["q"], x["dq"]), seed)
         out[mode] = ca.Function(f"{law.name()}_fwd", [*inputs, seed], [ca.densify(dtau)],
                                 [*contract.LAW_INPUTS, "seed"], ["dtau"], CSE)
+    return out
+
+
+def arm_laws(model: WamModel, capsules) -> dict[int, ca.Function]:
+    """Whole-arm avoidance of one obstacle, by mode (1, 2), over the robot's link capsules
+    (vic.model.geometry.capsules; docs/fmu.md): per capsule, Eq. (21)'s repulsion at its
+    point closest to the obstacle, with Eq. (22)'s activation from its surface and Eq. (24)'s
+    deactivation from that point's velocity, through the point's Jacobian; the sum kept out of
+    the task: in mode 1 the joint null space of J (Eq. 3's projector), in mode 2 that and the
+    TCP's motion along the null space's position directions (where Eq. 21 moves it). Maps contract.ARM_INPUTS to ARM_OUTPUTS: the torque, and the closest
+    capsule's clearance and index (the controller's view of the arm: capsules hold the
+    shapes)."""
+    n = len(model.chain.revolute)
+    x = _symbols(n)
+    q, dq, p = x["q"], x["dq"], x["projector"]
+    obstacle = ca.SX.sym("obstacle", len(contract.OBSTACLE_FIELDS))
+    params = ca.SX.sym("params", len(contract.ARM_PARAMS))
+    par = dict(zip(contract.ARM_PARAMS, ca.vertsplit(params)))
+    field = {name: k for k, (name, *_) in enumerate(contract.OBSTACLE_FIELDS)}
+    centre = ca.vertcat(obstacle[field["x"]], obstacle[field["y"]], obstacle[field["z"]])
+    active = ca.if_else(obstacle[field["active"]] > 0.5, 1, 0)
+    frames = link_frames_of(model.chain, q)
+    tau, best, part = ca.SX.zeros(n), ca.SX(1e3), ca.SX(-1)
+    for index, capsule in enumerate(capsules):
+        rot, origin, _, axes, origins = frames[capsule.link]
+        a, b = origin + rot @ ca.DM(capsule.a), origin + rot @ ca.DM(capsule.b)
+        ab = b - a
+        t = ca.fmin(ca.fmax(ca.dot(centre - a, ab) / (ca.dot(ab, ab) + 1e-12), 0), 1)
+        point = a + t * ab
+        r = point - centre
+        dist = ca.fmax(ca.norm_2(r), 1e-9)
+        surface = dist - capsule.radius - obstacle[field["radius"]]
+        lam = active * (1 - smoothstep(surface / par["avoid_distance"]))  # Eq. (22)
+        columns = [ca.cross(axis, point - o) for axis, o in zip(axes, origins)]  # J_point
+        velocity = sum((c * dq[j] for j, c in enumerate(columns)), ca.SX.zeros(3))
+        alpha = ca.if_else(ca.dot(velocity, r) <= 0, 1, 0)  # Eq. (24), at the point
+        force = par["k_avoid_arm"] * lam * alpha * r / dist  # Eq. (21)
+        tau[:len(columns)] += ca.vertcat(*(ca.dot(c, force) for c in columns))
+        closer = surface < best
+        best, part = ca.if_else(closer, surface, best), ca.if_else(closer, index, part)
+    # Keep the task: f = J^T+ tau is the wrench at the TCP the torque amounts to; all of it
+    # is taken out but, in mode 2, its part along the null space's position directions (N, the
+    # position block of I - P, as the TCP's own repulsion moves; Eq. 23).
+    jac = model.jacobian(q)
+    wrench = _chol_solve(jac @ jac.T, jac @ tau)
+    free = (ca.SX.eye(6) - p)[:3, :3]
+    kept = {1: tau - jac.T @ wrench,
+            2: tau - jac.T @ (wrench - ca.vertcat(free @ wrench[:3], ca.SX.zeros(3)))}
+    out = {}
+    inputs = [x["q"], x["dq"], p, obstacle, params]
+    for mode in (1, 2):
+        out[mode] = ca.Function(f"vic_arm{mode}", inputs,
+                                [ca.densify(kept[mode]), best * active + (1 - active) * 1e3,
+                                 part * active - (1 - active)],
+                                contract.ARM_INPUTS, contract.ARM_OUTPUTS, CSE)
+    return out
+
+
+def arm_directions(arm_functions: dict[int, ca.Function]) -> dict[int, ca.Function]:
+    """d tau / d (q, dq) times a seed (2N,) of each arm law, as torque_directions."""
+    out = {}
+    for mode, arm in arm_functions.items():
+        inputs = [ca.SX.sym(name, arm.sparsity_in(k)) for k, name in
+                  enumerate(contract.ARM_INPUTS)]
+        seed = ca.SX.sym("seed", 2 * arm.size1_in(0))
+        tau = arm(*inputs)[0]
+        dtau = ca.jtimes(tau, ca.vertcat(inputs[0], inputs[1]), seed)
+        out[mode] = ca.Function(f"{arm.name()}_fwd", [*inputs, seed], [ca.densify(dtau)],
+                                [*contract.ARM_INPUTS, "seed"], ["dtau"], CSE)
     return out

@@ -243,3 +243,64 @@ def distances(shapes: list[Shape], poses: dict[str, np.ndarray], centres: np.nda
         closer = d < best
         best, which = np.where(closer, d, best), np.where(closer, s, which)
     return best, which
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """A capsule holding a shape: the points within `radius` of the segment a -> b (m, in
+    the frame of chain link `link`)."""
+
+    link: str
+    a: np.ndarray  # (3,)
+    b: np.ndarray  # (3,)
+    radius: float
+
+
+def _bounding_capsule(shape: Shape) -> tuple[np.ndarray, np.ndarray, float]:
+    """(a, b, radius) in the shape's frame: a capsule that holds the shape."""
+    if shape.kind == "sphere":
+        return np.zeros(3), np.zeros(3), shape.size[0]
+    if shape.kind in ("cylinder", "capsule"):
+        radius, half = shape.size
+        return np.array([0, 0, -half]), np.array([0, 0, half]), radius
+    if shape.kind == "box":
+        half = np.array(shape.size)
+        axis = int(np.argmax(half))
+        a = np.zeros(3)
+        a[axis] = half[axis]
+        return -a, a, float(np.hypot(*np.delete(half, axis)))
+    vertices = shape.hull[0]  # a hull: along its principal axis
+    centre = vertices.mean(axis=0)
+    axis = np.linalg.svd(vertices - centre)[2][0]
+    t = (vertices - centre) @ axis
+    a, b = centre + t.min() * axis, centre + t.max() * axis
+    off = vertices - centre - np.outer(t, axis)
+    return a, b, float(np.linalg.norm(off, axis=1).max()) + HULL_MARGIN
+
+
+def capsules(shapes: list[Shape], links: Tree) -> list[Capsule]:
+    """A capsule per shape, in the frame of the chain link it moves with (a link hanging off
+    the chain: its nearest chain ancestor's); shapes that never move (on the base, before the
+    first joint) are left out."""
+    chain = links.chain
+    moving, fixed_to = set(), {}
+    seen_joint = False
+    for joint in chain.joints:
+        seen_joint |= joint.type == "revolute"
+        if seen_joint:
+            moving.add(joint.child)
+    offset = {name: np.eye(4) for name in moving}
+    for parent, child, pose in links.offsets:
+        if parent in offset:
+            offset[child] = offset[parent] @ pose
+            fixed_to[child] = fixed_to.get(parent, parent)
+    out = []
+    for shape in shapes:
+        if shape.link not in offset:
+            continue
+        a, b, radius = _bounding_capsule(shape)
+        frame = offset[shape.link] @ shape.pose
+        out.append(Capsule(fixed_to.get(shape.link, shape.link),
+                           frame[:3, :3] @ a + frame[:3, 3], frame[:3, :3] @ b + frame[:3, 3],
+                           radius))
+    return out

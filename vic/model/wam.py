@@ -51,7 +51,7 @@ class WamModel:
         return np.array([j.effort for j in self.chain.revolute])
 
 
-def _links(chain: Chain, q: ca.SX):
+def link_frames_of(chain: Chain, q: ca.SX):
     """Walk the chain; per child link its rotation, origin, quaternion, and the axes and
     origins of the joints so far (base frame)."""
     rot, pos, quat = ca.SX.eye(3), ca.SX.zeros(3), ca.SX([1, 0, 0, 0])
@@ -78,7 +78,7 @@ def build_model(urdf: str | Path = robot.URDF_PATH, tip: str = robot.TOOL_LINK,
     chain = read_chain(urdf, tip, base)
     n = len(chain.revolute)
     q = ca.SX.sym("q", n)
-    frames = _links(chain, q)
+    frames = link_frames_of(chain, q)
     rot_tip, pos_tip, quat_tip, axes_tip, _ = frames[tip]
 
     jac_lin = ca.jacobian(pos_tip, q)
