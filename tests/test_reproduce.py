@@ -44,6 +44,7 @@ def test_the_claims_the_issue_names(report):
         assert approach > drinking  # compliant where the demonstrations varied
     assert n["time_scaling"]["paused_advance"] == 0
     assert n["time_scaling"]["held_rate"] < 0.2
+    assert n["whole_arm"]["arm"] >= 0.005 and n["whole_arm"]["touched"]["arm"] == 0
     panda = rep.by_robot["panda"]
     assert panda["r"] == 3 and panda["ratio"][2] >= 0.95
     assert min(panda["fig6_one_obstacle"]["clearance"]) > 0

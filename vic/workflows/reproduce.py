@@ -356,6 +356,20 @@ PANDA = {"tag": "panda_", "give_water": "give_water_panda", "one_obstacle": "one
          "push": "push_panda"}
 
 
+def _whole_arm(report: Report, paper: Run, arm: Run) -> None:
+    summaries = {name: log.metadata["summary"] for name, log in (("paper", paper), ("arm", arm))}
+    clear = {name: s["min_arm_clearance"]["ball"] for name, s in summaries.items()}
+    touched = {name: s["contact_steps"]["ball"] for name, s in summaries.items()}
+    report.add("the whole arm keeps clear of a solid ball (avoid_arm)",
+               "not addressed (Eq. 21 repels the TCP alone)",
+               f"one_obstacle_solid: arm clearance {1e3 * clear['paper']:.1f} mm, touched in "
+               f"{touched['paper']} steps (peak {summaries['paper']['peak_contact_force']['ball']:.1f} N)"
+               f" with the paper's law; {1e3 * clear['arm']:.1f} mm, touched in "
+               f"{touched['arm']} steps with avoid_arm (one_obstacle_arm)",
+               clear["arm"] >= 0.005 and touched["arm"] == 0)
+    report.numbers["whole_arm"] = {**clear, "touched": touched}
+
+
 def _runs(folder: Path) -> dict[str, Scenario]:
     """The WAM's runs: the task's, and the paper's other experiments and vic's additions."""
     runs = _task_runs(folder, {"tag": "", "give_water": "give_water",
@@ -370,6 +384,8 @@ def _runs(folder: Path) -> dict[str, Scenario]:
                                        **SMALL_TANK)
     runs["one_obstacle_dynamic"] = _with("one_obstacle", folder, "one_obstacle_dynamic",
                                          null_space=1)
+    runs["one_obstacle_solid"] = _scenario("one_obstacle_solid", folder)
+    runs["one_obstacle_arm"] = _scenario("one_obstacle_arm", folder)
     return runs
 
 
@@ -417,6 +433,7 @@ def reproduce(out: str | Path, report_name: str = "report.md") -> Report:
                 _tank(report, logs["push_entering"], logs["push_entering_tank"])
                 _null_space(report, {"kinematic": logs["one_obstacle"],
                                      "dynamic": logs["one_obstacle_dynamic"]}, used)
+                _whole_arm(report, logs["one_obstacle_solid"], logs["one_obstacle_arm"])
     report.robot = "wam"
     (out / report_name).write_text(_markdown(report, out))
     return report
@@ -456,8 +473,10 @@ DISCUSSION = """\
   URDF's collision shapes (vic.model.geometry, PyBullet's numbers to 0.4 mm), the WAM's flange
   goes 22 mm into the ball of one_obstacle while the TCP keeps 12.9 mm out; these balls are
   ghosts (`solid = false`, the paper's virtual safety zones). With a solid ball
-  (`one_obstacle_solid`) the plant's contact stops the flange at 38 N. Avoidance with the
-  whole arm is not built yet.
+  (`one_obstacle_solid`) the plant's contact stops the flange at 38 N. vic's whole-arm
+  avoidance (`avoid_arm`, docs/fmu.md) keeps it 7.9 mm clear (`one_obstacle_arm`); it is off
+  by default (it does not yet keep the arm out of obstacles put next to it, moving at it or on
+  the path), so the rows above run the paper's law.
 - **Tracking** is compared between vic's two modes; the paper reports it only in its video.
 - **The Panda** runs the task's claims with its own demonstrations (the glass from above, in
   its workspace) and gains scaled from the WAM's by its apparent inertia at its ready pose
