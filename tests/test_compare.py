@@ -118,7 +118,7 @@ def test_exit_codes_and_reports(tmp_path):
     assert same.returncode == 0 and "signals pass" in same.stdout
     # a missing topic on one side (push has no obstacles, one_obstacle does)
     missing = _vic_run("compare", str(BASELINES / "push.mcap"), str(BASELINES / "one_obstacle.mcap"))
-    assert missing.returncode == 2 and "topic /obstacles.ball is missing in the baseline" in missing.stderr
+    assert missing.returncode == 2 and "topic /arm_clearance is missing in the baseline" in missing.stderr
     assert "Traceback" not in missing.stderr
     nofile = _vic_run("compare", str(tmp_path / "none.mcap"), str(BASELINES / "push.mcap"))
     assert nofile.returncode == 2 and "none.mcap" in nofile.stderr

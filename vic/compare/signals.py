@@ -68,6 +68,16 @@ def groups(run: Run) -> list[Group]:
             out.append(_group(f"{T.OBSTACLES}.{name}", t, [
                 *((f"centre.{a}", rows[:, i]) for i, a in enumerate("xyz")),
                 ("radius", rows[:, 3]), ("active", rows[:, 4])]))
+    if T.ARM_CLEARANCE in run.times:  # per obstacle, the whole arm's clearance
+        clearance = run.arm_clearance
+        out.append(_group(T.ARM_CLEARANCE, clearance["time"], [
+            (f"distance.{name}", clearance["distance"][:, k])
+            for k, name in enumerate(clearance["obstacles"])]))
+    if T.CONTACTS in run.times:
+        contacts = run.contacts
+        out.append(_group(T.CONTACTS, contacts["time"], [
+            (f"force.{name}", contacts["force"][:, k])
+            for k, name in enumerate(contacts["obstacles"])]))
     if T.PUSHES in run.times:
         pushes = run.pushes
         out.append(_group(T.PUSHES, run.times[T.PUSHES], [
