@@ -271,8 +271,8 @@ def torque_directions(law_functions: dict[int, ca.Function]) -> dict[int, ca.Fun
 def arm_laws(model: WamModel, capsules) -> dict[int, ca.Function]:
     """Whole-arm avoidance of one obstacle, by mode (1, 2), over the robot's link capsules
     (vic.model.geometry.capsules; docs/fmu.md): per capsule, Eq. (21)'s repulsion at its
-    point closest to the obstacle, with Eq. (22)'s activation from its surface and Eq. (24)'s
-    deactivation from that point's velocity, through the point's Jacobian; the sum kept out of
+    point closest to the obstacle, with Eq. (22)'s activation from its surface, through the
+    point's Jacobian; the sum kept out of
     the task: in mode 1 the joint null space of J (Eq. 3's projector), in mode 2 that and the
     TCP's motion along the null space's position directions (where Eq. 21 moves it). Maps contract.ARM_INPUTS to ARM_OUTPUTS: the torque, and the closest
     capsule's clearance and index (the controller's view of the arm: capsules hold the
@@ -299,9 +299,9 @@ def arm_laws(model: WamModel, capsules) -> dict[int, ca.Function]:
         surface = dist - capsule.radius - obstacle[field["radius"]]
         lam = active * (1 - smoothstep(surface / par["avoid_distance"]))  # Eq. (22)
         columns = [ca.cross(axis, point - o) for axis, o in zip(axes, origins)]  # J_point
-        velocity = sum((c * dq[j] for j, c in enumerate(columns)), ca.SX.zeros(3))
-        alpha = ca.if_else(ca.dot(velocity, r) <= 0, 1, 0)  # Eq. (24), at the point
-        force = par["k_avoid_arm"] * lam * alpha * r / dist  # Eq. (21)
+        # Eq. (21) at the point, without Eq. (24)'s switch-off while receding: an obstacle
+        # may come at a link that is not moving (measured: docs/fmu.md)
+        force = par["k_avoid_arm"] * lam * r / dist
         tau[:len(columns)] += ca.vertcat(*(ca.dot(c, force) for c in columns))
         closer = surface < best
         best, part = ca.if_else(closer, surface, best), ca.if_else(closer, index, part)
