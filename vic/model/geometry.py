@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vic.model.urdf import Chain, Origin, UrdfError
+from vic.model.urdf import Chain, Origin, UrdfError, parse_floats, parse_origin
 
 GLASS = "glass"  # the held glass's name, as a link's
 HULL_MARGIN = 0.001  # m: PyBullet's collision margin around a convex hull
@@ -66,8 +66,6 @@ class Tree:
 
 def tree(description: str, chain: Chain) -> Tree:
     """The Tree of a URDF's text around `chain`."""
-    from vic.model.urdf import _origin
-
     joints = [j for j in ET.fromstring(description).iter("joint")
               if j.find("parent") is not None and j.find("child") is not None]
     posed, offsets = {chain.root, *(j.child for j in chain.joints)}, []
@@ -77,7 +75,7 @@ def tree(description: str, chain: Chain) -> Tree:
         for j in joints:
             parent, child = j.find("parent").get("link"), j.find("child").get("link")
             if parent in posed and child not in posed:
-                offsets.append((parent, child, transform(_origin(j.find("origin"), "joint"))))
+                offsets.append((parent, child, transform(parse_origin(j.find("origin"), "joint"))))
                 posed.add(child)
                 grown = True
     return Tree(chain, tuple(offsets))
@@ -139,9 +137,7 @@ def _hull(vertices: np.ndarray, where: str) -> tuple:
 
 
 def _shape(link: str, collision: ET.Element, where: str) -> Shape | None:
-    from vic.model.urdf import _floats, _origin
-
-    pose = transform(_origin(collision.find("origin"), where))
+    pose = transform(parse_origin(collision.find("origin"), where))
     geometry = collision.find("geometry")
     shape = geometry[0] if geometry is not None and len(geometry) else None
     if shape is None:
@@ -152,10 +148,10 @@ def _shape(link: str, collision: ET.Element, where: str) -> Shape | None:
         return Shape(link, shape.tag, pose, (float(shape.get("radius", "0")),
                                              float(shape.get("length", "0")) / 2))
     if shape.tag == "box":
-        return Shape(link, "box", pose, tuple(_floats(shape.get("size"), 3, where) / 2))
+        return Shape(link, "box", pose, tuple(parse_floats(shape.get("size"), 3, where) / 2))
     if shape.tag == "mesh":
         filename = shape.get("filename", "")
-        scale = _floats(shape.get("scale", "1 1 1"), 3, where)
+        scale = parse_floats(shape.get("scale", "1 1 1"), 3, where)
         path = Path(filename.removeprefix("file://"))
         return Shape(link, "hull", pose, (), _hull(_mesh_vertices(path, scale, where), where))
     raise UrdfError(f"{where}: collision geometry <{shape.tag}> is not supported")

@@ -59,7 +59,7 @@ class Chain:
         return tuple(j for j in self.joints if j.type == "revolute")
 
 
-def _floats(text: str | None, n: int, where: str) -> np.ndarray:
+def parse_floats(text: str | None, n: int, where: str) -> np.ndarray:
     try:
         values = np.array([float(v) for v in (text or "").split()])
     except ValueError:
@@ -69,12 +69,12 @@ def _floats(text: str | None, n: int, where: str) -> np.ndarray:
     return values
 
 
-def _origin(elem: ET.Element | None, where: str) -> Origin:
+def parse_origin(elem: ET.Element | None, where: str) -> Origin:
     if elem is None:
         return Origin(np.zeros(3), np.zeros(3))
     return Origin(
-        _floats(elem.get("xyz", "0 0 0"), 3, f"{where} origin xyz"),
-        _floats(elem.get("rpy", "0 0 0"), 3, f"{where} origin rpy"),
+        parse_floats(elem.get("xyz", "0 0 0"), 3, f"{where} origin xyz"),
+        parse_floats(elem.get("rpy", "0 0 0"), 3, f"{where} origin rpy"),
     )
 
 
@@ -102,7 +102,7 @@ def _inertial(link: ET.Element, where: str) -> Inertial:
         raise UrdfError(f"{where}: the inertia is not physically feasible (principal moments "
                         f"{', '.join(f'{v:.3g}' for v in moments)}: each must be >= 0 and at "
                         "most the sum of the other two)")
-    return Inertial(_origin(elem.find("origin"), where), m, tensor)
+    return Inertial(parse_origin(elem.find("origin"), where), m, tensor)
 
 
 def _joint(elem: ET.Element, where: str) -> Joint:
@@ -120,7 +120,7 @@ def _joint(elem: ET.Element, where: str) -> Joint:
     limits = {}
     if kind == "revolute":
         axis_elem = elem.find("axis")
-        axis = _floats(axis_elem.get("xyz") if axis_elem is not None else "1 0 0", 3, f"{where} axis")
+        axis = parse_floats(axis_elem.get("xyz") if axis_elem is not None else "1 0 0", 3, f"{where} axis")
         if np.linalg.norm(axis) == 0:
             raise UrdfError(f"{where}: zero axis")
         axis = axis / np.linalg.norm(axis)
@@ -133,7 +133,7 @@ def _joint(elem: ET.Element, where: str) -> Joint:
         type=kind,
         parent=parent.get("link", ""),
         child=child.get("link", ""),
-        origin=_origin(elem.find("origin"), where),
+        origin=parse_origin(elem.find("origin"), where),
         axis=axis,
         **limits,
     )
@@ -173,7 +173,7 @@ def read_chain(path: str | Path, tip: str, base: str | None = None) -> Chain:
     cut = links_up.index(base)
     for elem in path_up[cut:]:  # the base is the world frame: it must sit at the root's origin
         where = f"{path}: joint {elem.get('name')!r}"
-        origin = _origin(elem.find("origin"), where)
+        origin = parse_origin(elem.find("origin"), where)
         if elem.get("type") != "fixed" or np.abs([*origin.xyz, *origin.rpy]).max() > 1e-12:
             raise UrdfError(f"{where} above the base link {base!r} must be fixed at the origin "
                             "(vic's base frame is the world's)")
