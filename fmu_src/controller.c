@@ -546,6 +546,7 @@ static void arm_input(const Controller *c, const LawInput *in, int k, double par
     arg[ARM_ARG_PROJECTOR] = c->schedule->projector;
     arg[ARM_ARG_OBSTACLE] = &in->obstacles[OBSTACLE_ROW * k];
     arg[ARM_ARG_PARAMS] = params;
+    arg[ARM_ARG_ESCAPE] = &c->escape[3 * k];  /* this step's, from the law (0 if none) */
 }
 
 /* Whole-arm avoidance (law.py arm_laws), with avoid_arm: one call per active obstacle, its

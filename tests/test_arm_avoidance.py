@@ -25,7 +25,7 @@ def arm():
     return model_of(WAM), capsules, arm_laws(model_of(WAM), capsules)
 
 
-def _reference(model, capsules, q, dq, centre, radius, projector, mode):
+def _reference(model, capsules, q, dq, centre, radius, projector, mode, escape=np.zeros(3)):
     """Eqs. (21)-(24) at each capsule's closest point through PyBullet's Jacobian of that
     point, kept out of the task as docs/fmu.md says."""
     client = pybullet.connect(pybullet.DIRECT)
@@ -57,7 +57,10 @@ def _reference(model, capsules, q, dq, centre, radius, projector, mode):
                                                 list(q), [0.0] * 7, [0.0] * 7,
                                                 physicsClientId=client)
             jac = np.array(lin)
-            tau += jac.T @ (K_AVOID * lam * r / np.linalg.norm(r))
+            n = r / np.linalg.norm(r)
+            share = np.linalg.norm((np.eye(3) - projector[:3, :3]) @ n)
+            weight = (1 - float(smoothstep(share / 0.5))) if escape @ escape > 0.5 else 0.0
+            tau += jac.T @ (K_AVOID * lam * (n * (1 - weight) + weight * escape))
     finally:
         pybullet.disconnect(client)
     full = np.array(model.jacobian(q))
@@ -67,10 +70,12 @@ def _reference(model, capsules, q, dq, centre, radius, projector, mode):
     return tau - full.T @ wrench
 
 
-@pytest.mark.parametrize("mode", [1, 2])
-def test_the_arms_torque_is_the_point_jacobians(arm, mode):
+@pytest.mark.parametrize("mode, steered", [(1, False), (2, False), (2, True)])
+def test_the_arms_torque_is_the_point_jacobians(arm, mode, steered):
+    """Plain, and steered along the TCP's escape direction (an obstacle on the path)."""
     model, capsules, laws = arm
-    rng = np.random.default_rng(mode)
+    rng = np.random.default_rng(mode + 2 * steered)
+    escape = np.array([0.0, 0.6, 0.8]) if steered else np.zeros(3)
     omega = np.linalg.qr(rng.normal(size=(6, 3)))[0]
     projector = omega @ omega.T
     for _ in range(5):
@@ -81,11 +86,11 @@ def test_the_arms_torque_is_the_point_jacobians(arm, mode):
         centre = elbow + rng.normal(0, 0.03, 3) + [0.0, 0.0, 0.12]
         obstacle = [*centre, 0.05, 1.0]
         tau, distance, part = (np.array(v).ravel() for v in laws[mode](
-            q, dq, projector, obstacle, [K_AVOID, DISTANCE]))
-        reference = _reference(model, capsules, q, dq, centre, 0.05, projector, mode)
+            q, dq, projector, obstacle, [K_AVOID, DISTANCE], escape))
+        reference = _reference(model, capsules, q, dq, centre, 0.05, projector, mode, escape)
         assert np.allclose(tau, reference, atol=1e-6, rtol=1e-5)  # PyBullet: float32 poses
         assert -1 < part[0] < len(capsules) and distance[0] < 0.5
-    inactive = laws[mode](q, dq, projector, [*centre, 0.05, 0.0], [K_AVOID, DISTANCE])
+    inactive = laws[mode](q, dq, projector, [*centre, 0.05, 0.0], [K_AVOID, DISTANCE], escape)
     assert not np.any(np.array(inactive[0])) and float(inactive[2]) == -1
 
 
@@ -95,7 +100,8 @@ def test_the_arms_directions_are_its_derivatives(arm):
     rng = np.random.default_rng(5)
     q, dq = np.array(WAM.ready) + rng.normal(0, 0.2, 7), rng.normal(0, 0.3, 7)
     centre = np.array(model.link_frames(q))[:3, 4] + [0.02, 0.03, 0.1]
-    args = (np.eye(6)[:, :3] @ np.eye(6)[:3], [*centre, 0.05, 1.0], [K_AVOID, DISTANCE])
+    args = (np.eye(6)[:, :3] @ np.eye(6)[:3], [*centre, 0.05, 1.0], [K_AVOID, DISTANCE],
+            [0.0, 0.6, 0.8])
     for mode in (1, 2):
         for k in range(14):
             seed = np.zeros(14)

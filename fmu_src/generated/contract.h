@@ -181,12 +181,13 @@ static const bool START_B[] = {false, true, true, false, false, false, false, fa
 typedef struct { char array; unsigned offset; } LawParam;
 static const LawParam LAW_PARAMS[N_LAW_PARAMS] = {{'r', R_NULL_STIFFNESS_POS}, {'r', R_NULL_STIFFNESS_ORI}, {'r', R_NULL_DAMPING_POS}, {'r', R_NULL_DAMPING_ORI}, {'r', R_K_AVOID}, {'r', R_AVOID_DISTANCE}, {'r', R_WRIST_DAMPING}, {'r', R_SELF_MOTION_DAMPING}, {'b', B_AVOID_ESCAPE}};
 /* Whole-arm avoidance of one obstacle (law.py arm_laws): arguments, results. */
-#define ARM_ARGS 5
+#define ARM_ARGS 6
 #define ARM_ARG_Q 0
 #define ARM_ARG_DQ 1
 #define ARM_ARG_PROJECTOR 2
 #define ARM_ARG_OBSTACLE 3
 #define ARM_ARG_PARAMS 4
+#define ARM_ARG_ESCAPE 5
 #define ARM_RESULTS 3
 #define ARM_RES_TAU 0
 #define ARM_RES_DISTANCE 1

@@ -139,7 +139,7 @@ const casadi_int* vic_arm1_sparsity_in(casadi_int i);
 const casadi_int* vic_arm1_sparsity_out(casadi_int i);
 int vic_arm1_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_arm1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_arm1_SZ_ARG 5
+#define vic_arm1_SZ_ARG 6
 #define vic_arm1_SZ_RES 3
 #define vic_arm1_SZ_IW 0
 #define vic_arm1_SZ_W 0
@@ -157,7 +157,7 @@ const casadi_int* vic_arm2_sparsity_in(casadi_int i);
 const casadi_int* vic_arm2_sparsity_out(casadi_int i);
 int vic_arm2_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_arm2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_arm2_SZ_ARG 5
+#define vic_arm2_SZ_ARG 6
 #define vic_arm2_SZ_RES 3
 #define vic_arm2_SZ_IW 0
 #define vic_arm2_SZ_W 0
@@ -175,7 +175,7 @@ const casadi_int* vic_arm1_fwd_sparsity_in(casadi_int i);
 const casadi_int* vic_arm1_fwd_sparsity_out(casadi_int i);
 int vic_arm1_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_arm1_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_arm1_fwd_SZ_ARG 6
+#define vic_arm1_fwd_SZ_ARG 7
 #define vic_arm1_fwd_SZ_RES 1
 #define vic_arm1_fwd_SZ_IW 0
 #define vic_arm1_fwd_SZ_W 0
@@ -193,7 +193,7 @@ const casadi_int* vic_arm2_fwd_sparsity_in(casadi_int i);
 const casadi_int* vic_arm2_fwd_sparsity_out(casadi_int i);
 int vic_arm2_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_arm2_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_arm2_fwd_SZ_ARG 6
+#define vic_arm2_fwd_SZ_ARG 7
 #define vic_arm2_fwd_SZ_RES 1
 #define vic_arm2_fwd_SZ_IW 0
 #define vic_arm2_fwd_SZ_W 0

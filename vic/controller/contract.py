@@ -58,7 +58,7 @@ GAINS = {"k_pos_min": (150.0, "pos"), "k_pos_max": (1000.0, "pos"),
 # Whole-arm avoidance of one obstacle (law.arm_laws), called per active obstacle: its inputs
 # (obstacle: one column of the law's obstacle matrix) and outputs (the closest capsule's
 # clearance, m, and index).
-ARM_INPUTS = ("q", "dq", "projector", "obstacle", "params")
+ARM_INPUTS = ("q", "dq", "projector", "obstacle", "params", "escape")
 ARM_OUTPUTS = ("tau", "distance", "part")
 ARM_PARAMS = ("k_avoid_arm", "avoid_distance")  # the FMU parameters of its params, in order
 NULL_SPACES = ("kinematic", "dynamic")  # the parameter null_space, by number

@@ -282,7 +282,9 @@ def arm_laws(model: WamModel, capsules) -> dict[int, ca.Function]:
     q, dq, p = x["q"], x["dq"], x["projector"]
     obstacle = ca.SX.sym("obstacle", len(contract.OBSTACLE_FIELDS))
     params = ca.SX.sym("params", len(contract.ARM_PARAMS))
+    escape = ca.SX.sym("escape", 3)  # the TCP's escape direction for this obstacle, or 0
     par = dict(zip(contract.ARM_PARAMS, ca.vertsplit(params)))
+    null_pos = (ca.SX.eye(6) - p)[:3, :3]
     field = {name: k for k, (name, *_) in enumerate(contract.OBSTACLE_FIELDS)}
     centre = ca.vertcat(obstacle[field["x"]], obstacle[field["y"]], obstacle[field["z"]])
     active = ca.if_else(obstacle[field["active"]] > 0.5, 1, 0)
@@ -300,8 +302,13 @@ def arm_laws(model: WamModel, capsules) -> dict[int, ca.Function]:
         lam = active * (1 - smoothstep(surface / par["avoid_distance"]))  # Eq. (22)
         columns = [ca.cross(axis, point - o) for axis, o in zip(axes, origins)]  # J_point
         # Eq. (21) at the point, without Eq. (24)'s switch-off while receding: an obstacle
-        # may come at a link that is not moving (measured: docs/fmu.md)
-        force = par["k_avoid_arm"] * lam * r / dist
+        # may come at a link that is not moving (measured: docs/fmu.md); steered along the
+        # TCP's escape direction as the null-space share of r / |r| falls (the obstacle on
+        # the path: r lies in the task, which the projection below takes out)
+        share = null_pos @ (r / dist)  # (the square root kept differentiable at 0)
+        weight = 1 - smoothstep(ca.sqrt(ca.dot(share, share) + 1e-18) / ESCAPE_SHARE)
+        weight = weight * ca.if_else(ca.dot(escape, escape) > 0.5, 1, 0)
+        force = par["k_avoid_arm"] * lam * (r / dist * (1 - weight) + weight * escape)
         tau[:len(columns)] += ca.vertcat(*(ca.dot(c, force) for c in columns))
         closer = surface < best
         best, part = ca.if_else(closer, surface, best), ca.if_else(closer, index, part)
@@ -314,7 +321,7 @@ def arm_laws(model: WamModel, capsules) -> dict[int, ca.Function]:
     kept = {1: tau - jac.T @ wrench,
             2: tau - jac.T @ (wrench - ca.vertcat(free @ wrench[:3], ca.SX.zeros(3)))}
     out = {}
-    inputs = [x["q"], x["dq"], p, obstacle, params]
+    inputs = [x["q"], x["dq"], p, obstacle, params, escape]
     for mode in (1, 2):
         out[mode] = ca.Function(f"vic_arm{mode}", inputs,
                                 [ca.densify(kept[mode]), best * active + (1 - active) * 1e3,
