@@ -131,7 +131,7 @@ def test_whole_arm_avoidance_keeps_every_link_clear_and_the_drinking_unchanged(t
         window = (log.t >= 4.5) & (log.t < 7.0)
         error = np.linalg.norm(log.ee_pos[window] - log.ref_pos[window], axis=1)
         drinking[name] = np.sqrt(np.mean(error ** 2))
-    # 2.70 mm against 1.53 mm RMS: the detour is larger and its return slower (issue 22 asks
+    # 2.74 mm against 1.53 mm RMS: the detour is larger and its return slower (issue 22 asks
     # for 0.5 mm: not met yet; docs/fmu.md)
     assert abs(drinking["one_obstacle_arm"] - drinking["one_obstacle"]) < 0.0015
     distance = logs["one_obstacle_arm"].controller["arm_distance"][:, 0]
