@@ -356,7 +356,14 @@ PANDA = {"tag": "panda_", "give_water": "give_water_panda", "one_obstacle": "one
          "push": "push_panda"}
 
 
-def _whole_arm(report: Report, paper: Run, arm: Run) -> None:
+def _tcp_clearance(log: Run, scenario: Scenario) -> np.ndarray:
+    """(n,) m: the TCP's distance from the first obstacle's surface at each step."""
+    ob = scenario.obstacles[0]
+    centres = np.array([ob.centre(t) for t in log.t])
+    return np.linalg.norm(log.ee_pos - centres, axis=1) - ob.radius
+
+
+def _whole_arm(report: Report, paper: Run, arm: Run, scenario: Scenario, figures: Path) -> None:
     summaries = {name: log.metadata["summary"] for name, log in (("paper", paper), ("arm", arm))}
     clear = {name: s["min_arm_clearance"]["ball"] for name, s in summaries.items()}
     touched = {name: s["contact_steps"]["ball"] for name, s in summaries.items()}
@@ -368,6 +375,20 @@ def _whole_arm(report: Report, paper: Run, arm: Run) -> None:
                f"{touched['arm']} steps with avoid_arm (one_obstacle_arm)",
                clear["arm"] >= 0.005 and touched["arm"] == 0)
     report.numbers["whole_arm"] = {**clear, "touched": touched}
+    fig = Figure(figsize=(8, 3.2), constrained_layout=True)
+    ax = fig.subplots()
+    for log, label in ((paper, "the paper's law (one_obstacle_solid)"),
+                       (arm, "avoid_arm (one_obstacle_arm)")):
+        ax.plot(log.arm_clearance["time"], 1e3 * log.arm_clearance["distance"][:, 0], label=label)
+        ax.plot(log.t, 1e3 * np.array(_tcp_clearance(log, scenario)), ":", lw=0.8,
+                label=f"TCP, {label.split(' (')[0]}")
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set(xlabel="t (s)", ylabel="clearance (mm)", ylim=(-40, 160),
+           title="The whole arm's clearance from a solid ball (closest link)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    report.figures.append(figures / "whole_arm.png")
+    fig.savefig(report.figures[-1], dpi=110)
 
 
 def _runs(folder: Path) -> dict[str, Scenario]:
@@ -433,7 +454,8 @@ def reproduce(out: str | Path, report_name: str = "report.md") -> Report:
                 _tank(report, logs["push_entering"], logs["push_entering_tank"])
                 _null_space(report, {"kinematic": logs["one_obstacle"],
                                      "dynamic": logs["one_obstacle_dynamic"]}, used)
-                _whole_arm(report, logs["one_obstacle_solid"], logs["one_obstacle_arm"])
+                _whole_arm(report, logs["one_obstacle_solid"], logs["one_obstacle_arm"],
+                           runs["one_obstacle_arm"], figures[robot])
     report.robot = "wam"
     (out / report_name).write_text(_markdown(report, out))
     return report
