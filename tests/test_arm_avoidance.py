@@ -8,7 +8,6 @@ import pytest
 from click.testing import CliRunner
 
 from vic.cli.main import main
-from vic.controller import contract
 from vic.controller.law import arm_directions, arm_laws, smoothstep
 from vic.logs.reader import read
 from vic.model import geometry

@@ -4,7 +4,6 @@ and without a traceback; work sized by a number is bounded before it starts; a s
 start-up ends any command with 128 + N and leaves nothing half-written."""
 
 import hashlib
-import os
 import resource
 import signal
 import subprocess

@@ -127,6 +127,7 @@ uniform = [1.0, 9.0]
 def test_local_cluster_gives_the_in_process_table(small, tmp_path):
     here = sweep(spec.load(small), tmp_path / "here", in_process=True, progress=False)
     again = sweep(spec.load(small), tmp_path / "again", in_process=True, progress=False)
+    assert again.executed == 4
     cluster = sweep(spec.load(small), tmp_path / "cluster", workers=2, progress=False)
     assert here.executed == cluster.executed == 4
     _same(_table(tmp_path / "here"), _table(tmp_path / "again"))  # bit-identical metrics

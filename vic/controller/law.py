@@ -279,7 +279,7 @@ def arm_laws(model: WamModel, capsules) -> dict[int, ca.Function]:
     shapes)."""
     n = len(model.chain.revolute)
     x = _symbols(n)
-    q, dq, p = x["q"], x["dq"], x["projector"]
+    q, p = x["q"], x["projector"]
     obstacle = ca.SX.sym("obstacle", len(contract.OBSTACLE_FIELDS))
     params = ca.SX.sym("params", len(contract.ARM_PARAMS))
     escape = ca.SX.sym("escape", 3)  # the TCP's escape direction for this obstacle, or 0
