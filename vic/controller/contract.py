@@ -60,7 +60,7 @@ GAINS = {"k_pos_min": (150.0, "pos"), "k_pos_max": (1000.0, "pos"),
 # clearance, m, and index).
 ARM_INPUTS = ("q", "dq", "projector", "obstacle", "params", "escape")
 ARM_OUTPUTS = ("tau", "distance", "part")
-ARM_PARAMS = ("k_avoid_arm", "avoid_distance")  # the FMU parameters of its params, in order
+ARM_PARAMS = ("k_avoid_arm", "avoid_distance_arm")  # the FMU parameters of its params, in order
 NULL_SPACES = ("kinematic", "dynamic")  # the parameter null_space, by number
 PASSIVITY = ("none", "energy tank")  # the parameter passivity, by number
 # The C2 smoothstep 10 s^3 - 15 s^4 + 6 s^5 (the lambda of Eq. 22, the escape's weight, the
@@ -166,6 +166,8 @@ def _table(peak_torque: tuple[float, ...], gains: tuple = ()) -> tuple[Var, ...]
             "repel every link from the obstacles, kept out of the task (modes 1 and 2)"),
         Var("k_avoid_arm", "Float64", "parameter", g["k_avoid_arm"],
             "repulsion of each link from an obstacle (whole-arm avoidance)", "N"),
+        Var("avoid_distance_arm", "Float64", "parameter", 0.05,
+            "a link's avoidance starts this far from an obstacle's surface", "m"),
         Var("passivity", "Int32", "parameter", 0, "0 none, 1 energy tank for the varying K_P",
             min=0, max=len(PASSIVITY) - 1),
         Var("tank_initial", "Float64", "parameter", 0.5, "energy tank: initial energy", "J"),

@@ -299,7 +299,7 @@ def arm_laws(model: WamModel, capsules) -> dict[int, ca.Function]:
         r = point - centre
         dist = ca.fmax(ca.norm_2(r), 1e-9)
         surface = dist - capsule.radius - obstacle[field["radius"]]
-        lam = active * (1 - smoothstep(surface / par["avoid_distance"]))  # Eq. (22)
+        lam = active * (1 - smoothstep(surface / par["avoid_distance_arm"]))  # Eq. (22)
         columns = [ca.cross(axis, point - o) for axis, o in zip(axes, origins)]  # J_point
         # Eq. (21) at the point, without Eq. (24)'s switch-off while receding: an obstacle
         # may come at a link that is not moving (measured: docs/fmu.md); steered along the
