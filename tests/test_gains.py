@@ -56,10 +56,10 @@ def test_the_wams_gains_are_the_reference_and_unchanged():
     assert gains.scale(WAM) == {"pos": 1.0, "ori": 1.0}
     assert FitOptions.for_robot(WAM, period=0.2) == FitOptions(period=0.2)
     starts = {v.name: v.start for v in contract.variables(WAM)}
-    assert {k: starts[k] for k in contract.GAINS} == {
+    assert {k: starts[k] for k in gains.GAINS} == {
         "k_pos_min": 150.0, "k_pos_max": 1000.0, "k_ori_min": 0.5, "k_ori_max": 6.0,
         "null_stiffness_pos": 100.0, "null_stiffness_ori": 0.5, "null_damping_pos": 35.0,
-        "null_damping_ori": 0.03, "k_avoid": 5.0}
+        "null_damping_ori": 0.03, "k_avoid": 5.0, "k_avoid_arm": 10.0}
 
 
 def test_another_robots_gains_scale_stiffness_damping_and_force_together():
@@ -71,7 +71,7 @@ def test_another_robots_gains_scale_stiffness_damping_and_force_together():
     assert (options.mass, options.inertia) == pytest.approx((3 * s["pos"], 0.0005 * s["ori"]))
     starts = {v.name: v.start for v in contract.variables(PANDA)}
     wam = {v.name: v.start for v in contract.variables(WAM)}
-    for name, (_, block) in contract.GAINS.items():
+    for name, (_, block) in gains.GAINS.items():
         assert starts[name] == pytest.approx(s[block] * wam[name])
     # omega = sqrt(K / Lambda) and zeta = D / (2 sqrt(K Lambda)) are the WAM's
     lam, lam_wam = gains.apparent_inertia(PANDA)[0], gains.apparent_inertia(WAM)[0]

@@ -21,6 +21,8 @@ import math
 import uuid
 from dataclasses import dataclass
 
+from vic.controller.gains import GAINS, parameter_starts
+
 N_JOINTS = 7  # the WAM's; a robot's own count is len(robot.joint_names) (variables(robot))
 MODES = ("gravity compensation", "Cartesian impedance", "latent-space impedance")  # by number
 N_OBSTACLES = 8  # obstacle inputs of the FMU; unused ones stay inactive
@@ -47,14 +49,6 @@ LAW_OUTPUTS = ("tau", "wrench", "tau_null", "lambda", "alpha", "ee_pos", "ee_qua
                "port_power", "damper_power", "escape")
 LAW_PARAMS = ("null_stiffness_pos", "null_stiffness_ori", "null_damping_pos", "null_damping_ori",
               "k_avoid", "avoid_distance", "wrist_damping", "self_motion_damping", "avoid_escape")
-# The FMU parameters that are gains: their WAM values and the block of the apparent inertia
-# whose ratio to the WAM's scales them for another robot (vic/controller/gains.py).
-# The stiffness ranges (Eq. 12) are also the fit's (vic.learning.stiffness).
-GAINS = {"k_pos_min": (150.0, "pos"), "k_pos_max": (1000.0, "pos"),
-         "k_ori_min": (0.5, "ori"), "k_ori_max": (6.0, "ori"),
-         "null_stiffness_pos": (100.0, "pos"), "null_stiffness_ori": (0.5, "ori"),
-         "null_damping_pos": (35.0, "pos"), "null_damping_ori": (0.03, "ori"),
-         "k_avoid": (5.0, "pos"), "k_avoid_arm": (10.0, "pos")}
 # Whole-arm avoidance of one obstacle (law.arm_laws), called per active obstacle: its inputs
 # (obstacle: one column of the law's obstacle matrix) and outputs (the closest capsule's
 # clearance, m, and index).
@@ -113,8 +107,6 @@ class Var:
 def variables(robot=None) -> tuple[Var, ...]:
     """The FMU's variables, in value-reference order, for `robot` (a vic.model.robots.Robot;
     default the WAM): its joints and, as the torque limits' start, its URDF's efforts."""
-    from vic.controller.gains import parameter_starts
-
     if robot is None:
         from vic.model.robots import WAM as robot
     return _table(tuple(float(t) for t in robot.torque_limits),

@@ -19,8 +19,16 @@ import hashlib
 import json
 
 from vic import cache
-from vic.controller.contract import GAINS
 from vic.model.robots import WAM, Robot
+
+# The FMU parameters that are gains (vic.controller.contract makes them parameters): their
+# WAM values and the block of the apparent inertia whose ratio to the WAM's scales them. The
+# stiffness ranges (Eq. 12) are also the fit's (vic.learning.stiffness).
+GAINS = {"k_pos_min": (150.0, "pos"), "k_pos_max": (1000.0, "pos"),
+         "k_ori_min": (0.5, "ori"), "k_ori_max": (6.0, "ori"),
+         "null_stiffness_pos": (100.0, "pos"), "null_stiffness_ori": (0.5, "ori"),
+         "null_damping_pos": (35.0, "pos"), "null_damping_ori": (0.03, "ori"),
+         "k_avoid": (5.0, "pos"), "k_avoid_arm": (10.0, "pos")}
 
 
 def apparent_inertia(robot: Robot) -> tuple[float, float]:
@@ -59,7 +67,7 @@ def scale(robot: Robot) -> dict[str, float]:
 
 
 def parameter_starts(robot: Robot) -> dict[str, float]:
-    """The robot's values of the FMU's gain parameters (contract.GAINS)."""
+    """The robot's values of the FMU's gain parameters (GAINS)."""
     s = scale(robot)
     return {name: s[block] * value for name, (value, block) in GAINS.items()}
 

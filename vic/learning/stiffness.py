@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vic.controller.contract import GAINS
+from vic.controller.gains import GAINS
 
 # The WAM's ranges (another robot's: vic.learning.options.FitOptions.for_robot)
 POSITION_RANGE = (GAINS["k_pos_min"][0], GAINS["k_pos_max"][0])  # N/m
