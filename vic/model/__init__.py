@@ -1,1 +1,1 @@
-"""The WAM as vic models it: its robot description (robot.py, the URDF), the URDF parsed into a chain, and CasADi functions built from it."""
+"""The robots as vic models them: robots as data (robots.py: the WAM, the Panda, a user's URDF), their URDFs parsed into chains, the CasADi functions built from them, and their collision geometry (geometry.py)."""
