@@ -3,7 +3,7 @@ import pybullet
 import pytest
 
 from vic.model import robot as description
-from vic.model.wam import build_model
+from vic.model.arm import build_model
 
 
 @pytest.fixture(scope="session")

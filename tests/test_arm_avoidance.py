@@ -12,7 +12,7 @@ from vic.controller.law import arm_directions, arm_laws, smoothstep
 from vic.logs.reader import read
 from vic.model import geometry
 from vic.model.robots import WAM
-from vic.model.wam import model_of
+from vic.model.arm import model_of
 
 K_AVOID, DISTANCE = 10.0, 0.05
 

@@ -144,7 +144,7 @@ def test_a_solid_obstacle_stops_the_arm_and_the_summary_says_so(tmp_path):
 
 def test_a_solid_obstacle_is_there_only_while_it_is_active(tmp_path):
     from vic.model.robots import WAM
-    from vic.model.wam import model_of
+    from vic.model.arm import model_of
 
     tcp = np.array(model_of(WAM).tcp_pose(WAM.ready)[0]).ravel()
     path = tmp_path / "s.toml"

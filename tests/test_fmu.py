@@ -433,7 +433,7 @@ def test_libcosim_runs_the_fmi2_fmu(files):
     from libcosimpy.CosimSlave import CosimLocalSlave
 
     from vic.controller.contract import offsets
-    from vic.model.wam import build_model
+    from vic.model.arm import build_model
 
     off = offsets()
     execution = CosimExecution.from_step_size(step_size=int(1e6))  # 1 ms in ns

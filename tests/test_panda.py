@@ -10,7 +10,7 @@ import pybullet
 import pytest
 
 from vic.model.robots import PANDA, SHIPPED
-from vic.model.wam import build_model
+from vic.model.arm import build_model
 
 HP = math.pi / 2
 # Franka's "Robot and interface specifications": (a_{i-1}, d_i, alpha_{i-1}), Craig's convention

@@ -179,7 +179,7 @@ def test_a_six_joint_arm_with_package_meshes_runs_every_mode(tmp_path):
     1 and 2 hold the TCP against a push and bring it back, through FMI 3 and FMI 2."""
     from vic.learning.schedule import hold, save
     from vic.model.robots import Robot
-    from vic.model.wam import model_of
+    from vic.model.arm import model_of
 
     folder = tmp_path / "pkgs" / "six_arm" / "meshes"
     folder.mkdir(parents=True)

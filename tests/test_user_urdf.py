@@ -10,7 +10,7 @@ import pytest
 
 from vic.model.robots import Robot
 from vic.model.urdf import UrdfError
-from vic.model.wam import build_model
+from vic.model.arm import build_model
 
 
 def _inertial(rng, mass=None) -> str:

@@ -2,7 +2,7 @@
 
     vic-run codegen              writes it into the checkout; --check only compares
 
-- wam_model.{c,h}: the symbolic WAM alone (vic/model/wam.py), four CasADi functions, each
+- wam_model.{c,h}: the symbolic WAM alone (vic/model/arm.py), four CasADi functions, each
   called as `int f(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real* w, int mem)` with work sizes from `f_work`; matrices are column-major:
       wam_tcp_pose(q[7]) -> pos[3], quat[4] (w, x, y, z)
@@ -28,7 +28,7 @@ import casadi as ca
 from vic.controller import contract
 from vic.controller.law import arm_directions, arm_laws, laws, torque_directions
 from vic.model import geometry
-from vic.model.wam import model_of
+from vic.model.arm import model_of
 
 GENERATED = ("wam_model.c", "wam_model.h", "vic_law.c", "vic_law.h", "vic_law_dynamic.c",
              "vic_law_dynamic.h", "contract.h")

@@ -41,7 +41,7 @@ def apparent_inertia(robot: Robot) -> tuple[float, float]:
         import numpy as np
 
         from vic.model.cached import write
-        from vic.model.wam import model_of
+        from vic.model.arm import model_of
 
         model = model_of(robot)
         jac = np.array(model.jacobian(robot.ready))

@@ -17,7 +17,7 @@ import casadi as ca
 from vic.controller import contract
 from vic.model.quaternion import pose_error, pose_error_rate
 from vic.model.robots import WAM
-from vic.model.wam import WamModel, build_model, link_frames_of
+from vic.model.arm import ArmModel, build_model, link_frames_of
 
 
 CSE = {"cse": True}  # CasADi merges repeated subexpressions (a smaller, faster C)
@@ -85,7 +85,7 @@ def _symbols(n: int):
     }
 
 
-def _cartesian_inertia_inverse(model: WamModel, q, jac):
+def _cartesian_inertia_inverse(model: ArmModel, q, jac):
     """A = J M^-1 J^T (6, 6), regularised near singularities, and a solve with M (7,) -> (7,).
 
     The guard: r = min_i d_i / s_i over the pivots of A = L D L^T, s = diag(A) (plus 1e-9 of
@@ -153,7 +153,7 @@ def _joint_damping(par, q, dq, wrist):
     return tau0
 
 
-def laws(model: WamModel | None = None, null_space: int = 0,
+def laws(model: ArmModel | None = None, null_space: int = 0,
          wrist: tuple[int, int, int] | None = WAM.wrist) -> dict[int, ca.Function]:
     """The torque laws, by mode, for the null-space projector `null_space` (0 kinematic, 1
     dynamic; mode 0 has none) and the robot's `wrist` (its Robot.wrist). Each maps
@@ -268,7 +268,7 @@ def torque_directions(law_functions: dict[int, ca.Function]) -> dict[int, ca.Fun
     return out
 
 
-def arm_laws(model: WamModel, capsules) -> dict[int, ca.Function]:
+def arm_laws(model: ArmModel, capsules) -> dict[int, ca.Function]:
     """Whole-arm avoidance of one obstacle, by mode (1, 2), over the robot's link capsules
     (vic.model.geometry.capsules; docs/fmu.md): per capsule, Eq. (21)'s repulsion at its
     point closest to the obstacle, with Eq. (22)'s activation from its surface, through the

@@ -63,7 +63,7 @@ def prepare_schedule(scenario: Scenario, out: Path) -> Path:
         return scenario.schedule
     if scenario.demonstrations is None:
         from vic.learning.schedule import hold, save
-        from vic.model.wam import model_of
+        from vic.model.arm import model_of
 
         robot = scenario.robot
         q0 = scenario.start if scenario.start is not None else np.array(robot.ready)
@@ -87,7 +87,7 @@ def start_configuration(scenario: Scenario, schedule_path: Path) -> np.ndarray:
     path = cache.folder("model") / f"start-{digest.hexdigest()[:16]}.json"
     if not path.exists():
         from vic.model import ik  # CasADi, only when the start is not known yet
-        from vic.model.wam import model_of
+        from vic.model.arm import model_of
 
         schedule = load(schedule_path)
         q, error = ik.solve(model_of(robot), schedule.ref_pos[0], schedule.ref_quat[0],

@@ -26,11 +26,11 @@ def model_key(robot=WAM) -> str:
 
 
 def link_frames(robot=WAM) -> tuple[list[str], str]:
-    """The links of the chain to the tool (child order) and `WamModel.link_frames`,
+    """The links of the chain to the tool (child order) and `ArmModel.link_frames`,
     serialized (casadi.Function.deserialize restores it)."""
     path = cache.folder("model") / f"link_frames-{model_key(robot)}.json"
     if not path.exists():
-        from vic.model.wam import model_of
+        from vic.model.arm import model_of
 
         model = model_of(robot)
         write(path, {"links": [j.child for j in model.chain.joints],

@@ -6,10 +6,10 @@ import casadi as ca
 import numpy as np
 
 from vic.model.quaternion import pose_error
-from vic.model.wam import WamModel
+from vic.model.arm import ArmModel
 
 
-def solve(model: WamModel, pos, quat, q0, *, iterations: int = 500, tol: float = 1e-10,
+def solve(model: ArmModel, pos, quat, q0, *, iterations: int = 500, tol: float = 1e-10,
           damping: float = 1e-4) -> tuple[np.ndarray, float]:
     """Joint angles (N,) putting the TCP at pos (3,), quat (4,) (w, x, y, z), by damped
     least-squares steps from q0; returns (q, final error norm). Limits are kept."""

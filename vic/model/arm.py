@@ -1,8 +1,9 @@
-"""CasADi SX functions of the Barrett WAM, built from the plant's URDF (plant/wam7.urdf).
+"""CasADi SX functions of a serial arm, built from its URDF (the WAM's: plant/wam7.urdf).
 
-Conventions (docs/model.md): base frame = world frame, z up; q in rad (7,); the TCP is the
-origin of link `wam_tool` (DH frame 7); quaternions are (w, x, y, z); the geometric Jacobian
-is 6 x 7 with linear rows over angular rows, both in the base frame.
+Conventions (docs/model.md): base frame = world frame, z up; q in rad (N,); the TCP is the
+origin of the robot's tool link (the WAM's `wam_tool`, DH frame 7); quaternions are
+(w, x, y, z); the geometric Jacobian is 6 x N with linear rows over angular rows, both in the
+base frame.
 """
 
 from __future__ import annotations
@@ -26,14 +27,14 @@ from vic.model.urdf import Chain, read_chain
 
 
 @dataclass(frozen=True)
-class WamModel:
-    """Symbolic model of a serial arm. Each field is a casadi.Function of q (7,) unless noted."""
+class ArmModel:
+    """Symbolic model of a serial arm. Each field is a casadi.Function of q (N,) unless noted."""
 
     chain: Chain
     tcp_pose: ca.Function  # q -> (position (3,) m, quaternion (4,) w,x,y,z)
-    jacobian: ca.Function  # q -> J (6, 7): [linear (m/rad); angular (1)]
-    gravity: ca.Function  # q -> g (7,) Nm, the torque that holds the arm still
-    mass_matrix: ca.Function  # q -> M (7, 7) kg m^2
+    jacobian: ca.Function  # q -> J (6, N): [linear (m/rad); angular (1)]
+    gravity: ca.Function  # q -> g (N,) Nm, the torque that holds the arm still
+    mass_matrix: ca.Function  # q -> M (N, N) kg m^2
     quat_rate: ca.Function  # Q (4,) -> H (3, 4) of Eq. (30)
     link_frames: ca.Function  # q -> (7, L): per link of `chain.joints` (child order) its
     #                           origin (m) over its quaternion w,x,y,z, in the base frame
@@ -72,7 +73,7 @@ def link_frames_of(chain: Chain, q: ca.SX):
 
 
 def build_model(urdf: str | Path = robot.URDF_PATH, tip: str = robot.TOOL_LINK,
-                gravity=robot.GRAVITY, base: str | None = None) -> WamModel:
+                gravity=robot.GRAVITY, base: str | None = None) -> ArmModel:
     """Build the symbolic model of the chain from link `base` (default: the URDF's root) to
     link `tip`; links after `tip` are not part of it."""
     chain = read_chain(urdf, tip, base)
@@ -120,7 +121,7 @@ def build_model(urdf: str | Path = robot.URDF_PATH, tip: str = robot.TOOL_LINK,
     # Outputs are densified so the generated C writes every entry (column-major), not a
     # sparse pattern the caller would have to know.
     dense = ca.densify
-    return WamModel(
+    return ArmModel(
         chain=chain,
         tcp_pose=ca.Function("wam_tcp_pose", [q], [dense(pos_tip), dense(quat_tip)], ["q"], ["pos", "quat"]),
         jacobian=ca.Function("wam_jacobian", [q], [dense(ca.vertcat(jac_lin, jac_ang))], ["q"], ["J"]),
@@ -132,6 +133,6 @@ def build_model(urdf: str | Path = robot.URDF_PATH, tip: str = robot.TOOL_LINK,
     )
 
 
-def model_of(robot) -> WamModel:
+def model_of(robot) -> ArmModel:
     """The symbolic model of a vic.model.robots.Robot: its chain from base to tool link."""
     return build_model(robot.urdf, robot.tool_link, base=robot.base_link)
