@@ -15,6 +15,8 @@ from vic.model.robots import WAM
 from vic.model.arm import model_of
 
 K_AVOID, DISTANCE = 10.0, 0.05
+NO_GLASS = [K_AVOID, DISTANCE, 0.0, 0.11, 0.05]  # k_avoid_arm, avoid_distance_arm, the glass
+GLASS = [K_AVOID, DISTANCE, 0.035, 0.11, 0.05]
 
 
 @pytest.fixture(scope="module")
@@ -69,27 +71,39 @@ def _reference(model, capsules, q, dq, centre, radius, projector, mode, escape=n
     return tau - full.T @ wrench
 
 
-@pytest.mark.parametrize("mode, steered", [(1, False), (2, False), (2, True)])
-def test_the_arms_torque_is_the_point_jacobians(arm, mode, steered):
-    """Plain, and steered along the TCP's escape direction (an obstacle on the path)."""
+@pytest.mark.parametrize("mode, steered, held", [(1, False, False), (2, False, False),
+                                                 (2, True, False), (2, False, True)])
+def test_the_arms_torque_is_the_point_jacobians(arm, mode, steered, held):
+    """Plain, steered along the TCP's escape direction (an obstacle on the path), and with a
+    held glass (a capsule on the tool link, its size from the parameters)."""
     model, capsules, laws = arm
-    rng = np.random.default_rng(mode + 2 * steered)
+    rng = np.random.default_rng(mode + 2 * steered + 4 * held)
     escape = np.array([0.0, 0.6, 0.8]) if steered else np.zeros(3)
+    params = GLASS if held else NO_GLASS
+    parts, pushed = [], False
+    if held:
+        capsules = [*capsules, geometry.Capsule(WAM.tool_link, np.array([0, 0, -0.005]),
+                                                np.array([0, 0, 0.105]), 0.035)]
     omega = np.linalg.qr(rng.normal(size=(6, 3)))[0]
     projector = omega @ omega.T
     for _ in range(5):
         q = np.array(WAM.ready) + rng.normal(0, 0.3, 7)
         dq = rng.normal(0, 0.5, 7)
         frames = model.link_frames(q)
-        elbow = np.array(frames)[:3, 4]  # near a link: some capsules inside avoid_distance
-        centre = elbow + rng.normal(0, 0.03, 3) + [0.0, 0.0, 0.12]
+        near = np.array(frames)[:3, -1 if held else 4]  # near the tool (the glass) or a link
+        centre = near + rng.normal(0, 0.02, 3) + [0.0, 0.0, 0.10]
         obstacle = [*centre, 0.05, 1.0]
         tau, distance, part = (np.array(v).ravel() for v in laws[mode](
-            q, dq, projector, obstacle, [K_AVOID, DISTANCE], escape))
+            q, dq, projector, obstacle, params, escape))
         reference = _reference(model, capsules, q, dq, centre, 0.05, projector, mode, escape)
         assert np.allclose(tau, reference, atol=1e-6, rtol=1e-5)  # PyBullet: float32 poses
         assert -1 < part[0] < len(capsules) and distance[0] < 0.5
-    inactive = laws[mode](q, dq, projector, [*centre, 0.05, 0.0], [K_AVOID, DISTANCE], escape)
+        parts.append(int(part[0]))
+        pushed |= bool(np.any(tau))
+    assert pushed  # some capsule was within reach
+    if held:
+        assert len(capsules) - 1 in parts  # and the glass was the closest part
+    inactive = laws[mode](q, dq, projector, [*centre, 0.05, 0.0], params, escape)
     assert not np.any(np.array(inactive[0])) and float(inactive[2]) == -1
 
 
@@ -99,8 +113,7 @@ def test_the_arms_directions_are_its_derivatives(arm):
     rng = np.random.default_rng(5)
     q, dq = np.array(WAM.ready) + rng.normal(0, 0.2, 7), rng.normal(0, 0.3, 7)
     centre = np.array(model.link_frames(q))[:3, 4] + [0.02, 0.03, 0.1]
-    args = (np.eye(6)[:, :3] @ np.eye(6)[:3], [*centre, 0.05, 1.0], [K_AVOID, DISTANCE],
-            [0.0, 0.6, 0.8])
+    args = (np.eye(6)[:, :3] @ np.eye(6)[:3], [*centre, 0.05, 1.0], GLASS, [0.0, 0.6, 0.8])
     for mode in (1, 2):
         for k in range(14):
             seed = np.zeros(14)
@@ -130,7 +143,7 @@ def test_whole_arm_avoidance_keeps_every_link_clear_and_the_drinking_unchanged(t
         window = (log.t >= 4.5) & (log.t < 7.0)
         error = np.linalg.norm(log.ee_pos[window] - log.ref_pos[window], axis=1)
         drinking[name] = np.sqrt(np.mean(error ** 2))
-    # 2.74 mm against 1.53 mm RMS: the detour is larger and its return slower (issue 22 asks
+    # 2.35 mm against 1.53 mm RMS: the detour is larger and its return slower (issue 22 asks
     # for 0.5 mm: not met yet; docs/fmu.md)
     assert abs(drinking["one_obstacle_arm"] - drinking["one_obstacle"]) < 0.0015
     distance = logs["one_obstacle_arm"].controller["arm_distance"][:, 0]

@@ -54,7 +54,8 @@ LAW_PARAMS = ("null_stiffness_pos", "null_stiffness_ori", "null_damping_pos", "n
 # clearance, m, and index).
 ARM_INPUTS = ("q", "dq", "projector", "obstacle", "params", "escape")
 ARM_OUTPUTS = ("tau", "distance", "part")
-ARM_PARAMS = ("k_avoid_arm", "avoid_distance_arm")  # the FMU parameters of its params, in order
+# the FMU parameters of its params, in order
+ARM_PARAMS = ("k_avoid_arm", "avoid_distance_arm", "glass_radius", "glass_height", "glass_offset")
 NULL_SPACES = ("kinematic", "dynamic")  # the parameter null_space, by number
 PASSIVITY = ("none", "energy tank")  # the parameter passivity, by number
 # The C2 smoothstep 10 s^3 - 15 s^4 + 6 s^5 (the lambda of Eq. 22, the escape's weight, the
@@ -160,6 +161,11 @@ def _table(peak_torque: tuple[float, ...], gains: tuple = ()) -> tuple[Var, ...]
             "repulsion of each link from an obstacle (whole-arm avoidance)", "N"),
         Var("avoid_distance_arm", "Float64", "parameter", 0.05,
             "a link's avoidance starts this far from an obstacle's surface", "m"),
+        Var("glass_radius", "Float64", "parameter", 0.0,
+            "a glass held along the tool's z axis, avoided as a link (0: none)", "m"),
+        Var("glass_height", "Float64", "parameter", 0.11, "the held glass's height", "m"),
+        Var("glass_offset", "Float64", "parameter", 0.05,
+            "the held glass's centre along the tool's z axis", "m"),
         Var("passivity", "Int32", "parameter", 0, "0 none, 1 energy tank for the varying K_P",
             min=0, max=len(PASSIVITY) - 1),
         Var("tank_initial", "Float64", "parameter", 0.5, "energy tank: initial energy", "J"),

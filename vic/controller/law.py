@@ -290,16 +290,25 @@ def arm_laws(model: ArmModel, capsules) -> dict[int, ca.Function]:
     active = ca.if_else(obstacle[field["active"]] > 0.5, 1, 0)
     frames = link_frames_of(model.chain, q)
     tau, best, part = ca.SX.zeros(n), ca.SX(1e3), ca.SX(-1)
-    for index, capsule in enumerate(capsules):
-        rot, origin, _, axes, origins = frames[capsule.link]
-        a, b = origin + rot @ ca.DM(capsule.a), origin + rot @ ca.DM(capsule.b)
+    # the held glass, a capsule on the tool link whose size the parameters give (0: none)
+    half = par["glass_height"] / 2
+    glass = (model.chain.joints[-1].child, ca.vertcat(0, 0, par["glass_offset"] - half),
+             ca.vertcat(0, 0, par["glass_offset"] + half), par["glass_radius"])
+    held = ca.if_else(par["glass_radius"] > 0, 1, 0)
+    parts = [(c.link, ca.DM(c.a), ca.DM(c.b), c.radius) for c in capsules] + [glass]
+    for index, (link, low, high, radius) in enumerate(parts):
+        rot, origin, _, axes, origins = frames[link]
+        a, b = origin + rot @ low, origin + rot @ high
         ab = b - a
         t = ca.fmin(ca.fmax(ca.dot(centre - a, ab) / (ca.dot(ab, ab) + 1e-12), 0), 1)
         point = a + t * ab
         r = point - centre
         dist = ca.fmax(ca.norm_2(r), 1e-9)
-        surface = dist - capsule.radius - obstacle[field["radius"]]
+        surface = dist - radius - obstacle[field["radius"]]
         lam = active * (1 - smoothstep(surface / par["avoid_distance_arm"]))  # Eq. (22)
+        if index == len(capsules):  # the glass: there only when held
+            lam = lam * held
+            surface = ca.if_else(held > 0, surface, 1e3)
         columns = [ca.cross(axis, point - o) for axis, o in zip(axes, origins)]  # J_point
         # Eq. (21) at the point, without Eq. (24)'s switch-off while receding: an obstacle
         # may come at a link that is not moving (measured: docs/fmu.md); steered along the

@@ -126,6 +126,15 @@ def _plant(scenario: Scenario, q0: np.ndarray, gui: bool):
     return wam
 
 
+def fmu_parameters(scenario: Scenario) -> dict:
+    """The FMU parameters a run sets: the mode, the scenario's [controller] values and, with
+    [scene] glass, the held glass (whole-arm avoidance keeps it clear too)."""
+    glass = {}
+    if scenario.glass is not None:
+        glass = dict(zip(("glass_radius", "glass_height", "glass_offset"), scenario.glass))
+    return {"mode": scenario.mode, **glass, **scenario.parameters}
+
+
 def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
              stop: StopRequest | None = None) -> Outcome:
     """Run the loop, a row per step into `sink`; `progress(steps_done)` is called now and
@@ -144,8 +153,7 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
     reason = "completed"
     started = clock.perf_counter()
     try:
-        controller = FmuController(setup.fmu, setup.fmi, {"mode": scenario.mode,
-                                                          **scenario.parameters})
+        controller = FmuController(setup.fmu, setup.fmi, fmu_parameters(scenario))
         wam = _plant(scenario, setup.q0, gui)
         controller.input("obstacle.radius")[:] = script.radii
         state_in = controller.joint_state

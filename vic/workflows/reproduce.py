@@ -496,7 +496,8 @@ DISCUSSION = """\
   goes 22 mm into the ball of one_obstacle while the TCP keeps 12.9 mm out; these balls are
   ghosts (`solid = false`, the paper's virtual safety zones). With a solid ball
   (`one_obstacle_solid`) the plant's contact stops the flange at 38 N. vic's whole-arm
-  avoidance (`avoid_arm`, docs/fmu.md) keeps it 11.3 mm clear (`one_obstacle_arm`); it is off
+  avoidance (`avoid_arm`, docs/fmu.md) keeps it and a held glass 16.2 mm clear
+  (`one_obstacle_arm`); it is off
   by default (it does not yet keep the arm out of an obstacle put down inside its reach, or
   the Panda's hand), so the rows above run the paper's law.
 - **Tracking** is compared between vic's two modes; the paper reports it only in its video.
