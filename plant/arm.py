@@ -342,8 +342,7 @@ class ArmPlant:
                                 basePosition=(centre - [0, 0, 1.5 * radius]).tolist())
         return centre
 
-    def attach_glass(self, offset=(0.0, 0.0, 0.05), radius: float = 0.035,
-                     height: float = 0.11) -> None:
+    def attach_glass(self, offset, radius: float, height: float) -> None:
         """Show a glass of water held at the TCP (visual only, no mass), `offset` in the tool frame."""
         visual = self._p.createVisualShape(self._p.GEOM_CYLINDER, radius=radius, length=height,
                                            rgbaColor=(0.6, 0.8, 1.0, 0.5))

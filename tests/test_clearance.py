@@ -157,3 +157,15 @@ def test_a_solid_obstacle_is_there_only_while_it_is_active(tmp_path):
     assert np.abs(log.q[:500] - np.array(WAM.ready)).max() < 1e-4  # nothing there yet
     assert log.contacts["time"].min() == pytest.approx(0.5, abs=2e-3)  # then it pushes
     assert np.abs(log.q[-1] - np.array(WAM.ready)).max() > 1e-3
+
+
+def test_a_robot_without_collision_shapes_has_no_arm_clearance(tmp_path):
+    (tmp_path / "arm.urdf").write_text(arm_urdf(7, seed=7))  # inertials only, no <collision>
+    path = tmp_path / "s.toml"
+    path.write_text('duration = 1.0\n[robot]\nurdf = "arm.urdf"\nbase_link = "base"\n'
+                    'tool_link = "tool"\nready = [0.1, -0.4, 0.3, 0.8, -0.2, 0.5, 0.1]\n'
+                    '[controller]\nmode = 0\n[[obstacles]]\nname = "ball"\nradius = 0.05\n'
+                    'position = [0.0, 0.0, 0.0]\n')
+    assert ArmClearance.of(load(path)) is None  # the summary then gives the TCP's alone
+    assert ArmClearance.of(load("give_water")) is None  # and so does a run without obstacles
+    assert ArmClearance.of(load("one_obstacle")) is not None

@@ -150,7 +150,7 @@ def test_head_and_glass(wam):
     mouth = np.array([0.6, 0.2, 0.3])
     centre = wam.add_head(mouth)
     assert np.linalg.norm(centre[:2]) > np.linalg.norm(mouth[:2])  # behind the mouth
-    wam.attach_glass(offset=(0, 0, 0.05))
+    wam.attach_glass(offset=(0, 0, 0.05), radius=0.035, height=0.11)
     body, _ = wam._glass
     for _ in range(50):
         wam.step(np.zeros(7))

@@ -218,7 +218,7 @@ OBSTACLE = {"name", "radius", "position", "velocity", "waypoints", "appear", "di
 PUSH = {"link", "force", "torque", "start", "duration"}
 PAUSE = {"start", "duration"}
 SCENE = {"mouth", "glass", "glass_radius", "glass_height"}
-GLASS_OFFSET = 0.05  # m along the tool's z axis: the held glass's centre
+GLASS_RADIUS = 0.035  # m, the held glass's default (the FMU's glass_radius 0 means none)
 
 
 def find_file(name_or_path: str | Path, shipped: dict[str, Path], error: type, what: str) -> Path:
@@ -398,9 +398,11 @@ def _glass(c: Checker, scene: dict) -> tuple | None:
         if size:
             c.fail(("scene", size[0]), "only with glass = true")
         return None
-    radius = c.number(scene, ("scene", "glass_radius"), 0.035, low=0.0, open_low=True)
-    height = c.number(scene, ("scene", "glass_height"), 0.11, low=0.0, open_low=True)
-    return (radius, height, GLASS_OFFSET)
+    fmu = contract.by_name()  # its height and where it is held: the FMU's defaults
+    radius = c.number(scene, ("scene", "glass_radius"), GLASS_RADIUS, low=0.0, open_low=True)
+    height = c.number(scene, ("scene", "glass_height"), fmu["glass_height"].start, low=0.0,
+                      open_low=True)
+    return (radius, height, fmu["glass_offset"].start)
 
 
 def _robot(c: Checker, arm: dict) -> Robot:

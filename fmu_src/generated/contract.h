@@ -20,7 +20,7 @@
 #define OBSTACLE_RADIUS 3
 #define OBSTACLE_ACTIVE 4
 
-#define VIC_TOKEN "{7ea44ed3-5c9a-556e-8659-2b980f81948d}"
+#define VIC_TOKEN "{a311ac33-1bc8-5d55-94cc-dcf111b054fa}"
 
 #define I_MODE 0
 #define B_ONLINE_STIFFNESS 0

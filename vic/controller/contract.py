@@ -117,7 +117,7 @@ def variables(robot=None) -> tuple[Var, ...]:
 @functools.cache
 def _table(peak_torque: tuple[float, ...], gains: tuple = ()) -> tuple[Var, ...]:
     """The variables of a robot with these torque limits (one per joint) and gains
-    ((name, start) of vic.controller.gains.SCALED; the WAM's where not given)."""
+    ((name, start) of vic.controller.gains.GAINS; the WAM's where not given)."""
     n = len(peak_torque)
     g = {name: value for name, (value, _) in GAINS.items()} | dict(gains)
     return (
@@ -200,11 +200,11 @@ def _table(peak_torque: tuple[float, ...], gains: tuple = ()) -> tuple[Var, ...]
         Var("lambda", "Float64", "output", None, "obstacle activation (Eq. 22)", "", N_OBSTACLES),
         Var("alpha", "Float64", "output", None, "obstacle deactivation (Eq. 24)", "", N_OBSTACLES),
         Var("arm_distance", "Float64", "output", None,
-            "per obstacle: the clearance of the closest link capsule (with avoid_arm; else 1000)",
-            "m",
-            N_OBSTACLES),
+            "per active obstacle, with avoid_arm: the closest link capsule's clearance (else 1000)",
+            "m", N_OBSTACLES),
         Var("arm_part", "Float64", "output", None,
-            "per obstacle: that capsule's index (-1 when inactive)", "", N_OBSTACLES),
+            "per active obstacle, with avoid_arm: that capsule's index (else -1)", "",
+            N_OBSTACLES),
         Var("tank_energy", "Float64", "output", None, "energy in the tank (passivity 1)", "J"),
         Var("port_power", "Float64", "output", None,
             "power the variable part of K_P puts into the robot", "W"),

@@ -270,13 +270,13 @@ def torque_directions(law_functions: dict[int, ca.Function]) -> dict[int, ca.Fun
 
 def arm_laws(model: ArmModel, capsules) -> dict[int, ca.Function]:
     """Whole-arm avoidance of one obstacle, by mode (1, 2), over the robot's link capsules
-    (vic.model.geometry.capsules; docs/fmu.md): per capsule, Eq. (21)'s repulsion at its
-    point closest to the obstacle, with Eq. (22)'s activation from its surface, through the
-    point's Jacobian; the sum kept out of
-    the task: in mode 1 the joint null space of J (Eq. 3's projector), in mode 2 that and the
-    TCP's motion along the null space's position directions (where Eq. 21 moves it). Maps contract.ARM_INPUTS to ARM_OUTPUTS: the torque, and the closest
-    capsule's clearance and index (the controller's view of the arm: capsules hold the
-    shapes)."""
+    (vic.model.geometry.capsules) and a held glass (docs/fmu.md): per capsule, Eq. (21)'s
+    repulsion at its point closest to the obstacle, with Eq. (22)'s activation from its
+    surface, through the point's Jacobian; the sum kept out of the task: in mode 1 the joint
+    null space of J (Eq. 3's projector), in mode 2 that and the TCP's motion along the null
+    space's position directions (where Eq. 21 moves it). Maps contract.ARM_INPUTS to
+    ARM_OUTPUTS: the torque, and the closest capsule's clearance and index (the controller's
+    view of the arm: capsules hold the shapes)."""
     n = len(model.chain.revolute)
     x = _symbols(n)
     q, p = x["q"], x["projector"]
@@ -326,9 +326,8 @@ def arm_laws(model: ArmModel, capsules) -> dict[int, ca.Function]:
     # position block of I - P, as the TCP's own repulsion moves; Eq. 23).
     jac = model.jacobian(q)
     wrench = _chol_solve(jac @ jac.T, jac @ tau)
-    free = (ca.SX.eye(6) - p)[:3, :3]
     kept = {1: tau - jac.T @ wrench,
-            2: tau - jac.T @ (wrench - ca.vertcat(free @ wrench[:3], ca.SX.zeros(3)))}
+            2: tau - jac.T @ (wrench - ca.vertcat(null_pos @ wrench[:3], ca.SX.zeros(3)))}
     out = {}
     inputs = [x["q"], x["dq"], p, obstacle, params, escape]
     for mode in (1, 2):

@@ -13,6 +13,13 @@ from vic.scenario import Scenario
 
 
 class ArmClearance:
+    @classmethod
+    def of(cls, scenario: Scenario) -> ArmClearance | None:
+        """The scenario's, or None when there is nothing to measure (no obstacle, or a robot
+        without collision shapes)."""
+        clearance = cls(scenario) if scenario.obstacles else None
+        return clearance if clearance is not None and clearance.shapes else None
+
     def __init__(self, scenario: Scenario):
         robot = scenario.robot
         self.links = tree(robot.description, robot.chain)
@@ -26,6 +33,4 @@ class ArmClearance:
     def measure(self, q: np.ndarray, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """At joint angles q (n, N) with the obstacles' centres (n, k, 3): the arm's clearance
         (n, k) m (negative: inside) and the index into `names` of the closest part (n, k)."""
-        if not self.shapes:
-            return np.full(centres.shape[:2], np.inf), np.zeros(centres.shape[:2], int)
         return distances(self.shapes, link_poses(self.links, q), centres, self.radii)

@@ -81,7 +81,7 @@ class Tally:
         self.steps, self.sq_pos, self.sq_ori, self.max_pos, self.phase = 0, 0.0, 0.0, 0.0, 0.0
         self.saturated = 0
         self.clearance: dict[str, float] = {}
-        self.arm = ArmClearance(scenario) if scenario.obstacles else None
+        self.arm = ArmClearance.of(scenario)
         self.arm_clearance: dict[str, tuple[float, str]] = {}  # obstacle -> (m, part)
         solid = [ob.name for ob in scenario.obstacles if ob.solid]
         self.contacts, self.peak = dict.fromkeys(solid, 0), dict.fromkeys(solid, 0.0)
@@ -101,17 +101,18 @@ class Tally:
             obstacles = self.scenario.obstacles
             centres, active, _ = self.script.steps(start, start + len(rows))
             centres, active = centres[:, :len(obstacles)], active[:, :len(obstacles)]
-            arm, part = self.arm.measure(rows[:, row["q"]], centres)
+            if self.arm is not None:
+                arm, part = self.arm.measure(rows[:, row["q"]], centres)
             force = rows[:, row["contact"]]
             for i, ob in enumerate(obstacles):
                 if ob.solid:
                     self.contacts[ob.name] += int(np.count_nonzero(force[:, i] > 0))
                     self.peak[ob.name] = max(self.peak[ob.name], float(force[:, i].max()))
-            for i, ob in enumerate(obstacles):
                 mask = active[:, i]
                 if mask.any():
                     d = float(np.min(np.linalg.norm(ee[mask] - centres[mask, i], axis=1))) - ob.radius
                     self.clearance[ob.name] = min(self.clearance.get(ob.name, np.inf), d)
+                if mask.any() and self.arm is not None:
                     k = np.flatnonzero(mask)[np.argmin(arm[mask, i])]
                     if arm[k, i] < self.arm_clearance.get(ob.name, (np.inf,))[0]:
                         self.arm_clearance[ob.name] = (float(arm[k, i]),

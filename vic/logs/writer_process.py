@@ -161,7 +161,8 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
         rows[:, sl.span("ee_pos", "ee_quat")], rows[:, sl.span("ref_pos", "ref_quat")])
     columns, places = _json_columns(len(init["joint_names"]))
     # the whole arm's clearance, for the rows that log it, at once
-    c_rows = [i for i in range(len(rows)) if names and (start + i) % T.CLEARANCE_EVERY == 0]
+    c_rows = [i for i in range(len(rows))
+              if init.get("clearance") is not None and (start + i) % T.CLEARANCE_EVERY == 0]
     clearance = {}
     if c_rows:
         distance, part = init["clearance"].measure(rows[c_rows, q], centres[c_rows, :len(names)])

@@ -40,7 +40,7 @@ def writer_init(scenario: Scenario, script: Script) -> dict:
             "step": scenario.step, "mode": scenario.mode, "links": links,
             "link_frames": link_frames,
             "obstacles": [(ob.name, ob.radius) for ob in scenario.obstacles],
-            "clearance": ArmClearance(scenario) if scenario.obstacles else None,
+            "clearance": ArmClearance.of(scenario),
             "script": script.steps,
             "pushes": [{"link": p.link, "start": p.start, "duration": p.duration,
                         "force": p.force.tolist(), "torque": p.torque.tolist()}
