@@ -74,9 +74,11 @@ int main(int argc, char **argv) {
         {"mode 2, 2 obstacles, tank", 2, false, 2, 1, 0},
         {"mode 2, 2 obstacles, dynamic projector", 2, false, 2, 0, 1},
         {"mode 2, 2 obstacles, tank, dynamic projector", 2, false, 2, 1, 1},
+        {"mode 2, 1 obstacle, whole-arm avoidance", 2, false, 1, 0, 2},
         {"mode 2, 2 obstacles, whole-arm avoidance", 2, false, 2, 0, 2},
+        {"mode 2, 8 obstacles, whole-arm avoidance", 2, false, 8, 0, 2},
     };
-    enum { CASES = 9, ROUNDS = 7 };
+    enum { CASES = 11, ROUNDS = 7 };
     double times[CASES][ROUNDS], median[CASES];
     run(argv[1], 2, false, 2, 0, 0, steps / 4);  /* warm up caches and the CPU clock */
     for (int round = 0; round < ROUNDS; round++)  /* interleaved, so noise hits all alike */

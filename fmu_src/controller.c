@@ -28,13 +28,15 @@ static const LawFn DIRECTIONS[N_NULL_SPACES][N_MODES] = {  /* d tau / d (q, dq) 
                     vic_law1_dynamic_fwd_SZ_IW, MAX2(vic_law2_dynamic_fwd_SZ_IW, 1))
 #define FWD_W MAX5(vic_law0_fwd_SZ_W, vic_law1_fwd_SZ_W, vic_law2_fwd_SZ_W, \
                    vic_law1_dynamic_fwd_SZ_W, MAX2(vic_law2_dynamic_fwd_SZ_W, 1))
-/* Whole-arm avoidance of one obstacle, by mode (none in mode 0), and its directions. */
-static const LawFn ARMS[N_MODES] = {NULL, vic_arm1, vic_arm2};
-static const LawFn ARM_DIRECTIONS[N_MODES] = {NULL, vic_arm1_fwd, vic_arm2_fwd};
-#define ARM_IW MAX2(MAX2(vic_arm1_SZ_IW, vic_arm2_SZ_IW), 1)
-#define ARM_W MAX2(MAX2(vic_arm1_SZ_W, vic_arm2_SZ_W), 1)
-#define ARM_FWD_IW MAX2(MAX2(vic_arm1_fwd_SZ_IW, vic_arm2_fwd_SZ_IW), 1)
-#define ARM_FWD_W MAX2(MAX2(vic_arm1_fwd_SZ_W, vic_arm2_fwd_SZ_W), 1)
+/* Whole-arm avoidance: one obstacle's push and its directions, and the pushes' sum kept out
+ * of the task by mode (none in mode 0), and its directions. */
+static const LawFn KEEPS[N_MODES] = {NULL, vic_arm_keep1, vic_arm_keep2};
+static const LawFn KEEP_DIRECTIONS[N_MODES] = {NULL, vic_arm_keep1_fwd, vic_arm_keep2_fwd};
+#define ARM_IW MAX5(vic_arm_push_SZ_IW, vic_arm_keep1_SZ_IW, vic_arm_keep2_SZ_IW, 1, 1)
+#define ARM_W MAX5(vic_arm_push_SZ_W, vic_arm_keep1_SZ_W, vic_arm_keep2_SZ_W, 1, 1)
+#define ARM_FWD_IW MAX5(vic_arm_push_fwd_SZ_IW, vic_arm_keep1_fwd_SZ_IW, \
+                        vic_arm_keep2_fwd_SZ_IW, 1, 1)
+#define ARM_FWD_W MAX5(vic_arm_push_fwd_SZ_W, vic_arm_keep1_fwd_SZ_W, vic_arm_keep2_fwd_SZ_W, 1, 1)
 #define N_CATEGORIES 3
 #define MESSAGE_SIZE 1024
 #define PATH_SIZE 2048
@@ -47,8 +49,8 @@ typedef char force_then_moment[R_MOMENT == R_FORCE + 3 ? 1 : -1];
 typedef char law_args_match_the_contract[
     vic_law0_SZ_ARG == LAW_ARGS && vic_law2_SZ_ARG == LAW_ARGS && vic_law0_SZ_RES == LAW_RESULTS &&
     vic_law2_SZ_RES == LAW_RESULTS && vic_law2_dynamic_SZ_ARG == LAW_ARGS &&
-    vic_law2_dynamic_SZ_RES == LAW_RESULTS && vic_arm1_SZ_ARG == ARM_ARGS &&
-    vic_arm2_SZ_RES == ARM_RESULTS ? 1 : -1];
+    vic_law2_dynamic_SZ_RES == LAW_RESULTS && vic_arm_push_SZ_ARG == ARM_ARGS &&
+    vic_arm_push_SZ_RES == ARM_RESULTS && vic_arm_keep2_SZ_ARG == KEEP_ARGS ? 1 : -1];
 
 static const char *const CATEGORIES[N_CATEGORIES] = {"logEvents", "logStatusWarning", "logStatusError"};
 
@@ -549,11 +551,23 @@ static void arm_input(const Controller *c, const LawInput *in, int k, double par
     arg[ARM_ARG_ESCAPE] = &c->escape[3 * k];  /* this step's, from the law (0 if none) */
 }
 
-/* Whole-arm avoidance (law.py arm_laws), with avoid_arm: one call per active obstacle, its
- * torque added to tau and its closest capsule's clearance an output. */
+/* The arguments of the pushes' sum kept out of the task (law.py arm_keep). */
+static void keep_input(const Controller *c, const double *arg[KEEP_ARGS]) {
+    arg[KEEP_ARG_JACOBIAN] = c->jacobian;
+    arg[KEEP_ARG_PROJECTOR] = c->schedule->projector;
+    arg[KEEP_ARG_TAU] = c->arm_push;
+}
+
+/* Whole-arm avoidance (law.py arm_push, arm_keep), with avoid_arm: one push per active
+ * obstacle, each closest capsule's clearance an output; their sum (kept in arm_push for the
+ * torque Jacobian) is kept out of the task once and added to tau. */
 static void arm_avoidance(Controller *c, const LawInput *in, double tau[N_JOINTS]) {
     double *r = c->v.r;
     int mode = c->v.i[I_MODE];
+    casadi_int iw[ARM_IW];
+    double w[ARM_W];
+    c->arm_active = false;
+    memset(c->arm_push, 0, sizeof c->arm_push);
     for (int k = 0; k < N_OBSTACLES; k++) {
         r[R_ARM_DISTANCE + k] = 1e3;
         r[R_ARM_PART + k] = -1.0;
@@ -564,12 +578,18 @@ static void arm_avoidance(Controller *c, const LawInput *in, double tau[N_JOINTS
         res[ARM_RES_TAU] = push;
         res[ARM_RES_DISTANCE] = &r[R_ARM_DISTANCE + k];
         res[ARM_RES_PART] = &r[R_ARM_PART + k];
-        casadi_int iw[ARM_IW];
-        double w[ARM_W];
         arm_input(c, in, k, params, arg);
-        ARMS[mode](arg, res, iw, w, 0);
-        for (int j = 0; j < N_JOINTS; j++) tau[j] += push[j];
+        vic_arm_push(arg, res, iw, w, 0);
+        for (int j = 0; j < N_JOINTS; j++) c->arm_push[j] += push[j];
+        c->arm_active = true;
     }
+    if (!c->arm_active) return;
+    const double *arg[KEEP_ARGS];
+    double kept[N_JOINTS];
+    double *res[1] = {kept};
+    keep_input(c, arg);
+    KEEPS[mode](arg, res, iw, w, 0);
+    for (int j = 0; j < N_JOINTS; j++) tau[j] += kept[j];
 }
 
 Status controller_outputs(Controller *c) {
@@ -593,6 +613,7 @@ Status controller_outputs(Controller *c) {
     res[LAW_RES_PORT_POWER] = &r[R_PORT_POWER];
     res[LAW_RES_DAMPER_POWER] = &c->damper_power;
     res[LAW_RES_ESCAPE] = c->escape;
+    res[LAW_RES_JACOBIAN] = c->jacobian;
     casadi_int iw[LAW_IW];
     double w[LAW_W];
     LawFn law = LAWS[c->v.i[I_NULL_SPACE]][c->v.i[I_MODE]];
@@ -641,6 +662,37 @@ Status controller_outputs(Controller *c) {
     return ST_OK;
 }
 
+/* The whole-arm avoidance's share of the torque Jacobian: per column k (the unit seed k of
+ * (q, dq)), the pushes' directions summed, then the kept sum's direction (arm_keep's, with
+ * the seed's q part and that sum). */
+static void arm_directions(Controller *c, const LawInput *in) {
+    casadi_int iw[ARM_FWD_IW];
+    double w[ARM_FWD_W], seed[2 * N_JOINTS] = {0};
+    double params[N_ARM_PARAMS];
+    for (int k = 0; k < 2 * N_JOINTS; k++) {
+        double dpush[N_JOINTS] = {0}, column[N_JOINTS];
+        double *res[1] = {column};
+        seed[k] = 1.0;
+        for (int o = 0; o < N_OBSTACLES; o++) {
+            if (!c->v.b[B_OBSTACLE_ACTIVE + o]) continue;
+            const double *arg[ARM_ARGS + 1];
+            arm_input(c, in, o, params, arg);
+            arg[ARM_ARGS] = seed;
+            vic_arm_push_fwd(arg, res, iw, w, 0);
+            for (int j = 0; j < N_JOINTS; j++) dpush[j] += column[j];
+        }
+        const double *arg[KEEP_FWD_ARGS];
+        arg[KEEP_FWD_ARG_Q] = in->arg[LAW_ARG_Q];
+        arg[KEEP_FWD_ARG_PROJECTOR] = c->schedule->projector;
+        arg[KEEP_FWD_ARG_TAU] = c->arm_push;
+        arg[KEEP_FWD_ARG_SEED] = seed;  /* its q part */
+        arg[KEEP_FWD_ARG_DTAU] = dpush;
+        KEEP_DIRECTIONS[c->v.i[I_MODE]](arg, res, iw, w, 0);
+        seed[k] = 0.0;
+        for (int j = 0; j < N_JOINTS; j++) c->dtau[N_JOINTS * k + j] += column[j];
+    }
+}
+
 Status controller_torque_jacobian(Controller *c) {
     Status status = controller_outputs(c);
     if (status == ST_OK) status = check_mode(c);
@@ -658,24 +710,7 @@ Status controller_torque_jacobian(Controller *c) {
         DIRECTIONS[c->v.i[I_NULL_SPACE]][c->v.i[I_MODE]](arg, res, iw, w, 0);
         seed[k] = 0.0;
     }
-    int mode = c->v.i[I_MODE];
-    if (mode > 0 && c->v.b[B_AVOID_ARM])  /* the arm's avoidance moves with q and dq too */
-        for (int o = 0; o < N_OBSTACLES; o++) {
-            if (!c->v.b[B_OBSTACLE_ACTIVE + o]) continue;
-            const double *arm[ARM_ARGS + 1];
-            double params[N_ARM_PARAMS];
-            arm_input(c, &in, o, params, arm);
-            casadi_int arm_iw[ARM_FWD_IW];
-            double arm_w[ARM_FWD_W], column[N_JOINTS];
-            arm[ARM_ARGS] = seed;
-            for (int k = 0; k < 2 * N_JOINTS; k++) {
-                double *res[1] = {column};
-                seed[k] = 1.0;
-                ARM_DIRECTIONS[mode](arm, res, arm_iw, arm_w, 0);
-                seed[k] = 0.0;
-                for (int j = 0; j < N_JOINTS; j++) c->dtau[N_JOINTS * k + j] += column[j];
-            }
-        }
+    if (c->arm_active) arm_directions(c, &in);
     for (int j = 0; j < N_JOINTS; j++)  /* a clamped torque does not move with the inputs */
         if (c->clamped[j])
             for (int k = 0; k < 2 * N_JOINTS; k++) c->dtau[N_JOINTS * k + j] = 0.0;

@@ -53,6 +53,9 @@ typedef struct {
     double escape[3 * N_OBSTACLES];  /* the escape directions of the last evaluation */
     double dtau[N_JOINTS * 2 * N_JOINTS];  /* d tau / d (q, dq), see controller_torque_jacobian */
     bool clamped[N_JOINTS];
+    double jacobian[N_TWIST * N_JOINTS];  /* J at the last evaluation (column-major; modes 1-2) */
+    double arm_push[N_JOINTS];  /* N m, the arm's pushes summed at the last evaluation */
+    bool arm_active;            /* whether any push was computed then (avoid_arm, an obstacle) */
 } Controller;
 
 /* resources: the FMU's resources folder (with a trailing separator), or NULL. */

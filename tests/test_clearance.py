@@ -3,6 +3,7 @@ closest points between the URDF's collision shapes and the obstacle, replayed fr
 joint states: the WAM, the Panda, a user's URDF with mesh links, and a held glass. And where
 it is reported: the summary, the log's /arm_clearance, sweeps' arm_clearance metrics."""
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -19,6 +20,7 @@ from vic.logs.reader import read
 from vic.model import geometry
 from vic.plant.arm import ArmPlant
 from vic.scenario import load
+from vic.workflows.run import run
 
 BASELINES = Path(__file__).resolve().parent / "baselines"
 
@@ -59,14 +61,20 @@ def _replay(scenario, log, every=25):
     return log.q[steps], centres
 
 
-@pytest.mark.parametrize("name", ["one_obstacle", "two_obstacles", "one_obstacle_panda"])
-def test_the_arms_clearance_is_pybullets_on_the_shipped_robots(name):
+@pytest.mark.parametrize("name, law", [("one_obstacle", "vic"), ("two_obstacles", "vic"),
+                                       ("one_obstacle", "paper"), ("one_obstacle_panda", "paper")])
+def test_the_arms_clearance_is_pybullets_on_the_shipped_robots(name, law):
     scenario = load(name)
-    log = read(BASELINES / f"{name}.mcap")
+    if law == "paper" and scenario.parameters.get("avoid_arm", True):
+        scenario = dataclasses.replace(scenario.papers_law(), glass=None)  # as recorded
+        log = read(BASELINES / "paper" / f"{name}.mcap")
+    else:
+        log = read(BASELINES / f"{name}.mcap")
     q, centres = _replay(scenario, log)
     vic, _ = ArmClearance(scenario).measure(q, centres)
     assert np.abs(vic - _pybullet(scenario, q, centres)).max() < 1e-3
-    assert vic.min() < 0  # the paper's law: the arm goes into the ball (issue 22)
+    # the paper's law runs the arm into the ball (issue 22); vic's keeps it and the glass out
+    assert vic.min() < 0 if law == "paper" else vic.min() > 0.005
 
 
 def test_a_users_mesh_links_and_a_held_glass_are_measured_as_pybullet_does(tmp_path):
@@ -105,8 +113,9 @@ def test_the_summary_the_log_and_a_sweep_report_the_arms_clearance(tmp_path):
     for k, ob in enumerate(scenario.obstacles):  # every step, where the obstacle is there
         assert summary["min_arm_clearance"][ob.name] == pytest.approx(every[active[:, k], k].min())
         assert f"obstacle {ob.name:<7} minimum clearance TCP" in result.output
-        assert summary["arm_clearance_part"][ob.name] in ("wam_link7", "wam_link6")
-    assert "the arm went inside it" in result.output
+        assert summary["arm_clearance_part"][ob.name] in ("wam_link7", "wam_link6", "glass")
+        assert summary["min_arm_clearance"][ob.name] > 0.005  # vic's law: kept clear
+    assert "the arm went inside it" not in result.output and "touched" not in result.output
     logged = log.arm_clearance
     assert logged["obstacles"] == ["first", "second"] and len(logged["time"]) == len(log.t) // 10
     assert np.allclose(logged["distance"], every[::10])
@@ -120,7 +129,7 @@ def test_the_summary_the_log_and_a_sweep_report_the_arms_clearance(tmp_path):
     rows = [json.loads(line) for line in (tmp_path / "sweep" / "runs.jsonl").read_text()
             .splitlines()]
     arm = sorted(r["metrics"]["arm_clearance.ball"] for r in rows)
-    assert arm[0] < arm[1] < 0 and all(r["metrics"]["clearance.ball"] > arm[0] for r in rows)
+    assert 0.005 < arm[0] and all(r["metrics"]["clearance.ball"] > arm[0] for r in rows)
 
 
 def test_a_solid_obstacle_stops_the_arm_and_the_summary_says_so(tmp_path):
@@ -133,9 +142,9 @@ def test_a_solid_obstacle_stops_the_arm_and_the_summary_says_so(tmp_path):
     assert steps > 100 and 5 < peak < 200  # it leans on the ball, and is held
     assert f"touched by the arm in {steps} steps, peak force {peak:.1f} N" in result.output
     assert summary["min_arm_clearance"]["ball"] > -0.002  # contact keeps it out (to Bullet's slop)
-    ghost = tmp_path / "ghost.mcap"
-    assert CliRunner().invoke(main, ["run", "one_obstacle", "-o", str(ghost)]).exit_code == 0
-    ghost = read(ghost).metadata["summary"]  # the same ball, solid = false: no contact
+    ghost = load("one_obstacle_solid").papers_law()  # the same ball, solid = false
+    run(dataclasses.replace(ghost, output=tmp_path / "ghost.mcap"))
+    ghost = read(tmp_path / "ghost.mcap").metadata["summary"]  # no contact: it goes in
     assert ghost["min_arm_clearance"]["ball"] < -0.02 and ghost["contact_steps"] == {}
     contacts = log.contacts  # every touching step, and the step each contact ends
     touching = contacts["force"][:, 0] > 0

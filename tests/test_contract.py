@@ -117,7 +117,7 @@ from vic.scenario import ScenarioError, load
 from vic.workflows.run import run
 from vic.logs.reader import read
 
-scenario = dataclasses.replace(load("one_obstacle"), duration=3.0, output=out / "run.mcap")
+scenario = dataclasses.replace(load("one_obstacle").papers_law(), duration=3.0, output=out / "run.mcap")
 summary = run(scenario)
 log = read(scenario.output)
 md = read_model_description(str(out / "run.fmi3.fmu"))

@@ -1,5 +1,6 @@
 """Obstacles on the path (avoid_escape): one_obstacle_on_path and two balls on the path, through
-FMPy and PyBullet, against the paper's law (escape off), from the logs."""
+FMPy and PyBullet, against the paper's law (escape off), from the logs. Eq. (21) repels the TCP
+alone here (Scenario.papers_law: avoid_arm off); test_arm_avoidance runs the whole arm."""
 
 import dataclasses
 
@@ -44,7 +45,7 @@ def _detours(log, big=0.02, near=0.01):
 @pytest.fixture(scope="module")
 def on_path(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("escape")
-    scenario = load("one_obstacle_on_path")
+    scenario = load("one_obstacle_on_path").papers_law()
     return scenario, _run(tmp, scenario, "on"), _run(tmp, scenario, "off", avoid_escape=False)
 
 
@@ -85,11 +86,13 @@ def test_the_escape_direction_does_not_dither(on_path):
 
 
 def test_two_balls_on_the_path_are_avoided(tmp_path):
-    base = load("two_obstacles")
+    base = load("two_obstacles").papers_law()
     obstacles = []
-    for ob in base.obstacles:  # two_obstacles' balls, moved onto the path (y = 0)
+    # two balls on the path (y = 0): the first at two_obstacles' first, the second 8 cm further
+    # up, where the TCP alone can still go round it (the arm cannot: it is there at the mouth)
+    for ob, centre in zip(base.obstacles, ([0.5256, 0.0, 0.3672], [0.5358, 0.0, 0.4423])):
         waypoints = ob.waypoints.copy()
-        waypoints[:, 2] = 0.0
+        waypoints[:, 1:] = centre
         obstacles.append(dataclasses.replace(ob, waypoints=waypoints))
     scenario = dataclasses.replace(base, obstacles=tuple(obstacles))
     log = _run(tmp_path, scenario, "two")

@@ -186,7 +186,7 @@ def test_mode2_equals_the_papers_equations(files, fmi, n_obstacles, escape, mode
     schedule = load(files["schedule"])
     rng = np.random.default_rng(100 * fmi + n_obstacles)
     fmu = Driver(files[fmi], fmi).initialize(mode=2, time_scaling=False, avoid_escape=escape,
-                                             **NO_LIMITS, **PARAMS)
+                                             avoid_arm=False, **NO_LIMITS, **PARAMS)
     last = [np.zeros(3)] * n_obstacles
     for step in range(12):
         q, dq = _random_state(rng)

@@ -144,7 +144,7 @@ def _task_share(log, schedule):
 
 
 def test_on_one_obstacle_the_dynamic_projector_disturbs_the_task_less(tmp_path, model):
-    scenario = load("one_obstacle")
+    scenario = load("one_obstacle").papers_law()  # the paper's law: its projector compared
     shares = {}
     for null_space in (0, 1):
         out = tmp_path / f"n{null_space}.mcap"

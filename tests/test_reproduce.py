@@ -16,16 +16,12 @@ def report(tmp_path_factory):
 
 
 def test_every_claim_holds(report):
-    """All but two. The paper's law keeps the TCP out of the obstacles, not the arm (issue
-    22: the flange goes 20-24 mm into the ball). The Panda's orientation misses its 2 deg
-    tracking bound (3.6 deg where the glass tilts fastest: the report's discussion says why)."""
+    """All but one: the Panda's orientation misses its 2 deg tracking bound (3.6 deg where
+    the glass tilts fastest: the report's discussion says why)."""
     _, rep = report
     failing = [(c.claim, robot) for c in rep.claims
                for robot, (_, holds) in c.measured.items() if not holds]
-    assert failing == [("one obstacle: the whole arm keeps out of the obstacle", "wam"),
-                       ("one obstacle: the whole arm keeps out of the obstacle", "panda"),
-                       ("two obstacles: the whole arm keeps out of the obstacles", "wam"),
-                       ("accurate tracking without obstacles (mode 1 and 2)", "panda")]
+    assert failing == [("accurate tracking without obstacles (mode 1 and 2)", "panda")]
     assert len(rep.claims) >= 12
     ran = {c.claim: set(c.measured) for c in rep.claims}
     assert ran["one obstacle: the TCP keeps out of the obstacle"] == {"wam", "panda"}
@@ -44,7 +40,9 @@ def test_the_claims_the_issue_names(report):
         assert approach > drinking  # compliant where the demonstrations varied
     assert n["time_scaling"]["paused_advance"] == 0
     assert n["time_scaling"]["held_rate"] < 0.2
-    assert n["whole_arm"]["arm"] >= 0.005 and n["whole_arm"]["touched"]["arm"] == 0
+    for row in n["whole_arm"]:  # every WAM obstacle scenario, both laws (issue 22)
+        assert row["arm"]["vic"] >= 0.005 and row["contact"] == 0 and row["back"] < 0.01
+        assert row["arm"]["paper"] < 0  # the paper's law runs the arm into the ball
     panda = rep.by_robot["panda"]
     assert panda["r"] == 3 and panda["ratio"][2] >= 0.95
     assert min(panda["fig6_one_obstacle"]["clearance"]) > 0

@@ -87,8 +87,9 @@ def test_an_interrupted_run_leaves_a_finished_log(tmp_path, exc, reason):
 
 
 def test_one_obstacle_full_length(tmp_path):
-    """Fig. 6: clearance kept, the deviation in the null space of Omega, back on the reference."""
-    scenario = dataclasses.replace(load(ROOT / "scenarios" / "one_obstacle.toml"),
+    """Fig. 6 with the paper's law: clearance kept, the deviation in the null space of Omega,
+    back on the reference."""
+    scenario = dataclasses.replace(load(ROOT / "scenarios" / "one_obstacle.toml").papers_law(),
                                    output=tmp_path / "one_obstacle.mcap")
     summary = run(scenario)
     log = read(scenario.output)

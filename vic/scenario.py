@@ -89,6 +89,13 @@ class Scenario:
     glass: tuple | None = None  # a held glass: (radius, height, centre along tool z) m
     robot: Robot = WAM
 
+    def papers_law(self) -> Scenario:
+        """This scenario as the paper runs it: Eq. (21) repels the TCP alone (avoid_arm off)
+        and the obstacles are virtual safety zones the arm passes through (not solid)."""
+        ghosts = tuple(dataclasses.replace(ob, solid=False) for ob in self.obstacles)
+        return dataclasses.replace(self, parameters={**self.parameters, "avoid_arm": False},
+                                   obstacles=ghosts)
+
     @property
     def inputs(self) -> tuple[Path, ...]:
         """The files (and folders of files) a run of it reads: no output may be one."""

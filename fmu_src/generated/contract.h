@@ -20,7 +20,7 @@
 #define OBSTACLE_RADIUS 3
 #define OBSTACLE_ACTIVE 4
 
-#define VIC_TOKEN "{a311ac33-1bc8-5d55-94cc-dcf111b054fa}"
+#define VIC_TOKEN "{ebb34426-c52b-5ce2-86df-97cd4062f22b}"
 
 #define I_MODE 0
 #define B_ONLINE_STIFFNESS 0
@@ -152,9 +152,9 @@ static const VarInfo VARIABLES[N_VARIABLES] = {
     {58, T_BOOLEAN, 13, 1, C_OUTPUT, "saturated", 0, 0},
 };
 
-static const double START_R[] = {150.0, 1000.0, 0.5, 6.0, 100.0, 0.5, 35.0, 0.03, 5.0, 0.05, 0.02, 0.05, 0.02, 82.1, 109.5, 65.2, 31.2, 12.4, 12.4, 2.2, 5000.0, 10.0, 0.05, 0.0, 0.11, 0.05, 0.5, 0.1, 1.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+static const double START_R[] = {150.0, 1000.0, 0.5, 6.0, 100.0, 0.5, 35.0, 0.03, 5.0, 0.05, 0.02, 0.05, 0.02, 82.1, 109.5, 65.2, 31.2, 12.4, 12.4, 2.2, 5000.0, 30.0, 0.02, 0.0, 0.11, 0.05, 0.5, 0.1, 1.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
 static const int START_I[] = {1, 0, 0};
-static const bool START_B[] = {false, true, true, false, false, false, false, false, false, false, false, false, false, false};
+static const bool START_B[] = {false, true, true, true, false, false, false, false, false, false, false, false, false, false};
 
 /* The torque law's arguments and results, in order (vic/controller/law.py), and
  * the offsets of its parameter vector in the real array. */
@@ -172,7 +172,7 @@ static const bool START_B[] = {false, true, true, false, false, false, false, fa
 #define LAW_ARG_KMIN 10
 #define LAW_ARG_VALVE 11
 #define LAW_ARG_ESCAPE_LAST 12
-#define LAW_RESULTS 11
+#define LAW_RESULTS 12
 #define LAW_RES_TAU 0
 #define LAW_RES_WRENCH 1
 #define LAW_RES_TAU_NULL 2
@@ -184,11 +184,13 @@ static const bool START_B[] = {false, true, true, false, false, false, false, fa
 #define LAW_RES_PORT_POWER 8
 #define LAW_RES_DAMPER_POWER 9
 #define LAW_RES_ESCAPE 10
+#define LAW_RES_JACOBIAN 11
 #define N_LAW_PARAMS 9
 /* a law parameter: its array ('r' or 'b') and offset */
 typedef struct { char array; unsigned offset; } LawParam;
 static const LawParam LAW_PARAMS[N_LAW_PARAMS] = {{'r', R_NULL_STIFFNESS_POS}, {'r', R_NULL_STIFFNESS_ORI}, {'r', R_NULL_DAMPING_POS}, {'r', R_NULL_DAMPING_ORI}, {'r', R_K_AVOID}, {'r', R_AVOID_DISTANCE}, {'r', R_WRIST_DAMPING}, {'r', R_SELF_MOTION_DAMPING}, {'b', B_AVOID_ESCAPE}};
-/* Whole-arm avoidance of one obstacle (law.py arm_laws): arguments, results. */
+/* Whole-arm avoidance (law.py): one obstacle's push (arm_push), arguments and
+ * results; the pushes' sum kept out of the task (arm_keep), its arguments. */
 #define ARM_ARGS 6
 #define ARM_ARG_Q 0
 #define ARM_ARG_DQ 1
@@ -200,6 +202,16 @@ static const LawParam LAW_PARAMS[N_LAW_PARAMS] = {{'r', R_NULL_STIFFNESS_POS}, {
 #define ARM_RES_TAU 0
 #define ARM_RES_DISTANCE 1
 #define ARM_RES_PART 2
+#define KEEP_ARGS 3
+#define KEEP_ARG_JACOBIAN 0
+#define KEEP_ARG_PROJECTOR 1
+#define KEEP_ARG_TAU 2
+#define KEEP_FWD_ARGS 5
+#define KEEP_FWD_ARG_Q 0
+#define KEEP_FWD_ARG_PROJECTOR 1
+#define KEEP_FWD_ARG_TAU 2
+#define KEEP_FWD_ARG_SEED 3
+#define KEEP_FWD_ARG_DTAU 4
 #define N_ARM_PARAMS 5
 static const unsigned ARM_PARAMS[N_ARM_PARAMS] = {R_K_AVOID_ARM, R_AVOID_DISTANCE_ARM, R_GLASS_RADIUS, R_GLASS_HEIGHT, R_GLASS_OFFSET};
 

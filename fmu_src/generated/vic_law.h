@@ -32,7 +32,7 @@ const casadi_int* vic_law0_sparsity_out(casadi_int i);
 int vic_law0_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law0_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define vic_law0_SZ_ARG 13
-#define vic_law0_SZ_RES 11
+#define vic_law0_SZ_RES 12
 #define vic_law0_SZ_IW 0
 #define vic_law0_SZ_W 0
 int vic_law1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -50,7 +50,7 @@ const casadi_int* vic_law1_sparsity_out(casadi_int i);
 int vic_law1_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define vic_law1_SZ_ARG 13
-#define vic_law1_SZ_RES 11
+#define vic_law1_SZ_RES 12
 #define vic_law1_SZ_IW 0
 #define vic_law1_SZ_W 0
 int vic_law2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -68,7 +68,7 @@ const casadi_int* vic_law2_sparsity_out(casadi_int i);
 int vic_law2_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define vic_law2_SZ_ARG 13
-#define vic_law2_SZ_RES 11
+#define vic_law2_SZ_RES 12
 #define vic_law2_SZ_IW 0
 #define vic_law2_SZ_W 0
 int vic_law0_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -125,78 +125,114 @@ int vic_law2_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *
 #define vic_law2_fwd_SZ_RES 1
 #define vic_law2_fwd_SZ_IW 0
 #define vic_law2_fwd_SZ_W 0
-int vic_arm1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int vic_arm1_checkout(void);
-void vic_arm1_release(int mem);
-void vic_arm1_incref(void);
-void vic_arm1_decref(void);
-casadi_int vic_arm1_n_in(void);
-casadi_int vic_arm1_n_out(void);
-casadi_real vic_arm1_default_in(casadi_int i);
-const char* vic_arm1_name_in(casadi_int i);
-const char* vic_arm1_name_out(casadi_int i);
-const casadi_int* vic_arm1_sparsity_in(casadi_int i);
-const casadi_int* vic_arm1_sparsity_out(casadi_int i);
-int vic_arm1_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int vic_arm1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_arm1_SZ_ARG 6
-#define vic_arm1_SZ_RES 3
-#define vic_arm1_SZ_IW 0
-#define vic_arm1_SZ_W 0
-int vic_arm2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int vic_arm2_checkout(void);
-void vic_arm2_release(int mem);
-void vic_arm2_incref(void);
-void vic_arm2_decref(void);
-casadi_int vic_arm2_n_in(void);
-casadi_int vic_arm2_n_out(void);
-casadi_real vic_arm2_default_in(casadi_int i);
-const char* vic_arm2_name_in(casadi_int i);
-const char* vic_arm2_name_out(casadi_int i);
-const casadi_int* vic_arm2_sparsity_in(casadi_int i);
-const casadi_int* vic_arm2_sparsity_out(casadi_int i);
-int vic_arm2_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int vic_arm2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_arm2_SZ_ARG 6
-#define vic_arm2_SZ_RES 3
-#define vic_arm2_SZ_IW 0
-#define vic_arm2_SZ_W 0
-int vic_arm1_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int vic_arm1_fwd_checkout(void);
-void vic_arm1_fwd_release(int mem);
-void vic_arm1_fwd_incref(void);
-void vic_arm1_fwd_decref(void);
-casadi_int vic_arm1_fwd_n_in(void);
-casadi_int vic_arm1_fwd_n_out(void);
-casadi_real vic_arm1_fwd_default_in(casadi_int i);
-const char* vic_arm1_fwd_name_in(casadi_int i);
-const char* vic_arm1_fwd_name_out(casadi_int i);
-const casadi_int* vic_arm1_fwd_sparsity_in(casadi_int i);
-const casadi_int* vic_arm1_fwd_sparsity_out(casadi_int i);
-int vic_arm1_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int vic_arm1_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_arm1_fwd_SZ_ARG 7
-#define vic_arm1_fwd_SZ_RES 1
-#define vic_arm1_fwd_SZ_IW 0
-#define vic_arm1_fwd_SZ_W 0
-int vic_arm2_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int vic_arm2_fwd_checkout(void);
-void vic_arm2_fwd_release(int mem);
-void vic_arm2_fwd_incref(void);
-void vic_arm2_fwd_decref(void);
-casadi_int vic_arm2_fwd_n_in(void);
-casadi_int vic_arm2_fwd_n_out(void);
-casadi_real vic_arm2_fwd_default_in(casadi_int i);
-const char* vic_arm2_fwd_name_in(casadi_int i);
-const char* vic_arm2_fwd_name_out(casadi_int i);
-const casadi_int* vic_arm2_fwd_sparsity_in(casadi_int i);
-const casadi_int* vic_arm2_fwd_sparsity_out(casadi_int i);
-int vic_arm2_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int vic_arm2_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_arm2_fwd_SZ_ARG 7
-#define vic_arm2_fwd_SZ_RES 1
-#define vic_arm2_fwd_SZ_IW 0
-#define vic_arm2_fwd_SZ_W 0
+int vic_arm_push(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int vic_arm_push_checkout(void);
+void vic_arm_push_release(int mem);
+void vic_arm_push_incref(void);
+void vic_arm_push_decref(void);
+casadi_int vic_arm_push_n_in(void);
+casadi_int vic_arm_push_n_out(void);
+casadi_real vic_arm_push_default_in(casadi_int i);
+const char* vic_arm_push_name_in(casadi_int i);
+const char* vic_arm_push_name_out(casadi_int i);
+const casadi_int* vic_arm_push_sparsity_in(casadi_int i);
+const casadi_int* vic_arm_push_sparsity_out(casadi_int i);
+int vic_arm_push_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int vic_arm_push_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define vic_arm_push_SZ_ARG 6
+#define vic_arm_push_SZ_RES 3
+#define vic_arm_push_SZ_IW 0
+#define vic_arm_push_SZ_W 0
+int vic_arm_push_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int vic_arm_push_fwd_checkout(void);
+void vic_arm_push_fwd_release(int mem);
+void vic_arm_push_fwd_incref(void);
+void vic_arm_push_fwd_decref(void);
+casadi_int vic_arm_push_fwd_n_in(void);
+casadi_int vic_arm_push_fwd_n_out(void);
+casadi_real vic_arm_push_fwd_default_in(casadi_int i);
+const char* vic_arm_push_fwd_name_in(casadi_int i);
+const char* vic_arm_push_fwd_name_out(casadi_int i);
+const casadi_int* vic_arm_push_fwd_sparsity_in(casadi_int i);
+const casadi_int* vic_arm_push_fwd_sparsity_out(casadi_int i);
+int vic_arm_push_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int vic_arm_push_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define vic_arm_push_fwd_SZ_ARG 7
+#define vic_arm_push_fwd_SZ_RES 1
+#define vic_arm_push_fwd_SZ_IW 0
+#define vic_arm_push_fwd_SZ_W 0
+int vic_arm_keep1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int vic_arm_keep1_checkout(void);
+void vic_arm_keep1_release(int mem);
+void vic_arm_keep1_incref(void);
+void vic_arm_keep1_decref(void);
+casadi_int vic_arm_keep1_n_in(void);
+casadi_int vic_arm_keep1_n_out(void);
+casadi_real vic_arm_keep1_default_in(casadi_int i);
+const char* vic_arm_keep1_name_in(casadi_int i);
+const char* vic_arm_keep1_name_out(casadi_int i);
+const casadi_int* vic_arm_keep1_sparsity_in(casadi_int i);
+const casadi_int* vic_arm_keep1_sparsity_out(casadi_int i);
+int vic_arm_keep1_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int vic_arm_keep1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define vic_arm_keep1_SZ_ARG 3
+#define vic_arm_keep1_SZ_RES 1
+#define vic_arm_keep1_SZ_IW 0
+#define vic_arm_keep1_SZ_W 0
+int vic_arm_keep2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int vic_arm_keep2_checkout(void);
+void vic_arm_keep2_release(int mem);
+void vic_arm_keep2_incref(void);
+void vic_arm_keep2_decref(void);
+casadi_int vic_arm_keep2_n_in(void);
+casadi_int vic_arm_keep2_n_out(void);
+casadi_real vic_arm_keep2_default_in(casadi_int i);
+const char* vic_arm_keep2_name_in(casadi_int i);
+const char* vic_arm_keep2_name_out(casadi_int i);
+const casadi_int* vic_arm_keep2_sparsity_in(casadi_int i);
+const casadi_int* vic_arm_keep2_sparsity_out(casadi_int i);
+int vic_arm_keep2_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int vic_arm_keep2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define vic_arm_keep2_SZ_ARG 3
+#define vic_arm_keep2_SZ_RES 1
+#define vic_arm_keep2_SZ_IW 0
+#define vic_arm_keep2_SZ_W 0
+int vic_arm_keep1_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int vic_arm_keep1_fwd_checkout(void);
+void vic_arm_keep1_fwd_release(int mem);
+void vic_arm_keep1_fwd_incref(void);
+void vic_arm_keep1_fwd_decref(void);
+casadi_int vic_arm_keep1_fwd_n_in(void);
+casadi_int vic_arm_keep1_fwd_n_out(void);
+casadi_real vic_arm_keep1_fwd_default_in(casadi_int i);
+const char* vic_arm_keep1_fwd_name_in(casadi_int i);
+const char* vic_arm_keep1_fwd_name_out(casadi_int i);
+const casadi_int* vic_arm_keep1_fwd_sparsity_in(casadi_int i);
+const casadi_int* vic_arm_keep1_fwd_sparsity_out(casadi_int i);
+int vic_arm_keep1_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int vic_arm_keep1_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define vic_arm_keep1_fwd_SZ_ARG 5
+#define vic_arm_keep1_fwd_SZ_RES 1
+#define vic_arm_keep1_fwd_SZ_IW 0
+#define vic_arm_keep1_fwd_SZ_W 0
+int vic_arm_keep2_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int vic_arm_keep2_fwd_checkout(void);
+void vic_arm_keep2_fwd_release(int mem);
+void vic_arm_keep2_fwd_incref(void);
+void vic_arm_keep2_fwd_decref(void);
+casadi_int vic_arm_keep2_fwd_n_in(void);
+casadi_int vic_arm_keep2_fwd_n_out(void);
+casadi_real vic_arm_keep2_fwd_default_in(casadi_int i);
+const char* vic_arm_keep2_fwd_name_in(casadi_int i);
+const char* vic_arm_keep2_fwd_name_out(casadi_int i);
+const casadi_int* vic_arm_keep2_fwd_sparsity_in(casadi_int i);
+const casadi_int* vic_arm_keep2_fwd_sparsity_out(casadi_int i);
+int vic_arm_keep2_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int vic_arm_keep2_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define vic_arm_keep2_fwd_SZ_ARG 5
+#define vic_arm_keep2_fwd_SZ_RES 1
+#define vic_arm_keep2_fwd_SZ_IW 0
+#define vic_arm_keep2_fwd_SZ_W 0
 void vic_law_casadi_version(int* major, int* minor, int* patch);
 int vic_law_casadi_int_size(void);
 int vic_law_casadi_real_size(void);

@@ -32,7 +32,7 @@ const casadi_int* vic_law1_dynamic_sparsity_out(casadi_int i);
 int vic_law1_dynamic_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law1_dynamic_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define vic_law1_dynamic_SZ_ARG 13
-#define vic_law1_dynamic_SZ_RES 11
+#define vic_law1_dynamic_SZ_RES 12
 #define vic_law1_dynamic_SZ_IW 0
 #define vic_law1_dynamic_SZ_W 0
 int vic_law2_dynamic(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -50,7 +50,7 @@ const casadi_int* vic_law2_dynamic_sparsity_out(casadi_int i);
 int vic_law2_dynamic_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law2_dynamic_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define vic_law2_dynamic_SZ_ARG 13
-#define vic_law2_dynamic_SZ_RES 11
+#define vic_law2_dynamic_SZ_RES 12
 #define vic_law2_dynamic_SZ_IW 0
 #define vic_law2_dynamic_SZ_W 0
 int vic_law1_dynamic_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);

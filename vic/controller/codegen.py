@@ -26,7 +26,8 @@ from pathlib import Path
 import casadi as ca
 
 from vic.controller import contract
-from vic.controller.law import arm_directions, arm_laws, laws, torque_directions
+from vic.controller.law import (arm_directions, arm_keep, arm_push, keep_directions, laws,
+                                torque_directions)
 from vic.model import geometry
 from vic.model.arm import model_of
 
@@ -53,10 +54,12 @@ def generate(robot=None) -> dict[str, str]:
                                     model.mass_matrix, model.quat_rate))
     links = geometry.tree(robot.description, robot.chain)
     capsules = geometry.capsules(geometry.collision_shapes(robot.description, links), links)
-    arm = arm_laws(model, capsules)
+    push, keep = arm_push(model, capsules), arm_keep(model)
+    arm = (push, *arm_directions({0: push}).values(), *keep.values(),
+           *keep_directions(model).values())
     for name, null_space in (("vic_law", 0), ("vic_law_dynamic", 1)):
         law = laws(model, null_space, robot.wrist)
-        extra = (*arm.values(), *arm_directions(arm).values()) if null_space == 0 else ()
+        extra = arm if null_space == 0 else ()
         files.update(_generate(name, (*law.values(), *torque_directions(law).values(), *extra)))
     files["contract.h"] = contract.c_header(robot)
     return files

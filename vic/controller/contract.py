@@ -44,9 +44,10 @@ OBSTACLE_FIELDS = (
 LAW_INPUTS = ("q", "dq", "ref_pos", "ref_quat", "ref_vel", "kp", "kd", "projector", "obstacles",
               "params", "kmin", "valve", "escape_last")
 # port_power: the power the variable part puts into the robot; damper_power: the power the
-# task damper dissipates (what the tank may store); escape: this step's escape directions.
+# task damper dissipates (what the tank may store); escape: this step's escape directions;
+# jacobian: J (6, N) in modes 1 and 2 (for the whole-arm avoidance; zeros in mode 0).
 LAW_OUTPUTS = ("tau", "wrench", "tau_null", "lambda", "alpha", "ee_pos", "ee_quat", "error",
-               "port_power", "damper_power", "escape")
+               "port_power", "damper_power", "escape", "jacobian")
 LAW_PARAMS = ("null_stiffness_pos", "null_stiffness_ori", "null_damping_pos", "null_damping_ori",
               "k_avoid", "avoid_distance", "wrist_damping", "self_motion_damping", "avoid_escape")
 # Whole-arm avoidance of one obstacle (law.arm_laws), called per active obstacle: its inputs
@@ -54,6 +55,8 @@ LAW_PARAMS = ("null_stiffness_pos", "null_stiffness_ori", "null_damping_pos", "n
 # clearance, m, and index).
 ARM_INPUTS = ("q", "dq", "projector", "obstacle", "params", "escape")
 ARM_OUTPUTS = ("tau", "distance", "part")
+KEEP_INPUTS = ("jacobian", "projector", "tau")  # the pushes' sum kept out of the task (arm_keep)
+KEEP_DIRECTION_INPUTS = ("q", "projector", "tau", "seed", "dtau")  # and its directions
 # the FMU parameters of its params, in order
 ARM_PARAMS = ("k_avoid_arm", "avoid_distance_arm", "glass_radius", "glass_height", "glass_offset")
 NULL_SPACES = ("kinematic", "dynamic")  # the parameter null_space, by number
@@ -155,11 +158,11 @@ def _table(peak_torque: tuple[float, ...], gains: tuple = ()) -> tuple[Var, ...]
             max=len(NULL_SPACES) - 1),
         Var("avoid_escape", "Boolean", "parameter", True,
             "steer the repulsion into the null space when it points along the task (mode 2)"),
-        Var("avoid_arm", "Boolean", "parameter", False,
+        Var("avoid_arm", "Boolean", "parameter", True,
             "repel every link from the obstacles, kept out of the task (modes 1 and 2)"),
         Var("k_avoid_arm", "Float64", "parameter", g["k_avoid_arm"],
             "repulsion of each link from an obstacle (whole-arm avoidance)", "N"),
-        Var("avoid_distance_arm", "Float64", "parameter", 0.05,
+        Var("avoid_distance_arm", "Float64", "parameter", 0.02,
             "a link's avoidance starts this far from an obstacle's surface", "m"),
         Var("glass_radius", "Float64", "parameter", 0.0,
             "a glass held along the tool's z axis, avoided as a link (0: none)", "m"),
@@ -309,9 +312,13 @@ def _c_law() -> list[str]:
             "/* a law parameter: its array ('r' or 'b') and offset */",
             "typedef struct { char array; unsigned offset; } LawParam;",
             f"static const LawParam LAW_PARAMS[N_LAW_PARAMS] = {{{params}}};",
-            "/* Whole-arm avoidance of one obstacle (law.py arm_laws): arguments, results. */",
+            "/* Whole-arm avoidance (law.py): one obstacle's push (arm_push), arguments and",
+            " * results; the pushes' sum kept out of the task (arm_keep), its arguments. */",
             f"#define ARM_ARGS {len(ARM_INPUTS)}", *_enum("ARM_ARG", ARM_INPUTS),
             f"#define ARM_RESULTS {len(ARM_OUTPUTS)}", *_enum("ARM_RES", ARM_OUTPUTS),
+            f"#define KEEP_ARGS {len(KEEP_INPUTS)}", *_enum("KEEP_ARG", KEEP_INPUTS),
+            f"#define KEEP_FWD_ARGS {len(KEEP_DIRECTION_INPUTS)}",
+            *_enum("KEEP_FWD_ARG", KEEP_DIRECTION_INPUTS),
             f"#define N_ARM_PARAMS {len(ARM_PARAMS)}",
             "static const unsigned ARM_PARAMS[N_ARM_PARAMS] = {"
             + ", ".join(f"R_{_c_name(name)}" for name in ARM_PARAMS) + "};"]

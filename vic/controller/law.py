@@ -247,7 +247,8 @@ def laws(model: ArmModel | None = None, null_space: int = 0,
     return {mode: ca.Function(
         f"vic_law{mode}{suffix}", inputs,
         [ca.densify(v) for v in (*out, pos, quat, errors[mode],
-                                 -ca.dot(f_var[mode], err_rate), damper[mode], escape[mode])],
+                                 -ca.dot(f_var[mode], err_rate), damper[mode], escape[mode],
+                                 jac if mode else ca.SX.zeros(6, n))],
         contract.LAW_INPUTS, contract.LAW_OUTPUTS, CSE) for mode, out in modes.items()}
 
 
@@ -268,15 +269,14 @@ def torque_directions(law_functions: dict[int, ca.Function]) -> dict[int, ca.Fun
     return out
 
 
-def arm_laws(model: ArmModel, capsules) -> dict[int, ca.Function]:
-    """Whole-arm avoidance of one obstacle, by mode (1, 2), over the robot's link capsules
+def arm_push(model: ArmModel, capsules) -> ca.Function:
+    """Whole-arm avoidance of one obstacle over the robot's link capsules
     (vic.model.geometry.capsules) and a held glass (docs/fmu.md): per capsule, Eq. (21)'s
     repulsion at its point closest to the obstacle, with Eq. (22)'s activation from its
-    surface, through the point's Jacobian; the sum kept out of the task: in mode 1 the joint
-    null space of J (Eq. 3's projector), in mode 2 that and the TCP's motion along the null
-    space's position directions (where Eq. 21 moves it). Maps contract.ARM_INPUTS to
-    ARM_OUTPUTS: the torque, and the closest capsule's clearance and index (the controller's
-    view of the arm: capsules hold the shapes)."""
+    surface, through the point's Jacobian, summed. Not yet kept out of the task (arm_keep
+    does that once for the sum over obstacles). Maps contract.ARM_INPUTS to ARM_OUTPUTS: the
+    torque (N,), and the closest capsule's clearance (m) and index (the controller's view of
+    the arm: capsules hold the shapes)."""
     n = len(model.chain.revolute)
     x = _symbols(n)
     q, p = x["q"], x["projector"]
@@ -296,8 +296,9 @@ def arm_laws(model: ArmModel, capsules) -> dict[int, ca.Function]:
              ca.vertcat(0, 0, par["glass_offset"] + half), par["glass_radius"])
     held = ca.if_else(par["glass_radius"] > 0, 1, 0)
     parts = [(c.link, ca.DM(c.a), ca.DM(c.b), c.radius) for c in capsules] + [glass]
+    pushes = []  # per part: how many joints move it, the force f and its moment p x f
     for index, (link, low, high, radius) in enumerate(parts):
-        rot, origin, _, axes, origins = frames[link]
+        rot, origin, _, axes, _ = frames[link]
         a, b = origin + rot @ low, origin + rot @ high
         ab = b - a
         t = ca.fmin(ca.fmax(ca.dot(centre - a, ab) / (ca.dot(ab, ab) + 1e-12), 0), 1)
@@ -309,44 +310,93 @@ def arm_laws(model: ArmModel, capsules) -> dict[int, ca.Function]:
         if index == len(capsules):  # the glass: there only when held
             lam = lam * held
             surface = ca.if_else(held > 0, surface, 1e3)
-        columns = [ca.cross(axis, point - o) for axis, o in zip(axes, origins)]  # J_point
         # Eq. (21) at the point, without Eq. (24)'s switch-off while receding: an obstacle
         # may come at a link that is not moving (measured: docs/fmu.md); steered along the
         # TCP's escape direction as the null-space share of r / |r| falls (the obstacle on
-        # the path: r lies in the task, which the projection below takes out)
+        # the path: r lies in the task, which arm_keep takes out)
         share = null_pos @ (r / dist)  # (the square root kept differentiable at 0)
         weight = 1 - smoothstep(ca.sqrt(ca.dot(share, share) + 1e-18) / ESCAPE_SHARE)
         weight = weight * ca.if_else(ca.dot(escape, escape) > 0.5, 1, 0)
         force = par["k_avoid_arm"] * lam * (r / dist * (1 - weight) + weight * escape)
-        tau[:len(columns)] += ca.vertcat(*(ca.dot(c, force) for c in columns))
+        pushes.append((len(axes), force, ca.cross(point, force)))
         closer = surface < best
         best, part = ca.if_else(closer, surface, best), ca.if_else(closer, index, part)
-    # Keep the task: f = J^T+ tau is the wrench at the TCP the torque amounts to; all of it
-    # is taken out but, in mode 2, its part along the null space's position directions (N, the
-    # position block of I - P, as the TCP's own repulsion moves; Eq. 23).
-    jac = model.jacobian(q)
+    # tau_j = z_j . sum over the parts joint j moves of (p - o_j) x f (J_p^T f, Eq. 21),
+    # = z_j . (sum p x f - o_j x sum f): summed from the tool inwards, one cross product a joint
+    _, _, _, axes, origins = frames[model.chain.joints[-1].child]
+    force, moment = ca.SX.zeros(3), ca.SX.zeros(3)
+    for j in reversed(range(n)):
+        for depth, f, m in pushes:
+            if depth == j + 1:
+                force, moment = force + f, moment + m
+        tau[j] = ca.dot(axes[j], moment - ca.cross(origins[j], force))
+    return ca.Function("vic_arm_push", [q, x["dq"], p, obstacle, params, escape],
+                       [ca.densify(tau), best * active + (1 - active) * 1e3,
+                        part * active - (1 - active)],
+                       contract.ARM_INPUTS, contract.ARM_OUTPUTS, CSE)
+
+
+def _kept(jac, p, tau) -> dict:
+    """By mode, the torque tau (N,) kept out of the task of Jacobian jac (6, N): f = J^T+ tau,
+    the wrench at the TCP it amounts to, is taken out, tau - J^T f (the joint null space of J,
+    Eq. 3's projector), but, in mode 2, its part along the null space's position directions
+    (N, the position block of I - P, where Eq. 21 moves the TCP too; Eq. 23). The kinematic
+    projector with either law's: the pushes act for as long as an obstacle is near, and only
+    it keeps a steady torque's wrench at the TCP zero (docs/fmu.md)."""
+    null_pos = (ca.SX.eye(6) - p)[:3, :3]
     wrench = _chol_solve(jac @ jac.T, jac @ tau)
-    kept = {1: tau - jac.T @ wrench,
+    return {1: tau - jac.T @ wrench,
             2: tau - jac.T @ (wrench - ca.vertcat(null_pos @ wrench[:3], ca.SX.zeros(3)))}
+
+
+def arm_keep(model: ArmModel) -> dict[int, ca.Function]:
+    """The arm's pushes (arm_push, summed over the obstacles) kept out of the task, by mode
+    (1, 2; _kept), with the law's J: contract.KEEP_INPUTS to the kept torque (N,)."""
+    n = len(model.chain.revolute)
+    jac, p, tau = ca.SX.sym("jacobian", 6, n), ca.SX.sym("projector", 6, 6), ca.SX.sym("tau", n)
+    return {mode: ca.Function(f"vic_arm_keep{mode}", [jac, p, tau], [ca.densify(kept)],
+                              contract.KEEP_INPUTS, ["kept"], CSE)
+            for mode, kept in _kept(jac, p, tau).items()}
+
+
+def keep_directions(model: ArmModel) -> dict[int, ca.Function]:
+    """d kept / d (q, tau) times (seed (2N,): its q part, dtau (N,)) of each arm_keep, J the
+    model's at q: the pushes' own directions (arm_directions of arm_push) go in as dtau.
+    contract.KEEP_DIRECTION_INPUTS to (N,)."""
+    n = len(model.chain.revolute)
+    q, p, tau = ca.SX.sym("q", n), ca.SX.sym("projector", 6, 6), ca.SX.sym("tau", n)
+    seed, dtau = ca.SX.sym("seed", 2 * n), ca.SX.sym("dtau", n)
     out = {}
-    inputs = [x["q"], x["dq"], p, obstacle, params, escape]
-    for mode in (1, 2):
-        out[mode] = ca.Function(f"vic_arm{mode}", inputs,
-                                [ca.densify(kept[mode]), best * active + (1 - active) * 1e3,
-                                 part * active - (1 - active)],
-                                contract.ARM_INPUTS, contract.ARM_OUTPUTS, CSE)
+    for mode, kept in _kept(model.jacobian(q), p, tau).items():
+        d = ca.jtimes(kept, ca.vertcat(q, tau), ca.vertcat(seed[:n], dtau))
+        out[mode] = ca.Function(f"vic_arm_keep{mode}_fwd", [q, p, tau, seed, dtau],
+                                [ca.densify(d)], contract.KEEP_DIRECTION_INPUTS, ["dkept"], CSE)
     return out
 
 
-def arm_directions(arm_functions: dict[int, ca.Function]) -> dict[int, ca.Function]:
-    """d tau / d (q, dq) times a seed (2N,) of each arm law, as torque_directions."""
+def arm_laws(model: ArmModel, capsules) -> dict[int, ca.Function]:
+    """Whole-arm avoidance of one obstacle, by mode: arm_keep of arm_push, with arm_push's
+    inputs and outputs (what the FMU computes for a single obstacle)."""
+    push, keep = arm_push(model, capsules), arm_keep(model)
+    inputs = [ca.SX.sym(name, push.sparsity_in(k)) for k, name in enumerate(contract.ARM_INPUTS)]
+    tau, best, part = push(*inputs)
+    jac = model.jacobian(inputs[0])
+    return {mode: ca.Function(f"vic_arm{mode}", inputs,
+                              [f(jac, inputs[2], tau), best, part],
+                              contract.ARM_INPUTS, contract.ARM_OUTPUTS, CSE)
+            for mode, f in keep.items()}
+
+
+def arm_directions(arm_functions: dict) -> dict:
+    """d tau / d (q, dq) times a seed (2N,) of each function of contract.ARM_INPUTS whose first
+    output is a torque (arm_push, arm_laws), as torque_directions."""
     out = {}
-    for mode, arm in arm_functions.items():
+    for key, arm in arm_functions.items():
         inputs = [ca.SX.sym(name, arm.sparsity_in(k)) for k, name in
                   enumerate(contract.ARM_INPUTS)]
         seed = ca.SX.sym("seed", 2 * arm.size1_in(0))
         tau = arm(*inputs)[0]
         dtau = ca.jtimes(tau, ca.vertcat(inputs[0], inputs[1]), seed)
-        out[mode] = ca.Function(f"{arm.name()}_fwd", [*inputs, seed], [ca.densify(dtau)],
-                                [*contract.ARM_INPUTS, "seed"], ["dtau"], CSE)
+        out[key] = ca.Function(f"{arm.name()}_fwd", [*inputs, seed], [ca.densify(dtau)],
+                               [*contract.ARM_INPUTS, "seed"], ["dtau"], CSE)
     return out

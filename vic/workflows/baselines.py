@@ -1,4 +1,6 @@
-"""Baselines: shortened runs of the shipped scenarios, kept in tests/baselines/ of the checkout.
+"""Baselines: shortened runs of the shipped scenarios, kept in tests/baselines/ of the checkout,
+and of the obstacle scenarios with the paper's law (Scenario.papers_law, without the glass) in
+tests/baselines/paper/: vic's whole-arm avoidance must leave the paper's law as it was.
 
     vic-run baselines            re-records them (after a change that is meant to alter them)
 
@@ -32,14 +34,29 @@ def names() -> list[str]:
     return list(resources.shipped_scenarios())
 
 
+def paper_names() -> list[str]:
+    """The shipped scenarios whose obstacles vic's law treats otherwise than the paper's."""
+    return [name for name in names()
+            if (s := load(resources.shipped_scenarios()[name])).obstacles
+            and s.parameters.get("avoid_arm", True)]
+
+
+def papers_law(name: str, output: Path) -> Scenario:
+    """The shipped scenario `name`, shortened, with the paper's law, without a glass."""
+    return dataclasses.replace(short(name, output).papers_law(), glass=None)
+
+
 def record(folder: str | Path, fmi: int = 3) -> list[Path]:
-    """Run every shipped scenario shortened; write NAME.mcap into `folder`."""
+    """Run every shipped scenario shortened; write NAME.mcap into `folder`, and the paper's
+    law's into `folder`/paper."""
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "paper").mkdir(parents=True, exist_ok=True)
     paths = []
-    for name in names():
-        out = folder / f"{name}.mcap"
-        run(short(name, out), fmi=fmi)
+    runs = [(short, name, folder) for name in names()]
+    runs += [(papers_law, name, folder / "paper") for name in paper_names()]
+    for scenario, name, where in runs:
+        out = where / f"{name}.mcap"
+        run(scenario(name, out), fmi=fmi)
         for side in (out.with_suffix(".vics"), out.with_suffix(f".fmi{fmi}.fmu")):
             side.unlink(missing_ok=True)  # the log is the baseline; these are rebuilt
         paths.append(out)

@@ -27,6 +27,7 @@ from vic.cosim.summary import orientation_error
 from vic.logs.reader import Run, read
 from vic.plots import run_figures
 from vic.scenario import Pause, Push, Scenario, load
+from vic.workflows import whole_arm
 from vic.workflows.run import run
 
 PHASES = ((0.0, 0.4, "approach"), (0.4, 0.7, "drinking"), (0.7, 1.0, "back-off"))
@@ -52,6 +53,7 @@ class Report:
     figures: list[Path] = field(default_factory=list)
     by_robot: dict = field(default_factory=lambda: {name: {} for name in ROBOTS})
     robot: str = "wam"  # whose measurements add() records
+    sections: list[str] = field(default_factory=list)  # markdown after the claims' table
 
     @property
     def numbers(self) -> dict:
@@ -189,16 +191,6 @@ def _obstacles(report: Report, log: Run, scenario: Scenario, schedule: Schedule,
                "Fig. 6" if n == 1 else "Fig. 7",
                "minimum clearance " + ", ".join(f"{1e3 * c:.1f} mm" for c in clearances),
                min(clearances) > 0)
-    summary = log.metadata.get("summary", {})
-    arm = summary.get("min_arm_clearance", {})
-    part = summary.get("arm_clearance_part", {})
-    report.add(f"{label}: the whole arm keeps out of the obstacle{'s' * (n > 1)}",
-               "not addressed (Eq. 21 repels the TCP alone)",
-               "minimum clearance " + ", ".join(f"{1e3 * arm[ob.name]:.1f} mm ({part[ob.name]})"
-                                                for ob in scenario.obstacles)
-               + " (the logged joints against the URDF's collision shapes; ghost ball"
-               + "s" * (n > 1) + ")",
-               min(arm.values()) > 0)
     report.add(f"{label}: avoidance happens in the null space of Omega", "Sec. III-C",
                "task-space share of the deviation near the obstacle"
                f"{'s' * (n > 1)}: " + ", ".join(f"{100 * s:.1f} %" for s in shares),
@@ -340,7 +332,8 @@ def _task_runs(folder: Path, names: dict[str, str]) -> dict[str, Scenario]:
         "give_water": task,
         "give_water_latent": dataclasses.replace(
             task, mode=2, output=folder / "runs" / f"{tag}give_water_latent.mcap"),
-        "one_obstacle": _scenario(names["one_obstacle"], folder, tag=f"{tag}one_obstacle"),
+        "one_obstacle": _scenario(names["one_obstacle"], folder,
+                                  tag=f"{tag}one_obstacle").papers_law(),
         "push": push,
         "push_latent": dataclasses.replace(_scenario(names["push"], folder,
                                                      tag=f"{tag}push_latent"), mode=2),
@@ -356,39 +349,31 @@ PANDA = {"tag": "panda_", "give_water": "give_water_panda", "one_obstacle": "one
          "push": "push_panda"}
 
 
-def _tcp_clearance(log: Run, scenario: Scenario) -> np.ndarray:
-    """(n,) m: the TCP's distance from the first obstacle's surface at each step."""
-    ob = scenario.obstacles[0]
-    centres = np.array([ob.centre(t) for t in log.t])
-    return np.linalg.norm(log.ee_pos - centres, axis=1) - ob.radius
-
-
-def _whole_arm(report: Report, paper: Run, arm: Run, scenario: Scenario, figures: Path) -> None:
-    summaries = {name: log.metadata["summary"] for name, log in (("paper", paper), ("arm", arm))}
-    clear = {name: s["min_arm_clearance"]["ball"] for name, s in summaries.items()}
-    touched = {name: s["contact_steps"]["ball"] for name, s in summaries.items()}
-    report.add("the whole arm keeps clear of a solid ball (avoid_arm)",
-               "not addressed (Eq. 21 repels the TCP alone)",
-               f"one_obstacle_solid: arm clearance {1e3 * clear['paper']:.1f} mm, touched in "
-               f"{touched['paper']} steps (peak {summaries['paper']['peak_contact_force']['ball']:.1f} N)"
-               f" with the paper's law; {1e3 * clear['arm']:.1f} mm, touched in "
-               f"{touched['arm']} steps with avoid_arm (one_obstacle_arm)",
-               clear["arm"] >= 0.005 and touched["arm"] == 0)
-    report.numbers["whole_arm"] = {**clear, "touched": touched}
-    fig = Figure(figsize=(8, 3.2), constrained_layout=True)
-    ax = fig.subplots()
-    for log, label in ((paper, "the paper's law (one_obstacle_solid)"),
-                       (arm, "avoid_arm (one_obstacle_arm)")):
-        ax.plot(log.arm_clearance["time"], 1e3 * log.arm_clearance["distance"][:, 0], label=label)
-        ax.plot(log.t, 1e3 * np.array(_tcp_clearance(log, scenario)), ":", lw=0.8,
-                label=f"TCP, {label.split(' (')[0]}")
-    ax.axhline(0, color="k", lw=0.8)
-    ax.set(xlabel="t (s)", ylabel="clearance (mm)", ylim=(-40, 160),
-           title="The whole arm's clearance from a solid ball (closest link)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    report.figures.append(figures / "whole_arm.png")
-    fig.savefig(report.figures[-1], dpi=110)
+def _whole_arm(report: Report, logs: dict, runs: dict, solid: Run, figures: Path) -> None:
+    """The paper's law against vic's per obstacle scenario (vic.workflows.whole_arm)."""
+    rows = whole_arm.rows(logs, runs)
+    for name in whole_arm.SCENARIOS:
+        mine = [r for r in rows if r.scenario == name]
+        report.add(f"{name}: the whole arm and the glass keep clear (avoid_arm)",
+                   "not addressed (Eq. 21 repels the TCP alone)",
+                   ", ".join(f"{r.obstacle}: {1e3 * r.arm['vic']:.1f} mm ({r.part['vic']}), "
+                             f"{r.contact} contacts; the paper's law "
+                             f"{1e3 * r.arm['paper']:.1f} mm ({r.part['paper']})" for r in mine)
+                   + f"; back within {1e3 * mine[0].back:.1f} mm from 1 s after the avoidance "
+                   "lets go",
+                   all(r.arm["vic"] >= 0.005 and r.contact == 0 for r in mine)
+                   and mine[0].back < 0.01)
+    touched = solid.metadata["summary"]
+    report.add("a solid ball: the paper's law touches it, vic's does not",
+               "not addressed (virtual safety zones)",
+               f"one_obstacle_solid (the paper's law): touched in "
+               f"{touched['contact_steps']['ball']} steps, peak "
+               f"{touched['peak_contact_force']['ball']:.1f} N; one_obstacle (vic's): "
+               f"{rows[0].contact} steps",
+               touched["contact_steps"]["ball"] > 0 and rows[0].contact == 0)
+    report.numbers["whole_arm"] = [dataclasses.asdict(r) for r in rows]
+    report.sections.append(whole_arm.table(rows))
+    report.figures.append(whole_arm.figure(logs, runs, figures / "whole_arm.png"))
 
 
 def _runs(folder: Path) -> dict[str, Scenario]:
@@ -396,17 +381,16 @@ def _runs(folder: Path) -> dict[str, Scenario]:
     runs = _task_runs(folder, {"tag": "", "give_water": "give_water",
                                "one_obstacle": "one_obstacle", "push": "push"})
     runs["give_water_latent"] = _scenario("give_water_latent", folder)  # the shipped one
-    runs["two_obstacles"] = _scenario("two_obstacles", folder)
-    runs["on_path"] = _scenario("one_obstacle_on_path", folder)
+    runs["two_obstacles"] = _scenario("two_obstacles", folder).papers_law()
+    runs["on_path"] = _scenario("one_obstacle_on_path", folder).papers_law()
     runs["on_path_paper"] = _with("one_obstacle_on_path", folder, "on_path_paper",
-                                  avoid_escape=False)
+                                  avoid_escape=False).papers_law()
     runs["push_entering"] = _scenario("push_entering_drinking", folder, tag="push_entering")
     runs["push_entering_tank"] = _with("push_entering_drinking", folder, "push_entering_tank",
                                        **SMALL_TANK)
     runs["one_obstacle_dynamic"] = _with("one_obstacle", folder, "one_obstacle_dynamic",
-                                         null_space=1)
+                                         null_space=1).papers_law()
     runs["one_obstacle_solid"] = _scenario("one_obstacle_solid", folder)
-    runs["one_obstacle_arm"] = _scenario("one_obstacle_arm", folder)
     return runs
 
 
@@ -454,8 +438,9 @@ def reproduce(out: str | Path, report_name: str = "report.md") -> Report:
                 _tank(report, logs["push_entering"], logs["push_entering_tank"])
                 _null_space(report, {"kinematic": logs["one_obstacle"],
                                      "dynamic": logs["one_obstacle_dynamic"]}, used)
-                _whole_arm(report, logs["one_obstacle_solid"], logs["one_obstacle_arm"],
-                           runs["one_obstacle_arm"], figures[robot])
+                arm_runs = whole_arm.scenarios(Path(tmp))
+                _whole_arm(report, _logs(arm_runs), arm_runs, logs["one_obstacle_solid"],
+                           figures[robot])
     report.robot = "wam"
     (out / report_name).write_text(_markdown(report, out))
     return report
@@ -493,13 +478,16 @@ DISCUSSION = """\
   damping.
 - **The whole arm.** Eq. (21) repels one point, the TCP. Measured every step against the
   URDF's collision shapes (vic.model.geometry, PyBullet's numbers to 0.4 mm), the WAM's flange
-  goes 22 mm into the ball of one_obstacle while the TCP keeps 12.9 mm out; these balls are
-  ghosts (`solid = false`, the paper's virtual safety zones). With a solid ball
-  (`one_obstacle_solid`) the plant's contact stops the flange at 38 N. vic's whole-arm
-  avoidance (`avoid_arm`, docs/fmu.md) keeps it and a held glass 16.2 mm clear
-  (`one_obstacle_arm`); it is off
-  by default (it does not yet keep the arm out of an obstacle put down inside its reach, or
-  the Panda's hand), so the rows above run the paper's law.
+  goes 22 mm into the ball of one_obstacle under the paper's law while the TCP keeps 12.9 mm
+  out. The paper's experiments above therefore run its law with its virtual safety zones
+  (`avoid_arm = false`, `solid = false`: Scenario.papers_law), as the paper does; with a solid
+  ball (`one_obstacle_solid`) the plant's contact stops the flange. vic's law (`avoid_arm`,
+  the default, docs/fmu.md) repels every link and the held glass: the table above compares
+  both on every WAM obstacle scenario. Two targets of vic's own are not met: the drinking is
+  tracked about 1 mm RMS worse after the larger detour (the self-motion it leaves), and the
+  TCP is back within 1 cm only about 1 s after the avoidance lets go, not 1 s after the
+  detour's peak (the arm hugs the ball past the peak). The Panda's obstacle scenario runs the
+  paper's law: its hand sweeps the whole approach (docs/fmu.md).
 - **Tracking** is compared between vic's two modes; the paper reports it only in its video.
 - **The Panda** runs the task's claims with its own demonstrations (the glass from above, in
   its workspace) and gains scaled from the WAM's by its apparent inertia at its ready pose
@@ -527,6 +515,8 @@ def _markdown(report: Report, out: Path) -> str:
             text, holds = c.measured.get(robot, ("not run", None))
             cells += [text, "" if holds is None else "yes" if holds else "**no**"]
         lines.append(f"| {c.claim} | {c.paper} | {' | '.join(cells)} |")
+    for section in report.sections:
+        lines += ["", section]
     lines += ["", "## Figures", ""]
     for path in report.figures:
         rel = path.relative_to(out)
