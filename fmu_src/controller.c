@@ -32,8 +32,10 @@ static const LawFn DIRECTIONS[N_NULL_SPACES][N_MODES] = {  /* d tau / d (q, dq) 
  * of the task by mode (none in mode 0), and its directions. */
 static const LawFn KEEPS[N_MODES] = {NULL, vic_arm_keep1, vic_arm_keep2};
 static const LawFn KEEP_DIRECTIONS[N_MODES] = {NULL, vic_arm_keep1_fwd, vic_arm_keep2_fwd};
-#define ARM_IW MAX5(vic_arm_push_SZ_IW, vic_arm_keep1_SZ_IW, vic_arm_keep2_SZ_IW, 1, 1)
-#define ARM_W MAX5(vic_arm_push_SZ_W, vic_arm_keep1_SZ_W, vic_arm_keep2_SZ_W, 1, 1)
+#define ARM_IW MAX5(vic_arm_push_SZ_IW, vic_arm_push_unsteered_SZ_IW, vic_arm_keep1_SZ_IW, \
+                    vic_arm_keep2_SZ_IW, 1)
+#define ARM_W MAX5(vic_arm_push_SZ_W, vic_arm_push_unsteered_SZ_W, vic_arm_keep1_SZ_W, \
+                   vic_arm_keep2_SZ_W, 1)
 #define ARM_FWD_IW MAX5(vic_arm_push_fwd_SZ_IW, vic_arm_keep1_fwd_SZ_IW, \
                         vic_arm_keep2_fwd_SZ_IW, 1, 1)
 #define ARM_FWD_W MAX5(vic_arm_push_fwd_SZ_W, vic_arm_keep1_fwd_SZ_W, vic_arm_keep2_fwd_SZ_W, 1, 1)
@@ -579,7 +581,11 @@ static void arm_avoidance(Controller *c, const LawInput *in, double tau[N_JOINTS
         res[ARM_RES_DISTANCE] = &r[R_ARM_DISTANCE + k];
         res[ARM_RES_PART] = &r[R_ARM_PART + k];
         arm_input(c, in, k, params, arg);
-        vic_arm_push(arg, res, iw, w, 0);
+        const double *u = &c->escape[3 * k];  /* the TCP's escape: steer only while it is on */
+        if (u[0] * u[0] + u[1] * u[1] + u[2] * u[2] > 0.5)
+            vic_arm_push(arg, res, iw, w, 0);
+        else
+            vic_arm_push_unsteered(arg, res, iw, w, 0);
         for (int j = 0; j < N_JOINTS; j++) c->arm_push[j] += push[j];
         c->arm_active = true;
     }

@@ -33,6 +33,7 @@ extern "C" {
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f10 CASADI_PREFIX(f10)
 #define casadi_f11 CASADI_PREFIX(f11)
+#define casadi_f12 CASADI_PREFIX(f12)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -23676,8 +23677,1142 @@ CASADI_SYMBOL_EXPORT int vic_arm_push_work_bytes(casadi_int *sz_arg, casadi_int*
   return 0;
 }
 
-/* vic_arm_push_fwd:(q[7],dq[7],projector[6x6],obstacle[5],params[5],escape[3],seed[14])->(dtau[7]) */
+/* vic_arm_push_unsteered:(q[7],dq[7],projector[6x6],obstacle[5],params[5],escape[3])->(tau[7],distance,part) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  casadi_real a108;
+  a000=5.0000000000000000e-01;
+  a001=arg[3]? arg[3][4] : 0;
+  a000=(a000<a001);
+  a001=4.4999999999999998e-02;
+  a002=1.;
+  a003=arg[0]? arg[0][0] : 0;
+  a004=cos(a003);
+  a004=(a002-a004);
+  a004=(a002-a004);
+  a005=arg[0]? arg[0][1] : 0;
+  a006=cos(a005);
+  a006=(a002-a006);
+  a006=(a002-a006);
+  a007=(a004*a006);
+  a008=2.2204460492503131e-16;
+  a003=sin(a003);
+  a009=(a008*a003);
+  a005=sin(a005);
+  a010=(a009*a005);
+  a007=(a007-a010);
+  a010=arg[0]? arg[0][2] : 0;
+  a011=cos(a010);
+  a011=(a002-a011);
+  a011=(a002-a011);
+  a012=(a007*a011);
+  a013=(a004*a005);
+  a014=(a009*a006);
+  a013=(a013+a014);
+  a014=(a008*a013);
+  a014=(a014+a003);
+  a010=sin(a010);
+  a015=(a014*a010);
+  a012=(a012-a015);
+  a015=(a001*a012);
+  a016=5.5000000000000004e-01;
+  a013=(a013-a009);
+  a009=(a016*a013);
+  a015=(a015+a009);
+  a009=-4.4999999999999998e-02;
+  a017=arg[0]? arg[0][3] : 0;
+  a018=cos(a017);
+  a018=(a002-a018);
+  a018=(a002-a018);
+  a019=(a012*a018);
+  a007=(a007*a010);
+  a014=(a014*a011);
+  a007=(a007+a014);
+  a014=(a008*a007);
+  a014=(a014+a013);
+  a017=sin(a017);
+  a020=(a014*a017);
+  a019=(a019-a020);
+  a020=(a009*a019);
+  a021=(a015+a020);
+  a022=2.9999999999999999e-01;
+  a012=(a012*a017);
+  a014=(a014*a018);
+  a012=(a012+a014);
+  a014=(a008*a013);
+  a014=(a014-a007);
+  a007=(a008*a014);
+  a007=(a012+a007);
+  a023=(a022*a007);
+  a023=(a021+a023);
+  a024=4.0000000000000001e-02;
+  a025=(a008*a012);
+  a025=(a014-a025);
+  a026=arg[0]? arg[0][4] : 0;
+  a027=cos(a026);
+  a027=(a002-a027);
+  a027=(a002-a027);
+  a028=(a025*a027);
+  a026=sin(a026);
+  a029=(a019*a026);
+  a028=(a028-a029);
+  a029=(a008*a007);
+  a029=(a028+a029);
+  a030=(a008*a029);
+  a028=(a008*a028);
+  a028=(a028-a007);
+  a031=arg[0]? arg[0][5] : 0;
+  a032=cos(a031);
+  a032=(a002-a032);
+  a032=(a002-a032);
+  a028=(a028*a032);
+  a019=(a019*a027);
+  a025=(a025*a026);
+  a019=(a019+a025);
+  a031=sin(a031);
+  a019=(a019*a031);
+  a028=(a028-a019);
+  a030=(a030-a028);
+  a028=(a024*a030);
+  a028=(a023+a028);
+  a019=arg[3]? arg[3][0] : 0;
+  a025=(a019-a028);
+  a033=6.0000000000000005e-02;
+  a034=(a033*a030);
+  a034=(a023+a034);
+  a034=(a034-a028);
+  a025=(a025*a034);
+  a035=arg[3]? arg[3][1] : 0;
+  a036=(a003*a006);
+  a037=(a008*a004);
+  a038=(a037*a005);
+  a036=(a036+a038);
+  a038=(a036*a011);
+  a039=(a037*a006);
+  a040=(a003*a005);
+  a039=(a039-a040);
+  a040=(a008*a039);
+  a040=(a040+a004);
+  a041=(a040*a010);
+  a038=(a038+a041);
+  a041=(a001*a038);
+  a037=(a037-a039);
+  a039=(a016*a037);
+  a041=(a041+a039);
+  a039=(a038*a018);
+  a040=(a040*a011);
+  a036=(a036*a010);
+  a040=(a040-a036);
+  a036=(a008*a040);
+  a036=(a036-a037);
+  a042=(a036*a017);
+  a039=(a039+a042);
+  a042=(a009*a039);
+  a043=(a041+a042);
+  a044=(a008*a037);
+  a040=(a040+a044);
+  a044=(a008*a040);
+  a036=(a036*a018);
+  a038=(a038*a017);
+  a036=(a036-a038);
+  a044=(a044-a036);
+  a038=(a022*a044);
+  a038=(a043+a038);
+  a045=(a008*a036);
+  a045=(a045+a040);
+  a046=(a045*a027);
+  a047=(a039*a026);
+  a046=(a046-a047);
+  a047=(a008*a044);
+  a047=(a046+a047);
+  a048=(a008*a047);
+  a046=(a008*a046);
+  a046=(a046-a044);
+  a046=(a046*a032);
+  a039=(a039*a027);
+  a045=(a045*a026);
+  a039=(a039+a045);
+  a039=(a039*a031);
+  a046=(a046-a039);
+  a048=(a048-a046);
+  a046=(a024*a048);
+  a046=(a038+a046);
+  a039=(a035-a046);
+  a045=(a033*a048);
+  a045=(a038+a045);
+  a045=(a045-a046);
+  a039=(a039*a045);
+  a025=(a025+a039);
+  a039=arg[3]? arg[3][2] : 0;
+  a049=(a008*a006);
+  a049=(a008-a049);
+  a050=(a049*a010);
+  a051=(a005*a011);
+  a050=(a050-a051);
+  a051=(a001*a050);
+  a052=4.9303806576313238e-32;
+  a006=(a006+a052);
+  a016=(a016*a006);
+  a051=(a051+a016);
+  a016=(a050*a018);
+  a005=(a005*a010);
+  a049=(a049*a011);
+  a005=(a005+a049);
+  a049=(a008*a005);
+  a049=(a049-a006);
+  a011=(a049*a017);
+  a016=(a016+a011);
+  a009=(a009*a016);
+  a011=(a051+a009);
+  a010=(a008*a006);
+  a005=(a005+a010);
+  a010=(a008*a005);
+  a049=(a049*a018);
+  a050=(a050*a017);
+  a049=(a049-a050);
+  a010=(a010-a049);
+  a022=(a022*a010);
+  a022=(a011+a022);
+  a050=(a008*a049);
+  a050=(a050+a005);
+  a017=(a050*a027);
+  a018=(a016*a026);
+  a017=(a017-a018);
+  a018=(a008*a010);
+  a018=(a017+a018);
+  a052=(a008*a018);
+  a017=(a008*a017);
+  a017=(a017-a010);
+  a017=(a017*a032);
+  a016=(a016*a027);
+  a050=(a050*a026);
+  a016=(a016+a050);
+  a016=(a016*a031);
+  a017=(a017-a016);
+  a052=(a052-a017);
+  a017=(a024*a052);
+  a017=(a022+a017);
+  a016=(a039-a017);
+  a033=(a033*a052);
+  a033=(a022+a033);
+  a033=(a033-a017);
+  a016=(a016*a033);
+  a025=(a025+a016);
+  a016=casadi_sq(a034);
+  a031=casadi_sq(a045);
+  a016=(a016+a031);
+  a031=casadi_sq(a033);
+  a016=(a016+a031);
+  a031=9.9999999999999998e-13;
+  a016=(a016+a031);
+  a025=(a025/a016);
+  a016=0.;
+  a025=casadi_fmax(a025,a016);
+  a025=casadi_fmin(a025,a002);
+  a034=(a025*a034);
+  a028=(a028+a034);
+  a034=arg[4]? arg[4][0] : 0;
+  a050=10.;
+  a026=(a028-a019);
+  a027=casadi_sq(a026);
+  a045=(a025*a045);
+  a046=(a046+a045);
+  a045=(a046-a035);
+  a032=casadi_sq(a045);
+  a027=(a027+a032);
+  a025=(a025*a033);
+  a017=(a017+a025);
+  a025=(a017-a039);
+  a033=casadi_sq(a025);
+  a027=(a027+a033);
+  a027=sqrt(a027);
+  a033=1.0000000000000001e-09;
+  a027=casadi_fmax(a027,a033);
+  a032=3.5000000000000003e-02;
+  a032=(a027-a032);
+  a053=arg[3]? arg[3][3] : 0;
+  a032=(a032-a053);
+  a054=arg[4]? arg[4][1] : 0;
+  a055=(a032/a054);
+  a055=casadi_fmax(a055,a016);
+  a055=casadi_fmin(a055,a002);
+  a056=casadi_sq(a055);
+  a057=(a055*a056);
+  a057=(a050*a057);
+  a058=-15.;
+  a056=casadi_sq(a056);
+  a059=(a058*a056);
+  a057=(a057+a059);
+  a059=6.;
+  a055=(a055*a056);
+  a055=(a059*a055);
+  a057=(a057+a055);
+  a057=(a002-a057);
+  a057=(a034*a057);
+  a045=(a045/a027);
+  a045=(a057*a045);
+  a055=(a028*a045);
+  a055=(a000?a055:0);
+  a026=(a026/a027);
+  a026=(a057*a026);
+  a056=(a046*a026);
+  a056=(a000?a056:0);
+  a055=(a055-a056);
+  a056=arg[4]? arg[4][2] : 0;
+  a060=(a016<a056);
+  a061=6.0900000000000003e-02;
+  a062=(a061*a030);
+  a062=(a023+a062);
+  a063=arg[4]? arg[4][4] : 0;
+  a064=arg[4]? arg[4][3] : 0;
+  a065=2.;
+  a064=(a064/a065);
+  a066=(a063-a064);
+  a067=(a030*a066);
+  a067=(a062+a067);
+  a068=(a019-a067);
+  a063=(a063+a064);
+  a064=(a030*a063);
+  a062=(a062+a064);
+  a062=(a062-a067);
+  a068=(a068*a062);
+  a064=(a061*a048);
+  a064=(a038+a064);
+  a069=(a048*a066);
+  a069=(a064+a069);
+  a070=(a035-a069);
+  a071=(a048*a063);
+  a064=(a064+a071);
+  a064=(a064-a069);
+  a070=(a070*a064);
+  a068=(a068+a070);
+  a061=(a061*a052);
+  a061=(a022+a061);
+  a066=(a052*a066);
+  a066=(a061+a066);
+  a070=(a039-a066);
+  a063=(a052*a063);
+  a061=(a061+a063);
+  a061=(a061-a066);
+  a070=(a070*a061);
+  a068=(a068+a070);
+  a070=casadi_sq(a062);
+  a063=casadi_sq(a064);
+  a070=(a070+a063);
+  a063=casadi_sq(a061);
+  a070=(a070+a063);
+  a070=(a070+a031);
+  a068=(a068/a070);
+  a068=casadi_fmax(a068,a016);
+  a068=casadi_fmin(a068,a002);
+  a062=(a068*a062);
+  a067=(a067+a062);
+  a062=(a067-a019);
+  a070=casadi_sq(a062);
+  a064=(a068*a064);
+  a069=(a069+a064);
+  a064=(a069-a035);
+  a063=casadi_sq(a064);
+  a070=(a070+a063);
+  a068=(a068*a061);
+  a066=(a066+a068);
+  a068=(a066-a039);
+  a061=casadi_sq(a068);
+  a070=(a070+a061);
+  a070=sqrt(a070);
+  a070=casadi_fmax(a070,a033);
+  a056=(a070-a056);
+  a056=(a056-a053);
+  a061=(a056/a054);
+  a061=casadi_fmax(a061,a016);
+  a061=casadi_fmin(a061,a002);
+  a063=casadi_sq(a061);
+  a071=(a061*a063);
+  a071=(a050*a071);
+  a063=casadi_sq(a063);
+  a072=(a058*a063);
+  a071=(a071+a072);
+  a061=(a061*a063);
+  a061=(a059*a061);
+  a071=(a071+a061);
+  a071=(a002-a071);
+  a071=(a034*a071);
+  a064=(a064/a070);
+  a064=(a071*a064);
+  a061=(a067*a064);
+  a061=(a000?a061:0);
+  a061=(a060?a061:0);
+  a062=(a062/a070);
+  a062=(a071*a062);
+  a063=(a069*a062);
+  a063=(a000?a063:0);
+  a063=(a060?a063:0);
+  a061=(a061-a063);
+  a055=(a055+a061);
+  a061=(a023-a019);
+  a063=casadi_sq(a061);
+  a072=(a038-a035);
+  a073=casadi_sq(a072);
+  a063=(a063+a073);
+  a073=(a022-a039);
+  a074=casadi_sq(a073);
+  a063=(a063+a074);
+  a063=sqrt(a063);
+  a063=casadi_fmax(a063,a033);
+  a074=(a063-a024);
+  a074=(a074-a053);
+  a075=(a074/a054);
+  a075=casadi_fmax(a075,a016);
+  a075=casadi_fmin(a075,a002);
+  a076=casadi_sq(a075);
+  a077=(a075*a076);
+  a077=(a050*a077);
+  a076=casadi_sq(a076);
+  a078=(a058*a076);
+  a077=(a077+a078);
+  a075=(a075*a076);
+  a075=(a059*a075);
+  a077=(a077+a075);
+  a077=(a002-a077);
+  a077=(a034*a077);
+  a072=(a072/a063);
+  a072=(a077*a072);
+  a075=(a023*a072);
+  a075=(a000?a075:0);
+  a061=(a061/a063);
+  a061=(a077*a061);
+  a076=(a038*a061);
+  a076=(a000?a076:0);
+  a075=(a075-a076);
+  a075=(a055+a075);
+  a076=2.4000000000000002e-01;
+  a078=(a076*a007);
+  a078=(a021+a078);
+  a079=(a019-a078);
+  a080=2.8000000000000003e-01;
+  a081=(a080*a007);
+  a081=(a021+a081);
+  a081=(a081-a078);
+  a079=(a079*a081);
+  a082=(a076*a044);
+  a082=(a043+a082);
+  a083=(a035-a082);
+  a084=(a080*a044);
+  a084=(a043+a084);
+  a084=(a084-a082);
+  a083=(a083*a084);
+  a079=(a079+a083);
+  a076=(a076*a010);
+  a076=(a011+a076);
+  a083=(a039-a076);
+  a080=(a080*a010);
+  a080=(a011+a080);
+  a080=(a080-a076);
+  a083=(a083*a080);
+  a079=(a079+a083);
+  a083=casadi_sq(a081);
+  a085=casadi_sq(a084);
+  a083=(a083+a085);
+  a085=casadi_sq(a080);
+  a083=(a083+a085);
+  a083=(a083+a031);
+  a079=(a079/a083);
+  a079=casadi_fmax(a079,a016);
+  a079=casadi_fmin(a079,a002);
+  a081=(a079*a081);
+  a078=(a078+a081);
+  a081=(a078-a019);
+  a083=casadi_sq(a081);
+  a084=(a079*a084);
+  a082=(a082+a084);
+  a084=(a082-a035);
+  a085=casadi_sq(a084);
+  a083=(a083+a085);
+  a079=(a079*a080);
+  a076=(a076+a079);
+  a079=(a076-a039);
+  a080=casadi_sq(a079);
+  a083=(a083+a080);
+  a083=sqrt(a083);
+  a083=casadi_fmax(a083,a033);
+  a080=(a083-a001);
+  a080=(a080-a053);
+  a085=(a080/a054);
+  a085=casadi_fmax(a085,a016);
+  a085=casadi_fmin(a085,a002);
+  a086=casadi_sq(a085);
+  a087=(a085*a086);
+  a087=(a050*a087);
+  a086=casadi_sq(a086);
+  a088=(a058*a086);
+  a087=(a087+a088);
+  a085=(a085*a086);
+  a085=(a059*a085);
+  a087=(a087+a085);
+  a087=(a002-a087);
+  a087=(a034*a087);
+  a084=(a084/a083);
+  a084=(a087*a084);
+  a085=(a078*a084);
+  a085=(a000?a085:0);
+  a081=(a081/a083);
+  a081=(a087*a081);
+  a086=(a082*a081);
+  a086=(a000?a086:0);
+  a085=(a085-a086);
+  a085=(a075+a085);
+  a086=-4.9999999999999989e-02;
+  a088=(a086*a012);
+  a088=(a020-a088);
+  a089=-6.1232339957367663e-18;
+  a090=(a089*a014);
+  a088=(a088+a090);
+  a088=(a015+a088);
+  a090=(a019-a088);
+  a091=-2.5000000000000000e-01;
+  a012=(a091*a012);
+  a020=(a020-a012);
+  a012=6.1232339957367663e-18;
+  a092=(a012*a014);
+  a020=(a020+a092);
+  a020=(a015+a020);
+  a020=(a020-a088);
+  a090=(a090*a020);
+  a092=(a086*a036);
+  a092=(a042+a092);
+  a093=(a089*a040);
+  a092=(a092+a093);
+  a092=(a041+a092);
+  a093=(a035-a092);
+  a036=(a091*a036);
+  a042=(a042+a036);
+  a036=(a012*a040);
+  a042=(a042+a036);
+  a042=(a041+a042);
+  a042=(a042-a092);
+  a093=(a093*a042);
+  a090=(a090+a093);
+  a086=(a086*a049);
+  a086=(a009+a086);
+  a089=(a089*a005);
+  a086=(a086+a089);
+  a086=(a051+a086);
+  a089=(a039-a086);
+  a091=(a091*a049);
+  a009=(a009+a091);
+  a012=(a012*a005);
+  a009=(a009+a012);
+  a009=(a051+a009);
+  a009=(a009-a086);
+  a089=(a089*a009);
+  a090=(a090+a089);
+  a089=casadi_sq(a020);
+  a012=casadi_sq(a042);
+  a089=(a089+a012);
+  a012=casadi_sq(a009);
+  a089=(a089+a012);
+  a089=(a089+a031);
+  a090=(a090/a089);
+  a090=casadi_fmax(a090,a016);
+  a090=casadi_fmin(a090,a002);
+  a020=(a090*a020);
+  a088=(a088+a020);
+  a020=(a088-a019);
+  a089=casadi_sq(a020);
+  a042=(a090*a042);
+  a092=(a092+a042);
+  a042=(a092-a035);
+  a012=casadi_sq(a042);
+  a089=(a089+a012);
+  a090=(a090*a009);
+  a086=(a086+a090);
+  a090=(a086-a039);
+  a009=casadi_sq(a090);
+  a089=(a089+a009);
+  a089=sqrt(a089);
+  a089=casadi_fmax(a089,a033);
+  a024=(a089-a024);
+  a024=(a024-a053);
+  a009=(a024/a054);
+  a009=casadi_fmax(a009,a016);
+  a009=casadi_fmin(a009,a002);
+  a012=casadi_sq(a009);
+  a091=(a009*a012);
+  a091=(a050*a091);
+  a012=casadi_sq(a012);
+  a049=(a058*a012);
+  a091=(a091+a049);
+  a009=(a009*a012);
+  a009=(a059*a009);
+  a091=(a091+a009);
+  a091=(a002-a091);
+  a091=(a034*a091);
+  a042=(a042/a089);
+  a042=(a091*a042);
+  a009=(a088*a042);
+  a009=(a000?a009:0);
+  a020=(a020/a089);
+  a020=(a091*a020);
+  a012=(a092*a020);
+  a012=(a000?a012:0);
+  a009=(a009-a012);
+  a009=(a085+a009);
+  a012=8.0000000000000016e-02;
+  a049=(a012*a013);
+  a093=(a019-a049);
+  a036=4.8000000000000004e-01;
+  a094=(a036*a013);
+  a094=(a094-a049);
+  a093=(a093*a094);
+  a095=(a012*a037);
+  a096=(a035-a095);
+  a097=(a036*a037);
+  a097=(a097-a095);
+  a096=(a096*a097);
+  a093=(a093+a096);
+  a012=(a012*a006);
+  a096=(a039-a012);
+  a036=(a036*a006);
+  a036=(a036-a012);
+  a096=(a096*a036);
+  a093=(a093+a096);
+  a096=casadi_sq(a094);
+  a098=casadi_sq(a097);
+  a096=(a096+a098);
+  a098=casadi_sq(a036);
+  a096=(a096+a098);
+  a096=(a096+a031);
+  a093=(a093/a096);
+  a093=casadi_fmax(a093,a016);
+  a093=casadi_fmin(a093,a002);
+  a094=(a093*a094);
+  a049=(a049+a094);
+  a094=(a049-a019);
+  a096=casadi_sq(a094);
+  a097=(a093*a097);
+  a095=(a095+a097);
+  a097=(a095-a035);
+  a098=casadi_sq(a097);
+  a096=(a096+a098);
+  a093=(a093*a036);
+  a012=(a012+a093);
+  a093=(a012-a039);
+  a036=casadi_sq(a093);
+  a096=(a096+a036);
+  a096=sqrt(a096);
+  a096=casadi_fmax(a096,a033);
+  a001=(a096-a001);
+  a001=(a001-a053);
+  a036=(a001/a054);
+  a036=casadi_fmax(a036,a016);
+  a036=casadi_fmin(a036,a002);
+  a098=casadi_sq(a036);
+  a099=(a036*a098);
+  a099=(a050*a099);
+  a098=casadi_sq(a098);
+  a100=(a058*a098);
+  a099=(a099+a100);
+  a036=(a036*a098);
+  a036=(a059*a036);
+  a099=(a099+a036);
+  a099=(a002-a099);
+  a099=(a034*a099);
+  a097=(a097/a096);
+  a097=(a099*a097);
+  a036=(a049*a097);
+  a036=(a000?a036:0);
+  a094=(a094/a096);
+  a094=(a099*a094);
+  a098=(a095*a094);
+  a098=(a000?a098:0);
+  a036=(a036-a098);
+  a036=(a009+a036);
+  a098=-8.0000000000000002e-02;
+  a100=(a098*a003);
+  a101=(a019+a100);
+  a102=8.0000000000000002e-02;
+  a103=(a102*a003);
+  a103=(a100-a103);
+  a101=(a101*a103);
+  a098=(a098*a004);
+  a104=(a035-a098);
+  a105=(a102*a004);
+  a105=(a105-a098);
+  a104=(a104*a105);
+  a101=(a101+a104);
+  a104=3.5527136788005010e-17;
+  a106=-1.7763568394002505e-17;
+  a107=(a039-a106);
+  a107=(a104*a107);
+  a101=(a101+a107);
+  a107=casadi_sq(a103);
+  a108=casadi_sq(a105);
+  a107=(a107+a108);
+  a108=1.2621774483536189e-33;
+  a107=(a107+a108);
+  a107=(a107+a031);
+  a101=(a101/a107);
+  a101=casadi_fmax(a101,a016);
+  a101=casadi_fmin(a101,a002);
+  a103=(a101*a103);
+  a103=(a103-a100);
+  a100=(a103-a019);
+  a107=casadi_sq(a100);
+  a105=(a101*a105);
+  a098=(a098+a105);
+  a105=(a098-a035);
+  a031=casadi_sq(a105);
+  a107=(a107+a031);
+  a104=(a104*a101);
+  a106=(a106+a104);
+  a104=(a106-a039);
+  a101=casadi_sq(a104);
+  a107=(a107+a101);
+  a107=sqrt(a107);
+  a107=casadi_fmax(a107,a033);
+  a102=(a107-a102);
+  a102=(a102-a053);
+  a054=(a102/a054);
+  a054=casadi_fmax(a054,a016);
+  a054=casadi_fmin(a054,a002);
+  a101=casadi_sq(a054);
+  a031=(a054*a101);
+  a050=(a050*a031);
+  a101=casadi_sq(a101);
+  a058=(a058*a101);
+  a050=(a050+a058);
+  a054=(a054*a101);
+  a054=(a059*a054);
+  a050=(a050+a054);
+  a050=(a002-a050);
+  a034=(a034*a050);
+  a105=(a105/a107);
+  a105=(a034*a105);
+  a050=(a103*a105);
+  a050=(a000?a050:0);
+  a100=(a100/a107);
+  a100=(a034*a100);
+  a054=(a098*a100);
+  a054=(a000?a054:0);
+  a050=(a050-a054);
+  a050=(a036+a050);
+  if (res[0]!=0) res[0][0]=a050;
+  a054=(a017*a026);
+  a054=(a000?a054:0);
+  a025=(a025/a027);
+  a057=(a057*a025);
+  a028=(a028*a057);
+  a028=(a000?a028:0);
+  a054=(a054-a028);
+  a028=(a066*a062);
+  a028=(a000?a028:0);
+  a028=(a060?a028:0);
+  a068=(a068/a070);
+  a071=(a071*a068);
+  a067=(a067*a071);
+  a067=(a000?a067:0);
+  a067=(a060?a067:0);
+  a028=(a028-a067);
+  a054=(a054+a028);
+  a028=(a022*a061);
+  a028=(a000?a028:0);
+  a073=(a073/a063);
+  a077=(a077*a073);
+  a073=(a023*a077);
+  a073=(a000?a073:0);
+  a028=(a028-a073);
+  a028=(a054+a028);
+  a073=(a076*a081);
+  a073=(a000?a073:0);
+  a079=(a079/a083);
+  a087=(a087*a079);
+  a078=(a078*a087);
+  a078=(a000?a078:0);
+  a073=(a073-a078);
+  a073=(a028+a073);
+  a078=(a086*a020);
+  a078=(a000?a078:0);
+  a090=(a090/a089);
+  a091=(a091*a090);
+  a088=(a088*a091);
+  a088=(a000?a088:0);
+  a078=(a078-a088);
+  a078=(a073+a078);
+  a094=(a012*a094);
+  a094=(a000?a094:0);
+  a093=(a093/a096);
+  a099=(a099*a093);
+  a049=(a049*a099);
+  a049=(a000?a049:0);
+  a094=(a094-a049);
+  a094=(a078+a094);
+  a100=(a106*a100);
+  a100=(a000?a100:0);
+  a104=(a104/a107);
+  a034=(a034*a104);
+  a103=(a103*a034);
+  a103=(a000?a103:0);
+  a100=(a100-a103);
+  a100=(a094+a100);
+  a004=(a004*a100);
+  a046=(a046*a057);
+  a046=(a000?a046:0);
+  a017=(a017*a045);
+  a017=(a000?a017:0);
+  a046=(a046-a017);
+  a069=(a069*a071);
+  a069=(a000?a069:0);
+  a069=(a060?a069:0);
+  a066=(a066*a064);
+  a066=(a000?a066:0);
+  a066=(a060?a066:0);
+  a069=(a069-a066);
+  a046=(a046+a069);
+  a069=(a038*a077);
+  a069=(a000?a069:0);
+  a066=(a022*a072);
+  a066=(a000?a066:0);
+  a069=(a069-a066);
+  a069=(a046+a069);
+  a082=(a082*a087);
+  a082=(a000?a082:0);
+  a076=(a076*a084);
+  a076=(a000?a076:0);
+  a082=(a082-a076);
+  a082=(a069+a082);
+  a092=(a092*a091);
+  a092=(a000?a092:0);
+  a086=(a086*a042);
+  a086=(a000?a086:0);
+  a092=(a092-a086);
+  a092=(a082+a092);
+  a095=(a095*a099);
+  a095=(a000?a095:0);
+  a012=(a012*a097);
+  a012=(a000?a012:0);
+  a095=(a095-a012);
+  a095=(a092+a095);
+  a098=(a098*a034);
+  a098=(a000?a098:0);
+  a106=(a106*a105);
+  a106=(a000?a106:0);
+  a098=(a098-a106);
+  a098=(a095+a098);
+  a003=(a003*a098);
+  a004=(a004-a003);
+  a008=(a008*a050);
+  a004=(a004+a008);
+  if (res[0]!=0) res[0][1]=a004;
+  a013=(a013*a095);
+  a037=(a037*a094);
+  a013=(a013+a037);
+  a006=(a006*a036);
+  a013=(a013+a006);
+  if (res[0]!=0) res[0][2]=a013;
+  a057=(a000?a057:0);
+  a071=(a000?a071:0);
+  a071=(a060?a071:0);
+  a057=(a057+a071);
+  a077=(a000?a077:0);
+  a077=(a057+a077);
+  a087=(a000?a087:0);
+  a087=(a077+a087);
+  a091=(a000?a091:0);
+  a091=(a087+a091);
+  a071=(a041*a091);
+  a045=(a000?a045:0);
+  a064=(a000?a064:0);
+  a064=(a060?a064:0);
+  a045=(a045+a064);
+  a072=(a000?a072:0);
+  a072=(a045+a072);
+  a084=(a000?a084:0);
+  a084=(a072+a084);
+  a042=(a000?a042:0);
+  a042=(a084+a042);
+  a064=(a051*a042);
+  a071=(a071-a064);
+  a092=(a092-a071);
+  a014=(a014*a092);
+  a026=(a000?a026:0);
+  a062=(a000?a062:0);
+  a062=(a060?a062:0);
+  a026=(a026+a062);
+  a061=(a000?a061:0);
+  a061=(a026+a061);
+  a081=(a000?a081:0);
+  a081=(a061+a081);
+  a020=(a000?a020:0);
+  a020=(a081+a020);
+  a051=(a051*a020);
+  a091=(a015*a091);
+  a051=(a051-a091);
+  a078=(a078-a051);
+  a040=(a040*a078);
+  a014=(a014+a040);
+  a015=(a015*a042);
+  a041=(a041*a020);
+  a015=(a015-a041);
+  a009=(a009-a015);
+  a005=(a005*a009);
+  a014=(a014+a005);
+  if (res[0]!=0) res[0][3]=a014;
+  a014=(a043*a087);
+  a005=(a011*a084);
+  a014=(a014-a005);
+  a082=(a082-a014);
+  a007=(a007*a082);
+  a011=(a011*a081);
+  a087=(a021*a087);
+  a011=(a011-a087);
+  a073=(a073-a011);
+  a044=(a044*a073);
+  a007=(a007+a044);
+  a021=(a021*a084);
+  a043=(a043*a081);
+  a021=(a021-a043);
+  a085=(a085-a021);
+  a010=(a010*a085);
+  a007=(a007+a010);
+  if (res[0]!=0) res[0][4]=a007;
+  a007=(a038*a077);
+  a010=(a022*a072);
+  a007=(a007-a010);
+  a069=(a069-a007);
+  a029=(a029*a069);
+  a069=(a022*a061);
+  a077=(a023*a077);
+  a069=(a069-a077);
+  a028=(a028-a069);
+  a047=(a047*a028);
+  a029=(a029+a047);
+  a072=(a023*a072);
+  a061=(a038*a061);
+  a072=(a072-a061);
+  a075=(a075-a072);
+  a018=(a018*a075);
+  a029=(a029+a018);
+  if (res[0]!=0) res[0][5]=a029;
+  a029=(a038*a057);
+  a018=(a022*a045);
+  a029=(a029-a018);
+  a046=(a046-a029);
+  a030=(a030*a046);
+  a022=(a022*a026);
+  a057=(a023*a057);
+  a022=(a022-a057);
+  a054=(a054-a022);
+  a048=(a048*a054);
+  a030=(a030+a048);
+  a023=(a023*a045);
+  a038=(a038*a026);
+  a023=(a023-a038);
+  a055=(a055-a023);
+  a052=(a052*a055);
+  a030=(a030+a052);
+  if (res[0]!=0) res[0][6]=a030;
+  a060=(a060?a002:0);
+  a060=(a016<a060);
+  a056=(a060?a056:0);
+  a060=(!a060);
+  a030=1000.;
+  a060=(a060?a030:0);
+  a056=(a056+a060);
+  a019=casadi_sq(a019);
+  a035=casadi_sq(a035);
+  a019=(a019+a035);
+  a035=-1.5000000000000002e-01;
+  a060=1.0000000000000002e-01;
+  a052=(a039-a035);
+  a052=(a060*a052);
+  a055=1.0000000001000004e-02;
+  a052=(a052/a055);
+  a052=casadi_fmax(a052,a016);
+  a052=casadi_fmin(a052,a002);
+  a060=(a060*a052);
+  a035=(a035+a060);
+  a035=(a035-a039);
+  a035=casadi_sq(a035);
+  a019=(a019+a035);
+  a019=sqrt(a019);
+  a019=casadi_fmax(a019,a033);
+  a033=8.9999999999999997e-02;
+  a019=(a019-a033);
+  a019=(a019-a053);
+  a053=(a019<a030);
+  a019=(a053?a019:0);
+  a053=(!a053);
+  a033=(a053?a030:0);
+  a019=(a019+a033);
+  a033=(a102<a019);
+  a102=(a033?a102:0);
+  a035=(!a033);
+  a019=(a035?a019:0);
+  a102=(a102+a019);
+  a019=(a001<a102);
+  a001=(a019?a001:0);
+  a039=(!a019);
+  a102=(a039?a102:0);
+  a001=(a001+a102);
+  a102=(a024<a001);
+  a024=(a102?a024:0);
+  a060=(!a102);
+  a001=(a060?a001:0);
+  a024=(a024+a001);
+  a001=(a080<a024);
+  a080=(a001?a080:0);
+  a052=(!a001);
+  a024=(a052?a024:0);
+  a080=(a080+a024);
+  a024=(a074<a080);
+  a074=(a024?a074:0);
+  a016=(!a024);
+  a080=(a016?a080:0);
+  a074=(a074+a080);
+  a080=(a032<a074);
+  a032=(a080?a032:0);
+  a055=(!a080);
+  a074=(a055?a074:0);
+  a032=(a032+a074);
+  a074=(a056<a032);
+  a056=(a074?a056:0);
+  a023=(!a074);
+  a032=(a023?a032:0);
+  a056=(a056+a032);
+  a056=(a000?a056:0);
+  a032=(a000?a002:0);
+  a032=(a002-a032);
+  a030=(a030*a032);
+  a056=(a056+a030);
+  if (res[1]!=0) res[1][0]=a056;
+  a056=7.;
+  a074=(a074?a056:0);
+  a080=(a080?a059:0);
+  a059=5.;
+  a024=(a024?a059:0);
+  a059=4.;
+  a001=(a001?a059:0);
+  a059=3.;
+  a102=(a102?a059:0);
+  a019=(a019?a065:0);
+  a033=(a033?a002:0);
+  a002=-1.;
+  a053=(a053?a002:0);
+  a035=(a035?a053:0);
+  a033=(a033+a035);
+  a039=(a039?a033:0);
+  a019=(a019+a039);
+  a060=(a060?a019:0);
+  a102=(a102+a060);
+  a052=(a052?a102:0);
+  a001=(a001+a052);
+  a016=(a016?a001:0);
+  a024=(a024+a016);
+  a055=(a055?a024:0);
+  a080=(a080+a055);
+  a023=(a023?a080:0);
+  a074=(a074+a023);
+  a000=(a000?a074:0);
+  a000=(a000-a032);
+  if (res[2]!=0) res[2][0]=a000;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int vic_arm_push_unsteered(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f7(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int vic_arm_push_unsteered_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void vic_arm_push_unsteered_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void vic_arm_push_unsteered_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void vic_arm_push_unsteered_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int vic_arm_push_unsteered_n_in(void) { return 6;}
+
+CASADI_SYMBOL_EXPORT casadi_int vic_arm_push_unsteered_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real vic_arm_push_unsteered_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* vic_arm_push_unsteered_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "projector";
+    case 3: return "obstacle";
+    case 4: return "params";
+    case 5: return "escape";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* vic_arm_push_unsteered_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau";
+    case 1: return "distance";
+    case 2: return "part";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* vic_arm_push_unsteered_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s4;
+    case 3: return casadi_s13;
+    case 4: return casadi_s13;
+    case 5: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* vic_arm_push_unsteered_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s8;
+    case 2: return casadi_s8;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int vic_arm_push_unsteered_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int vic_arm_push_unsteered_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* vic_arm_push_fwd:(q[7],dq[7],projector[6x6],obstacle[5],params[5],escape[3],seed[14])->(dtau[7]) */
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -26921,7 +28056,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int vic_arm_push_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f7(arg, res, iw, w, mem);
+  return casadi_f8(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int vic_arm_push_fwd_checkout(void) {
@@ -27004,7 +28139,7 @@ CASADI_SYMBOL_EXPORT int vic_arm_push_fwd_work_bytes(casadi_int *sz_arg, casadi_
 }
 
 /* vic_arm_keep1:(jacobian[6x7],projector[6x6],tau[7])->(kept[7]) */
-static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -27670,7 +28805,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int vic_arm_keep1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f9(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int vic_arm_keep1_checkout(void) {
@@ -27745,7 +28880,7 @@ CASADI_SYMBOL_EXPORT int vic_arm_keep1_work_bytes(casadi_int *sz_arg, casadi_int
 }
 
 /* vic_arm_keep2:(jacobian[6x7],projector[6x6],tau[7])->(kept[7]) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -28442,7 +29577,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int vic_arm_keep2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f9(arg, res, iw, w, mem);
+  return casadi_f10(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int vic_arm_keep2_checkout(void) {
@@ -28517,7 +29652,7 @@ CASADI_SYMBOL_EXPORT int vic_arm_keep2_work_bytes(casadi_int *sz_arg, casadi_int
 }
 
 /* vic_arm_keep1_fwd:(q[7],projector[6x6],tau[7],seed[14],dtau[7])->(dkept[7]) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -31651,7 +32786,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int vic_arm_keep1_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f10(arg, res, iw, w, mem);
+  return casadi_f11(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int vic_arm_keep1_fwd_checkout(void) {
@@ -31730,7 +32865,7 @@ CASADI_SYMBOL_EXPORT int vic_arm_keep1_fwd_work_bytes(casadi_int *sz_arg, casadi
 }
 
 /* vic_arm_keep2_fwd:(q[7],projector[6x6],tau[7],seed[14],dtau[7])->(dkept[7]) */
-static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -34912,7 +36047,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int vic_arm_keep2_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f11(arg, res, iw, w, mem);
+  return casadi_f12(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int vic_arm_keep2_fwd_checkout(void) {

@@ -143,6 +143,24 @@ int vic_arm_push_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *
 #define vic_arm_push_SZ_RES 3
 #define vic_arm_push_SZ_IW 0
 #define vic_arm_push_SZ_W 0
+int vic_arm_push_unsteered(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int vic_arm_push_unsteered_checkout(void);
+void vic_arm_push_unsteered_release(int mem);
+void vic_arm_push_unsteered_incref(void);
+void vic_arm_push_unsteered_decref(void);
+casadi_int vic_arm_push_unsteered_n_in(void);
+casadi_int vic_arm_push_unsteered_n_out(void);
+casadi_real vic_arm_push_unsteered_default_in(casadi_int i);
+const char* vic_arm_push_unsteered_name_in(casadi_int i);
+const char* vic_arm_push_unsteered_name_out(casadi_int i);
+const casadi_int* vic_arm_push_unsteered_sparsity_in(casadi_int i);
+const casadi_int* vic_arm_push_unsteered_sparsity_out(casadi_int i);
+int vic_arm_push_unsteered_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int vic_arm_push_unsteered_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define vic_arm_push_unsteered_SZ_ARG 6
+#define vic_arm_push_unsteered_SZ_RES 3
+#define vic_arm_push_unsteered_SZ_IW 0
+#define vic_arm_push_unsteered_SZ_W 0
 int vic_arm_push_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int vic_arm_push_fwd_checkout(void);
 void vic_arm_push_fwd_release(int mem);

@@ -55,7 +55,8 @@ def generate(robot=None) -> dict[str, str]:
     links = geometry.tree(robot.description, robot.chain)
     capsules = geometry.capsules(geometry.collision_shapes(robot.description, links), links)
     push, keep = arm_push(model, capsules), arm_keep(model)
-    arm = (push, *arm_directions({0: push}).values(), *keep.values(),
+    arm = (push, arm_push(model, capsules, steered=False), *arm_directions({0: push}).values(),
+           *keep.values(),
            *keep_directions(model).values())
     for name, null_space in (("vic_law", 0), ("vic_law_dynamic", 1)):
         law = laws(model, null_space, robot.wrist)

@@ -269,14 +269,15 @@ def torque_directions(law_functions: dict[int, ca.Function]) -> dict[int, ca.Fun
     return out
 
 
-def arm_push(model: ArmModel, capsules) -> ca.Function:
+def arm_push(model: ArmModel, capsules, steered: bool = True) -> ca.Function:
     """Whole-arm avoidance of one obstacle over the robot's link capsules
     (vic.model.geometry.capsules) and a held glass (docs/fmu.md): per capsule, Eq. (21)'s
     repulsion at its point closest to the obstacle, with Eq. (22)'s activation from its
     surface, through the point's Jacobian, summed. Not yet kept out of the task (arm_keep
     does that once for the sum over obstacles). Maps contract.ARM_INPUTS to ARM_OUTPUTS: the
     torque (N,), and the closest capsule's clearance (m) and index (the controller's view of
-    the arm: capsules hold the shapes)."""
+    the arm: capsules hold the shapes). `steered` False leaves the escape's steering out (the
+    same torque while the TCP's escape is off, with a third fewer operations)."""
     n = len(model.chain.revolute)
     x = _symbols(n)
     q, p = x["q"], x["projector"]
@@ -314,10 +315,13 @@ def arm_push(model: ArmModel, capsules) -> ca.Function:
         # may come at a link that is not moving (measured: docs/fmu.md); steered along the
         # TCP's escape direction as the null-space share of r / |r| falls (the obstacle on
         # the path: r lies in the task, which arm_keep takes out)
-        share = null_pos @ (r / dist)  # (the square root kept differentiable at 0)
-        weight = 1 - smoothstep(ca.sqrt(ca.dot(share, share) + 1e-18) / ESCAPE_SHARE)
-        weight = weight * ca.if_else(ca.dot(escape, escape) > 0.5, 1, 0)
-        force = par["k_avoid_arm"] * lam * (r / dist * (1 - weight) + weight * escape)
+        direction = r / dist
+        if steered:
+            share = null_pos @ direction  # (the square root kept differentiable at 0)
+            weight = 1 - smoothstep(ca.sqrt(ca.dot(share, share) + 1e-18) / ESCAPE_SHARE)
+            weight = weight * ca.if_else(ca.dot(escape, escape) > 0.5, 1, 0)
+            direction = direction * (1 - weight) + weight * escape
+        force = par["k_avoid_arm"] * lam * direction
         pushes.append((len(axes), force, ca.cross(point, force)))
         closer = surface < best
         best, part = ca.if_else(closer, surface, best), ca.if_else(closer, index, part)
@@ -330,7 +334,8 @@ def arm_push(model: ArmModel, capsules) -> ca.Function:
             if depth == j + 1:
                 force, moment = force + f, moment + m
         tau[j] = ca.dot(axes[j], moment - ca.cross(origins[j], force))
-    return ca.Function("vic_arm_push", [q, x["dq"], p, obstacle, params, escape],
+    return ca.Function("vic_arm_push" if steered else "vic_arm_push_unsteered",
+                       [q, x["dq"], p, obstacle, params, escape],
                        [ca.densify(tau), best * active + (1 - active) * 1e3,
                         part * active - (1 - active)],
                        contract.ARM_INPUTS, contract.ARM_OUTPUTS, CSE)
