@@ -342,20 +342,30 @@ class ArmPlant:
                                 basePosition=(centre - [0, 0, 1.5 * radius]).tolist())
         return centre
 
-    def attach_glass(self, offset, radius: float, height: float) -> None:
-        """Show a glass of water held at the TCP (visual only, no mass), `offset` in the tool frame."""
+    def attach_glass(self, radius: float, height: float, offset: float, axis=(0, 0, 1)) -> None:
+        """Show a glass of water held at the TCP (visual only, no mass): `radius` by `height`
+        m, its centre `offset` m along the tool's z axis, its axis `axis` in the tool frame
+        (vic.model.geometry.glass)."""
         visual = self._p.createVisualShape(self._p.GEOM_CYLINDER, radius=radius, length=height,
                                            rgbaColor=(0.6, 0.8, 1.0, 0.5))
         body = self._p.createMultiBody(baseMass=0, baseVisualShapeIndex=visual)
-        self._glass = (body, [float(v) for v in offset])
+        self._glass = (body, [0.0, 0.0, float(offset)], self._turn_onto(axis))
         self._sync_glass()
+
+    def _turn_onto(self, axis) -> list:
+        """The quaternion (x, y, z, w) of the shortest turn taking z onto unit vector `axis`."""
+        a = np.asarray(axis, float)
+        v = np.cross([0.0, 0.0, 1.0], a)
+        s = float(np.linalg.norm(v))
+        about = (v / s).tolist() if s > 1e-12 else [1.0, 0.0, 0.0]
+        return list(self._p.getQuaternionFromAxisAngle(about, math.atan2(s, a[2])))
 
     def _sync_glass(self) -> None:
         if self._glass is None:
             return
-        body, offset = self._glass
+        body, offset, turn = self._glass
         state = self._p.getLinkState(self.robot, self._tool, computeForwardKinematics=True)
-        pos, orn = self._p.multiplyTransforms(state[4], state[5], offset, [0, 0, 0, 1])
+        pos, orn = self._p.multiplyTransforms(state[4], state[5], offset, turn)
         self._p.resetBasePositionAndOrientation(body, pos, orn)
 
     # -- helpers -------------------------------------------------------------------------

@@ -21,8 +21,9 @@ from vic.workflows import whole_arm
 from vic.workflows.run import run
 
 K_AVOID, DISTANCE = 10.0, 0.05
-NO_GLASS = [K_AVOID, DISTANCE, 0.0, 0.11, 0.05]  # k_avoid_arm, avoid_distance_arm, the glass
-GLASS = [K_AVOID, DISTANCE, 0.035, 0.11, 0.05]
+# k_avoid_arm, avoid_distance_arm, the glass: radius, height, offset, axis (here the WAM's, x)
+NO_GLASS = [K_AVOID, DISTANCE, 0.0, 0.11, 0.05, 0.0, 0.0, 1.0]
+GLASS = [K_AVOID, DISTANCE, 0.035, 0.11, 0.05, 1.0, 0.0, 0.0]
 
 
 @pytest.fixture(scope="module")
@@ -88,8 +89,9 @@ def test_the_arms_torque_is_the_point_jacobians(arm, mode, steered, held):
     params = GLASS if held else NO_GLASS
     parts, pushed = [], False
     if held:
-        capsules = [*capsules, geometry.Capsule(WAM.tool_link, np.array([0, 0, -0.005]),
-                                                np.array([0, 0, 0.105]), 0.035)]
+        # the glass's axis along the tool's x, its centre 5 cm along z
+        capsules = [*capsules, geometry.Capsule(WAM.tool_link, np.array([-0.055, 0, 0.05]),
+                                                np.array([0.055, 0, 0.05]), 0.035)]
     omega = np.linalg.qr(rng.normal(size=(6, 3)))[0]
     projector = omega @ omega.T
     for _ in range(5):

@@ -82,7 +82,9 @@ def test_nan_and_bad_tolerances_are_refused(tmp_path, tolerances, field):
     ("", "[[pushes]]\nforce = [nan, 0, 0]\nstart = 0\nduration = 1", "pushes[0].force"),
     ("duration = 0.05", "duration = 0.05\nseed = -1", "seed"),
     ("duration = 0.05", "duration = 0.05\nseed = 9223372036854775808", "seed"),
-    ("", "[scene]\nmouth = [0.5, inf, 0.4]", "scene.mouth")])
+    ("", "[scene]\nmouth = [0.5, inf, 0.4]", "scene.mouth"),
+    ("", "[scene]\nglass = true\nglass_axis = [1.0, 1.0, 0.0]", "scene.glass_axis"),
+    ("", "[scene]\nglass_axis = [1.0, 0.0, 0.0]", "scene.glass_axis")])
 def test_nan_and_bad_numbers_in_a_scenario_are_refused(tmp_path, old, new, field):
     text = SCENARIO.format(demos=DEMOS)
     text = text.replace(old, new, 1) if old else text + new + "\n"

@@ -33,16 +33,17 @@ def _pybullet(scenario, q, centres) -> np.ndarray:
                    for ob, c in zip(scenario.obstacles, centres[0])]
         glass = None
         if scenario.glass is not None:
-            radius, height, offset = scenario.glass
+            radius, height, offset, axis = scenario.glass
             p = plant._p
             shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=radius, height=height)
             glass = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape)
+            turn = plant._turn_onto(axis)  # PyBullet's own axis-angle quaternion
         out = np.empty(centres.shape[:2])
         for i, (qi, ci) in enumerate(zip(q, centres)):
             plant.set_state(qi)
             if glass is not None:
                 state = plant._p.getLinkState(plant.robot, plant._tool, computeForwardKinematics=True)
-                pos, orn = plant._p.multiplyTransforms(state[4], state[5], [0, 0, offset], [0, 0, 0, 1])
+                pos, orn = plant._p.multiplyTransforms(state[4], state[5], [0, 0, offset], turn)
                 plant._p.resetBasePositionAndOrientation(glass, pos, orn)
             for k, (body, c) in enumerate(zip(spheres, ci)):
                 plant._p.resetBasePositionAndOrientation(body, c.tolist(), [0, 0, 0, 1])
@@ -86,6 +87,7 @@ def test_a_users_mesh_links_and_a_held_glass_are_measured_as_pybullet_does(tmp_p
     path.write_text(f'duration = 1.0\n[robot]\nurdf = "arm.urdf"\nbase_link = "base"\n'
                     f'tool_link = "tool"\nready = {ready}\n[controller]\nmode = 0\n'
                     '[scene]\nglass = true\nglass_radius = 0.03\nglass_height = 0.1\n'
+                    'glass_axis = [0.6, 0.0, 0.8]\n'
                     '[[obstacles]]\nname = "ball"\nradius = 0.05\nposition = [0.0, 0.0, 0.0]\n')
     scenario = load(path)
     arm = ArmClearance(scenario)

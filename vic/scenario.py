@@ -86,7 +86,7 @@ class Scenario:
     pushes: tuple[Push, ...] = ()
     pauses: tuple[Pause, ...] = ()
     mouth: np.ndarray | None = None  # head model at this mouth position
-    glass: tuple | None = None  # a held glass: (radius, height, centre along tool z) m
+    glass: tuple | None = None  # a held glass: radius, height, centre along tool z (m), axis
     robot: Robot = WAM
 
     def papers_law(self) -> Scenario:
@@ -224,7 +224,7 @@ OBSTACLE = {"name", "radius", "position", "velocity", "waypoints", "appear", "di
             "solid"}
 PUSH = {"link", "force", "torque", "start", "duration"}
 PAUSE = {"start", "duration"}
-SCENE = {"mouth", "glass", "glass_radius", "glass_height"}
+SCENE = {"mouth", "glass", "glass_radius", "glass_height", "glass_axis"}
 GLASS_RADIUS = 0.035  # m, the held glass's default (the FMU's glass_radius 0 means none)
 
 
@@ -399,8 +399,9 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
 
 
 def _glass(c: Checker, scene: dict) -> tuple | None:
-    """[scene] glass (a held glass at the TCP, measured in the arm's clearance) and its size."""
-    size = [k for k in ("glass_radius", "glass_height") if k in scene]
+    """[scene] glass (a held glass at the TCP, measured in the arm's clearance), its size and
+    its axis in the tool frame (default z)."""
+    size = [k for k in ("glass_radius", "glass_height", "glass_axis") if k in scene]
     if not c.boolean(scene, ("scene", "glass"), False):
         if size:
             c.fail(("scene", size[0]), "only with glass = true")
@@ -409,7 +410,12 @@ def _glass(c: Checker, scene: dict) -> tuple | None:
     radius = c.number(scene, ("scene", "glass_radius"), GLASS_RADIUS, low=0.0, open_low=True)
     height = c.number(scene, ("scene", "glass_height"), fmu["glass_height"].start, low=0.0,
                       open_low=True)
-    return (radius, height, fmu["glass_offset"].start)
+    axis = (0.0, 0.0, 1.0)
+    if "glass_axis" in scene:
+        axis = c.vector(scene, ("scene", "glass_axis"), 3)
+        if not 0.999 < np.linalg.norm(axis) < 1.001:
+            c.fail(("scene", "glass_axis"), "a unit vector (its length 1)")
+    return (radius, height, fmu["glass_offset"].start, tuple(float(a) for a in axis))
 
 
 def _robot(c: Checker, arm: dict) -> Robot:

@@ -20,7 +20,7 @@
 #define OBSTACLE_RADIUS 3
 #define OBSTACLE_ACTIVE 4
 
-#define VIC_TOKEN "{ebb34426-c52b-5ce2-86df-97cd4062f22b}"
+#define VIC_TOKEN "{72217855-cad5-5d01-8eff-d34975dae5a2}"
 
 #define I_MODE 0
 #define B_ONLINE_STIFFNESS 0
@@ -48,40 +48,43 @@
 #define R_GLASS_RADIUS 23
 #define R_GLASS_HEIGHT 24
 #define R_GLASS_OFFSET 25
+#define R_GLASS_AXIS_X 26
+#define R_GLASS_AXIS_Y 27
+#define R_GLASS_AXIS_Z 28
 #define I_PASSIVITY 2
-#define R_TANK_INITIAL 26
-#define R_TANK_MIN 27
-#define R_TANK_MAX 28
-#define R_TANK_VALVE 29
+#define R_TANK_INITIAL 29
+#define R_TANK_MIN 30
+#define R_TANK_MAX 31
+#define R_TANK_VALVE 32
 #define S_SCHEDULE 0
-#define R_Q 30  /* q[7] */
-#define R_DQ 37  /* dq[7] */
+#define R_Q 33  /* q[7] */
+#define R_DQ 40  /* dq[7] */
 #define B_PAUSE 4
-#define R_OBSTACLE_X 44  /* obstacle.x[8] */
-#define R_OBSTACLE_Y 52  /* obstacle.y[8] */
-#define R_OBSTACLE_Z 60  /* obstacle.z[8] */
-#define R_OBSTACLE_RADIUS 68  /* obstacle.radius[8] */
+#define R_OBSTACLE_X 47  /* obstacle.x[8] */
+#define R_OBSTACLE_Y 55  /* obstacle.y[8] */
+#define R_OBSTACLE_Z 63  /* obstacle.z[8] */
+#define R_OBSTACLE_RADIUS 71  /* obstacle.radius[8] */
 #define B_OBSTACLE_ACTIVE 5  /* obstacle.active[8] */
-#define R_TAU 76  /* tau[7] */
-#define R_EE_POS 83  /* ee_pos[3] */
-#define R_EE_QUAT 86  /* ee_quat[4] */
-#define R_REF_POS 90  /* ref_pos[3] */
-#define R_REF_QUAT 93  /* ref_quat[4] */
-#define R_FORCE 97  /* force[3] */
-#define R_MOMENT 100  /* moment[3] */
-#define R_TAU_NULL 103  /* tau_null[7] */
-#define R_PHASE 110
-#define R_STIFFNESS_POS 111  /* stiffness_pos[9] */
-#define R_STIFFNESS_ORI 120  /* stiffness_ori[9] */
-#define R_LAMBDA 129  /* lambda[8] */
-#define R_ALPHA 137  /* alpha[8] */
-#define R_ARM_DISTANCE 145  /* arm_distance[8] */
-#define R_ARM_PART 153  /* arm_part[8] */
-#define R_TANK_ENERGY 161
-#define R_PORT_POWER 162
+#define R_TAU 79  /* tau[7] */
+#define R_EE_POS 86  /* ee_pos[3] */
+#define R_EE_QUAT 89  /* ee_quat[4] */
+#define R_REF_POS 93  /* ref_pos[3] */
+#define R_REF_QUAT 96  /* ref_quat[4] */
+#define R_FORCE 100  /* force[3] */
+#define R_MOMENT 103  /* moment[3] */
+#define R_TAU_NULL 106  /* tau_null[7] */
+#define R_PHASE 113
+#define R_STIFFNESS_POS 114  /* stiffness_pos[9] */
+#define R_STIFFNESS_ORI 123  /* stiffness_ori[9] */
+#define R_LAMBDA 132  /* lambda[8] */
+#define R_ALPHA 140  /* alpha[8] */
+#define R_ARM_DISTANCE 148  /* arm_distance[8] */
+#define R_ARM_PART 156  /* arm_part[8] */
+#define R_TANK_ENERGY 164
+#define R_PORT_POWER 165
 #define B_SATURATED 13
 
-#define N_REAL 163
+#define N_REAL 166
 #define N_INTEGER 3
 #define N_BOOLEAN 14
 
@@ -90,7 +93,7 @@ typedef enum { C_PARAMETER, C_INPUT, C_OUTPUT } Causality;
 typedef struct { unsigned vr3; VarType type; unsigned offset; unsigned count;
                  Causality causality; const char *name; int min, max; } VarInfo;
 
-#define N_VARIABLES 58
+#define N_VARIABLES 61
 static const VarInfo VARIABLES[N_VARIABLES] = {
     {1, T_INT32, 0, 1, C_PARAMETER, "mode", 0, 2},
     {2, T_BOOLEAN, 0, 1, C_PARAMETER, "online_stiffness", 0, 0},
@@ -118,41 +121,44 @@ static const VarInfo VARIABLES[N_VARIABLES] = {
     {24, T_FLOAT64, 23, 1, C_PARAMETER, "glass_radius", 0, 0},
     {25, T_FLOAT64, 24, 1, C_PARAMETER, "glass_height", 0, 0},
     {26, T_FLOAT64, 25, 1, C_PARAMETER, "glass_offset", 0, 0},
-    {27, T_INT32, 2, 1, C_PARAMETER, "passivity", 0, 1},
-    {28, T_FLOAT64, 26, 1, C_PARAMETER, "tank_initial", 0, 0},
-    {29, T_FLOAT64, 27, 1, C_PARAMETER, "tank_min", 0, 0},
-    {30, T_FLOAT64, 28, 1, C_PARAMETER, "tank_max", 0, 0},
-    {31, T_FLOAT64, 29, 1, C_PARAMETER, "tank_valve", 0, 0},
-    {32, T_STRING, 0, 1, C_PARAMETER, "schedule", 0, 0},
-    {33, T_FLOAT64, 30, 7, C_INPUT, "q", 0, 0},
-    {34, T_FLOAT64, 37, 7, C_INPUT, "dq", 0, 0},
-    {35, T_BOOLEAN, 4, 1, C_INPUT, "pause", 0, 0},
-    {36, T_FLOAT64, 44, 8, C_INPUT, "obstacle.x", 0, 0},
-    {37, T_FLOAT64, 52, 8, C_INPUT, "obstacle.y", 0, 0},
-    {38, T_FLOAT64, 60, 8, C_INPUT, "obstacle.z", 0, 0},
-    {39, T_FLOAT64, 68, 8, C_INPUT, "obstacle.radius", 0, 0},
-    {40, T_BOOLEAN, 5, 8, C_INPUT, "obstacle.active", 0, 0},
-    {41, T_FLOAT64, 76, 7, C_OUTPUT, "tau", 0, 0},
-    {42, T_FLOAT64, 83, 3, C_OUTPUT, "ee_pos", 0, 0},
-    {43, T_FLOAT64, 86, 4, C_OUTPUT, "ee_quat", 0, 0},
-    {44, T_FLOAT64, 90, 3, C_OUTPUT, "ref_pos", 0, 0},
-    {45, T_FLOAT64, 93, 4, C_OUTPUT, "ref_quat", 0, 0},
-    {46, T_FLOAT64, 97, 3, C_OUTPUT, "force", 0, 0},
-    {47, T_FLOAT64, 100, 3, C_OUTPUT, "moment", 0, 0},
-    {48, T_FLOAT64, 103, 7, C_OUTPUT, "tau_null", 0, 0},
-    {49, T_FLOAT64, 110, 1, C_OUTPUT, "phase", 0, 0},
-    {50, T_FLOAT64, 111, 9, C_OUTPUT, "stiffness_pos", 0, 0},
-    {51, T_FLOAT64, 120, 9, C_OUTPUT, "stiffness_ori", 0, 0},
-    {52, T_FLOAT64, 129, 8, C_OUTPUT, "lambda", 0, 0},
-    {53, T_FLOAT64, 137, 8, C_OUTPUT, "alpha", 0, 0},
-    {54, T_FLOAT64, 145, 8, C_OUTPUT, "arm_distance", 0, 0},
-    {55, T_FLOAT64, 153, 8, C_OUTPUT, "arm_part", 0, 0},
-    {56, T_FLOAT64, 161, 1, C_OUTPUT, "tank_energy", 0, 0},
-    {57, T_FLOAT64, 162, 1, C_OUTPUT, "port_power", 0, 0},
-    {58, T_BOOLEAN, 13, 1, C_OUTPUT, "saturated", 0, 0},
+    {27, T_FLOAT64, 26, 1, C_PARAMETER, "glass_axis_x", 0, 0},
+    {28, T_FLOAT64, 27, 1, C_PARAMETER, "glass_axis_y", 0, 0},
+    {29, T_FLOAT64, 28, 1, C_PARAMETER, "glass_axis_z", 0, 0},
+    {30, T_INT32, 2, 1, C_PARAMETER, "passivity", 0, 1},
+    {31, T_FLOAT64, 29, 1, C_PARAMETER, "tank_initial", 0, 0},
+    {32, T_FLOAT64, 30, 1, C_PARAMETER, "tank_min", 0, 0},
+    {33, T_FLOAT64, 31, 1, C_PARAMETER, "tank_max", 0, 0},
+    {34, T_FLOAT64, 32, 1, C_PARAMETER, "tank_valve", 0, 0},
+    {35, T_STRING, 0, 1, C_PARAMETER, "schedule", 0, 0},
+    {36, T_FLOAT64, 33, 7, C_INPUT, "q", 0, 0},
+    {37, T_FLOAT64, 40, 7, C_INPUT, "dq", 0, 0},
+    {38, T_BOOLEAN, 4, 1, C_INPUT, "pause", 0, 0},
+    {39, T_FLOAT64, 47, 8, C_INPUT, "obstacle.x", 0, 0},
+    {40, T_FLOAT64, 55, 8, C_INPUT, "obstacle.y", 0, 0},
+    {41, T_FLOAT64, 63, 8, C_INPUT, "obstacle.z", 0, 0},
+    {42, T_FLOAT64, 71, 8, C_INPUT, "obstacle.radius", 0, 0},
+    {43, T_BOOLEAN, 5, 8, C_INPUT, "obstacle.active", 0, 0},
+    {44, T_FLOAT64, 79, 7, C_OUTPUT, "tau", 0, 0},
+    {45, T_FLOAT64, 86, 3, C_OUTPUT, "ee_pos", 0, 0},
+    {46, T_FLOAT64, 89, 4, C_OUTPUT, "ee_quat", 0, 0},
+    {47, T_FLOAT64, 93, 3, C_OUTPUT, "ref_pos", 0, 0},
+    {48, T_FLOAT64, 96, 4, C_OUTPUT, "ref_quat", 0, 0},
+    {49, T_FLOAT64, 100, 3, C_OUTPUT, "force", 0, 0},
+    {50, T_FLOAT64, 103, 3, C_OUTPUT, "moment", 0, 0},
+    {51, T_FLOAT64, 106, 7, C_OUTPUT, "tau_null", 0, 0},
+    {52, T_FLOAT64, 113, 1, C_OUTPUT, "phase", 0, 0},
+    {53, T_FLOAT64, 114, 9, C_OUTPUT, "stiffness_pos", 0, 0},
+    {54, T_FLOAT64, 123, 9, C_OUTPUT, "stiffness_ori", 0, 0},
+    {55, T_FLOAT64, 132, 8, C_OUTPUT, "lambda", 0, 0},
+    {56, T_FLOAT64, 140, 8, C_OUTPUT, "alpha", 0, 0},
+    {57, T_FLOAT64, 148, 8, C_OUTPUT, "arm_distance", 0, 0},
+    {58, T_FLOAT64, 156, 8, C_OUTPUT, "arm_part", 0, 0},
+    {59, T_FLOAT64, 164, 1, C_OUTPUT, "tank_energy", 0, 0},
+    {60, T_FLOAT64, 165, 1, C_OUTPUT, "port_power", 0, 0},
+    {61, T_BOOLEAN, 13, 1, C_OUTPUT, "saturated", 0, 0},
 };
 
-static const double START_R[] = {150.0, 1000.0, 0.5, 6.0, 100.0, 0.5, 35.0, 0.03, 5.0, 0.05, 0.02, 0.05, 0.02, 82.1, 109.5, 65.2, 31.2, 12.4, 12.4, 2.2, 5000.0, 30.0, 0.02, 0.0, 0.11, 0.05, 0.5, 0.1, 1.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+static const double START_R[] = {150.0, 1000.0, 0.5, 6.0, 100.0, 0.5, 35.0, 0.03, 5.0, 0.05, 0.02, 0.05, 0.02, 82.1, 109.5, 65.2, 31.2, 12.4, 12.4, 2.2, 5000.0, 30.0, 0.02, 0.0, 0.11, 0.05, 0.0, 0.0, 1.0, 0.5, 0.1, 1.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
 static const int START_I[] = {1, 0, 0};
 static const bool START_B[] = {false, true, true, true, false, false, false, false, false, false, false, false, false, false};
 
@@ -212,8 +218,8 @@ static const LawParam LAW_PARAMS[N_LAW_PARAMS] = {{'r', R_NULL_STIFFNESS_POS}, {
 #define KEEP_FWD_ARG_TAU 2
 #define KEEP_FWD_ARG_SEED 3
 #define KEEP_FWD_ARG_DTAU 4
-#define N_ARM_PARAMS 5
-static const unsigned ARM_PARAMS[N_ARM_PARAMS] = {R_K_AVOID_ARM, R_AVOID_DISTANCE_ARM, R_GLASS_RADIUS, R_GLASS_HEIGHT, R_GLASS_OFFSET};
+#define N_ARM_PARAMS 8
+static const unsigned ARM_PARAMS[N_ARM_PARAMS] = {R_K_AVOID_ARM, R_AVOID_DISTANCE_ARM, R_GLASS_RADIUS, R_GLASS_HEIGHT, R_GLASS_OFFSET, R_GLASS_AXIS_X, R_GLASS_AXIS_Y, R_GLASS_AXIS_Z};
 
 /* A schedule sample: the columns of a sample line, as a struct and as an X-macro
  * X(name, first column, count) over them. */

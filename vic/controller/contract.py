@@ -58,7 +58,8 @@ ARM_OUTPUTS = ("tau", "distance", "part")
 KEEP_INPUTS = ("jacobian", "projector", "tau")  # the pushes' sum kept out of the task (arm_keep)
 KEEP_DIRECTION_INPUTS = ("q", "projector", "tau", "seed", "dtau")  # and its directions
 # the FMU parameters of its params, in order
-ARM_PARAMS = ("k_avoid_arm", "avoid_distance_arm", "glass_radius", "glass_height", "glass_offset")
+ARM_PARAMS = ("k_avoid_arm", "avoid_distance_arm", "glass_radius", "glass_height", "glass_offset",
+              "glass_axis_x", "glass_axis_y", "glass_axis_z")
 NULL_SPACES = ("kinematic", "dynamic")  # the parameter null_space, by number
 PASSIVITY = ("none", "energy tank")  # the parameter passivity, by number
 # The C2 smoothstep 10 s^3 - 15 s^4 + 6 s^5 (the lambda of Eq. 22, the escape's weight, the
@@ -169,6 +170,9 @@ def _table(peak_torque: tuple[float, ...], gains: tuple = ()) -> tuple[Var, ...]
         Var("glass_height", "Float64", "parameter", 0.11, "the held glass's height", "m"),
         Var("glass_offset", "Float64", "parameter", 0.05,
             "the held glass's centre along the tool's z axis", "m"),
+        *(Var(f"glass_axis_{axis}", "Float64", "parameter", float(axis == "z"),
+              f"the held glass's axis in the tool frame, {axis} (a unit vector with the others)")
+          for axis in "xyz"),
         Var("passivity", "Int32", "parameter", 0, "0 none, 1 energy tank for the varying K_P",
             min=0, max=len(PASSIVITY) - 1),
         Var("tank_initial", "Float64", "parameter", 0.5, "energy tank: initial energy", "J"),

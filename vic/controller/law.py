@@ -292,9 +292,11 @@ def arm_push(model: ArmModel, capsules, steered: bool = True) -> ca.Function:
     frames = link_frames_of(model.chain, q)
     tau, best, part = ca.SX.zeros(n), ca.SX(1e3), ca.SX(-1)
     # the held glass, a capsule on the tool link whose size the parameters give (0: none)
-    half = par["glass_height"] / 2
-    glass = (model.chain.joints[-1].child, ca.vertcat(0, 0, par["glass_offset"] - half),
-             ca.vertcat(0, 0, par["glass_offset"] + half), par["glass_radius"])
+    half = par["glass_height"] / 2 * ca.vertcat(par["glass_axis_x"], par["glass_axis_y"],
+                                                par["glass_axis_z"])
+    centre_held = ca.vertcat(0, 0, par["glass_offset"])  # along the tool's z axis
+    glass = (model.chain.joints[-1].child, centre_held - half, centre_held + half,
+             par["glass_radius"])
     held = ca.if_else(par["glass_radius"] > 0, 1, 0)
     parts = [(c.link, ca.DM(c.a), ca.DM(c.b), c.radius) for c in capsules] + [glass]
     pushes = []  # per part: how many joints move it, the force f and its moment p x f

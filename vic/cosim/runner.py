@@ -121,8 +121,7 @@ def _plant(scenario: Scenario, q0: np.ndarray, gui: bool):
     if scenario.mouth is not None:
         wam.add_head(scenario.mouth)
     if scenario.glass is not None and gui:  # drawn only where someone sees it
-        radius, height, offset = scenario.glass
-        wam.attach_glass((0.0, 0.0, offset), radius, height)
+        wam.attach_glass(*scenario.glass)
     return wam
 
 
@@ -131,7 +130,9 @@ def fmu_parameters(scenario: Scenario) -> dict:
     [scene] glass, the held glass (whole-arm avoidance keeps it clear too)."""
     glass = {}
     if scenario.glass is not None:
-        glass = dict(zip(("glass_radius", "glass_height", "glass_offset"), scenario.glass))
+        radius, height, offset, axis = scenario.glass
+        glass = {"glass_radius": radius, "glass_height": height, "glass_offset": offset,
+                 **{f"glass_axis_{name}": a for name, a in zip("xyz", axis)}}
     return {"mode": scenario.mode, **glass, **scenario.parameters}
 
 

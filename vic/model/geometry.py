@@ -172,12 +172,23 @@ def collision_shapes(description: str, links: Tree, where: str = "URDF") -> list
     return out
 
 
-def glass(tool_link: str, radius: float, height: float, offset: float) -> Shape:
-    """A glass held at the TCP: a cylinder `radius` by `height` (m) along the tool's z axis,
-    its centre `offset` m along it."""
+def glass(tool_link: str, radius: float, height: float, offset: float, axis=(0, 0, 1)) -> Shape:
+    """A glass held at the TCP: a cylinder `radius` by `height` (m), its centre `offset` m
+    along the tool's z axis, its own axis `axis` (a unit vector in the tool frame)."""
     pose = np.eye(4)
+    pose[:3, :3] = rotation_onto(np.asarray(axis, float))
     pose[2, 3] = offset
     return Shape(tool_link, "cylinder", pose, (radius, height / 2))
+
+
+def rotation_onto(axis: np.ndarray) -> np.ndarray:
+    """(3, 3) a rotation taking z onto the unit vector `axis` (the shortest one)."""
+    z = np.array([0.0, 0.0, 1.0])
+    v, c = np.cross(z, axis), float(z @ axis)
+    if c < -1 + 1e-12:  # opposite: half a turn about x
+        return np.diag([1.0, -1.0, -1.0])
+    k = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + k + k @ k / (1 + c)
 
 
 def _signed_distance(shape: Shape, p: np.ndarray) -> np.ndarray:

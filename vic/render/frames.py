@@ -22,6 +22,7 @@ from vic.logs.reader import Run
 from vic.model.robots import SHIPPED, WAM, Robot
 from vic.plant.arm import ArmPlant
 from vic.render.camera import Camera
+from vic.scenario import GLASS_RADIUS, fmu_parameters
 
 AWAY = (0.0, 0.0, -50.0)  # m: where an inactive obstacle waits, out of every view
 PATH_COLOUR = (90, 90, 90, 255)
@@ -30,12 +31,24 @@ ELLIPSOID_COLOUR = (40, 120, 255, 90)
 AXIS_COLOURS = ((220, 40, 40, 255), (40, 170, 40, 255), (40, 40, 220, 255))  # by eigenvalue
 
 
-def _mouth(run: Run):
+def _scene(run: Run) -> dict:
+    """The logged scenario's [scene] table (empty if it cannot be read)."""
     try:
         scene = tomllib.loads(run.metadata.get("scenario", "")).get("scene", {})
     except tomllib.TOMLDecodeError:
+        return {}
+    return scene if isinstance(scene, dict) else {}
+
+
+def _glass(scene: dict) -> tuple | None:
+    """(radius, height, offset, axis) of the held glass as the run had it (vic.scenario), or
+    None."""
+    if scene.get("glass") is not True:
         return None
-    return scene.get("mouth")
+    fmu = fmu_parameters()
+    return (float(scene.get("glass_radius", GLASS_RADIUS)),
+            float(scene.get("glass_height", fmu["glass_height"].start)), fmu["glass_offset"].start,
+            tuple(scene.get("glass_axis", (0.0, 0.0, 1.0))))
 
 
 def _logged_robot(run: Run) -> dict:
@@ -71,9 +84,12 @@ class Renderer:
         self.run, self.camera = run, camera.framed(robot.reach / WAM.reach)
         self._ellipsoid_scale = _logged_robot(run).get("ellipsoid_scale", T.ELLIPSOID_SCALE)
         self.plant = ArmPlant(robot=robot, q0=run.q[0])
-        mouth = _mouth(run)
-        if mouth is not None:
-            self.plant.add_head(mouth)
+        scene = _scene(run)
+        if scene.get("mouth") is not None:
+            self.plant.add_head(scene["mouth"])
+        glass = _glass(scene)
+        if glass is not None:
+            self.plant.attach_glass(*glass)
         names = {name: radius for _, entities in run.obstacles
                  for name, (_, radius) in entities.items()}
         for name, radius in names.items():
