@@ -176,17 +176,18 @@ def test_the_whole_arm_and_the_glass_keep_clear_and_the_tcp_returns(name, positi
     assert whole_arm.back_on_path(log) < 0.01
 
 
-def test_the_drinking_is_tracked_about_as_with_the_papers_law(tmp_path):
+@pytest.mark.parametrize("name", SHIPPED)
+def test_the_drinking_is_tracked_as_with_the_papers_law(name, tmp_path):
+    """Within 0.5 mm RMS of the paper's law while the person drinks: the larger detour sets
+    the self-motion going, which self_motion_decay damps (docs/fmu.md)."""
     logs = {law: _run(dataclasses.replace(scenario, name=law), tmp_path) for law, scenario in
-            (("vic", load("one_obstacle")), ("paper", load("one_obstacle").papers_law()))}
+            (("vic", load(name)), ("paper", load(name).papers_law()))}
     drinking = {}
     for law, log in logs.items():
         window = (log.t >= 4.5) & (log.t < 7.0)
         error = np.linalg.norm(log.ee_pos[window] - log.ref_pos[window], axis=1)
         drinking[law] = np.sqrt(np.mean(error ** 2))
-    # 2.47 mm against 1.53 mm RMS: the larger detour leaves the self-motion elsewhere (issue
-    # 22 asks for 0.5 mm: not met; docs/fmu.md)
-    assert abs(drinking["vic"] - drinking["paper"]) < 0.0015
-    distance = logs["vic"].controller["arm_distance"][:, 0]
+    assert drinking["vic"] - drinking["paper"] < 0.0005, drinking
+    distance = logs["vic"].controller["arm_distance"]
     assert distance.min() < 0.02 and np.all(distance > 0)  # the FMU's capsule view
-    assert logs["paper"].metadata["summary"]["min_arm_clearance"]["ball"] < -0.02
+    assert min(logs["paper"].metadata["summary"]["min_arm_clearance"].values()) < -0.02

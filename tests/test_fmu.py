@@ -164,7 +164,7 @@ def paper_law(model, schedule, t, q, dq, obstacles, par, escape=None):
     f_null = np.concatenate([f_comp[:3] * keep + push, f_comp[3:]])  # Eq. (26)
     wrench = om @ nu + (np.eye(6) - om @ om_pinv) @ f_null  # Eqs. (17)-(19)
     mu = np.exp(-4 * q[5] ** 2)  # Eq. (10)
-    tau0 = -par["self_motion_damping"] * dq
+    tau0 = -par["self_motion_damping"] * dq - par["self_motion_decay"] * READY_INERTIA * dq
     tau0[[4, 6]] -= par["wrist_damping"] * mu * 2 * dq[[4, 6]]
     tau_null = (np.eye(7) - jac.T @ np.linalg.pinv(jac.T)) @ tau0  # Eq. (3)
     tau = g + jac.T @ wrench + tau_null
@@ -174,15 +174,31 @@ def paper_law(model, schedule, t, q, dq, obstacles, par, escape=None):
 
 PARAMS = {"null_stiffness_pos": 30.0, "null_stiffness_ori": 0.5, "null_damping_pos": 7.0,
           "null_damping_ori": 0.02, "k_avoid": 20.0,
-          "avoid_distance": 0.1, "wrist_damping": 0.5, "self_motion_damping": 0.5}
+          "avoid_distance": 0.1, "wrist_damping": 0.5, "self_motion_damping": 0.5,
+          "self_motion_decay": 3.0}
+
+
+def _ready_inertia() -> np.ndarray:
+    """(7,) the diagonal of PyBullet's M at the WAM's ready pose (the self-motion's decay)."""
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        robot = pybullet.loadURDF(str(description.URDF_PATH), useFixedBase=True,
+                                  flags=pybullet.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
+        return np.diag(pybullet.calculateMassMatrix(robot, list(description.READY),
+                                                    physicsClientId=client))
+    finally:
+        pybullet.disconnect(client)
+
+
+READY_INERTIA = _ready_inertia()
 
 
 @pytest.mark.parametrize("fmi", FMI)
 @pytest.mark.parametrize("n_obstacles", [0, 1, 3])
 @pytest.mark.parametrize("escape", [False, True])
 def test_mode2_equals_the_papers_equations(files, fmi, n_obstacles, escape, model):
-    """The paper's law (avoid_escape off); with the escape, the paper's law plus the escape
-    written out by hand, its directions carried from step to step."""
+    """The paper's law (avoid_escape off) and vic's self-motion decay; with the escape, that
+    plus the escape written out by hand, its directions carried from step to step."""
     schedule = load(files["schedule"])
     rng = np.random.default_rng(100 * fmi + n_obstacles)
     fmu = Driver(files[fmi], fmi).initialize(mode=2, time_scaling=False, avoid_escape=escape,

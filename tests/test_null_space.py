@@ -17,6 +17,7 @@ from vic.learning.fit import fit_schedule
 from vic.learning.schedule import load as load_schedule
 from vic.learning.schedule import save
 from vic.logs.reader import read
+from vic.model.robots import WAM
 from vic.scenario import load
 from vic.workflows.run import run
 
@@ -77,7 +78,9 @@ def test_dynamic_null_space_torques_do_not_accelerate_the_task(fmu_file, bullet,
         k_null = kinematic.get("tau_null")
         assert _share(jac, mass, tau_null) <= 1e-3 * _share(jac, mass, k_null)
         mu = np.exp(-4 * q[5] ** 2)
-        tau0 = -0.05 * dq  # self_motion_damping and wrist_damping at their defaults
+        # self_motion_damping, self_motion_decay (with PyBullet's M at ready) and
+        # wrist_damping at their defaults
+        tau0 = -0.05 * dq - 10.0 * np.diag(_bullet_dynamics(bullet, WAM.ready)[0]) * dq
         tau0[[4, 6]] -= 0.02 * mu * 2 * dq[[4, 6]]
         lam = np.linalg.inv(jac @ np.linalg.solve(mass, jac.T))
         by_hand = tau0 - jac.T @ lam @ jac @ np.linalg.solve(mass, tau0)
@@ -110,7 +113,7 @@ def test_the_latent_null_force_makes_no_task_acceleration(bullet, random_configs
             out = law(q=q, dq=np.zeros(7), ref_pos=pos + 0.01, ref_quat=[1, 0, 0, 0],
                       ref_vel=np.zeros(6), kp=np.zeros((6, 6)), kd=np.zeros((6, 6)),
                       projector=projector, obstacles=obstacles,
-                      params=[100, 0.5, 35, 0.03, 5, 0.05, 0.02, 0.05, 0], kmin=[0, 0],
+                      params=[100, 0.5, 35, 0.03, 5, 0.05, 0.02, 0.05, 0, 10], kmin=[0, 0],
                       valve=1, escape_last=np.zeros((3, contract.N_OBSTACLES)))
             force[n] = np.array(out["wrench"]).ravel()  # K_P = K_D = 0: the null-space part
         assert np.linalg.norm(force[1]) > 1.0
@@ -128,7 +131,7 @@ def test_the_guard_keeps_torques_finite_at_a_singular_configuration(model):
                   ref_vel=np.zeros(6), kp=np.zeros((6, 6)), kd=np.zeros((6, 6)),
                   projector=np.diag([1.0, 0, 1, 0, 0, 0]),
                   obstacles=np.zeros((len(contract.OBSTACLE_FIELDS), contract.N_OBSTACLES)),
-                  params=[100, 0.5, 35, 0.03, 5, 0.05, 0.02, 0.05, 1], kmin=[0, 0], valve=1,
+                  params=[100, 0.5, 35, 0.03, 5, 0.05, 0.02, 0.05, 1, 0], kmin=[0, 0], valve=1,
                   escape_last=np.zeros((3, contract.N_OBSTACLES)))
         tau_null = np.array(out["tau_null"]).ravel()
         assert np.all(np.isfinite(np.array(out["tau"]))), mode

@@ -90,11 +90,12 @@ class Scenario:
     robot: Robot = WAM
 
     def papers_law(self) -> Scenario:
-        """This scenario as the paper runs it: Eq. (21) repels the TCP alone (avoid_arm off)
-        and the obstacles are virtual safety zones the arm passes through (not solid)."""
+        """This scenario as the paper runs it: Eq. (21) repels the TCP alone (avoid_arm off),
+        the self-motion has only the plain joint damping (self_motion_decay 0) and the
+        obstacles are virtual safety zones the arm passes through (not solid)."""
         ghosts = tuple(dataclasses.replace(ob, solid=False) for ob in self.obstacles)
-        return dataclasses.replace(self, parameters={**self.parameters, "avoid_arm": False},
-                                   obstacles=ghosts)
+        off = {"avoid_arm": False, "self_motion_decay": 0.0}
+        return dataclasses.replace(self, parameters={**self.parameters, **off}, obstacles=ghosts)
 
     @property
     def inputs(self) -> tuple[Path, ...]:
@@ -297,8 +298,9 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
             parameters[key] = c.vector(ctrl, keys, var.count)
             if np.any(parameters[key] <= 0):
                 c.fail(keys, "must be > 0")
-        else:
-            parameters[key] = c.number(ctrl, keys, low=0.0, open_low=True)
+        else:  # > 0, or at least the variable's own minimum where it has one
+            parameters[key] = c.number(ctrl, keys, low=0.0 if var.min is None else var.min,
+                                       open_low=var.min is None)
     for lo, hi in (("k_pos_min", "k_pos_max"), ("k_ori_min", "k_ori_max")):
         if lo in parameters and hi in parameters and parameters[lo] > parameters[hi]:
             c.fail(("controller", lo), f"must not exceed {hi}")

@@ -20,7 +20,7 @@
 #define OBSTACLE_RADIUS 3
 #define OBSTACLE_ACTIVE 4
 
-#define VIC_TOKEN "{72217855-cad5-5d01-8eff-d34975dae5a2}"
+#define VIC_TOKEN "{757bcacc-0a5f-5a37-9d16-6f24fee05c4f}"
 
 #define I_MODE 0
 #define B_ONLINE_STIFFNESS 0
@@ -37,54 +37,55 @@
 #define R_AVOID_DISTANCE 9
 #define R_WRIST_DAMPING 10
 #define R_SELF_MOTION_DAMPING 11
-#define R_ERROR_SCALE 12
-#define R_TORQUE_LIMIT 13  /* torque_limit[7] */
-#define R_TORQUE_RATE_LIMIT 20
+#define R_SELF_MOTION_DECAY 12
+#define R_ERROR_SCALE 13
+#define R_TORQUE_LIMIT 14  /* torque_limit[7] */
+#define R_TORQUE_RATE_LIMIT 21
 #define I_NULL_SPACE 1
 #define B_AVOID_ESCAPE 2
 #define B_AVOID_ARM 3
-#define R_K_AVOID_ARM 21
-#define R_AVOID_DISTANCE_ARM 22
-#define R_GLASS_RADIUS 23
-#define R_GLASS_HEIGHT 24
-#define R_GLASS_OFFSET 25
-#define R_GLASS_AXIS_X 26
-#define R_GLASS_AXIS_Y 27
-#define R_GLASS_AXIS_Z 28
+#define R_K_AVOID_ARM 22
+#define R_AVOID_DISTANCE_ARM 23
+#define R_GLASS_RADIUS 24
+#define R_GLASS_HEIGHT 25
+#define R_GLASS_OFFSET 26
+#define R_GLASS_AXIS_X 27
+#define R_GLASS_AXIS_Y 28
+#define R_GLASS_AXIS_Z 29
 #define I_PASSIVITY 2
-#define R_TANK_INITIAL 29
-#define R_TANK_MIN 30
-#define R_TANK_MAX 31
-#define R_TANK_VALVE 32
+#define R_TANK_INITIAL 30
+#define R_TANK_MIN 31
+#define R_TANK_MAX 32
+#define R_TANK_VALVE 33
 #define S_SCHEDULE 0
-#define R_Q 33  /* q[7] */
-#define R_DQ 40  /* dq[7] */
+#define R_Q 34  /* q[7] */
+#define R_DQ 41  /* dq[7] */
 #define B_PAUSE 4
-#define R_OBSTACLE_X 47  /* obstacle.x[8] */
-#define R_OBSTACLE_Y 55  /* obstacle.y[8] */
-#define R_OBSTACLE_Z 63  /* obstacle.z[8] */
-#define R_OBSTACLE_RADIUS 71  /* obstacle.radius[8] */
+#define R_OBSTACLE_X 48  /* obstacle.x[8] */
+#define R_OBSTACLE_Y 56  /* obstacle.y[8] */
+#define R_OBSTACLE_Z 64  /* obstacle.z[8] */
+#define R_OBSTACLE_RADIUS 72  /* obstacle.radius[8] */
 #define B_OBSTACLE_ACTIVE 5  /* obstacle.active[8] */
-#define R_TAU 79  /* tau[7] */
-#define R_EE_POS 86  /* ee_pos[3] */
-#define R_EE_QUAT 89  /* ee_quat[4] */
-#define R_REF_POS 93  /* ref_pos[3] */
-#define R_REF_QUAT 96  /* ref_quat[4] */
-#define R_FORCE 100  /* force[3] */
-#define R_MOMENT 103  /* moment[3] */
-#define R_TAU_NULL 106  /* tau_null[7] */
-#define R_PHASE 113
-#define R_STIFFNESS_POS 114  /* stiffness_pos[9] */
-#define R_STIFFNESS_ORI 123  /* stiffness_ori[9] */
-#define R_LAMBDA 132  /* lambda[8] */
-#define R_ALPHA 140  /* alpha[8] */
-#define R_ARM_DISTANCE 148  /* arm_distance[8] */
-#define R_ARM_PART 156  /* arm_part[8] */
-#define R_TANK_ENERGY 164
-#define R_PORT_POWER 165
+#define R_TAU 80  /* tau[7] */
+#define R_EE_POS 87  /* ee_pos[3] */
+#define R_EE_QUAT 90  /* ee_quat[4] */
+#define R_REF_POS 94  /* ref_pos[3] */
+#define R_REF_QUAT 97  /* ref_quat[4] */
+#define R_FORCE 101  /* force[3] */
+#define R_MOMENT 104  /* moment[3] */
+#define R_TAU_NULL 107  /* tau_null[7] */
+#define R_PHASE 114
+#define R_STIFFNESS_POS 115  /* stiffness_pos[9] */
+#define R_STIFFNESS_ORI 124  /* stiffness_ori[9] */
+#define R_LAMBDA 133  /* lambda[8] */
+#define R_ALPHA 141  /* alpha[8] */
+#define R_ARM_DISTANCE 149  /* arm_distance[8] */
+#define R_ARM_PART 157  /* arm_part[8] */
+#define R_TANK_ENERGY 165
+#define R_PORT_POWER 166
 #define B_SATURATED 13
 
-#define N_REAL 166
+#define N_REAL 167
 #define N_INTEGER 3
 #define N_BOOLEAN 14
 
@@ -93,7 +94,7 @@ typedef enum { C_PARAMETER, C_INPUT, C_OUTPUT } Causality;
 typedef struct { unsigned vr3; VarType type; unsigned offset; unsigned count;
                  Causality causality; const char *name; int min, max; } VarInfo;
 
-#define N_VARIABLES 61
+#define N_VARIABLES 62
 static const VarInfo VARIABLES[N_VARIABLES] = {
     {1, T_INT32, 0, 1, C_PARAMETER, "mode", 0, 2},
     {2, T_BOOLEAN, 0, 1, C_PARAMETER, "online_stiffness", 0, 0},
@@ -110,55 +111,56 @@ static const VarInfo VARIABLES[N_VARIABLES] = {
     {13, T_FLOAT64, 9, 1, C_PARAMETER, "avoid_distance", 0, 0},
     {14, T_FLOAT64, 10, 1, C_PARAMETER, "wrist_damping", 0, 0},
     {15, T_FLOAT64, 11, 1, C_PARAMETER, "self_motion_damping", 0, 0},
-    {16, T_FLOAT64, 12, 1, C_PARAMETER, "error_scale", 0, 0},
-    {17, T_FLOAT64, 13, 7, C_PARAMETER, "torque_limit", 0, 0},
-    {18, T_FLOAT64, 20, 1, C_PARAMETER, "torque_rate_limit", 0, 0},
-    {19, T_INT32, 1, 1, C_PARAMETER, "null_space", 0, 1},
-    {20, T_BOOLEAN, 2, 1, C_PARAMETER, "avoid_escape", 0, 0},
-    {21, T_BOOLEAN, 3, 1, C_PARAMETER, "avoid_arm", 0, 0},
-    {22, T_FLOAT64, 21, 1, C_PARAMETER, "k_avoid_arm", 0, 0},
-    {23, T_FLOAT64, 22, 1, C_PARAMETER, "avoid_distance_arm", 0, 0},
-    {24, T_FLOAT64, 23, 1, C_PARAMETER, "glass_radius", 0, 0},
-    {25, T_FLOAT64, 24, 1, C_PARAMETER, "glass_height", 0, 0},
-    {26, T_FLOAT64, 25, 1, C_PARAMETER, "glass_offset", 0, 0},
-    {27, T_FLOAT64, 26, 1, C_PARAMETER, "glass_axis_x", 0, 0},
-    {28, T_FLOAT64, 27, 1, C_PARAMETER, "glass_axis_y", 0, 0},
-    {29, T_FLOAT64, 28, 1, C_PARAMETER, "glass_axis_z", 0, 0},
-    {30, T_INT32, 2, 1, C_PARAMETER, "passivity", 0, 1},
-    {31, T_FLOAT64, 29, 1, C_PARAMETER, "tank_initial", 0, 0},
-    {32, T_FLOAT64, 30, 1, C_PARAMETER, "tank_min", 0, 0},
-    {33, T_FLOAT64, 31, 1, C_PARAMETER, "tank_max", 0, 0},
-    {34, T_FLOAT64, 32, 1, C_PARAMETER, "tank_valve", 0, 0},
-    {35, T_STRING, 0, 1, C_PARAMETER, "schedule", 0, 0},
-    {36, T_FLOAT64, 33, 7, C_INPUT, "q", 0, 0},
-    {37, T_FLOAT64, 40, 7, C_INPUT, "dq", 0, 0},
-    {38, T_BOOLEAN, 4, 1, C_INPUT, "pause", 0, 0},
-    {39, T_FLOAT64, 47, 8, C_INPUT, "obstacle.x", 0, 0},
-    {40, T_FLOAT64, 55, 8, C_INPUT, "obstacle.y", 0, 0},
-    {41, T_FLOAT64, 63, 8, C_INPUT, "obstacle.z", 0, 0},
-    {42, T_FLOAT64, 71, 8, C_INPUT, "obstacle.radius", 0, 0},
-    {43, T_BOOLEAN, 5, 8, C_INPUT, "obstacle.active", 0, 0},
-    {44, T_FLOAT64, 79, 7, C_OUTPUT, "tau", 0, 0},
-    {45, T_FLOAT64, 86, 3, C_OUTPUT, "ee_pos", 0, 0},
-    {46, T_FLOAT64, 89, 4, C_OUTPUT, "ee_quat", 0, 0},
-    {47, T_FLOAT64, 93, 3, C_OUTPUT, "ref_pos", 0, 0},
-    {48, T_FLOAT64, 96, 4, C_OUTPUT, "ref_quat", 0, 0},
-    {49, T_FLOAT64, 100, 3, C_OUTPUT, "force", 0, 0},
-    {50, T_FLOAT64, 103, 3, C_OUTPUT, "moment", 0, 0},
-    {51, T_FLOAT64, 106, 7, C_OUTPUT, "tau_null", 0, 0},
-    {52, T_FLOAT64, 113, 1, C_OUTPUT, "phase", 0, 0},
-    {53, T_FLOAT64, 114, 9, C_OUTPUT, "stiffness_pos", 0, 0},
-    {54, T_FLOAT64, 123, 9, C_OUTPUT, "stiffness_ori", 0, 0},
-    {55, T_FLOAT64, 132, 8, C_OUTPUT, "lambda", 0, 0},
-    {56, T_FLOAT64, 140, 8, C_OUTPUT, "alpha", 0, 0},
-    {57, T_FLOAT64, 148, 8, C_OUTPUT, "arm_distance", 0, 0},
-    {58, T_FLOAT64, 156, 8, C_OUTPUT, "arm_part", 0, 0},
-    {59, T_FLOAT64, 164, 1, C_OUTPUT, "tank_energy", 0, 0},
-    {60, T_FLOAT64, 165, 1, C_OUTPUT, "port_power", 0, 0},
-    {61, T_BOOLEAN, 13, 1, C_OUTPUT, "saturated", 0, 0},
+    {16, T_FLOAT64, 12, 1, C_PARAMETER, "self_motion_decay", 0, 0},
+    {17, T_FLOAT64, 13, 1, C_PARAMETER, "error_scale", 0, 0},
+    {18, T_FLOAT64, 14, 7, C_PARAMETER, "torque_limit", 0, 0},
+    {19, T_FLOAT64, 21, 1, C_PARAMETER, "torque_rate_limit", 0, 0},
+    {20, T_INT32, 1, 1, C_PARAMETER, "null_space", 0, 1},
+    {21, T_BOOLEAN, 2, 1, C_PARAMETER, "avoid_escape", 0, 0},
+    {22, T_BOOLEAN, 3, 1, C_PARAMETER, "avoid_arm", 0, 0},
+    {23, T_FLOAT64, 22, 1, C_PARAMETER, "k_avoid_arm", 0, 0},
+    {24, T_FLOAT64, 23, 1, C_PARAMETER, "avoid_distance_arm", 0, 0},
+    {25, T_FLOAT64, 24, 1, C_PARAMETER, "glass_radius", 0, 0},
+    {26, T_FLOAT64, 25, 1, C_PARAMETER, "glass_height", 0, 0},
+    {27, T_FLOAT64, 26, 1, C_PARAMETER, "glass_offset", 0, 0},
+    {28, T_FLOAT64, 27, 1, C_PARAMETER, "glass_axis_x", 0, 0},
+    {29, T_FLOAT64, 28, 1, C_PARAMETER, "glass_axis_y", 0, 0},
+    {30, T_FLOAT64, 29, 1, C_PARAMETER, "glass_axis_z", 0, 0},
+    {31, T_INT32, 2, 1, C_PARAMETER, "passivity", 0, 1},
+    {32, T_FLOAT64, 30, 1, C_PARAMETER, "tank_initial", 0, 0},
+    {33, T_FLOAT64, 31, 1, C_PARAMETER, "tank_min", 0, 0},
+    {34, T_FLOAT64, 32, 1, C_PARAMETER, "tank_max", 0, 0},
+    {35, T_FLOAT64, 33, 1, C_PARAMETER, "tank_valve", 0, 0},
+    {36, T_STRING, 0, 1, C_PARAMETER, "schedule", 0, 0},
+    {37, T_FLOAT64, 34, 7, C_INPUT, "q", 0, 0},
+    {38, T_FLOAT64, 41, 7, C_INPUT, "dq", 0, 0},
+    {39, T_BOOLEAN, 4, 1, C_INPUT, "pause", 0, 0},
+    {40, T_FLOAT64, 48, 8, C_INPUT, "obstacle.x", 0, 0},
+    {41, T_FLOAT64, 56, 8, C_INPUT, "obstacle.y", 0, 0},
+    {42, T_FLOAT64, 64, 8, C_INPUT, "obstacle.z", 0, 0},
+    {43, T_FLOAT64, 72, 8, C_INPUT, "obstacle.radius", 0, 0},
+    {44, T_BOOLEAN, 5, 8, C_INPUT, "obstacle.active", 0, 0},
+    {45, T_FLOAT64, 80, 7, C_OUTPUT, "tau", 0, 0},
+    {46, T_FLOAT64, 87, 3, C_OUTPUT, "ee_pos", 0, 0},
+    {47, T_FLOAT64, 90, 4, C_OUTPUT, "ee_quat", 0, 0},
+    {48, T_FLOAT64, 94, 3, C_OUTPUT, "ref_pos", 0, 0},
+    {49, T_FLOAT64, 97, 4, C_OUTPUT, "ref_quat", 0, 0},
+    {50, T_FLOAT64, 101, 3, C_OUTPUT, "force", 0, 0},
+    {51, T_FLOAT64, 104, 3, C_OUTPUT, "moment", 0, 0},
+    {52, T_FLOAT64, 107, 7, C_OUTPUT, "tau_null", 0, 0},
+    {53, T_FLOAT64, 114, 1, C_OUTPUT, "phase", 0, 0},
+    {54, T_FLOAT64, 115, 9, C_OUTPUT, "stiffness_pos", 0, 0},
+    {55, T_FLOAT64, 124, 9, C_OUTPUT, "stiffness_ori", 0, 0},
+    {56, T_FLOAT64, 133, 8, C_OUTPUT, "lambda", 0, 0},
+    {57, T_FLOAT64, 141, 8, C_OUTPUT, "alpha", 0, 0},
+    {58, T_FLOAT64, 149, 8, C_OUTPUT, "arm_distance", 0, 0},
+    {59, T_FLOAT64, 157, 8, C_OUTPUT, "arm_part", 0, 0},
+    {60, T_FLOAT64, 165, 1, C_OUTPUT, "tank_energy", 0, 0},
+    {61, T_FLOAT64, 166, 1, C_OUTPUT, "port_power", 0, 0},
+    {62, T_BOOLEAN, 13, 1, C_OUTPUT, "saturated", 0, 0},
 };
 
-static const double START_R[] = {150.0, 1000.0, 0.5, 6.0, 100.0, 0.5, 35.0, 0.03, 5.0, 0.05, 0.02, 0.05, 0.02, 82.1, 109.5, 65.2, 31.2, 12.4, 12.4, 2.2, 5000.0, 30.0, 0.02, 0.0, 0.11, 0.05, 0.0, 0.0, 1.0, 0.5, 0.1, 1.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+static const double START_R[] = {150.0, 1000.0, 0.5, 6.0, 100.0, 0.5, 35.0, 0.03, 5.0, 0.05, 0.02, 0.05, 10.0, 0.02, 82.1, 109.5, 65.2, 31.2, 12.4, 12.4, 2.2, 5000.0, 30.0, 0.02, 0.0, 0.11, 0.05, 0.0, 0.0, 1.0, 0.5, 0.1, 1.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
 static const int START_I[] = {1, 0, 0};
 static const bool START_B[] = {false, true, true, true, false, false, false, false, false, false, false, false, false, false};
 
@@ -191,10 +193,10 @@ static const bool START_B[] = {false, true, true, true, false, false, false, fal
 #define LAW_RES_DAMPER_POWER 9
 #define LAW_RES_ESCAPE 10
 #define LAW_RES_JACOBIAN 11
-#define N_LAW_PARAMS 9
+#define N_LAW_PARAMS 10
 /* a law parameter: its array ('r' or 'b') and offset */
 typedef struct { char array; unsigned offset; } LawParam;
-static const LawParam LAW_PARAMS[N_LAW_PARAMS] = {{'r', R_NULL_STIFFNESS_POS}, {'r', R_NULL_STIFFNESS_ORI}, {'r', R_NULL_DAMPING_POS}, {'r', R_NULL_DAMPING_ORI}, {'r', R_K_AVOID}, {'r', R_AVOID_DISTANCE}, {'r', R_WRIST_DAMPING}, {'r', R_SELF_MOTION_DAMPING}, {'b', B_AVOID_ESCAPE}};
+static const LawParam LAW_PARAMS[N_LAW_PARAMS] = {{'r', R_NULL_STIFFNESS_POS}, {'r', R_NULL_STIFFNESS_ORI}, {'r', R_NULL_DAMPING_POS}, {'r', R_NULL_DAMPING_ORI}, {'r', R_K_AVOID}, {'r', R_AVOID_DISTANCE}, {'r', R_WRIST_DAMPING}, {'r', R_SELF_MOTION_DAMPING}, {'b', B_AVOID_ESCAPE}, {'r', R_SELF_MOTION_DECAY}};
 /* Whole-arm avoidance (law.py): one obstacle's push (arm_push), arguments and
  * results; the pushes' sum kept out of the task (arm_keep), its arguments. */
 #define ARM_ARGS 6

@@ -59,7 +59,7 @@ def generate(robot=None) -> dict[str, str]:
            *keep.values(),
            *keep_directions(model).values())
     for name, null_space in (("vic_law", 0), ("vic_law_dynamic", 1)):
-        law = laws(model, null_space, robot.wrist)
+        law = laws(model, null_space, robot.wrist, robot.ready)
         extra = arm if null_space == 0 else ()
         files.update(_generate(name, (*law.values(), *torque_directions(law).values(), *extra)))
     files["contract.h"] = contract.c_header(robot)

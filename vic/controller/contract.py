@@ -49,7 +49,8 @@ LAW_INPUTS = ("q", "dq", "ref_pos", "ref_quat", "ref_vel", "kp", "kd", "projecto
 LAW_OUTPUTS = ("tau", "wrench", "tau_null", "lambda", "alpha", "ee_pos", "ee_quat", "error",
                "port_power", "damper_power", "escape", "jacobian")
 LAW_PARAMS = ("null_stiffness_pos", "null_stiffness_ori", "null_damping_pos", "null_damping_ori",
-              "k_avoid", "avoid_distance", "wrist_damping", "self_motion_damping", "avoid_escape")
+              "k_avoid", "avoid_distance", "wrist_damping", "self_motion_damping", "avoid_escape",
+              "self_motion_decay")
 # Whole-arm avoidance of one obstacle (law.arm_laws), called per active obstacle: its inputs
 # (obstacle: one column of the law's obstacle matrix) and outputs (the closest capsule's
 # clearance, m, and index).
@@ -87,8 +88,8 @@ class Var:
     description: str
     unit: str = ""
     count: int = 1
-    min: int | None = None  # the range of an Int32 (checked by the FMU when it is set)
-    max: int | None = None
+    min: int | float | None = None  # the range: an Int32's is checked by the FMU when it is
+    max: int | float | None = None  # set; a Float64's is the model description's and a scenario's
 
     @property
     def variability(self) -> str:
@@ -150,6 +151,9 @@ def _table(peak_torque: tuple[float, ...], gains: tuple = ()) -> tuple[Var, ...]
             "N.m.s/rad"),
         Var("self_motion_damping", "Float64", "parameter", 0.05, "joint damping in the null space of J",
             "N.m.s/rad"),
+        Var("self_motion_decay", "Float64", "parameter", 10.0,
+            "the self-motion's decay rate: a joint damping of this times diag M(ready), in the "
+            "null space of J (0: none, the paper's)", "1/s", min=0.0),
         Var("error_scale", "Float64", "parameter", 0.02,
             "position error that halves the phase rate (Eq. 14)", "m"),
         Var("torque_limit", "Float64", "parameter", peak_torque, "torque saturation", "N.m", n),
@@ -171,7 +175,8 @@ def _table(peak_torque: tuple[float, ...], gains: tuple = ()) -> tuple[Var, ...]
         Var("glass_offset", "Float64", "parameter", 0.05,
             "the held glass's centre along the tool's z axis", "m"),
         *(Var(f"glass_axis_{axis}", "Float64", "parameter", float(axis == "z"),
-              f"the held glass's axis in the tool frame, {axis} (a unit vector with the others)")
+              f"the held glass's axis in the tool frame, {axis} (a unit vector with the others)",
+              min=-1.0, max=1.0)
           for axis in "xyz"),
         Var("passivity", "Int32", "parameter", 0, "0 none, 1 energy tank for the varying K_P",
             min=0, max=len(PASSIVITY) - 1),
@@ -268,6 +273,11 @@ def _enum(prefix: str, names) -> list[str]:
     return [f"#define {prefix}_{_c_name(n)} {k}" for k, n in enumerate(names)]
 
 
+def _int_range(v: Var) -> str:
+    """The C table's min, max: an Int32's range, which the FMU checks (0, 0 for others)."""
+    return f"{v.min}, {v.max}" if v.type == "Int32" and v.min is not None else "0, 0"
+
+
 def _c_variables(robot) -> list[str]:
     off = offsets(len(robot.joint_names))
     sizes = {t: 0 for t in TYPE_ARRAY}
@@ -288,8 +298,7 @@ def _c_variables(robot) -> list[str]:
               "static const VarInfo VARIABLES[N_VARIABLES] = {"]
     for k, v in enumerate(variables(robot)):
         lines.append(f"    {{{fmi3_value_reference(k)}, T_{v.type.upper()}, {off[v.name]}, "
-                     f"{v.count}, C_{v.causality.upper()}, \"{v.name}\", {v.min or 0}, "
-                     f"{v.max or 0}}},")
+                     f"{v.count}, C_{v.causality.upper()}, \"{v.name}\", {_int_range(v)}}},")
     lines += ["};", ""]
     for kind, ctype in (("Float64", "double"), ("Int32", "int"), ("Boolean", "bool")):
         starts = []

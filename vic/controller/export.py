@@ -145,7 +145,7 @@ def _range(v: V.Var) -> dict:
 
 # SI base units of every unit the variables use (exponents, as FMI's BaseUnit).
 BASE_UNITS = {
-    "m": {"m": 1}, "s": {"s": 1}, "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1},
+    "m": {"m": 1}, "s": {"s": 1}, "1/s": {"s": -1}, "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1},
     "N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2},
     "N/m": {"kg": 1, "s": -2}, "N.s/m": {"kg": 1, "s": -1},
     "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},

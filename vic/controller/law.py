@@ -140,11 +140,14 @@ def _escape(r, dist, null_pos, previous):
     return direction, weight
 
 
-def _joint_damping(par, q, dq, wrist):
-    """tau_0 of Eq. (3): a plain joint damping, plus Eq. (10)'s wrist term where the robot
-    has a wrist singularity: `wrist` = (a, c, b), joints a and b line up when joint c is at 0
-    (the WAM's J5 and J7 at J6 = 0), their swap damped as q_c nears it."""
-    tau0 = -par["self_motion_damping"] * dq
+def _joint_damping(par, q, dq, wrist, inertia):
+    """tau_0 of Eq. (3): a plain joint damping, one that lets the self-motion decay at the
+    same rate in every joint (self_motion_decay times `inertia`, the diagonal of M at the
+    ready pose: the plain one alone leaves the shoulder's self-motion to run for seconds),
+    plus Eq. (10)'s wrist term where the robot has a wrist singularity: `wrist` = (a, c, b),
+    joints a and b line up when joint c is at 0 (the WAM's J5 and J7 at J6 = 0), their swap
+    damped as q_c nears it."""
+    tau0 = -par["self_motion_damping"] * dq - par["self_motion_decay"] * inertia * dq
     if wrist is not None:
         a, c, b = wrist
         mu = ca.exp(-4 * q[c] ** 2)
@@ -154,9 +157,11 @@ def _joint_damping(par, q, dq, wrist):
 
 
 def laws(model: ArmModel | None = None, null_space: int = 0,
-         wrist: tuple[int, int, int] | None = WAM.wrist) -> dict[int, ca.Function]:
+         wrist: tuple[int, int, int] | None = WAM.wrist,
+         ready: tuple[float, ...] = WAM.ready) -> dict[int, ca.Function]:
     """The torque laws, by mode, for the null-space projector `null_space` (0 kinematic, 1
-    dynamic; mode 0 has none) and the robot's `wrist` (its Robot.wrist). Each maps
+    dynamic; mode 0 has none), the robot's `wrist` (its Robot.wrist) and its `ready` pose
+    (where the self-motion's damping takes the joints' inertia). Each maps
     contract.LAW_INPUTS to LAW_OUTPUTS (dense), for the model's joints."""
     model = build_model() if model is None else model
     n = len(model.chain.revolute)
@@ -172,7 +177,8 @@ def laws(model: ArmModel | None = None, null_space: int = 0,
     derr = x["ref_vel"] - twist
     err_rate = pose_error_rate(quat, x["ref_quat"], twist, x["ref_vel"])
 
-    tau0 = _joint_damping(par, q, dq, wrist)
+    inertia = ca.diag(model.mass_matrix(ca.DM(ready)))
+    tau0 = _joint_damping(par, q, dq, wrist, inertia)
     if null_space == 1:
         inertia_inv, m_solve = _cartesian_inertia_inverse(model, q, jac)
     if n == 6:  # J is square: its null space is empty, and so is Eq. (3)'s term
