@@ -150,14 +150,16 @@ def test_head_and_glass(wam):
     mouth = np.array([0.6, 0.2, 0.3])
     centre = wam.add_head(mouth)
     assert np.linalg.norm(centre[:2]) > np.linalg.norm(mouth[:2])  # behind the mouth
-    wam.attach_glass(offset=(0, 0, 0.05), radius=0.035, height=0.11)
-    body, _ = wam._glass
+    wam.attach_glass(radius=0.035, height=0.11, offset=0.05, axis=(0.6, 0.0, 0.8))
+    body, _, _ = wam._glass
     for _ in range(50):
         wam.step(np.zeros(7))
     tcp, quat = wam.tcp_pose()
-    glass, _ = pybullet.getBasePositionAndOrientation(body, physicsClientId=wam._p.id)
-    axis_z = np.array(pybullet.getMatrixFromQuaternion([*quat[1:], quat[0]])).reshape(3, 3)[:, 2]
-    assert np.allclose(glass, tcp + 0.05 * axis_z, atol=1e-9)
+    glass, turn = pybullet.getBasePositionAndOrientation(body, physicsClientId=wam._p.id)
+    tool = np.array(pybullet.getMatrixFromQuaternion([*quat[1:], quat[0]])).reshape(3, 3)
+    assert np.allclose(glass, tcp + 0.05 * tool[:, 2], atol=1e-9)  # 5 cm along the tool's z
+    own = np.array(pybullet.getMatrixFromQuaternion(turn)).reshape(3, 3)[:, 2]
+    assert np.allclose(own, tool @ [0.6, 0.0, 0.8], atol=1e-6)  # its axis the one asked for
 
 
 def test_tcp_pose_is_the_models(wam, model):
