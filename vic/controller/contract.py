@@ -51,9 +51,9 @@ LAW_OUTPUTS = ("tau", "wrench", "tau_null", "lambda", "alpha", "ee_pos", "ee_qua
 LAW_PARAMS = ("null_stiffness_pos", "null_stiffness_ori", "null_damping_pos", "null_damping_ori",
               "k_avoid", "avoid_distance", "wrist_damping", "self_motion_damping", "avoid_escape",
               "self_motion_decay")
-# Whole-arm avoidance of one obstacle (law.arm_laws), called per active obstacle: its inputs
-# (obstacle: one column of the law's obstacle matrix) and outputs (the closest capsule's
-# clearance, m, and index).
+# Whole-arm avoidance: one obstacle's push (law.arm_push), called per active obstacle: its
+# inputs (obstacle: one column of the law's obstacle matrix) and outputs (the closest
+# capsule's clearance, m, and index).
 ARM_INPUTS = ("q", "dq", "projector", "obstacle", "params", "escape")
 ARM_OUTPUTS = ("tau", "distance", "part")
 KEEP_INPUTS = ("jacobian", "projector", "tau")  # the pushes' sum kept out of the task (arm_keep)
