@@ -6,6 +6,7 @@ build or a comparison that failed. They are printed here, in one place, as one l
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 from pathlib import Path
@@ -47,6 +48,20 @@ def number(*decls, allowed: numbers.Range, help: str, **kwargs):
                         **kwargs)
 
 
+def _exit_now(code: int) -> None:
+    """End the process with `code` at once, its output flushed. A signal can stop vic inside
+    a native extension's work (CasADi, PyBullet, a compile's threads); Python's finalization
+    then ran their C++ destructors into a state that aborted the interpreter now and then
+    (seen once in CI: "Fatal Python error: PyThreadState_Get ... finalizing", exit -6, after
+    the one-line error). Everything vic writes is finished or removed before this point."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code)
+
+
 class _Group(click.Group):
     """vic's errors and files that cannot be written end any command with one line; so do
     click's usage errors, and a signal at any time, start-up included (exit 128 + N)."""
@@ -69,6 +84,8 @@ class _Group(click.Group):
         if standalone_mode:
             if args is None:  # the process's own command line: its work is done, and a
                 _stop.ignore_signals()  # signal while Python exits must not hide its code
+                if code >= 128:  # stopped by a signal, everything cleaned up already: leave
+                    _exit_now(code)  # without finalizing native extensions mid-stop
             sys.exit(code)
         return code
 
