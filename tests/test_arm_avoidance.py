@@ -9,7 +9,7 @@ import pybullet
 import pytest
 from test_clearance import _pybullet as pybullet_clearance
 
-from vic.controller.law import arm_directions, arm_laws, smoothstep
+from vic.controller.law import arm_direction, arm_laws, smoothstep
 from vic.cosim.clearance import ArmClearance
 from vic.cosim.script import Script
 from vic.logs.reader import read
@@ -117,7 +117,7 @@ def test_the_arms_torque_is_the_point_jacobians(arm, mode, steered, held):
 
 def test_the_arms_directions_are_its_derivatives(arm):
     model, _, laws = arm
-    directions = arm_directions(laws)
+    directions = {mode: arm_direction(law) for mode, law in laws.items()}
     rng = np.random.default_rng(5)
     q, dq = np.array(WAM.ready) + rng.normal(0, 0.2, 7), rng.normal(0, 0.3, 7)
     centre = np.array(model.link_frames(q))[:3, 4] + [0.02, 0.03, 0.1]

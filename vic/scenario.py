@@ -397,10 +397,10 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
         parameters=parameters, obstacles=tuple(obstacles), pushes=tuple(pushes),
         pauses=tuple(pauses),
         mouth=c.vector(scene, ("scene", "mouth"), 3) if "mouth" in scene else None,
-        glass=_glass(c, scene), robot=robot)
+        glass=held_glass(c, scene), robot=robot)
 
 
-def _glass(c: Checker, scene: dict) -> tuple | None:
+def held_glass(c: Checker, scene: dict) -> tuple | None:
     """[scene] glass (a held glass at the TCP, measured in the arm's clearance), its size and
     its axis in the tool frame (default z)."""
     size = [k for k in ("glass_radius", "glass_height", "glass_axis") if k in scene]

@@ -26,7 +26,7 @@ from pathlib import Path
 import casadi as ca
 
 from vic.controller import contract
-from vic.controller.law import (arm_directions, arm_keep, arm_push, keep_directions, laws,
+from vic.controller.law import (arm_direction, arm_keep, arm_push, keep_directions, laws,
                                 torque_directions)
 from vic.model import geometry
 from vic.model.arm import model_of
@@ -55,8 +55,7 @@ def generate(robot=None) -> dict[str, str]:
     links = geometry.tree(robot.description, robot.chain)
     capsules = geometry.capsules(geometry.collision_shapes(robot.description, links), links)
     push, keep = arm_push(model, capsules), arm_keep(model)
-    arm = (push, arm_push(model, capsules, steered=False), *arm_directions({0: push}).values(),
-           *keep.values(),
+    arm = (push, arm_push(model, capsules, steered=False), arm_direction(push), *keep.values(),
            *keep_directions(model).values())
     for name, null_space in (("vic_law", 0), ("vic_law_dynamic", 1)):
         law = laws(model, null_space, robot.wrist, robot.ready)

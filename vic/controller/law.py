@@ -354,8 +354,8 @@ def _kept(jac, p, tau) -> dict:
     the wrench at the TCP it amounts to, is taken out, tau - J^T f (the joint null space of J,
     Eq. 3's projector), but, in mode 2, its part along the null space's position directions
     (N, the position block of I - P, where Eq. 21 moves the TCP too; Eq. 23). The kinematic
-    projector with either law's: the pushes act for as long as an obstacle is near, and only
-    it keeps a steady torque's wrench at the TCP zero (docs/fmu.md)."""
+    projector with either law's null space: the pushes last as long as an obstacle is near,
+    and it is the projector that leaves a steady torque no wrench at the TCP."""
     null_pos = (ca.SX.eye(6) - p)[:3, :3]
     wrench = _chol_solve(jac @ jac.T, jac @ tau)
     return {1: tau - jac.T @ wrench,
@@ -374,7 +374,7 @@ def arm_keep(model: ArmModel) -> dict[int, ca.Function]:
 
 def keep_directions(model: ArmModel) -> dict[int, ca.Function]:
     """d kept / d (q, tau) times (seed (2N,): its q part, dtau (N,)) of each arm_keep, J the
-    model's at q: the pushes' own directions (arm_directions of arm_push) go in as dtau.
+    model's at q: the pushes' own directions (arm_direction of arm_push) go in as dtau.
     contract.KEEP_DIRECTION_INPUTS to (N,)."""
     n = len(model.chain.revolute)
     q, p, tau = ca.SX.sym("q", n), ca.SX.sym("projector", 6, 6), ca.SX.sym("tau", n)
@@ -400,16 +400,11 @@ def arm_laws(model: ArmModel, capsules) -> dict[int, ca.Function]:
             for mode, f in keep.items()}
 
 
-def arm_directions(arm_functions: dict) -> dict:
-    """d tau / d (q, dq) times a seed (2N,) of each function of contract.ARM_INPUTS whose first
-    output is a torque (arm_push, arm_laws), as torque_directions."""
-    out = {}
-    for key, arm in arm_functions.items():
-        inputs = [ca.SX.sym(name, arm.sparsity_in(k)) for k, name in
-                  enumerate(contract.ARM_INPUTS)]
-        seed = ca.SX.sym("seed", 2 * arm.size1_in(0))
-        tau = arm(*inputs)[0]
-        dtau = ca.jtimes(tau, ca.vertcat(inputs[0], inputs[1]), seed)
-        out[key] = ca.Function(f"{arm.name()}_fwd", [*inputs, seed], [ca.densify(dtau)],
-                               [*contract.ARM_INPUTS, "seed"], ["dtau"], CSE)
-    return out
+def arm_direction(arm: ca.Function) -> ca.Function:
+    """d tau / d (q, dq) times a seed (2N,) of a function of contract.ARM_INPUTS whose first
+    output is a torque (arm_push, an arm_laws law), as torque_directions."""
+    inputs = [ca.SX.sym(name, arm.sparsity_in(k)) for k, name in enumerate(contract.ARM_INPUTS)]
+    seed = ca.SX.sym("seed", 2 * arm.size1_in(0))
+    dtau = ca.jtimes(arm(*inputs)[0], ca.vertcat(inputs[0], inputs[1]), seed)
+    return ca.Function(f"{arm.name()}_fwd", [*inputs, seed], [ca.densify(dtau)],
+                       [*contract.ARM_INPUTS, "seed"], ["dtau"], CSE)

@@ -22,7 +22,7 @@ from vic.logs.reader import Run
 from vic.model.robots import SHIPPED, WAM, Robot
 from vic.plant.arm import ArmPlant
 from vic.render.camera import Camera
-from vic.scenario import GLASS_RADIUS, fmu_parameters
+from vic.scenario import Checker, ScenarioError, held_glass
 
 AWAY = (0.0, 0.0, -50.0)  # m: where an inactive obstacle waits, out of every view
 PATH_COLOUR = (90, 90, 90, 255)
@@ -40,15 +40,13 @@ def _scene(run: Run) -> dict:
     return scene if isinstance(scene, dict) else {}
 
 
-def _glass(scene: dict) -> tuple | None:
-    """(radius, height, offset, axis) of the held glass as the run had it (vic.scenario), or
-    None."""
-    if scene.get("glass") is not True:
+def _glass(run: Run, scene: dict) -> tuple | None:
+    """The held glass as the run had it (vic.scenario.held_glass), or None (none, or a
+    scene this vic cannot read)."""
+    try:
+        return held_glass(Checker(run.path, run.metadata.get("scenario", "")), scene)
+    except ScenarioError:
         return None
-    fmu = fmu_parameters()
-    return (float(scene.get("glass_radius", GLASS_RADIUS)),
-            float(scene.get("glass_height", fmu["glass_height"].start)), fmu["glass_offset"].start,
-            tuple(scene.get("glass_axis", (0.0, 0.0, 1.0))))
 
 
 def _logged_robot(run: Run) -> dict:
@@ -87,7 +85,7 @@ class Renderer:
         scene = _scene(run)
         if scene.get("mouth") is not None:
             self.plant.add_head(scene["mouth"])
-        glass = _glass(scene)
+        glass = _glass(run, scene)
         if glass is not None:
             self.plant.attach_glass(*glass)
         names = {name: radius for _, entities in run.obstacles
