@@ -16,7 +16,7 @@ static double now(void) {
 }
 
 static double run(const char *schedule, int mode, bool online, int obstacles, int passivity,
-                  int null_space, long steps) {
+                  int null_space, bool mouth, long steps) {
     Controller *c = controller_new(NULL, NULL, NULL, false);
     controller_set_schedule(c, schedule);
     c->v.i[I_MODE] = mode;
@@ -42,6 +42,10 @@ static double run(const char *schedule, int mode, bool online, int obstacles, in
             c->v.r[R_Q + j] = home[j] + 1e-3 * sin(1e-3 * n + j);
             c->v.r[R_DQ + j] = 1e-2 * cos(1e-3 * n + j);
         }
+        if (mouth) {  /* the mouth input moving every step: the reference follows it */
+            c->v.b[B_MOUTH_ACTIVE] = true;
+            c->v.r[R_MOUTH_Y] = 0.04 * sin(1e-3 * n);
+        }
         c->outputs_valid = false;
         controller_step(c, c->v.time, 1e-3);
         sink += c->v.r[R_TAU];
@@ -64,27 +68,30 @@ int main(int argc, char **argv) {
         return 2;
     }
     long steps = argc > 2 ? atol(argv[2]) : 100000;
-    struct { const char *name; int mode; bool online; int obstacles, passivity, null_space; }
+    struct { const char *name; int mode; bool online; int obstacles, passivity, null_space;
+             bool mouth; }
     cases[] = {
-        {"mode 0, gravity compensation", 0, false, 0, 0, 0},
-        {"mode 1, schedule K_P", 1, false, 0, 0, 0},
-        {"mode 1, online K_P (Eqs. 12-13 in C)", 1, true, 0, 0, 0},
-        {"mode 2, 2 obstacles, schedule K_P", 2, false, 2, 0, 0},
-        {"mode 2, 2 obstacles, online K_P", 2, true, 2, 0, 0},
-        {"mode 2, 2 obstacles, tank", 2, false, 2, 1, 0},
-        {"mode 2, 2 obstacles, dynamic projector", 2, false, 2, 0, 1},
-        {"mode 2, 2 obstacles, tank, dynamic projector", 2, false, 2, 1, 1},
-        {"mode 2, 1 obstacle, whole-arm avoidance", 2, false, 1, 0, 2},
-        {"mode 2, 2 obstacles, whole-arm avoidance", 2, false, 2, 0, 2},
-        {"mode 2, 8 obstacles, whole-arm avoidance", 2, false, 8, 0, 2},
+        {"mode 0, gravity compensation", 0, false, 0, 0, 0, false},
+        {"mode 1, schedule K_P", 1, false, 0, 0, 0, false},
+        {"mode 1, online K_P (Eqs. 12-13 in C)", 1, true, 0, 0, 0, false},
+        {"mode 2, 2 obstacles, schedule K_P", 2, false, 2, 0, 0, false},
+        {"mode 2, 2 obstacles, online K_P", 2, true, 2, 0, 0, false},
+        {"mode 2, 2 obstacles, tank", 2, false, 2, 1, 0, false},
+        {"mode 2, 2 obstacles, dynamic projector", 2, false, 2, 0, 1, false},
+        {"mode 2, 2 obstacles, tank, dynamic projector", 2, false, 2, 1, 1, false},
+        {"mode 2, 1 obstacle, whole-arm avoidance", 2, false, 1, 0, 2, false},
+        {"mode 2, 2 obstacles, whole-arm avoidance", 2, false, 2, 0, 2, false},
+        {"mode 2, 8 obstacles, whole-arm avoidance", 2, false, 8, 0, 2, false},
+        {"mode 2, 2 obstacles, the mouth moving every step", 2, false, 2, 0, 0, true},
     };
-    enum { CASES = 11, ROUNDS = 7 };
+    enum { CASES = sizeof cases / sizeof cases[0], ROUNDS = 7 };
     double times[CASES][ROUNDS], median[CASES];
-    run(argv[1], 2, false, 2, 0, 0, steps / 4);  /* warm up caches and the CPU clock */
+    run(argv[1], 2, false, 2, 0, 0, false, steps / 4);  /* warm up caches and the CPU clock */
     for (int round = 0; round < ROUNDS; round++)  /* interleaved, so noise hits all alike */
         for (int k = 0; k < CASES; k++)
             times[k][round] = run(argv[1], cases[k].mode, cases[k].online, cases[k].obstacles,
-                                  cases[k].passivity, cases[k].null_space, steps);
+                                  cases[k].passivity, cases[k].null_space, cases[k].mouth,
+                                  steps);
     for (int k = 0; k < CASES; k++) {
         qsort(times[k], ROUNDS, sizeof(double), compare);
         median[k] = times[k][ROUNDS / 2];

@@ -15,14 +15,17 @@ from vic import resources
 from vic.controller.export import CFLAGS, GENERATED, GENERATED_CFLAGS, HAND_WRITTEN
 from vic.demos.trajectory import load_folder
 from vic.learning.fit import fit_schedule
+from vic.learning.options import FitOptions
 from vic.learning.schedule import save
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def schedule(folder: Path) -> Path:
-    """The give-water schedule, fitted into `folder`."""
-    return save(fit_schedule(load_folder(ROOT / "scenarios" / "demos" / "give_water")),
+    """The give-water schedule, fitted into `folder` conditioned on the shipped mouth (its
+    mouth gains G(t) then are not 0: the mouth row moves the reference)."""
+    options = FitOptions(mouth=(0.55, 0.0, 0.50))
+    return save(fit_schedule(load_folder(ROOT / "scenarios" / "demos" / "give_water"), options),
                 folder / "s.vics")
 
 

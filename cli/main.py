@@ -42,6 +42,24 @@ class Number(click.ParamType):
             self.fail(str(exc), param, ctx)
 
 
+class Point(click.ParamType):
+    """A point x,y,z (m): three finite numbers, comma-separated."""
+
+    name = "x,y,z"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, tuple):
+            return value
+        parts = str(value).split(",")
+        try:
+            point = tuple(numbers.read(v.strip(), numbers.Range(-1e3, 1e3)) for v in parts)
+        except ValueError as exc:
+            self.fail(f"{value!r}: {exc}", param, ctx)
+        if len(point) != 3:
+            self.fail(f"{value!r}: expected 3 numbers x,y,z (m), got {len(point)}", param, ctx)
+        return point
+
+
 def number(*decls, allowed: numbers.Range, help: str, **kwargs):
     """A click option taking a number in `allowed`; its range is stated in --help."""
     return click.option(*decls, type=Number(allowed), help=f"{help} ({allowed.text()})",
@@ -239,12 +257,19 @@ def demos() -> None:
         help="Seed of the random variation")
 @click.option("--robot", type=click.Choice(["wam", "panda"]), default="wam", show_default=True,
               help="The robot whose workspace and grasp the task is laid out for.")
-def demos_generate(out: str, count: int, seed: int, robot: str) -> None:
-    """Write a seeded set of synthetic give-water demonstrations."""
+@number("--mouth-region", allowed=numbers.Range(0, 0.5), default=0.0, show_default=True,
+        help="Half-width of the box the person's mouth is drawn in, per axis, m (0: the "
+             "same mouth in every demonstration)")
+def demos_generate(out: str, count: int, seed: int, robot: str, mouth_region: float) -> None:
+    """Write a seeded set of synthetic give-water demonstrations (and mouths.toml: the
+    person's mouth in each)."""
+    import dataclasses
+
     from vic.demos.give_water import TASKS, write_set
 
-    paths = write_set(out, count, seed, TASKS[robot])
-    click.echo(f"wrote {len(paths)} demonstrations to {out}")
+    task = dataclasses.replace(TASKS[robot], mouth_region=(mouth_region,) * 3)
+    paths = write_set(out, count, seed, task)
+    click.echo(f"wrote {len(paths) - 1} demonstrations and their mouths to {out}")
 
 
 @demos.command("from-log")
@@ -330,10 +355,16 @@ ROBOT = click.option("--robot", "robot_name", default=None, metavar="NAME",
              "damping design's, the WAM's 0.0005)")
 @click.option("--limit-stiffness-rate", is_flag=True,
               help="Cut the rises of K(t) so that the Kronander-Billard condition holds.")
+@click.option("--mouth", type=Point(), default=None,
+              help="Condition the ProMP on the person's mouth at x,y,z (m, base frame): the "
+                   "TCP there while drinking (docs/learning.md).")
+@number("--mouth-sd", allowed=numbers.Range(0, 1, open_low=True), default=0.002,
+        show_default=True, help="Standard deviation of each via-point at the mouth, m")
 @ROBOT
 def fit(source: str, out: str, period: float, latent: int | None, keep: float,
         scalar_samples: int, apparent_mass: float | None, apparent_inertia: float | None,
-        limit_stiffness_rate: bool, robot_name: str | None) -> None:
+        limit_stiffness_rate: bool, mouth: tuple | None, mouth_sd: float,
+        robot_name: str | None) -> None:
     """Fit ProMP, DR-ProMP and the stiffness schedule to demonstrations.
 
     SOURCE is a folder of demonstration files, a scenario file or a shipped scenario's name
@@ -350,13 +381,17 @@ def fit(source: str, out: str, period: float, latent: int | None, keep: float,
     options = FitOptions.for_robot(robot, period=period, r=latent, keep=keep,
                           scalar_samples=scalar_samples, apparent_mass=apparent_mass,
                           apparent_inertia=apparent_inertia,
-                          limit_stiffness_rate=limit_stiffness_rate)
+                          limit_stiffness_rate=limit_stiffness_rate, mouth=mouth,
+                          mouth_sd=mouth_sd)
     schedule = fit_schedule(trajectories, options)
     save(schedule, out, inputs)
     ratio = schedule.meta["information_ratio"][schedule.r - 1]
     click.echo(f"fitted {len(trajectories)} demonstrations: r = {schedule.r} "
                f"({100 * ratio:.1f} % of the singular values), {len(schedule.t)} samples "
                f"every {period} s; wrote {out}")
+    if mouth is not None:
+        click.echo(f"conditioned on the mouth at ({', '.join(f'{v:g}' for v in mouth)}) m "
+                   f"while drinking (phases {options.drinking[0]:g}-{options.drinking[1]:g})")
     mass, inertia = options.check_masses()
     click.echo(f"Kronander-Billard condition (stability with varying K and D; M = {mass:g} kg, "
                f"{inertia:g} kg m^2):")

@@ -244,9 +244,20 @@ Status controller_load_schedule(Controller *c) {
     return ST_OK;
 }
 
+/* The mouth input's offset from the mouth the schedule was conditioned on (0 without
+ * mouth.active: the schedule's own reference). */
+static void mouth_target(const Controller *c, double target[3]) {
+    const Online *o = &c->schedule->online;
+    const double mouth[3] = {o->mouth_x, o->mouth_y, o->mouth_z};
+    for (int k = 0; k < 3; k++)
+        target[k] = c->v.b[B_MOUTH_ACTIVE] ? c->v.r[R_MOUTH_X + k] - mouth[k] : 0.0;
+}
+
 Status controller_exit_initialization(Controller *c) {
     Status status = controller_load_schedule(c);
     if (status != ST_OK) return status;
+    mouth_target(c, c->v.mouth);  /* the start value holds from the start: no blend */
+    memset(c->v.mouth_rate, 0, sizeof c->v.mouth_rate);
     c->v.phase = c->schedule->samples[0].t;  /* the reference starts at its first sample */
     c->v.tank = c->v.r[R_TANK_INITIAL];  /* as set during initialization */
     c->outputs_valid = false;
@@ -309,11 +320,15 @@ static Status check_values(const Controller *c, const unsigned char *bytes) {
     bool finite = isfinite(v.time) && isfinite(v.phase) && isfinite(v.phase_rate) &&
                   isfinite(v.last_step) && isfinite(v.tank);
     for (int k = 0; k < 3 * N_OBSTACLES; k++) finite = finite && isfinite(v.escape[k]);
+    finite = finite && v.arm_activation >= 0.0 && v.arm_activation <= 1.0;  /* false if NaN */
+    for (int k = 0; k < 3; k++)
+        finite = finite && isfinite(v.mouth[k]) && isfinite(v.mouth_rate[k]);
     if (!machine || v.i[I_MODE] < 0 || v.i[I_MODE] >= N_MODES || v.i[I_NULL_SPACE] < 0 ||
         v.i[I_NULL_SPACE] >= N_NULL_SPACES || v.i[I_PASSIVITY] < 0 || v.i[I_PASSIVITY] > 1 ||
         !memchr(v.schedule, '\0', sizeof v.schedule) || !finite) {
         controller_log(c, ST_ERROR, "not a state of this FMU: machine, mode, null_space, "
-                       "passivity, schedule path, times, tank or escape out of range");
+                       "passivity, schedule path, times, tank, escape, arm activation or "
+                       "mouth out of range");
         return ST_ERROR;
     }
     return ST_OK;
@@ -482,12 +497,15 @@ typedef struct {
     const double *arg[LAW_ARGS];
 } LawInput;
 
+static void move_to_mouth(const Controller *c, Sample *s);
+
 static void law_input(Controller *c, LawInput *in) {
     const double *r = c->v.r;
     schedule_sample(c->schedule, c->v.phase, &in->s);
     gains(c, &in->s, in->kp, in->kd);
     for (int k = 0; k < N_TWIST; k++)
         in->s.ref_vel[k] *= c->v.phase_rate;  /* d x_d/dt = rate dx_d/dt_k */
+    move_to_mouth(c, &in->s);
     for (int k = 0; k < N_OBSTACLES; k++) {
         double *column = &in->obstacles[OBSTACLE_ROW * k];
         column[OBSTACLE_X] = r[R_OBSTACLE_X + k];
@@ -521,12 +539,60 @@ static void law_input(Controller *c, LawInput *in) {
     in->arg[LAW_ARG_KMIN] = in->kmin;
     in->arg[LAW_ARG_VALVE] = &c->valve;
     in->arg[LAW_ARG_ESCAPE_LAST] = c->v.escape;
+    in->arg[LAW_ARG_ARM_ACTIVATION] = &c->v.arm_activation;
 }
 
 /* C2 from 0 at x <= 0 to 1 at x >= 1 (law.py's smoothstep). */
 static double smoothstep(double x) {
     x = fmin(fmax(x, 0.0), 1.0);
     return x * x * x * (SMOOTHSTEP_3 + x * (SMOOTHSTEP_4 + x * SMOOTHSTEP_5));
+}
+
+/* The mouth's offset d (3,) m in use and its rate (3,) m/s: the filter's state, or before the
+ * first step the input's own. */
+static void mouth_offset(const Controller *c, double d[3], double rate[3]) {
+    if (c->v.machine & (M_INSTANTIATED | M_INIT)) {
+        mouth_target(c, d);
+        memset(rate, 0, 3 * sizeof *rate);
+        return;
+    }
+    memcpy(d, c->v.mouth, 3 * sizeof *d);
+    memcpy(rate, c->v.mouth_rate, 3 * sizeof *rate);
+}
+
+/* The offset follows the mouth input through a critically damped second-order filter,
+ * solved exactly over the step for the input held (docs/fmu.md): continuous with its rate,
+ * within 1 % of a step change after mouth_blend s (omega mouth_blend = MOUTH_SETTLE); at
+ * once with mouth_blend 0. */
+static void follow_mouth(Controller *c, double step) {
+    double target[3];
+    mouth_target(c, target);
+    double span = c->v.r[R_MOUTH_BLEND];
+    for (int k = 0; k < 3; k++) {
+        if (!(span > 0.0)) {
+            c->v.mouth[k] = target[k];
+            c->v.mouth_rate[k] = 0.0;
+            continue;
+        }
+        double w = MOUTH_SETTLE / span, e = c->v.mouth[k] - target[k], de = c->v.mouth_rate[k];
+        if (e == 0.0 && de == 0.0) continue;  /* at rest where it should be */
+        double decay = exp(-w * step), b = de + w * e;
+        c->v.mouth[k] = target[k] + (e + b * step) * decay;
+        c->v.mouth_rate[k] = (de - w * b * step) * decay;
+    }
+}
+
+/* The reference re-conditioned on the mouth (vic.learning.conditioning): the conditioned
+ * mean is affine in the mouth, so ref_pos + G d and ref_vel + dG/dt d + G dd/dt. */
+static void move_to_mouth(const Controller *c, Sample *s) {
+    double d[3], rate[3];
+    mouth_offset(c, d, rate);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            s->ref_pos[i] += s->mouth_gain[3 * i + j] * d[j];
+            s->ref_vel[i] += s->mouth_gain_rate[3 * i + j] * c->v.phase_rate * d[j] +
+                             s->mouth_gain[3 * i + j] * rate[j];
+        }
 }
 
 /* The tank's valves (docs/fmu.md): spending closes over tank_valve above tank_min, storing
@@ -569,15 +635,17 @@ static void arm_avoidance(Controller *c, const LawInput *in, double tau[N_JOINTS
     casadi_int iw[ARM_IW];
     double w[ARM_W];
     c->arm_active = false;
+    c->arm_activation = 0.0;
     memset(c->arm_push, 0, sizeof c->arm_push);
     for (int k = 0; k < N_OBSTACLES; k++) {
         r[R_ARM_DISTANCE + k] = 1e3;
         r[R_ARM_PART + k] = -1.0;
         if (mode == 0 || !c->v.b[B_AVOID_ARM] || !c->v.b[B_OBSTACLE_ACTIVE + k]) continue;
         const double *arg[ARM_ARGS];
-        double push[N_JOINTS], params[N_ARM_PARAMS];
+        double push[N_JOINTS], params[N_ARM_PARAMS], activation;
         double *res[ARM_RESULTS];
         res[ARM_RES_TAU] = push;
+        res[ARM_RES_ACTIVATION] = &activation;
         res[ARM_RES_DISTANCE] = &r[R_ARM_DISTANCE + k];
         res[ARM_RES_PART] = &r[R_ARM_PART + k];
         arm_input(c, in, k, params, arg);
@@ -587,6 +655,7 @@ static void arm_avoidance(Controller *c, const LawInput *in, double tau[N_JOINTS
         else
             vic_arm_push_unsteered(arg, res, iw, w, 0);
         for (int j = 0; j < N_JOINTS; j++) c->arm_push[j] += push[j];
+        c->arm_activation = fmax(c->arm_activation, activation);
         c->arm_active = true;
     }
     if (!c->arm_active) return;
@@ -758,6 +827,8 @@ Status controller_step(Controller *c, double time, double step) {
                              fmax(power, 0.0));
     }
     memcpy(c->v.escape, c->escape, sizeof c->v.escape);
+    c->v.arm_activation = c->arm_activation;
+    follow_mouth(c, step);
     memcpy(c->v.tau_prev, &c->v.r[R_TAU], sizeof c->v.tau_prev);
     c->v.last_step = step;
     c->v.time = time + step;

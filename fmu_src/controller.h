@@ -35,6 +35,9 @@ typedef struct {
     double last_step;     /* s, the last communication step (0 before the first) */
     double tank;          /* J, the energy tank (passivity 1; tank_initial until the first step) */
     double escape[3 * N_OBSTACLES];  /* the obstacles' escape directions (mode 2), see law.py */
+    double arm_activation;  /* the whole-arm avoidance's largest activation (0 to 1), see law.py */
+    double mouth[3];        /* m, the mouth's offset from the schedule's in use (filtered) */
+    double mouth_rate[3];   /* m/s, its rate */
     Machine machine;
 } Values;
 
@@ -56,6 +59,7 @@ typedef struct {
     double jacobian[N_TWIST * N_JOINTS];  /* J at the last evaluation (column-major; modes 1-2) */
     double arm_push[N_JOINTS];  /* N m, the arm's pushes summed at the last evaluation */
     bool arm_active;            /* whether any push was computed then (avoid_arm, an obstacle) */
+    double arm_activation;      /* the pushes' largest activation then (0 without a push) */
 } Controller;
 
 /* resources: the FMU's resources folder (with a trailing separator), or NULL. */

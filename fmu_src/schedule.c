@@ -44,8 +44,10 @@ Schedule *schedule_load(const char *path, char *error, size_t size) {
     double omega[N_TWIST * N_TWIST], pinv[N_TWIST * N_TWIST], online[N_ONLINE];
     size_t n = 0, k = 0;
     if (!s) goto oom;
-    if (!expect_word(f, "vic-schedule") || fscanf(f, "%d", &version) != 1 || version != 1) {
-        fail(error, size, "%s: line 1: not a version 1 vic schedule", path);
+    if (!expect_word(f, "vic-schedule") || fscanf(f, "%d", &version) != 1 ||
+        version != SCHEDULE_VERSION) {
+        fail(error, size, "%s: line 1: not a version %d vic schedule (fit it again)", path,
+             SCHEDULE_VERSION);
         goto bad;
     }
     skip_line(f);

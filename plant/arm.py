@@ -329,17 +329,24 @@ class ArmPlant:
 
         The head sits behind the mouth, away from the robot's base. Returns the head centre.
         """
-        mouth = np.asarray(mouth, float)
-        away = np.array([mouth[0], mouth[1], 0.0])
-        away = away / np.linalg.norm(away) if np.linalg.norm(away) > 0 else np.array([1.0, 0, 0])
-        centre = mouth + radius * away + np.array([0, 0, 0.3 * radius])
         skin = (0.93, 0.76, 0.62, 1.0)
         head = self._p.createVisualShape(self._p.GEOM_SPHERE, radius=radius, rgbaColor=skin)
         neck = self._p.createVisualShape(self._p.GEOM_CYLINDER, radius=0.4 * radius,
                                          length=2 * radius, rgbaColor=skin)
-        self._p.createMultiBody(baseMass=0, baseVisualShapeIndex=head, basePosition=centre.tolist())
-        self._p.createMultiBody(baseMass=0, baseVisualShapeIndex=neck,
-                                basePosition=(centre - [0, 0, 1.5 * radius]).tolist())
+        self._head = (radius, self._p.createMultiBody(baseMass=0, baseVisualShapeIndex=head),
+                      self._p.createMultiBody(baseMass=0, baseVisualShapeIndex=neck))
+        return self.move_head(mouth)
+
+    def move_head(self, mouth) -> np.ndarray:
+        """Put the head (add_head's) with its mouth at `mouth` (3,) m; returns its centre."""
+        radius, head, neck = self._head
+        mouth = np.asarray(mouth, float)
+        away = np.array([mouth[0], mouth[1], 0.0])
+        away = away / np.linalg.norm(away) if np.linalg.norm(away) > 0 else np.array([1.0, 0, 0])
+        centre = mouth + radius * away + np.array([0, 0, 0.3 * radius])
+        self._p.resetBasePositionAndOrientation(head, centre.tolist(), [0, 0, 0, 1])
+        self._p.resetBasePositionAndOrientation(neck, (centre - [0, 0, 1.5 * radius]).tolist(),
+                                                [0, 0, 0, 1])
         return centre
 
     def attach_glass(self, radius: float, height: float, offset: float, axis=(0, 0, 1)) -> None:

@@ -88,7 +88,7 @@ def test_the_header_carries_the_contract():
     header = (SOURCES / "generated" / "contract.h").read_text()
     defines = _defines(header)
     assert defines["N_OBSTACLES"] == str(contract.N_OBSTACLES)
-    assert defines["SCHEDULE_WIDTH"] == str(contract.SCHEDULE_WIDTH) == "104"
+    assert defines["SCHEDULE_WIDTH"] == str(contract.SCHEDULE_WIDTH) == "122"
     assert defines["LAW_ARGS"] == str(len(contract.LAW_INPUTS))
     assert "typedef struct {\n    double lambda_pos_min;" in header
 

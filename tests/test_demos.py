@@ -107,3 +107,58 @@ def test_demos_generate_lays_the_task_out_for_each_robot(tmp_path):
     first = load(tmp_path / "give_water_00.csv")
     assert first.position[0] == pytest.approx(give_water.PANDA_TASK.start, abs=0.05)
     assert first.quat[0] @ [0, 1, 0, 0] == pytest.approx(1, abs=0.01)  # hand down
+
+
+def test_the_person_anywhere_each_demonstration_drinks_at_its_own_mouth(tmp_path):
+    result = CliRunner().invoke(main, ["demos", "generate", "-o", str(tmp_path), "-n", "6",
+                                       "--mouth-region", "0.1"])
+    assert result.exit_code == 0, result.output
+    demos = load_folder(tmp_path)  # mouths.toml read beside the files
+    mouths = np.array([d.mouth for d in demos])
+    centre = np.array(give_water.GiveWater().mouth)
+    assert np.all(np.abs(mouths - centre) <= 0.1) and np.ptp(mouths, axis=0).min() > 0.03
+    for d in demos:
+        drinking = (d.t / d.t[-1] > 0.45) & (d.t / d.t[-1] < 0.65)
+        assert np.linalg.norm(d.position[drinking] - d.mouth, axis=1).max() < 0.015
+    # without a region every mouth is the task's, and the stream of draws is the old one
+    same = give_water.demonstrations(3, seed=0)
+    assert all(np.array_equal(d.mouth, centre) for d in same)
+
+
+@pytest.mark.parametrize("line, reason", [
+    ('"give_water_00.csv" = [0.5, 0.0]', "expected the mouth as 3 finite numbers"),
+    ('"give_water_00.csv" = [0.5, "a", 0.1]', "expected the mouth as 3 finite numbers"),
+    ('"other.csv" = [0.5, 0.0, 0.5]', "no such demonstration file beside it"),
+    ('"give_water_00.csv" = [0.5, 0.0', "cannot read"),
+])
+def test_a_bad_mouths_file_names_the_file_and_the_entry(tmp_path, line, reason):
+    give_water.write_set(tmp_path, 2, 0)
+    (tmp_path / "mouths.toml").write_text(line + "\n")
+    with pytest.raises(DemoError, match=reason) as error:
+        load_folder(tmp_path)
+    assert "mouths.toml" in str(error.value)
+    result = CliRunner().invoke(main, ["fit", str(tmp_path), "-o", str(tmp_path / "s.vics")])
+    assert result.exit_code == 2 and "Traceback" not in result.output
+
+
+@pytest.mark.parametrize("mouth", ["0.5,0.1", "0.5,x,0.5", "0.5,inf,0.5", "1,2,3,4"])
+def test_fit_refuses_a_mouth_that_is_not_a_point(tmp_path, mouth):
+    give_water.write_set(tmp_path, 2, 0)
+    result = CliRunner().invoke(main, ["fit", str(tmp_path), "-o", str(tmp_path / "s.vics"),
+                                       "--mouth", mouth])
+    assert result.exit_code == 2 and "--mouth" in result.output, result.output
+    assert not (tmp_path / "s.vics").exists()
+
+
+def test_fit_conditions_on_the_mouth(tmp_path):
+    give_water.write_set(tmp_path / "demos", 6, 0, give_water.GiveWater(mouth_region=(0.1,) * 3))
+    out = tmp_path / "s.vics"
+    result = CliRunner().invoke(main, ["fit", str(tmp_path / "demos"), "-o", str(out),
+                                       "--mouth", "0.6,0.05,0.45"])
+    assert result.exit_code == 0, result.output
+    assert "conditioned on the mouth at (0.6, 0.05, 0.45)" in result.output
+    from vic.learning.schedule import load as load_schedule
+
+    schedule = load_schedule(out)
+    i = np.searchsorted(schedule.t, 0.55 * schedule.t[-1])
+    assert np.linalg.norm(schedule.ref_pos[i] - [0.6, 0.05, 0.45]) < 0.002

@@ -368,7 +368,7 @@ def test_strict_state_machine_and_argument_checks(files, fmi):
 @pytest.mark.parametrize("fmi", FMI)
 def test_bad_schedule_parameter_fails_initialization(files, fmi, tmp_path):
     bad = tmp_path / "bad.vics"
-    bad.write_text("vic-schedule 1\nmeta {}\nomega 6 2 1 2\n")
+    bad.write_text("vic-schedule 2\nmeta {}\nomega 6 2 1 2\n")
     fmu = Driver(files[fmi], fmi)
     with pytest.raises(FMICallException):
         fmu.initialize(schedule=str(bad))

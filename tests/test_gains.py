@@ -58,8 +58,8 @@ def test_the_wams_gains_are_the_reference_and_unchanged():
     starts = {v.name: v.start for v in contract.variables(WAM)}
     assert {k: starts[k] for k in gains.GAINS} == {
         "k_pos_min": 150.0, "k_pos_max": 1000.0, "k_ori_min": 0.5, "k_ori_max": 6.0,
-        "null_stiffness_pos": 100.0, "null_stiffness_ori": 0.5, "null_damping_pos": 35.0,
-        "null_damping_ori": 0.03, "k_avoid": 5.0, "k_avoid_arm": 30.0}
+        "null_stiffness_pos": 100.0, "null_stiffness_arm": 600.0, "null_stiffness_ori": 0.5,
+        "null_damping_pos": 35.0, "null_damping_ori": 0.03, "k_avoid": 5.0, "k_avoid_arm": 60.0}
 
 
 def test_another_robots_gains_scale_stiffness_damping_and_force_together():

@@ -168,13 +168,14 @@ def _corrupt(text, line, new):
 
 
 @pytest.mark.parametrize("edit, reason", [
-    (lambda t: _corrupt(t, 0, lambda s: "vic-schedule 2"), "version ['2']"),
+    (lambda t: _corrupt(t, 0, lambda s: "vic-schedule 1"),
+     "version 1, this vic reads version 2: fit it again"),
     (lambda t: _corrupt(t, 0, lambda s: "hello"), "not a vic schedule"),
     (lambda t: _corrupt(t, 1, lambda s: "meta {"), "meta is not JSON"),
     (lambda t: _corrupt(t, 2, lambda s: s.rsplit(" ", 1)[0]), "values for 6x3"),
-    (lambda t: _corrupt(t, 4, lambda s: "online 1 2 3"), "line 5: expected 'online' and 7 numbers"),
-    (lambda t: _corrupt(t, 8, lambda s: s.rsplit(" ", 1)[0]), "line 9: 103 numbers, expected 104"),
-    (lambda t: _corrupt(t, 9, lambda s: " ".join(["0"] * 104)), "must increase"),
+    (lambda t: _corrupt(t, 4, lambda s: "online 1 2 3"), "line 5: expected 'online' and 10 numbers"),
+    (lambda t: _corrupt(t, 8, lambda s: s.rsplit(" ", 1)[0]), "line 9: 121 numbers, expected 122"),
+    (lambda t: _corrupt(t, 9, lambda s: " ".join(["0"] * 122)), "must increase"),
 ])
 def test_bad_schedule_files_are_rejected(schedule, tmp_path, edit, reason):
     path = save(schedule, tmp_path / "s.vics")

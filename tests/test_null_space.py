@@ -113,7 +113,7 @@ def test_the_latent_null_force_makes_no_task_acceleration(bullet, random_configs
             out = law(q=q, dq=np.zeros(7), ref_pos=pos + 0.01, ref_quat=[1, 0, 0, 0],
                       ref_vel=np.zeros(6), kp=np.zeros((6, 6)), kd=np.zeros((6, 6)),
                       projector=projector, obstacles=obstacles,
-                      params=[100, 0.5, 35, 0.03, 5, 0.05, 0.02, 0.05, 0, 10], kmin=[0, 0],
+                      params=[100, 600, 0.5, 35, 0.03, 5, 0.05, 0.02, 0.05, 0, 10], kmin=[0, 0],
                       valve=1, escape_last=np.zeros((3, contract.N_OBSTACLES)))
             force[n] = np.array(out["wrench"]).ravel()  # K_P = K_D = 0: the null-space part
         assert np.linalg.norm(force[1]) > 1.0
@@ -131,7 +131,7 @@ def test_the_guard_keeps_torques_finite_at_a_singular_configuration(model):
                   ref_vel=np.zeros(6), kp=np.zeros((6, 6)), kd=np.zeros((6, 6)),
                   projector=np.diag([1.0, 0, 1, 0, 0, 0]),
                   obstacles=np.zeros((len(contract.OBSTACLE_FIELDS), contract.N_OBSTACLES)),
-                  params=[100, 0.5, 35, 0.03, 5, 0.05, 0.02, 0.05, 1, 0], kmin=[0, 0], valve=1,
+                  params=[100, 600, 0.5, 35, 0.03, 5, 0.05, 0.02, 0.05, 1, 0], kmin=[0, 0], valve=1,
                   escape_last=np.zeros((3, contract.N_OBSTACLES)))
         tau_null = np.array(out["tau_null"]).ravel()
         assert np.all(np.isfinite(np.array(out["tau"]))), mode

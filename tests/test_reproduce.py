@@ -40,8 +40,9 @@ def test_the_claims_the_issue_names(report):
         assert approach > drinking  # compliant where the demonstrations varied
     assert n["time_scaling"]["paused_advance"] == 0
     assert n["time_scaling"]["held_rate"] < 0.2
-    for row in n["whole_arm"]:  # every WAM obstacle scenario, both laws (issue 22)
-        assert row["arm"]["vic"] >= 0.005 and row["contact"] == 0 and row["back"] < 0.01
+    for row in n["whole_arm"]:  # every obstacle scenario of vic's law, both laws (issue 22)
+        assert row["arm"]["vic"] >= 0.005 and row["contact"] == 0
+        assert row["back"] <= 1.0  # s from each detour's peak back within 1 cm
         assert row["arm"]["paper"] < 0  # the paper's law runs the arm into the ball
     panda = rep.by_robot["panda"]
     assert panda["r"] == 3 and panda["ratio"][2] >= 0.95

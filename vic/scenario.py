@@ -82,20 +82,30 @@ class Scenario:
     demonstrations: Path | None
     period: float
     parameters: dict = field(default_factory=dict)  # FMU parameter name -> value
+    condition: bool = False  # fit the demonstrations conditioned on [scene] mouth
     obstacles: tuple[Obstacle, ...] = ()
     pushes: tuple[Push, ...] = ()
     pauses: tuple[Pause, ...] = ()
-    mouth: np.ndarray | None = None  # head model at this mouth position
+    mouth: np.ndarray | None = None  # head model at this mouth position (at the start)
+    # (K, 4) t, x, y, z: the mouth moving during the run (linear, held outside), or None
+    mouth_waypoints: np.ndarray | None = None
     glass: tuple | None = None  # a held glass: radius, height, centre along tool z (m), axis
     robot: Robot = WAM
 
     def papers_law(self) -> Scenario:
         """This scenario as the paper runs it: Eq. (21) repels the TCP alone (avoid_arm off),
-        the self-motion has only the plain joint damping (self_motion_decay 0) and the
-        obstacles are virtual safety zones the arm passes through (not solid)."""
+        the self-motion has only the plain joint damping (self_motion_decay 0), the
+        obstacles are virtual safety zones the arm passes through (not solid) and the
+        reference is the demonstrations' mean (not conditioned on the mouth)."""
         ghosts = tuple(dataclasses.replace(ob, solid=False) for ob in self.obstacles)
         off = {"avoid_arm": False, "self_motion_decay": 0.0}
-        return dataclasses.replace(self, parameters={**self.parameters, **off}, obstacles=ghosts)
+        return dataclasses.replace(self, parameters={**self.parameters, **off}, obstacles=ghosts,
+                                   condition=False)
+
+    @property
+    def conditioned_mouth(self) -> np.ndarray | None:
+        """The mouth the reference is conditioned on ([controller] condition), or None."""
+        return self.mouth if self.condition else None
 
     @property
     def inputs(self) -> tuple[Path, ...]:
@@ -180,6 +190,21 @@ class Checker:
             self.fail(keys, allowed.why(value))
         return value
 
+    def waypoints(self, data, keys) -> np.ndarray:
+        """(K, 4): a list of [t, x, y, z] (s, m), finite, the times increasing."""
+        wp = data[keys[-1]]
+        if (not isinstance(wp, list) or not wp or any(
+                not isinstance(p, list) or len(p) != 4 or any(
+                    isinstance(x, bool) or not isinstance(x, (int, float)) for x in p)
+                for p in wp)):
+            self.fail(keys, "expected a list of [t, x, y, z] lists")
+        waypoints = np.array(wp, float)
+        if not np.all(np.isfinite(waypoints)):
+            self.fail(keys, "must be finite")
+        if np.any(np.diff(waypoints[:, 0]) <= 0):
+            self.fail(keys, "waypoint times must increase")
+        return waypoints
+
     def boolean(self, data, keys, default):
         value = data.get(keys[-1], default)
         if not isinstance(value, bool):
@@ -220,12 +245,12 @@ TOP = {"name", "description", "duration", "step", "seed", "output", "robot", "co
        "obstacles", "pushes", "pauses", "scene"}
 ROBOT = {"start", "joint_damping", "name", "urdf", "base_link", "tool_link", "ready",
          "packages", "tool_offset", "tool_rpy"}
-CONTROLLER = {"mode", "schedule", "demonstrations", "period"}  # and the FMU's parameters
+CONTROLLER = {"mode", "schedule", "demonstrations", "period", "condition"}  # and the FMU's
 OBSTACLE = {"name", "radius", "position", "velocity", "waypoints", "appear", "disappear",
             "solid"}
 PUSH = {"link", "force", "torque", "start", "duration"}
 PAUSE = {"start", "duration"}
-SCENE = {"mouth", "glass", "glass_radius", "glass_height", "glass_axis"}
+SCENE = {"mouth", "mouth_waypoints", "glass", "glass_radius", "glass_height", "glass_axis"}
 GLASS_RADIUS = 0.035  # m, the held glass's default (the FMU's glass_radius 0 means none)
 
 
@@ -335,17 +360,7 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
         if "waypoints" in ob:
             if "position" in ob or "velocity" in ob:
                 c.fail(keys + ("waypoints",), "give either waypoints or position (and velocity)")
-            wp = ob["waypoints"]
-            if (not isinstance(wp, list) or not wp or any(
-                    not isinstance(p, list) or len(p) != 4 or any(
-                        isinstance(x, bool) or not isinstance(x, (int, float)) for x in p)
-                    for p in wp)):
-                c.fail(keys + ("waypoints",), "expected a list of [t, x, y, z] lists")
-            waypoints = np.array(wp, float)
-            if not np.all(np.isfinite(waypoints)):
-                c.fail(keys + ("waypoints",), "must be finite")
-            if np.any(np.diff(waypoints[:, 0]) <= 0):
-                c.fail(keys + ("waypoints",), "waypoint times must increase")
+            waypoints = c.waypoints(ob, keys + ("waypoints",))
         else:
             position = c.vector(ob, keys + ("position",), 3)
             velocity = c.vector(ob, keys + ("velocity",), 3, (0.0, 0.0, 0.0))
@@ -394,10 +409,21 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
                         if "demonstrations" in ctrl else None),
         period=c.number(ctrl, ("controller", "period"), 0.1, low=numbers.PERIOD.low,
                         high=numbers.PERIOD.high),
+        condition=c.boolean(ctrl, ("controller", "condition"), False),
         parameters=parameters, obstacles=tuple(obstacles), pushes=tuple(pushes),
         pauses=tuple(pauses),
         mouth=c.vector(scene, ("scene", "mouth"), 3) if "mouth" in scene else None,
+        mouth_waypoints=_mouth_waypoints(c, scene),
         glass=held_glass(c, scene), robot=robot)
+
+
+def _mouth_waypoints(c: Checker, scene: dict) -> np.ndarray | None:
+    """[scene] mouth_waypoints: the head moving; [scene] mouth is where it is until the first."""
+    if "mouth_waypoints" not in scene:
+        return None
+    if "mouth" not in scene:
+        c.fail(("scene", "mouth_waypoints"), "needs [scene] mouth, the mouth at the start")
+    return c.waypoints(scene, ("scene", "mouth_waypoints"))
 
 
 def held_glass(c: Checker, scene: dict) -> tuple | None:

@@ -31,7 +31,7 @@ const casadi_int* vic_law0_sparsity_in(casadi_int i);
 const casadi_int* vic_law0_sparsity_out(casadi_int i);
 int vic_law0_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law0_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_law0_SZ_ARG 13
+#define vic_law0_SZ_ARG 14
 #define vic_law0_SZ_RES 12
 #define vic_law0_SZ_IW 0
 #define vic_law0_SZ_W 0
@@ -49,7 +49,7 @@ const casadi_int* vic_law1_sparsity_in(casadi_int i);
 const casadi_int* vic_law1_sparsity_out(casadi_int i);
 int vic_law1_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_law1_SZ_ARG 13
+#define vic_law1_SZ_ARG 14
 #define vic_law1_SZ_RES 12
 #define vic_law1_SZ_IW 0
 #define vic_law1_SZ_W 0
@@ -67,7 +67,7 @@ const casadi_int* vic_law2_sparsity_in(casadi_int i);
 const casadi_int* vic_law2_sparsity_out(casadi_int i);
 int vic_law2_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_law2_SZ_ARG 13
+#define vic_law2_SZ_ARG 14
 #define vic_law2_SZ_RES 12
 #define vic_law2_SZ_IW 0
 #define vic_law2_SZ_W 0
@@ -85,7 +85,7 @@ const casadi_int* vic_law0_fwd_sparsity_in(casadi_int i);
 const casadi_int* vic_law0_fwd_sparsity_out(casadi_int i);
 int vic_law0_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law0_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_law0_fwd_SZ_ARG 14
+#define vic_law0_fwd_SZ_ARG 15
 #define vic_law0_fwd_SZ_RES 1
 #define vic_law0_fwd_SZ_IW 0
 #define vic_law0_fwd_SZ_W 0
@@ -103,7 +103,7 @@ const casadi_int* vic_law1_fwd_sparsity_in(casadi_int i);
 const casadi_int* vic_law1_fwd_sparsity_out(casadi_int i);
 int vic_law1_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law1_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_law1_fwd_SZ_ARG 14
+#define vic_law1_fwd_SZ_ARG 15
 #define vic_law1_fwd_SZ_RES 1
 #define vic_law1_fwd_SZ_IW 0
 #define vic_law1_fwd_SZ_W 0
@@ -121,7 +121,7 @@ const casadi_int* vic_law2_fwd_sparsity_in(casadi_int i);
 const casadi_int* vic_law2_fwd_sparsity_out(casadi_int i);
 int vic_law2_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law2_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_law2_fwd_SZ_ARG 14
+#define vic_law2_fwd_SZ_ARG 15
 #define vic_law2_fwd_SZ_RES 1
 #define vic_law2_fwd_SZ_IW 0
 #define vic_law2_fwd_SZ_W 0
@@ -140,7 +140,7 @@ const casadi_int* vic_arm_push_sparsity_out(casadi_int i);
 int vic_arm_push_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_arm_push_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define vic_arm_push_SZ_ARG 6
-#define vic_arm_push_SZ_RES 3
+#define vic_arm_push_SZ_RES 4
 #define vic_arm_push_SZ_IW 0
 #define vic_arm_push_SZ_W 0
 int vic_arm_push_unsteered(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -158,7 +158,7 @@ const casadi_int* vic_arm_push_unsteered_sparsity_out(casadi_int i);
 int vic_arm_push_unsteered_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_arm_push_unsteered_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define vic_arm_push_unsteered_SZ_ARG 6
-#define vic_arm_push_unsteered_SZ_RES 3
+#define vic_arm_push_unsteered_SZ_RES 4
 #define vic_arm_push_unsteered_SZ_IW 0
 #define vic_arm_push_unsteered_SZ_W 0
 int vic_arm_push_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);

@@ -31,7 +31,7 @@ const casadi_int* vic_law1_dynamic_sparsity_in(casadi_int i);
 const casadi_int* vic_law1_dynamic_sparsity_out(casadi_int i);
 int vic_law1_dynamic_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law1_dynamic_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_law1_dynamic_SZ_ARG 13
+#define vic_law1_dynamic_SZ_ARG 14
 #define vic_law1_dynamic_SZ_RES 12
 #define vic_law1_dynamic_SZ_IW 0
 #define vic_law1_dynamic_SZ_W 0
@@ -49,7 +49,7 @@ const casadi_int* vic_law2_dynamic_sparsity_in(casadi_int i);
 const casadi_int* vic_law2_dynamic_sparsity_out(casadi_int i);
 int vic_law2_dynamic_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law2_dynamic_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_law2_dynamic_SZ_ARG 13
+#define vic_law2_dynamic_SZ_ARG 14
 #define vic_law2_dynamic_SZ_RES 12
 #define vic_law2_dynamic_SZ_IW 0
 #define vic_law2_dynamic_SZ_W 0
@@ -67,7 +67,7 @@ const casadi_int* vic_law1_dynamic_fwd_sparsity_in(casadi_int i);
 const casadi_int* vic_law1_dynamic_fwd_sparsity_out(casadi_int i);
 int vic_law1_dynamic_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law1_dynamic_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_law1_dynamic_fwd_SZ_ARG 14
+#define vic_law1_dynamic_fwd_SZ_ARG 15
 #define vic_law1_dynamic_fwd_SZ_RES 1
 #define vic_law1_dynamic_fwd_SZ_IW 0
 #define vic_law1_dynamic_fwd_SZ_W 0
@@ -85,7 +85,7 @@ const casadi_int* vic_law2_dynamic_fwd_sparsity_in(casadi_int i);
 const casadi_int* vic_law2_dynamic_fwd_sparsity_out(casadi_int i);
 int vic_law2_dynamic_fwd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int vic_law2_dynamic_fwd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define vic_law2_dynamic_fwd_SZ_ARG 14
+#define vic_law2_dynamic_fwd_SZ_ARG 15
 #define vic_law2_dynamic_fwd_SZ_RES 1
 #define vic_law2_dynamic_fwd_SZ_IW 0
 #define vic_law2_dynamic_fwd_SZ_W 0

@@ -40,22 +40,24 @@ OBSTACLE_FIELDS = (
 # parameters that make up its parameter vector, in order.
 # kmin: the constant part K_min of K_P (position, orientation; the energy tank's split);
 # valve: the share of the variable part K_P - K_min in use (1 without the tank); escape_last: the
-# obstacles' escape directions of the last step (3 x N_OBSTACLES, zero before the first).
+# obstacles' escape directions of the last step (3 x N_OBSTACLES, zero before the first);
+# arm_activation: the whole-arm avoidance's largest activation of the last step (0 without it).
 LAW_INPUTS = ("q", "dq", "ref_pos", "ref_quat", "ref_vel", "kp", "kd", "projector", "obstacles",
-              "params", "kmin", "valve", "escape_last")
+              "params", "kmin", "valve", "escape_last", "arm_activation")
 # port_power: the power the variable part puts into the robot; damper_power: the power the
 # task damper dissipates (what the tank may store); escape: this step's escape directions;
 # jacobian: J (6, N) in modes 1 and 2 (for the whole-arm avoidance; zeros in mode 0).
 LAW_OUTPUTS = ("tau", "wrench", "tau_null", "lambda", "alpha", "ee_pos", "ee_quat", "error",
                "port_power", "damper_power", "escape", "jacobian")
-LAW_PARAMS = ("null_stiffness_pos", "null_stiffness_ori", "null_damping_pos", "null_damping_ori",
+LAW_PARAMS = ("null_stiffness_pos", "null_stiffness_arm", "null_stiffness_ori", "null_damping_pos",
+              "null_damping_ori",
               "k_avoid", "avoid_distance", "wrist_damping", "self_motion_damping", "avoid_escape",
               "self_motion_decay")
 # Whole-arm avoidance: one obstacle's push (law.arm_push), called per active obstacle: its
 # inputs (obstacle: one column of the law's obstacle matrix) and outputs (the closest
-# capsule's clearance, m, and index).
+# capsule's clearance, m, and index; the largest of the capsules' activations, Eq. 22).
 ARM_INPUTS = ("q", "dq", "projector", "obstacle", "params", "escape")
-ARM_OUTPUTS = ("tau", "distance", "part")
+ARM_OUTPUTS = ("tau", "distance", "part", "activation")
 KEEP_INPUTS = ("jacobian", "projector", "tau")  # the pushes' sum kept out of the task (arm_keep)
 KEEP_DIRECTION_INPUTS = ("q", "projector", "tau", "seed", "dtau")  # and its directions
 # the FMU parameters of its params, in order
@@ -66,17 +68,22 @@ PASSIVITY = ("none", "energy tank")  # the parameter passivity, by number
 # The C2 smoothstep 10 s^3 - 15 s^4 + 6 s^5 (the lambda of Eq. 22, the escape's weight, the
 # tank's valves): its coefficients of s^3, s^4, s^5.
 SMOOTHSTEP = (10.0, -15.0, 6.0)
+# The mouth's filter (docs/fmu.md): omega mouth_blend, at which a critically damped filter's
+# step response is within 1 % of the step, (1 + x) e^-x = 0.01
+MOUTH_SETTLE = 6.638352067993812
 
 # The schedule file: each sample is a line of these columns (name, shape; matrices
 # row-major), and the `online` line holds these numbers (Eqs. 12-13 recomputed in the FMU:
 # the precision ranges of the position and orientation covariance blocks, and the damping
 # design: mass kg, inertia kg m^2, damping ratio).
 SCHEDULE_COLUMNS = (("t", ()), ("ref_pos", (3,)), ("ref_quat", (4,)), ("ref_vel", (6,)),
-                    ("kp", (6, 6)), ("kd", (6, 6)), ("cov_pos", (3, 3)), ("cov_ori", (3, 3)))
+                    ("kp", (6, 6)), ("kd", (6, 6)), ("cov_pos", (3, 3)), ("cov_ori", (3, 3)),
+                    ("mouth_gain", (3, 3)), ("mouth_gain_rate", (3, 3)))
 SCHEDULE_WIDTH = sum(math.prod(shape) for _, shape in SCHEDULE_COLUMNS)
 SCHEDULE_ONLINE = ("lambda_pos_min", "lambda_pos_max", "lambda_ori_min", "lambda_ori_max",
-                   "mass", "inertia", "zeta")
+                   "mass", "inertia", "zeta", "mouth_x", "mouth_y", "mouth_z")
 SCHEDULE_HEADER_LINES = 7  # lines before the first sample
+SCHEDULE_VERSION = 2  # 2: the mouth's gains and the mouth conditioned on (vic.learning.schedule)
 
 
 @dataclass(frozen=True)
@@ -138,6 +145,9 @@ def _table(peak_torque: tuple[float, ...], gains: tuple = ()) -> tuple[Var, ...]
         Var("k_ori_max", "Float64", "parameter", g["k_ori_max"], "orientation stiffness range (online)", "N.m/rad"),
         Var("null_stiffness_pos", "Float64", "parameter", g["null_stiffness_pos"],
             "latent null-space stiffness, position (Eq. 20)", "N/m"),
+        Var("null_stiffness_arm", "Float64", "parameter", g["null_stiffness_arm"],
+            "latent null-space stiffness, position, while the whole-arm avoidance acts "
+            "(blended by its activation)", "N/m"),
         Var("null_stiffness_ori", "Float64", "parameter", g["null_stiffness_ori"],
             "latent null-space stiffness, orientation (Eq. 20)", "N.m/rad"),
         Var("null_damping_pos", "Float64", "parameter", g["null_damping_pos"],
@@ -182,6 +192,9 @@ def _table(peak_torque: tuple[float, ...], gains: tuple = ()) -> tuple[Var, ...]
             min=0, max=len(PASSIVITY) - 1),
         Var("tank_initial", "Float64", "parameter", 0.5, "energy tank: initial energy", "J"),
         Var("tank_min", "Float64", "parameter", 0.1, "energy tank: lowest energy", "J"),
+        Var("mouth_blend", "Float64", "parameter", 0.5,
+            "the reference follows the mouth input within 1 % of a step after this time "
+            "(0: at once)", "s", min=0.0),
         Var("tank_max", "Float64", "parameter", 1.0, "energy tank: storing stops here", "J"),
         Var("tank_valve", "Float64", "parameter", 0.1,
             "energy tank: the valves open over this band inside the limits", "J"),
@@ -193,6 +206,11 @@ def _table(peak_torque: tuple[float, ...], gains: tuple = ()) -> tuple[Var, ...]
         Var("pause", "Boolean", "input", False, "hold the phase (Eq. 14)"),
         *(Var(f"obstacle.{name}", kind, "input", start, text, unit, N_OBSTACLES)
           for name, kind, start, text, unit in OBSTACLE_FIELDS),
+        *(Var(f"mouth.{axis}", "Float64", "input", 0.0,
+              "the person's mouth, base frame: the reference re-conditioned on it", "m")
+          for axis in "xyz"),
+        Var("mouth.active", "Boolean", "input", False,
+            "follow mouth.x, .y, .z (else the schedule's own mouth)"),
         # outputs
         Var("tau", "Float64", "output", None, "joint torques after saturation", "N.m", n),
         Var("ee_pos", "Float64", "output", None, "TCP position", "m", 3),
@@ -349,7 +367,8 @@ def _c_schedule() -> list[str]:
         start += size
     lines += ["} Sample;", f"#define SCHEDULE_WIDTH {SCHEDULE_WIDTH}",
               f"#define SCHEDULE_COLUMNS(X) {' '.join(columns)}",
-              f"#define SCHEDULE_HEADER_LINES {SCHEDULE_HEADER_LINES}", "",
+              f"#define SCHEDULE_HEADER_LINES {SCHEDULE_HEADER_LINES}",
+              f"#define SCHEDULE_VERSION {SCHEDULE_VERSION}", "",
               "/* The schedule's `online` line, as a struct and as an X-macro X(name). */",
               "typedef struct {", *(f"    double {name};" for name in SCHEDULE_ONLINE),
               "} Online;", f"#define N_ONLINE {len(SCHEDULE_ONLINE)}",
@@ -368,6 +387,7 @@ def c_header(robot=None) -> str:
              f"#define N_OBSTACLES {N_OBSTACLES}",
              "/* the C2 smoothstep's coefficients of s^3, s^4, s^5 (law.py) */",
              *(f"#define SMOOTHSTEP_{k + 3} {c!r}" for k, c in enumerate(SMOOTHSTEP)),
+             f"#define MOUTH_SETTLE {MOUTH_SETTLE!r}",
              "/* An obstacle: a column of the law's obstacle matrix. */",
              f"#define OBSTACLE_ROW {len(obstacle)}", *_enum("OBSTACLE", obstacle), "",
              *_c_variables(robot), "", *_c_law(), "", *_c_schedule(), "", "#endif", ""]

@@ -26,9 +26,10 @@ from vic.model.robots import WAM, Robot
 # stiffness ranges (Eq. 12) are also the fit's (vic.learning.stiffness).
 GAINS = {"k_pos_min": (150.0, "pos"), "k_pos_max": (1000.0, "pos"),
          "k_ori_min": (0.5, "ori"), "k_ori_max": (6.0, "ori"),
-         "null_stiffness_pos": (100.0, "pos"), "null_stiffness_ori": (0.5, "ori"),
+         "null_stiffness_pos": (100.0, "pos"), "null_stiffness_arm": (600.0, "pos"),
+         "null_stiffness_ori": (0.5, "ori"),
          "null_damping_pos": (35.0, "pos"), "null_damping_ori": (0.03, "ori"),
-         "k_avoid": (5.0, "pos"), "k_avoid_arm": (30.0, "pos")}
+         "k_avoid": (5.0, "pos"), "k_avoid_arm": (60.0, "pos")}
 
 
 def apparent_inertia(robot: Robot) -> tuple[float, float]:

@@ -28,6 +28,9 @@ PROJECTOR_GUARD = 1e-4
 # repulsion falls below this (docs/fmu.md); the seed (m) picks the first direction.
 ESCAPE_SHARE = 0.5
 ESCAPE_SEED = (0.2e-3, 0.4e-3, 1e-3)
+# The null space's position stiffness is null_stiffness_arm once the whole-arm avoidance's
+# largest activation reaches this (blended by a smoothstep below it; docs/fmu.md).
+STIFFEN_AT = 0.1
 
 
 def _cholesky(a):
@@ -82,6 +85,7 @@ def _symbols(n: int):
         "params": ca.SX.sym("params", len(contract.LAW_PARAMS)),
         "kmin": ca.SX.sym("kmin", 2), "valve": ca.SX.sym("valve"),
         "escape_last": ca.SX.sym("escape_last", 3, contract.N_OBSTACLES),
+        "arm_activation": ca.SX.sym("arm_activation"),
     }
 
 
@@ -198,8 +202,14 @@ def laws(model: ArmModel | None = None, null_space: int = 0,
     p = x["projector"]
     free = ca.SX.eye(6) - p
     f_lat = p @ (kp @ (p @ err) + x["kd"] @ (p @ derr))  # Eqs. (15)-(17)
-    # Eq. (20), with a damping term the paper leaves out (the null space has no other damping)
-    f_comp = ca.vertcat(par["null_stiffness_pos"] * err[:3] + par["null_damping_pos"] * derr[:3],
+    # Eq. (20), with a damping term the paper leaves out (the null space has no other damping);
+    # its position stiffness rises towards null_stiffness_arm while the whole-arm avoidance
+    # acts (arm_push's activation, of the last step): the links' pushes move the TCP in the
+    # null space, and the paper's 100 N/m let it drift there for seconds (docs/fmu.md)
+    rise = (par["null_stiffness_arm"] - par["null_stiffness_pos"]) \
+        * smoothstep(x["arm_activation"] / STIFFEN_AT)
+    f_comp = ca.vertcat((par["null_stiffness_pos"] + rise) * err[:3]
+                        + par["null_damping_pos"] * derr[:3],
                         par["null_stiffness_ori"] * err[3:] + par["null_damping_ori"] * derr[3:])
     keep, push = 1, ca.SX.zeros(3)
     lambdas, alphas, escapes = [], [], []
@@ -281,9 +291,10 @@ def arm_push(model: ArmModel, capsules, steered: bool = True) -> ca.Function:
     repulsion at its point closest to the obstacle, with Eq. (22)'s activation from its
     surface, through the point's Jacobian, summed. Not yet kept out of the task (arm_keep
     does that once for the sum over obstacles). Maps contract.ARM_INPUTS to ARM_OUTPUTS: the
-    torque (N,), and the closest capsule's clearance (m) and index (the controller's view of
-    the arm: capsules hold the shapes). `steered` False leaves the escape's steering out (the
-    same torque while the TCP's escape is off, with a third fewer operations)."""
+    torque (N,), the closest capsule's clearance (m) and index (the controller's view of the
+    arm: capsules hold the shapes), and the capsules' largest activation (Eq. 22). `steered`
+    False leaves the escape's steering out (the same torque while the TCP's escape is off,
+    with a third fewer operations)."""
     n = len(model.chain.revolute)
     x = _symbols(n)
     q, p = x["q"], x["projector"]
@@ -296,7 +307,7 @@ def arm_push(model: ArmModel, capsules, steered: bool = True) -> ca.Function:
     centre = ca.vertcat(obstacle[field["x"]], obstacle[field["y"]], obstacle[field["z"]])
     active = ca.if_else(obstacle[field["active"]] > 0.5, 1, 0)
     frames = link_frames_of(model.chain, q)
-    tau, best, part = ca.SX.zeros(n), ca.SX(1e3), ca.SX(-1)
+    tau, best, part, most = ca.SX.zeros(n), ca.SX(1e3), ca.SX(-1), ca.SX(0)
     # the held glass, a capsule on the tool link whose size the parameters give (0: none)
     half = par["glass_height"] / 2 * ca.vertcat(par["glass_axis_x"], par["glass_axis_y"],
                                                 par["glass_axis_z"])
@@ -331,6 +342,7 @@ def arm_push(model: ArmModel, capsules, steered: bool = True) -> ca.Function:
             direction = direction * (1 - weight) + weight * escape
         force = par["k_avoid_arm"] * lam * direction
         pushes.append((len(axes), force, ca.cross(point, force)))
+        most = ca.fmax(most, lam)
         closer = surface < best
         best, part = ca.if_else(closer, surface, best), ca.if_else(closer, index, part)
     # tau_j = z_j . sum over the parts joint j moves of (p - o_j) x f (J_p^T f, Eq. 21),
@@ -345,7 +357,7 @@ def arm_push(model: ArmModel, capsules, steered: bool = True) -> ca.Function:
     return ca.Function("vic_arm_push" if steered else "vic_arm_push_unsteered",
                        [q, x["dq"], p, obstacle, params, escape],
                        [ca.densify(tau), best * active + (1 - active) * 1e3,
-                        part * active - (1 - active)],
+                        part * active - (1 - active), most],
                        contract.ARM_INPUTS, contract.ARM_OUTPUTS, CSE)
 
 
@@ -392,10 +404,10 @@ def arm_laws(model: ArmModel, capsules) -> dict[int, ca.Function]:
     inputs and outputs (what the FMU computes for a single obstacle)."""
     push, keep = arm_push(model, capsules), arm_keep(model)
     inputs = [ca.SX.sym(name, push.sparsity_in(k)) for k, name in enumerate(contract.ARM_INPUTS)]
-    tau, best, part = push(*inputs)
+    tau, best, part, most = push(*inputs)
     jac = model.jacobian(inputs[0])
     return {mode: ca.Function(f"vic_arm{mode}", inputs,
-                              [f(jac, inputs[2], tau), best, part],
+                              [f(jac, inputs[2], tau), best, part, most],
                               contract.ARM_INPUTS, contract.ARM_OUTPUTS, CSE)
             for mode, f in keep.items()}
 

@@ -70,8 +70,10 @@ def prepare_schedule(scenario: Scenario, out: Path) -> Path:
         pos, quat = (np.array(v).ravel() for v in model_of(robot).tcp_pose(q0))
         return save(hold(pos, quat / np.linalg.norm(quat), scenario.duration,
                          FitOptions.for_robot(robot)), out, scenario.inputs)
-    fitted = fitted_schedule(scenario.demonstrations,
-                             FitOptions.for_robot(scenario.robot, period=scenario.period))
+    mouth = scenario.conditioned_mouth
+    fitted = fitted_schedule(scenario.demonstrations, FitOptions.for_robot(
+        scenario.robot, period=scenario.period,
+        mouth=None if mouth is None else tuple(float(v) for v in mouth)))
     with outputs.writing(out, scenario.inputs, what="schedule") as partial:
         shutil.copyfile(fitted, partial)
     return out
@@ -133,7 +135,16 @@ def fmu_parameters(scenario: Scenario) -> dict:
         radius, height, offset, axis = scenario.glass
         glass = {"glass_radius": radius, "glass_height": height, "glass_offset": offset,
                  **{f"glass_axis_{name}": a for name, a in zip("xyz", axis)}}
-    return {"mode": scenario.mode, **glass, **scenario.parameters}
+    return {"mode": scenario.mode, **glass, **mouth_inputs(scenario), **scenario.parameters}
+
+
+def mouth_inputs(scenario: Scenario) -> dict:
+    """The mouth inputs' start values: the mouth the schedule is conditioned on
+    (`[controller] condition`), followed by the FMU."""
+    mouth = scenario.conditioned_mouth
+    if mouth is None:
+        return {}
+    return {**{f"mouth.{a}": float(v) for a, v in zip("xyz", mouth)}, "mouth.active": True}
 
 
 def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
@@ -157,15 +168,21 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
         controller = FmuController(setup.fmu, setup.fmi, fmu_parameters(scenario))
         wam = _plant(scenario, setup.q0, gui)
         controller.input("obstacle.radius")[:] = script.radii
+        for name, value in mouth_inputs(scenario).items():  # held in the arrays sent each step
+            (controller.flag if name == "mouth.active" else controller.input)(name)[:] = value
         state_in = controller.joint_state
         ox, oy, oz = (controller.input(f"obstacle.{a}") for a in "xyz")
         active_in, pause_in = controller.flag("obstacle.active"), controller.flag("pause")
         fmu_out, tau_out = controller.outputs, controller.out("tau")
         n_obs, step = len(scenario.obstacles), scenario.step
+        # the moving mouth ([scene] mouth_waypoints): into the FMU when it conditions on it
+        mouth_in = [controller.input(f"mouth.{a}") for a in "xyz"] \
+            if mouth_inputs(scenario) else None
         started = clock.perf_counter()
         for block in range(0, n, CHUNK):  # the script a block of steps at a time
             end = min(n, block + CHUNK)
             centres, active, pauses = script.steps(block, end)
+            mouths = script.mouth(block, end)
             # the Boolean inputs (pause, obstacle.active) are sent only at the steps they change
             changed = script.flag_changes(block, end).tolist()
             pause_flags = pauses.tolist()
@@ -184,6 +201,12 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
                     ox[:], oy[:], oz[:] = centres[i, :, 0], centres[i, :, 1], centres[i, :, 2]
                     active_in[:] = active[i]
                 pause_in[0] = pause_flags[i]
+                if mouths is not None:
+                    if mouth_in is not None:
+                        for axis, value in zip(mouth_in, mouths[i]):
+                            axis[0] = value
+                    if k % OBSTACLES_EVERY == 0:
+                        wam.move_head(mouths[i])
                 controller.evaluate(changed[i])
                 if solid and moves[i]:
                     for j, where in zip(solid, placed[i]):

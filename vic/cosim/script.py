@@ -17,6 +17,17 @@ class Script:
         self.pauses = scenario.pauses
         self.radii = np.full(N_OBSTACLES, 0.05)  # m; the unused slots are never active
         self.radii[:len(self.obstacles)] = [ob.radius for ob in self.obstacles]
+        self.mouth_waypoints = None  # (K, 4) t, x, y, z: [scene] mouth until the first
+        w = scenario.mouth_waypoints
+        if scenario.mouth is not None and w is not None:
+            self.mouth_waypoints = w if w[0, 0] <= 0 else np.vstack([[0.0, *scenario.mouth], w])
+
+    def mouth(self, start: int, stop: int) -> np.ndarray | None:
+        """The mouth (n, 3) m at steps start <= k < stop, or None if it does not move."""
+        if self.mouth_waypoints is None:
+            return None
+        t, w = np.arange(start, stop) * self.step, self.mouth_waypoints
+        return np.column_stack([np.interp(t, w[:, 0], w[:, k]) for k in (1, 2, 3)])
 
     def steps(self, start: int, stop: int):
         """For steps start <= k < stop: obstacle centres (n, N_OBSTACLES, 3) m, active flags

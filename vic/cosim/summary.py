@@ -34,6 +34,7 @@ class Summary:
     saturated_steps: int = 0
     phase_end: float = 0.0  # s
     stiffness_energy: float = 0.0  # J, what the varying K_P put in: the sum of 1/2 e^T dK e
+    mouth_outside: float = 0.0  # m, how far the conditioned-on mouth is from the demonstrated
 
     def text(self) -> str:
         lines = [f"scenario        {self.scenario}",
@@ -57,6 +58,10 @@ class Summary:
                              f"{self.peak_contact_force[name]:.1f} N")
             elif self.min_arm_clearance.get(name, 0.0) < 0:
                 lines.append(f"obstacle {name:<7} the arm went inside it")
+        if self.mouth_outside > 0:
+            lines.append(f"mouth           {1e3 * self.mouth_outside:.1f} mm outside the mouths "
+                         "the demonstrations were made for: conditioned there all the same, "
+                         "the reference extrapolated")
         lines.append(f"saturation      {self.saturated_steps} steps")
         lines.append(f"varying K_P     put in {self.stiffness_energy:.4g} J (1/2 e^T dK e, summed)")
         return "\n".join(lines)

@@ -3,7 +3,8 @@
 The paper's demonstrations were kinesthetic teaching on a real WAM and are not public; these
 are made up, seeded, to have the structure the paper describes:
   1. approach (phase 0 .. 0.4): from the start pose to the person's mouth, with large position
-     variability on the way and small orientation variability;
+     variability on the way and small orientation variability; the person is somewhere else
+     each time (GiveWater.mouth_region), so the approach ends somewhere else;
   2. drinking (0.4 .. 0.7): the glass held at the mouth (a few mm of position variability)
      and tilted towards the person about the base y axis; the tilt angle varies a lot;
   3. back-off (0.7 .. 1): back towards the start, position varying again.
@@ -24,7 +25,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from vic import outputs
-from vic.demos.trajectory import Trajectory, save
+from vic.demos.trajectory import MOUTHS, Trajectory, save, save_mouths
 
 
 @dataclass(frozen=True)
@@ -32,7 +33,10 @@ class GiveWater:
     """The task's geometry and variability (m, rad, s)."""
 
     start: tuple = (0.50, 0.0, 0.25)  # TCP at the start, base frame
-    mouth: tuple = (0.55, 0.0, 0.50)  # the person's mouth, base frame
+    mouth: tuple = (0.55, 0.0, 0.50)  # the person's mouth, base frame: the region's centre
+    # Half-widths of the box the person's mouth is in, each demonstration's drawn uniformly
+    # in it (m, per base axis); 0: the same mouth every time
+    mouth_region: tuple = (0.0, 0.0, 0.0)
     start_sd: tuple = (0.01, 0.003, 0.01)  # the robot brings itself to the start: small spread
     mouth_sd: float = 0.003
     via_sd: tuple = (0.06, 0.005, 0.06)  # spread of the path's mid-point, per axis
@@ -63,7 +67,10 @@ def demonstration(task: GiveWater, rng: np.random.Generator, source: str = "") -
     s = t / t[-1]
     start = np.array(task.start) + rng.normal(0, task.start_sd)
     end = np.array(task.start) + rng.normal(0, 2 * np.array(task.start_sd))
-    mouth = np.array(task.mouth) + rng.normal(0, task.mouth_sd, 3)
+    person = np.array(task.mouth, float)
+    if any(task.mouth_region):  # (drawn only then: the same mouth keeps the sets it made)
+        person += rng.uniform(-1, 1, 3) * np.array(task.mouth_region)
+    mouth = person + rng.normal(0, task.mouth_sd, 3)  # where the glass is held: a few mm off
     via_in, via_out = (rng.normal(0, task.via_sd) for _ in range(2))
     wobble_in, wobble_out = (rng.normal(0, task.orientation_sd, 3) for _ in range(2))
     tilt = task.tilt + rng.normal(0, task.tilt_sd)
@@ -89,7 +96,7 @@ def demonstration(task: GiveWater, rng: np.random.Generator, source: str = "") -
     # rotvec is a base-frame rotation applied to the rest orientation
     rotation = Rotation.from_rotvec(rotvec) * Rotation.from_rotvec(task.orientation)
     quat = rotation.as_quat(scalar_first=True)
-    return Trajectory(t, position, quat, source=source)
+    return Trajectory(t, position, quat, source=source, mouth=person)
 
 
 # The Panda's: the person 0.5 m in front of the base, the glass from above (tool z down; the
@@ -111,4 +118,5 @@ def write_set(folder: str | Path, n: int = 20, seed: int = 0,
               task: GiveWater = GiveWater()) -> list[Path]:
     """Write a demonstration set of `task` into `folder` (created if missing)."""
     folder = outputs.folder(folder, what="demonstrations' folder")
-    return [save(d, folder / d.source) for d in demonstrations(n, seed, task)]
+    demos = demonstrations(n, seed, task)
+    return [*(save(d, folder / d.source) for d in demos), save_mouths(demos, folder / MOUTHS)]

@@ -2,12 +2,16 @@
 
 A demonstration file is CSV with the header `t,x,y,z,qw,qx,qy,qz`, one row per sample:
 time (s, starting at 0, strictly increasing), TCP position (m, base frame) and unit
-quaternion (w, x, y, z; base frame from tool frame). A demonstration set is a folder of them.
+quaternion (w, x, y, z; base frame from tool frame). A demonstration set is a folder of them,
+with, optionally, `mouths.toml` beside them: the person's mouth (m, base frame) in each,
+`"FILE.csv" = [x, y, z]`.
 """
 
 from __future__ import annotations
 
 import csv
+import dataclasses
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,6 +35,7 @@ class Trajectory:
     position: np.ndarray  # (T, 3) m
     quat: np.ndarray  # (T, 4) w, x, y, z
     source: str = ""
+    mouth: np.ndarray | None = None  # (3,) m, the person's mouth when it was recorded
 
     @property
     def duration(self) -> float:
@@ -95,4 +100,38 @@ def load_folder(folder: str | Path) -> list[Trajectory]:
     files = sorted(folder.glob("*.csv"))
     if len(files) < 2:
         raise DemoError(f"{folder}: {len(files)} demonstration files (*.csv), at least 2 needed")
-    return [load(f) for f in files]
+    mouths = load_mouths(folder / MOUTHS, [f.name for f in files])
+    return [dataclasses.replace(load(f), mouth=mouths.get(f.name)) for f in files]
+
+
+MOUTHS = "mouths.toml"
+
+
+def save_mouths(trajectories: list[Trajectory], path: str | Path) -> Path:
+    """Write the mouths of `trajectories` (those that have one) as a mouths.toml file."""
+    lines = ["# The person's mouth (m, base frame) in each demonstration"]
+    lines += [f'"{d.source}" = [{", ".join(f"{v:.17g}" for v in d.mouth)}]'
+              for d in trajectories if d.mouth is not None]
+    with outputs.writing(path, what="mouths file") as partial:
+        partial.write_text("\n".join(lines) + "\n")
+    return Path(path)
+
+
+def load_mouths(path: Path, files: list[str]) -> dict[str, np.ndarray]:
+    """File name -> mouth (3,) from a mouths.toml (none if it is not there)."""
+    if not path.exists():
+        return {}
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise DemoError(f"{path}: cannot read: {exc}") from None
+    out = {}
+    for name, value in data.items():
+        if name not in files:
+            raise DemoError(f"{path}: {name!r}: no such demonstration file beside it")
+        if not (isinstance(value, list) and len(value) == 3
+                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+                and np.all(np.isfinite(value))):
+            raise DemoError(f"{path}: {name!r}: expected the mouth as 3 finite numbers (m)")
+        out[name] = np.array(value, float)
+    return out

@@ -25,6 +25,13 @@ class FitOptions:
     apparent_mass: float | None = None  # kg
     apparent_inertia: float | None = None  # kg m^2
     limit_stiffness_rate: bool = False
+    # Conditioning on the person's mouth (vic.learning.conditioning): the ProMP's position
+    # held at `mouth` (m, base frame) at `via_points` phases across `drinking` (the phases
+    # the demonstrations drink in), each with standard deviation `mouth_sd` (m) per axis
+    mouth: tuple | None = None
+    mouth_sd: float = 0.002
+    drinking: tuple = (0.4, 0.7)
+    via_points: int = 7
 
     @classmethod
     def for_robot(cls, robot, **options) -> FitOptions:

@@ -2,21 +2,25 @@
 
 A text file, so that the FMU's C reads it with scanf and a person can read it too:
 
-    vic-schedule 1
+    vic-schedule 2
     meta {"r": 3, ...}                         one line of JSON: everything that is not numbers per sample
     omega 6 R <6 R numbers, row-major>
     omega_pinv R 6 <R 6 numbers, row-major>
-    online LP_MIN LP_MAX LO_MIN LO_MAX MASS INERTIA ZETA
-    columns t ref_pos:3 ref_quat:4 ref_vel:6 kp:36 kd:36 cov_pos:9 cov_ori:9
+    online LP_MIN LP_MAX LO_MIN LO_MAX MASS INERTIA ZETA MOUTH_X MOUTH_Y MOUTH_Z
+    columns t ref_pos:3 ref_quat:4 ref_vel:6 kp:36 kd:36 cov_pos:9 cov_ori:9 mouth_gain:9 mouth_gain_rate:9
     samples P
-    <P lines of 104 numbers>
+    <P lines of 122 numbers>
 
 Units: s, m, (w, x, y, z), m/s and rad/s (base frame), N/m and Nm/rad, N s/m and Nm s/rad,
 m^2 and rad^2. Matrices are row-major. The `online` line holds what a controller needs to
 recompute K_P and K_D from the covariance blocks (Eqs. 12-13): the precision ranges
 [lambda_min, lambda_max] of the position and orientation blocks over the trajectory, and
-the damping design (mass kg, inertia kg m^2, damping ratio). Numbers are written with 17 significant digits, so a
-schedule reads back bit for bit.
+the damping design (mass kg, inertia kg m^2, damping ratio), and the mouth (m) the reference
+was conditioned on. mouth_gain G(t) (3 x 3) and mouth_gain_rate dG/dt (1/s, at the mean
+duration) move the reference to another mouth m: ref_pos + G (m - mouth), exact Gaussian
+conditioning since the conditioned mean is affine in the mouth (vic.learning.conditioning);
+both are 0 in a schedule that was not conditioned. Numbers are written with 17 significant
+digits, so a schedule reads back bit for bit.
 """
 
 from __future__ import annotations
@@ -29,13 +33,13 @@ import numpy as np
 
 from vic import outputs
 from vic.controller.contract import SCHEDULE_COLUMNS as COLUMNS
-from vic.controller.contract import SCHEDULE_HEADER_LINES, SCHEDULE_ONLINE
+from vic.controller.contract import SCHEDULE_HEADER_LINES, SCHEDULE_ONLINE, SCHEDULE_VERSION
 from vic.controller.contract import SCHEDULE_WIDTH as WIDTH
 from vic.errors import InputError
 from vic.learning.options import FitOptions
 from vic.learning.stiffness import damping
 
-MAGIC, VERSION = "vic-schedule", 1
+MAGIC, VERSION = "vic-schedule", SCHEDULE_VERSION
 
 
 class ScheduleError(InputError):
@@ -52,9 +56,11 @@ class Schedule:
     kd: np.ndarray  # (P, 6, 6)
     cov_pos: np.ndarray  # (P, 3, 3) position block of Sigma_t
     cov_ori: np.ndarray  # (P, 3, 3) geometric orientation block, base frame (Eqs. 29-31)
+    mouth_gain: np.ndarray  # (P, 3, 3) d ref_pos / d mouth (0: not conditioned)
+    mouth_gain_rate: np.ndarray  # (P, 3, 3) 1/s, its time derivative at the mean duration
     omega: np.ndarray  # (6, r), Cartesian (position, rotation) coordinates
     omega_pinv: np.ndarray  # (r, 6)
-    online: np.ndarray  # (7,) the contract's SCHEDULE_ONLINE: lambda ranges, mass, inertia, zeta
+    online: np.ndarray  # (10,) SCHEDULE_ONLINE: lambda ranges, mass, inertia, zeta, mouth (m)
     meta: dict = field(default_factory=dict)
 
     @property
@@ -108,8 +114,8 @@ def load(path: str | Path) -> Schedule:
     if len(lines) < 9 or lines[0].split()[:1] != [MAGIC]:
         raise ScheduleError(f"{path}: line 1: not a vic schedule (expected '{MAGIC} {VERSION}')")
     if lines[0].split()[1:] != [str(VERSION)]:
-        raise ScheduleError(f"{path}: line 1: schedule version {lines[0].split()[1:]}, "
-                            f"this vic reads version {VERSION}")
+        raise ScheduleError(f"{path}: line 1: schedule version {' '.join(lines[0].split()[1:])}, "
+                            f"this vic reads version {VERSION}: fit it again (vic-run fit)")
     if not lines[1].startswith("meta "):
         raise ScheduleError(f"{path}: line 2: expected 'meta {{json}}'")
     try:
@@ -129,8 +135,9 @@ def load(path: str | Path) -> Schedule:
     if words[:1] != ["online"] or online.shape != (len(SCHEDULE_ONLINE),):
         raise ScheduleError(f"{path}: line 5: expected 'online' and {len(SCHEDULE_ONLINE)} "
                             f"numbers ({' '.join(SCHEDULE_ONLINE)})")
-    if np.any(online <= 0):
-        raise ScheduleError(f"{path}: line 5: online values must all be > 0")
+    if np.any(online[:SCHEDULE_ONLINE.index("mouth_x")] <= 0):
+        raise ScheduleError(f"{path}: line 5: the online values before the mouth must all be "
+                            "> 0")
     words = lines[6].split()
     if len(words) != 2 or words[0] != "samples" or not words[1].isdigit():
         raise ScheduleError(f"{path}: line 7: expected 'samples COUNT'")
@@ -192,7 +199,8 @@ def hold(pos: np.ndarray, quat: np.ndarray, duration: float,
     return Schedule(t=np.array([0.0, float(duration)]), ref_pos=np.tile(pos, (2, 1)),
                     ref_quat=np.tile(quat, (2, 1)), ref_vel=np.zeros((2, 6)), kp=kp, kd=kd,
                     cov_pos=np.tile(np.eye(3), (2, 1, 1)), cov_ori=np.tile(np.eye(3), (2, 1, 1)),
+                    mouth_gain=np.zeros((2, 3, 3)), mouth_gain_rate=np.zeros((2, 3, 3)),
                     omega=omega, omega_pinv=omega.T,
                     online=np.array([1.0, 2.0, 1.0, 2.0, design.mass, design.inertia,
-                                     design.zeta]),
+                                     design.zeta, 0.0, 0.0, 0.0]),
                     meta={"hold": True, "duration": float(duration), "r": 3})

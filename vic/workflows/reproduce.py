@@ -354,15 +354,16 @@ def _whole_arm(report: Report, logs: dict, runs: dict, solid: Run, figures: Path
     rows = whole_arm.rows(logs, runs)
     for name in whole_arm.SCENARIOS:
         mine = [r for r in rows if r.scenario == name]
+        report.robot = runs[name, "vic"].robot.name  # the claim under its robot's column
         report.add(f"{name}: the whole arm and the glass keep clear (avoid_arm)",
                    "not addressed (Eq. 21 repels the TCP alone)",
                    ", ".join(f"{r.obstacle}: {1e3 * r.arm['vic']:.1f} mm ({r.part['vic']}), "
                              f"{r.contact} contacts; the paper's law "
                              f"{1e3 * r.arm['paper']:.1f} mm ({r.part['paper']})" for r in mine)
-                   + f"; back within {1e3 * mine[0].back:.1f} mm from 1 s after the avoidance "
-                   "lets go",
+                   + f"; back within 1 cm {mine[0].back:.2f} s after each detour's peak",
                    all(r.arm["vic"] >= 0.005 and r.contact == 0 for r in mine)
-                   and mine[0].back < 0.01)
+                   and mine[0].back <= 1.0)
+    report.robot = "wam"
     touched = solid.metadata["summary"]
     report.add("a solid ball: the paper's law touches it, vic's does not",
                "not addressed (virtual safety zones)",
@@ -483,11 +484,12 @@ DISCUSSION = """\
   (`avoid_arm = false`, `solid = false`: Scenario.papers_law), as the paper does; with a solid
   ball (`one_obstacle_solid`) the plant's contact stops the flange. vic's law (`avoid_arm`,
   the default, docs/fmu.md) repels every link and the held glass: the table above compares
-  both on every WAM obstacle scenario. Two targets of vic's own are not met: the drinking is
-  tracked about 1 mm RMS worse after the larger detour (the self-motion it leaves), and the
-  TCP is back within 1 cm only about 1 s after the avoidance lets go, not 1 s after the
-  detour's peak (the arm hugs the ball past the peak). The Panda's obstacle scenario runs the
-  paper's law: its hand sweeps the whole approach (docs/fmu.md).
+  both on every obstacle scenario that runs it: every link and the glass 5.9 mm or more
+  clear, the TCP back within 1 cm of the reference 1 s after each detour's peak (a stiffer
+  null space while the arm avoids, `null_stiffness_arm`), the drinking tracked within 0.25
+  mm RMS of the paper's law or better. The Panda's `one_obstacle_panda` runs the paper's law: a ball that
+  stays on its short approach is inside its hand at the start or while drinking;
+  `moving_obstacle_panda` runs vic's (docs/fmu.md).
 - **Tracking** is compared between vic's two modes; the paper reports it only in its video.
 - **The Panda** runs the task's claims with its own demonstrations (the glass from above, in
   its workspace) and gains scaled from the WAM's by its apparent inertia at its ready pose
@@ -507,7 +509,7 @@ def _markdown(report: Report, out: Path) -> str:
              "of the shipped demonstrations and scenarios, full length.", "",
              f"**{held} of {len(report.claims)} claims hold** (on every robot that ran "
              "them; the Panda runs the task's: its own demonstrations, give_water_panda, "
-             "one_obstacle_panda, push_panda).", "",
+             "one_obstacle_panda, moving_obstacle_panda, push_panda).", "",
              "| claim | paper | WAM | holds? | Panda | holds? |", "|---|---|---|---|---|---|"]
     for c in report.claims:
         cells = []

@@ -1,9 +1,9 @@
-"""The whole arm against the obstacles of every shipped WAM obstacle scenario, for the
-reproduction report: the paper's law (Eq. 21 at the TCP alone, the obstacles virtual safety
-zones: Scenario.papers_law) beside vic's (avoid_arm, solid obstacles, the held glass;
-docs/fmu.md). Measured from the logs: the TCP's and the whole arm's clearance (the glass
-included), contacts, the return to the reference once the avoidance lets go and the tracking
-while drinking; a figure of each link's distance from the ball over time."""
+"""The whole arm against the obstacles of every shipped obstacle scenario that runs vic's
+law, for the reproduction report: the paper's law (Eq. 21 at the TCP alone, the obstacles
+virtual safety zones: Scenario.papers_law) beside vic's (avoid_arm, solid obstacles, the held
+glass; docs/fmu.md). Measured from the logs: the TCP's and the whole arm's clearance (the
+glass included), contacts, the time from each detour's peak back to the reference and the
+tracking while drinking; a figure of each link's distance from the ball over time."""
 
 from __future__ import annotations
 
@@ -20,10 +20,10 @@ from vic.logs.reader import Run
 from vic.model.geometry import distances, link_poses
 from vic.scenario import Scenario, load
 
-SCENARIOS = ("one_obstacle", "one_obstacle_on_path", "two_obstacles", "moving_obstacle")
+SCENARIOS = ("one_obstacle", "one_obstacle_on_path", "two_obstacles", "moving_obstacle",
+             "moving_obstacle_panda")
 LAWS = ("paper", "vic")
 DRINKING = (4.5, 7.0)  # s: the person drinks (the reference rests at the mouth)
-REACH = 0.02  # m: the FMU's avoid_distance_arm, where the links' avoidance lets go
 
 
 def scenarios(folder: Path) -> dict[tuple[str, str], Scenario]:
@@ -46,37 +46,20 @@ class Row:
     arm: dict  # law -> m, the whole arm's (and the glass's)
     part: dict  # law -> the closest link
     contact: int  # steps the arm touched the obstacle with vic's law
-    back: float  # m, vic's largest deviation from 1 s after the avoidance lets go
+    back: float  # s, vic's longest time from a detour's peak back to within 1 cm
     drinking: dict  # law -> m, the position error's RMS while drinking
 
 
-def _acting(log: Run, gap: float = 1.0) -> list[tuple[float, float]]:
-    """(start, end) s of each stretch where vic's avoidance acts (a capsule within REACH, or
-    the TCP's lambda > 0), stretches less than `gap` apart merged."""
-    c = log.controller
-    k = c["arm_distance"].shape[1]
-    acting = np.any(c["arm_distance"] < REACH, axis=1) | np.any(c["lambda"][:, :k] > 0, axis=1)
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], acting.astype(int), [0]])))
-    stretches = []
-    for a, b in zip(log.t[edges[::2]], log.t[edges[1::2] - 1]):
-        if stretches and a - stretches[-1][1] < gap:
-            stretches[-1] = (stretches[-1][0], b)
-        else:
-            stretches.append((a, b))
-    return stretches
-
-
-def back_on_path(log: Run) -> float:
-    """m: the largest deviation from the reference from 1 s after each stretch of avoidance
-    until the next (the TCP back on the path once the arm is past)."""
+def back_on_path(log: Run, within: float = 0.01) -> float:
+    """s: the longest time from a detour's peak until the TCP is back within `within` (m) of
+    the reference; a detour is a stretch where it is further off (the run's end ends one)."""
     deviation = np.linalg.norm(log.ee_pos - log.ref_pos, axis=1)
-    stretches = _acting(log)
-    worst = 0.0
-    for (_, end), (following, _) in zip(stretches, [*stretches[1:], (np.inf, 0.0)]):
-        after = (log.t >= end + 1.0) & (log.t < following)
-        if after.any():
-            worst = max(worst, float(deviation[after].max()))
-    return worst
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], (deviation > within).astype(int), [0]])))
+    longest = 0.0
+    for start, end in zip(edges[::2], edges[1::2]):
+        peak = start + np.argmax(deviation[start:end])
+        longest = max(longest, float(log.t[end - 1] - log.t[peak]))
+    return longest
 
 
 def _drinking(log: Run) -> float:
@@ -114,8 +97,8 @@ def table(rows: list[Row]) -> str:
              "The paper's law (Eq. 21 at the TCP; the obstacles virtual) beside vic's "
              "(`avoid_arm`: every link and the held glass; the obstacles solid). Clearances "
              "are measured from the logged joints against the URDF's collision shapes and the "
-             "glass; \"back\" is vic's largest deviation from the reference from 1 s after "
-             "the avoidance lets go until it acts again; drinking: the position error's RMS "
+             "glass; \"back\" is vic's longest time from a detour's peak until the TCP is "
+             "within 1 cm of the reference again; drinking: the position error's RMS "
              f"from {DRINKING[0]} to {DRINKING[1]} s.", "",
              "| scenario | obstacle | TCP clearance, paper / vic | arm clearance, paper "
              "(link) / vic (link) | contacts (vic) | back (vic) | drinking RMS, paper / vic |",
@@ -125,7 +108,7 @@ def table(rows: list[Row]) -> str:
             f"| {r.scenario} | {r.obstacle} | {1e3 * r.tcp['paper']:.1f} / "
             f"{1e3 * r.tcp['vic']:.1f} mm | {1e3 * r.arm['paper']:.1f} ({r.part['paper']}) / "
             f"{1e3 * r.arm['vic']:.1f} mm ({r.part['vic']}) | {r.contact} | "
-            f"{1e3 * r.back:.1f} mm | {1e3 * r.drinking['paper']:.2f} / "
+            f"{r.back:.2f} s | {1e3 * r.drinking['paper']:.2f} / "
             f"{1e3 * r.drinking['vic']:.2f} mm |")
     return "\n".join(lines) + "\n"
 
