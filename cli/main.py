@@ -228,9 +228,10 @@ def scenarios_copy(folder: str, force: bool) -> None:
     for f in files:
         with outputs.writing(target / f, [source / f]) as partial:
             shutil.copyfile(source / f, partial)
-    sweeps = sum(f.parts[0] == "sweeps" for f in files)
-    click.echo(f"wrote {sum(f.suffix == '.toml' for f in files) - sweeps} scenarios, {sweeps} "
-               f"sweeps and {sum(f.suffix == '.csv' for f in files)} demonstrations to {target}")
+    scenarios = sum(len(f.parts) == 1 and f.suffix == ".toml" for f in files)
+    sweeps = sum(f.parts[0] == "sweeps" for f in files)  # (demos/ hold mouths.toml files too)
+    click.echo(f"wrote {scenarios} scenarios, {sweeps} sweeps and "
+               f"{sum(f.suffix == '.csv' for f in files)} demonstrations to {target}")
 
 
 @main.command()
@@ -257,17 +258,26 @@ def demos() -> None:
         help="Seed of the random variation")
 @click.option("--robot", type=click.Choice(["wam", "panda"]), default="wam", show_default=True,
               help="The robot whose workspace and grasp the task is laid out for.")
-@number("--mouth-region", allowed=numbers.Range(0, 0.5), default=0.0, show_default=True,
-        help="Half-width of the box the person's mouth is drawn in, per axis, m (0: the "
-             "same mouth in every demonstration)")
-def demos_generate(out: str, count: int, seed: int, robot: str, mouth_region: float) -> None:
+@click.option("--anywhere", is_flag=True,
+              help="The person anywhere in a +-10 cm box, laid out where the robot reaches "
+                   "all of it (the WAM's; docs/learning.md).")
+@number("--mouth-region", allowed=numbers.Range(0, 0.5), default=None,
+        help="Half-width of the box the person's mouth is drawn in, per axis, m (default 0: "
+             "the same mouth in every demonstration; 0.1 with --anywhere)")
+def demos_generate(out: str, count: int, seed: int, robot: str, anywhere: bool,
+                   mouth_region: float | None) -> None:
     """Write a seeded set of synthetic give-water demonstrations (and mouths.toml: the
     person's mouth in each)."""
     import dataclasses
 
-    from vic.demos.give_water import TASKS, write_set
+    from vic.demos.give_water import ANYWHERE, TASKS, write_set
 
-    task = dataclasses.replace(TASKS[robot], mouth_region=(mouth_region,) * 3)
+    if anywhere and robot not in ANYWHERE:
+        raise click.UsageError(f"--anywhere: no layout for the {robot} yet (only for: "
+                               f"{', '.join(ANYWHERE)})")
+    task = (ANYWHERE if anywhere else TASKS)[robot]
+    if mouth_region is not None:
+        task = dataclasses.replace(task, mouth_region=(mouth_region,) * 3)
     paths = write_set(out, count, seed, task)
     click.echo(f"wrote {len(paths) - 1} demonstrations and their mouths to {out}")
 

@@ -214,6 +214,32 @@ def test_fit_options_r_overrides_the_rule(demos):
     assert fit_schedule(demos, FitOptions(r=2)).r == 2
 
 
+def test_split_units_spans_position_and_rotation_apart():
+    """A latent direction 0.14 rad from x towards the tilt axis (metres and radians
+    mixed) and one along rot z: per unit, x (cos^2 > 1/2) and rot z are kept, the tilt's
+    small share is not; the projector has no force-to-moment block."""
+    from vic.learning.fit import split_units
+
+    a = 0.14
+    omega = np.zeros((6, 2))
+    omega[[0, 4], 0] = np.cos(a), np.sin(a)
+    omega[5, 1] = 1.0
+    split = split_units(omega)
+    p = split @ split.T
+    assert np.allclose(split.T @ split, np.eye(2))
+    assert np.allclose(np.diag(p), [1, 0, 0, 0, 0, 1]) and np.allclose(p[:3, 3:], 0)
+
+
+def test_split_units_keeps_the_shipped_task_space(demos):
+    """On the shipped demonstrations the learnt Omega already lies almost wholly in
+    (x, z) and the tilt axis: split, the task space moves by less than 3 degrees."""
+    split, learnt = (fit_schedule(demos, FitOptions(split_units=s)).omega for s in (True, False))
+    assert split.shape == learnt.shape == (6, 3)
+    assert np.degrees(subspace_angles(split, learnt)).max() < 3
+    assert np.allclose((split @ split.T)[:3, 3:], 0)
+    assert np.abs((learnt @ learnt.T)[:3, 3:]).max() > 0.01  # the learnt one mixes them
+
+
 def test_fitted_schedule_is_fitted_once_per_input(tmp_path, monkeypatch):
     from vic.learning import fit, fitted
 

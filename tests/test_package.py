@@ -140,7 +140,7 @@ def test_shipped_scenarios_are_listed_by_name_with_their_descriptions():
     result = CliRunner().invoke(main, ["scenarios"])
     assert result.exit_code == 0
     shipped = resources.shipped_scenarios()
-    assert len(shipped) == 13 and "give_water" in shipped and "push_panda" in shipped
+    assert len(shipped) == 15 and "give_water" in shipped and "push_panda" in shipped
     for name in shipped:
         description = load(name).description
         assert description and f"{name:<18} {description}" in result.output
@@ -165,7 +165,7 @@ def test_copies_of_the_shipped_scenarios_are_editable_and_resolve(tmp_path):
     runner = CliRunner()
     result = runner.invoke(main, ["scenarios", "copy", str(tmp_path / "mine")])
     assert result.exit_code == 0, result.output
-    assert "13 scenarios, 3 sweeps and 40 demonstrations" in result.output
+    assert "15 scenarios, 4 sweeps and 60 demonstrations" in result.output
     copy = tmp_path / "mine" / "push.toml"
     copy.write_text(copy.read_text().replace("duration = 11.0", "duration = 0.2"))
     scenario = load(copy)

@@ -83,6 +83,7 @@ class Scenario:
     period: float
     parameters: dict = field(default_factory=dict)  # FMU parameter name -> value
     condition: bool = False  # fit the demonstrations conditioned on [scene] mouth
+    split_units: bool = True  # the fit's Omega spanned per unit (FitOptions.split_units)
     obstacles: tuple[Obstacle, ...] = ()
     pushes: tuple[Push, ...] = ()
     pauses: tuple[Pause, ...] = ()
@@ -95,12 +96,13 @@ class Scenario:
     def papers_law(self) -> Scenario:
         """This scenario as the paper runs it: Eq. (21) repels the TCP alone (avoid_arm off),
         the self-motion has only the plain joint damping (self_motion_decay 0), the
-        obstacles are virtual safety zones the arm passes through (not solid) and the
-        reference is the demonstrations' mean (not conditioned on the mouth)."""
+        obstacles are virtual safety zones the arm passes through (not solid), the
+        reference is the demonstrations' mean (not conditioned on the mouth) and Omega is as
+        learnt (its directions mixing metres and radians: not split_units)."""
         ghosts = tuple(dataclasses.replace(ob, solid=False) for ob in self.obstacles)
         off = {"avoid_arm": False, "self_motion_decay": 0.0}
         return dataclasses.replace(self, parameters={**self.parameters, **off}, obstacles=ghosts,
-                                   condition=False)
+                                   condition=False, split_units=False)
 
     @property
     def conditioned_mouth(self) -> np.ndarray | None:
@@ -245,7 +247,7 @@ TOP = {"name", "description", "duration", "step", "seed", "output", "robot", "co
        "obstacles", "pushes", "pauses", "scene"}
 ROBOT = {"start", "joint_damping", "name", "urdf", "base_link", "tool_link", "ready",
          "packages", "tool_offset", "tool_rpy"}
-CONTROLLER = {"mode", "schedule", "demonstrations", "period", "condition"}  # and the FMU's
+CONTROLLER = {"mode", "schedule", "demonstrations", "period", "condition", "split_units"}  # and the FMU's
 OBSTACLE = {"name", "radius", "position", "velocity", "waypoints", "appear", "disappear",
             "solid"}
 PUSH = {"link", "force", "torque", "start", "duration"}
@@ -410,6 +412,7 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
         period=c.number(ctrl, ("controller", "period"), 0.1, low=numbers.PERIOD.low,
                         high=numbers.PERIOD.high),
         condition=c.boolean(ctrl, ("controller", "condition"), False),
+        split_units=c.boolean(ctrl, ("controller", "split_units"), True),
         parameters=parameters, obstacles=tuple(obstacles), pushes=tuple(pushes),
         pauses=tuple(pauses),
         mouth=c.vector(scene, ("scene", "mouth"), 3) if "mouth" in scene else None,

@@ -24,6 +24,7 @@ from vic.controller.export import export
 from vic.cosim.fmu import FmuController
 from vic.cosim.row import layout
 from vic.cosim.script import Script
+from vic.cosim.summary import Tally
 from vic.errors import RunError
 from vic.learning.fitted import fitted_schedule
 from vic.learning.options import FitOptions
@@ -46,6 +47,10 @@ class Setup:
     schedule: Path  # the schedule file the FMU carries
     fmu: Path
     q0: np.ndarray  # (N_JOINTS,) rad, the start configuration
+
+    def tally(self, script: Script) -> Tally:
+        """The summary's tally of this run (the reference's duration from the schedule)."""
+        return Tally(self.scenario, script, float(load(self.schedule).t[-1]))
 
 
 @dataclass(frozen=True)
@@ -72,7 +77,7 @@ def prepare_schedule(scenario: Scenario, out: Path) -> Path:
                          FitOptions.for_robot(robot)), out, scenario.inputs)
     mouth = scenario.conditioned_mouth
     fitted = fitted_schedule(scenario.demonstrations, FitOptions.for_robot(
-        scenario.robot, period=scenario.period,
+        scenario.robot, period=scenario.period, split_units=scenario.split_units,
         mouth=None if mouth is None else tuple(float(v) for v in mouth)))
     with outputs.writing(out, scenario.inputs, what="schedule") as partial:
         shutil.copyfile(fitted, partial)

@@ -35,6 +35,12 @@ class Summary:
     phase_end: float = 0.0  # s
     stiffness_energy: float = 0.0  # J, what the varying K_P put in: the sum of 1/2 e^T dK e
     mouth_outside: float = 0.0  # m, how far the conditioned-on mouth is from the demonstrated
+    # While drinking (the reference's phase in DRINKING of its duration; with [scene] mouth):
+    # the TCP's distance from the mouth, mean and max (m), and the position stiffness K_P's
+    # smallest eigenvalue, mean (N/m); None without a mouth
+    drinking_error_mean: float | None = None
+    drinking_error_max: float | None = None
+    drinking_stiffness: float | None = None
 
     def text(self) -> str:
         lines = [f"scenario        {self.scenario}",
@@ -62,6 +68,10 @@ class Summary:
             lines.append(f"mouth           {1e3 * self.mouth_outside:.1f} mm outside the mouths "
                          "the demonstrations were made for: conditioned there all the same, "
                          "the reference extrapolated")
+        if self.drinking_error_mean is not None:
+            lines.append(f"drinking        TCP {1e3 * self.drinking_error_mean:.1f} mm from the mouth "
+                         f"on average, {1e3 * self.drinking_error_max:.1f} mm at most; position "
+                         f"stiffness {self.drinking_stiffness:.0f} N/m (smallest eigenvalue)")
         lines.append(f"saturation      {self.saturated_steps} steps")
         lines.append(f"varying K_P     put in {self.stiffness_energy:.4g} J (1/2 e^T dK e, summed)")
         return "\n".join(lines)
@@ -77,11 +87,20 @@ def orientation_error(quat: np.ndarray, ref: np.ndarray) -> np.ndarray:
     return 2 * np.where(w < 0, -1.0, 1.0) * v
 
 
-class Tally:
-    """The summary's numbers, gathered from rows (vic.cosim.row) a chunk at a time."""
+# The middle of the demonstrations' drinking (phases 0.4 to 0.7 of the reference), past the
+# arrival at the mouth and before the back-off: where "while drinking" is measured
+DRINKING = (0.45, 0.65)
 
-    def __init__(self, scenario: Scenario, script: Script):
+
+class Tally:
+    """The summary's numbers, gathered from rows (vic.cosim.row) a chunk at a time;
+    `reference` is the reference's duration (s), for the drinking window."""
+
+    def __init__(self, scenario: Scenario, script: Script, reference: float | None = None):
         self.scenario, self.script = scenario, script
+        self.drinking = None if scenario.mouth is None or reference is None else \
+            tuple(f * reference for f in DRINKING)
+        self.drink_n, self.drink_sum, self.drink_max, self.drink_k = 0, 0.0, 0.0, 0.0
         self.row = layout(len(scenario.robot.joint_names))
         self.steps, self.sq_pos, self.sq_ori, self.max_pos, self.phase = 0, 0.0, 0.0, 0.0, 0.0
         self.saturated = 0
@@ -123,8 +142,27 @@ class Tally:
                         self.arm_clearance[ob.name] = (float(arm[k, i]),
                                                        self.arm.names[part[k, i]])
         self.energy += self._stiffness_energy(rows)
+        if self.drinking is not None:
+            self._add_drinking(start, rows)
         self.steps += len(rows)
         self.phase = float(rows[-1, row["phase"].start])
+
+    def _add_drinking(self, start: int, rows: np.ndarray) -> None:
+        """The drinking rows' distance from the mouth (moving with [scene] mouth_waypoints)
+        and their position stiffness."""
+        row, (lo, hi) = self.row, self.drinking
+        phase = rows[:, row["phase"].start]
+        mask = (phase >= lo) & (phase <= hi)
+        if not mask.any():
+            return
+        moving = self.script.mouth(start, start + len(rows))
+        mouth = self.scenario.mouth if moving is None else moving[mask]
+        off = np.linalg.norm(rows[mask][:, row["ee_pos"]] - mouth, axis=1)
+        k = np.linalg.eigvalsh(rows[mask][:, row["stiffness_pos"]].reshape(-1, 3, 3))[:, 0]
+        self.drink_n += int(mask.sum())
+        self.drink_sum += float(off.sum())
+        self.drink_max = max(self.drink_max, float(off.max()))
+        self.drink_k += float(k.sum())
 
     def _stiffness_energy(self, rows: np.ndarray) -> float:
         """The sum over the rows of 1/2 e^T (K_k - K_k-1) e_k: the energy a changing stiffness
@@ -153,4 +191,12 @@ class Tally:
             min_arm_clearance={name: d for name, (d, _) in self.arm_clearance.items()},
             arm_clearance_part={name: part for name, (_, part) in self.arm_clearance.items()},
             contact_steps=dict(self.contacts), peak_contact_force=dict(self.peak),
-            saturated_steps=self.saturated, phase_end=self.phase, stiffness_energy=self.energy)
+            saturated_steps=self.saturated, phase_end=self.phase, stiffness_energy=self.energy,
+            **self._drinking())
+
+    def _drinking(self) -> dict:
+        if not self.drink_n:
+            return {}
+        return {"drinking_error_mean": self.drink_sum / self.drink_n,
+                "drinking_error_max": self.drink_max,
+                "drinking_stiffness": self.drink_k / self.drink_n}

@@ -104,6 +104,12 @@ def demonstration(task: GiveWater, rng: np.random.Generator, source: str = "") -
 PANDA_TASK = GiveWater(start=(0.40, 0.0, 0.30), mouth=(0.50, 0.0, 0.50),
                        orientation=(np.pi, 0.0, 0.0))
 TASKS = {"wam": GiveWater(), "panda": PANDA_TASK}  # by robot name
+# The person anywhere in a +-10 cm box, on the WAM: the box 5 cm nearer and 10 cm lower than
+# the shipped mouth, the start 5 cm lower, so that every corner is reached with the glass
+# tilted (round the shipped mouth the far, high corners are out of reach and the +y side
+# presses joint 5 at its limit) and the approach is long enough for r = 3 (docs/learning.md).
+ANYWHERE = {"wam": GiveWater(start=(0.50, 0.0, 0.20), mouth=(0.50, 0.0, 0.40),
+                             mouth_region=(0.1, 0.1, 0.1))}
 
 
 def demonstrations(n: int = 20, seed: int = 0, task: GiveWater = GiveWater()) -> list[Trajectory]:

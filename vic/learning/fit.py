@@ -86,6 +86,21 @@ def mouth_via_points(options: FitOptions) -> conditioning.ViaPoints:
                                   options.mouth_sd ** 2 * np.eye(3))
 
 
+def split_units(omega: np.ndarray) -> np.ndarray:
+    """(6, r') the task space of `omega` (6, r; orthonormal columns) spanned by position
+    directions and rotation directions apart: per unit, the left singular vectors of its rows
+    whose singular value s has s^2 > 1/2 (most of that latent direction lies in the unit).
+    A direction of Omega mixing metres and radians makes P = Omega Omega^+ turn forces into
+    moments (docs/learning.md); span(omega) is kept where it lies mostly in one unit."""
+    blocks = []
+    for rows in (slice(0, 3), slice(3, 6)):
+        u, s, _ = np.linalg.svd(omega[rows], full_matrices=False)
+        basis = np.zeros((6, int(np.sum(s**2 > 0.5))))
+        basis[rows] = u[:, :basis.shape[1]]
+        blocks.append(basis)
+    return np.hstack(blocks)
+
+
 def _block_diag(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     out = np.zeros((len(a), 6, 6))
     out[:, :3, :3], out[:, 3:, 3:] = a, b
@@ -146,6 +161,8 @@ def fit_schedule(demos: list[Trajectory], options: FitOptions = FitOptions()) ->
     to_cartesian = np.eye(6)
     to_cartesian[3:, 3:] = orientation.rotation_from_eps_map(r0)
     omega, _ = np.linalg.qr(to_cartesian @ latent.omega)
+    if options.split_units:
+        omega = split_units(omega)
 
     meta = {
         "vic_version": vic.__version__, "r": r, "information_ratio": ratio.tolist(),

@@ -32,6 +32,9 @@ class FitOptions:
     mouth_sd: float = 0.002
     drinking: tuple = (0.4, 0.7)
     via_points: int = 7
+    # Omega's position and rotation parts spanned apart (fit.split_units); False: Omega as
+    # the paper learns it, its directions mixing metres and radians
+    split_units: bool = True
 
     @classmethod
     def for_robot(cls, robot, **options) -> FitOptions:

@@ -21,7 +21,8 @@ from vic.scenario import Scenario
 
 PER_OBSTACLE = ("min_clearance", "min_arm_clearance", "peak_contact_force")  # summary dicts
 SUMMARY = ("tracking_rms_pos", "tracking_max_pos", "tracking_rms_ori", "saturated_steps",
-           "phase_end", "steps", "stiffness_energy")
+           "phase_end", "steps", "stiffness_energy", "drinking_error_mean", "drinking_error_max",
+           "drinking_stiffness")
 _FIELD = r"([a-z_]+)"
 _FORMS = ((re.compile(rf"^{_FIELD}$"), "field"), (re.compile(rf"^{_FIELD}\[(\d+)\]$"), "item"),
           (re.compile(rf"^\|\s*{_FIELD}\s*\|$"), "norm"),
@@ -117,6 +118,9 @@ class Metrics:
                     and name.split(".", 1)[1] not in obstacles:
                 return (f"{name}: the scenario has no obstacle {name.split('.', 1)[1]!r} "
                         f"(obstacles: {', '.join(sorted(obstacles)) or 'none'})")
+        drinking = [name for name in self.summary if name.startswith("drinking_")]
+        if drinking and scenario.mouth is None:
+            return f"{drinking[0]}: the scenario has no [scene] mouth to drink at"
         for s in self.signals:
             if s.start >= scenario.duration:
                 return f"signals.{s.name}: from = {s.start:g} s is not before the run's end"
@@ -165,6 +169,7 @@ def measure(metrics: Metrics, summary: Summary, signals: Accumulator) -> dict[st
             out[name] = float(getattr(summary, field).get(name.split(".", 1)[1], math.nan))
         else:
             value = getattr(summary, name)
-            out[name] = value if isinstance(value, int) else float(value)
+            out[name] = math.nan if value is None else value if isinstance(value, int) \
+                else float(value)
     out.update(signals.values())
     return out

@@ -24,7 +24,6 @@ from vic import cache
 from vic.cosim import runner
 from vic.cosim.row import layout
 from vic.cosim.script import Script
-from vic.cosim.summary import Tally
 from vic.logs.recorder import CHUNK
 from vic.scenario import Scenario
 from vic.stop import StopRequest
@@ -149,7 +148,7 @@ def run_task(task: Task, stop: StopRequest | None = None) -> dict:
                                  on_chunk=signals.add)
                 row["log"] = log.read_bytes()
         else:
-            tally = Tally(scenario, Script(scenario))
+            tally = setup.tally(Script(scenario))
 
             def chunk(start, rows):
                 tally.add(start, rows)

@@ -18,8 +18,11 @@ from vic.scenario import Scenario, load
 from vic.workflows.run import run
 
 FOLDER = Path("tests") / "baselines"  # in the checkout
-# long enough for the first push (push: 2.0 to 2.3 s; push_entering_drinking: from 2.8 s)
-DURATION = {"push": 2.4, "push_panda": 2.4, "push_entering_drinking": 3.2}
+# long enough for the first push (push: 2.0 to 2.3 s; push_entering_drinking: from 2.8 s),
+# for the glass to reach the mouth (give_water_elsewhere: at 4 s) and for the head's move
+# (head_moves: 4.6 to 5.4 s)
+DURATION = {"push": 2.4, "push_panda": 2.4, "push_entering_drinking": 3.2,
+            "give_water_elsewhere": 4.5, "head_moves": 6.0}
 DEFAULT_DURATION = 1.5  # s
 
 

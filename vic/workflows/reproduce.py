@@ -18,6 +18,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from vic import resources
+from vic.demos.give_water import ANYWHERE
 from vic.demos.trajectory import load_folder
 from vic.learning import drpromp, orientation
 from vic.learning.fit import fit_schedule, learning_states
@@ -110,21 +111,26 @@ def _stiffness(report: Report, schedule: Schedule, ranges: tuple, figures: Path)
                f"{eig_ori.min():.2f} .. {eig_ori.max():.2f} Nm/rad{scaled}",
                eig_pos.min() >= p_lo - 1e-9 and eig_pos.max() <= p_hi + 1e-9
                and eig_ori.min() >= o_lo - 1e-9 and eig_ori.max() <= o_hi + 1e-9)
-    masks = _phase_masks(schedule.t, duration)
-    pos = np.linalg.norm(schedule.kp[:, :3, :3], axis=1)
-    ori = np.linalg.norm(schedule.kp[:, 3:, 3:], axis=1)
-    moving = masks["approach"] | masks["back-off"]
-    mid_moving = moving & (np.abs(schedule.t / duration - 0.2) < 0.1)
-    drink = masks["drinking"]
-    pos_moving, pos_drink = pos[mid_moving][:, [0, 2]].mean(), pos[drink][:, [0, 2]].mean()
+    pos_moving, pos_drink = _position_pattern(schedule)
     report.add("position stiffness falls while moving, high while drinking", "Fig. 5",
                f"x, z column norms: {pos_moving:.0f} N/m mid-approach, {pos_drink:.0f} N/m "
                "drinking", pos_moving < 0.5 * pos_drink)
+    drink = _phase_masks(schedule.t, duration)["drinking"]
+    ori = np.linalg.norm(schedule.kp[:, 3:, 3:], axis=1)
     tilt, others = ori[drink, 1].min(), ori[drink][:, [0, 2]].mean()
     report.add("one orientation stiffness (the tilt axis) falls while drinking",
                "Fig. 5: K_P,eps_y", f"tilt axis (y) down to {tilt:.2f} Nm/rad, the others "
                f"{others:.2f} Nm/rad on average", tilt < 0.5 * others)
     report.numbers.update(pos_moving=pos_moving, pos_drink=pos_drink, tilt_min=tilt)
+
+
+def _position_pattern(schedule: Schedule) -> tuple[float, float]:
+    """N/m: K_P's x and z position column norms on average mid-approach (phase 0.1 to 0.3)
+    and while drinking (Fig. 5's pattern)."""
+    masks = _phase_masks(schedule.t, schedule.t[-1])
+    pos = np.linalg.norm(schedule.kp[:, :3, :3], axis=1)
+    mid_moving = masks["approach"] & (np.abs(schedule.t / schedule.t[-1] - 0.2) < 0.1)
+    return pos[mid_moving][:, [0, 2]].mean(), pos[masks["drinking"]][:, [0, 2]].mean()
 
 
 def _information(report: Report, demos, figures: Path) -> None:
@@ -401,6 +407,57 @@ def _logs(runs: dict[str, Scenario]) -> dict[str, Run]:
     return {name: read(scenario.output) for name, scenario in runs.items()}
 
 
+def _anywhere_runs(folder: Path) -> dict[str, Scenario]:
+    """The person anywhere (demos/give_water_anywhere): give_water_elsewhere, it with the
+    mouth at the box's centre and unconditioned, and head_moves."""
+    elsewhere = _scenario("give_water_elsewhere", folder)
+    return {"elsewhere": elsewhere,
+            "centre": _scenario("give_water_elsewhere", folder, tag="anywhere_centre",
+                                mouth=np.array(ANYWHERE["wam"].mouth)),
+            "unconditioned": _scenario("give_water_elsewhere", folder,
+                                       tag="elsewhere_unconditioned", condition=False),
+            "head_moves": _scenario("head_moves", folder)}
+
+
+def _anywhere(report: Report, runs: dict[str, Scenario]) -> None:
+    """The claims of the person anywhere: r and Fig. 5 on its demonstrations, the glass at
+    the mouth wherever it is, the moving head followed."""
+    summaries = {name: run(scenario) for name, scenario in runs.items()}
+    paper = "not addressed (the person in one place)"
+    meta = load_schedule(runs["unconditioned"].output.with_suffix(".vics")).meta
+    r, ratio = meta["r"], meta["information_ratio"]
+    report.add("the person anywhere (+-10 cm): 3 latent DoF hold 95 %", paper,
+               f"r = {r}: {100 * ratio[r - 1]:.1f} % once the mouth's own spread is regressed "
+               "out (docs/learning.md)", r == 3 and ratio[2] >= 0.95)
+    conditioned = load_schedule(runs["elsewhere"].output.with_suffix(".vics"))
+    moving, drinking = _position_pattern(conditioned)
+    report.add("the person anywhere: conditioned on the mouth, the Fig. 5 pattern", "Fig. 5",
+               f"x, z column norms: {moving:.0f} N/m mid-approach, {drinking:.0f} N/m drinking",
+               moving < 0.5 * drinking)
+    there, centre, free = (summaries[k] for k in ("elsewhere", "centre", "unconditioned"))
+    ratio_k = there.drinking_stiffness / centre.drinking_stiffness
+    report.add("the person anywhere: the glass at the mouth, as stiff as at the centre",
+               paper + "; target: <= 5 mm on average, 10 mm at most, >= 80 % of the stiffness",
+               f"give_water_elsewhere (8 cm off): {1e3 * there.drinking_error_mean:.1f} mm on "
+               f"average, {1e3 * there.drinking_error_max:.1f} mm at most, drinking stiffness "
+               f"{100 * ratio_k:.0f} % of the centre's; unconditioned "
+               f"{1e3 * free.drinking_error_mean:.0f} mm (sweep mouth_region: the whole box)",
+               there.drinking_error_mean <= 0.005 and there.drinking_error_max <= 0.010
+               and ratio_k >= 0.8 and there.saturated_steps == 0)
+    moved = runs["head_moves"]
+    log = read(moved.output)
+    stops = moved.mouth_waypoints[-1]
+    k = np.searchsorted(log.t, stops[0] + 1.0)
+    after = float(np.linalg.norm(log.ee_pos[k] - stops[1:]))
+    head = summaries["head_moves"]
+    report.add("the head moves 4 cm while drinking: the glass follows", paper + "; target: "
+               "within 8 mm 1 s after it stops, no torque limit",
+               f"head_moves: {1e3 * after:.1f} mm from the mouth 1 s after the head stops, "
+               f"{1e3 * head.drinking_error_mean:.1f} mm on average while drinking, "
+               f"{head.saturated_steps} steps at a torque limit",
+               after <= 0.008 and head.saturated_steps == 0)
+
+
 def _learning(report: Report, folder: str, robot, figures: Path) -> None:
     demos = load_folder(resources.scenarios() / "demos" / folder)
     options = FitOptions.for_robot(robot)
@@ -442,6 +499,7 @@ def reproduce(out: str | Path, report_name: str = "report.md") -> Report:
                 arm_runs = whole_arm.scenarios(Path(tmp))
                 _whole_arm(report, _logs(arm_runs), arm_runs, logs["one_obstacle_solid"],
                            figures[robot])
+                _anywhere(report, _anywhere_runs(Path(tmp)))
     report.robot = "wam"
     (out / report_name).write_text(_markdown(report, out))
     return report
@@ -484,12 +542,22 @@ DISCUSSION = """\
   (`avoid_arm = false`, `solid = false`: Scenario.papers_law), as the paper does; with a solid
   ball (`one_obstacle_solid`) the plant's contact stops the flange. vic's law (`avoid_arm`,
   the default, docs/fmu.md) repels every link and the held glass: the table above compares
-  both on every obstacle scenario that runs it: every link and the glass 5.9 mm or more
+  both on every obstacle scenario that runs it: every link and the glass 6.6 mm or more
   clear, the TCP back within 1 cm of the reference 1 s after each detour's peak (a stiffer
-  null space while the arm avoids, `null_stiffness_arm`), the drinking tracked within 0.25
+  null space while the arm avoids, `null_stiffness_arm`), the drinking tracked within 0.3
   mm RMS of the paper's law or better. The Panda's `one_obstacle_panda` runs the paper's law: a ball that
   stays on its short approach is inside its hand at the start or while drinking;
   `moving_obstacle_panda` runs vic's (docs/fmu.md).
+- **Omega split per unit.** vic's law uses the span of the learnt Omega per unit, position
+  and rotation apart (`split_units`, docs/learning.md): a learnt direction mixing metres and
+  radians turns position errors into moments, and on the demonstrations with the person
+  anywhere it made mode 2 unstable. On these demonstrations the two span the same task space
+  within 2.1 degrees; mode 2 tracks as mode 1 does. The paper's law keeps Omega as learnt.
+- **The person anywhere.** The paper's person sits in one place; its experiments above keep
+  the one-mouth demonstrations (`demos/give_water`). `demos/give_water_anywhere` puts the
+  person anywhere in a +-10 cm box (laid out 5 cm nearer and 10 cm lower than the one mouth,
+  where the WAM reaches the whole box with the glass tilted), and the ProMP is conditioned on
+  the mouth (docs/learning.md): the claims marked "the person anywhere" above.
 - **Tracking** is compared between vic's two modes; the paper reports it only in its video.
 - **The Panda** runs the task's claims with its own demonstrations (the glass from above, in
   its workspace) and gains scaled from the WAM's by its apparent inertia at its ready pose

@@ -17,7 +17,7 @@ from vic.controller import gains
 from vic.cosim import runner
 from vic.cosim.clearance import ArmClearance
 from vic.cosim.script import Script
-from vic.cosim.summary import Summary, Tally
+from vic.cosim.summary import Summary
 from vic.errors import InputError, RunError
 from vic.learning.conditioning import outside
 from vic.learning.schedule import load as load_schedule
@@ -101,7 +101,7 @@ def record(setup: runner.Setup, output: Path, *, gui: bool = False, progress=Non
     chunk of rows, as the summary's tally does (vic.logs.recorder)."""
     scenario, fmi = setup.scenario, setup.fmi
     script = Script(scenario)
-    tally = Tally(scenario, script)
+    tally = setup.tally(script)
 
     def chunk(start, rows):
         tally.add(start, rows)
