@@ -339,6 +339,17 @@ class Fmi3(Fuzzer):
                 set_string, get_string, do_step, do_step, derivative, *self.state_actions()]
 
 
+def fuzz_schedule(path: Path) -> Path:
+    """The schedule the fuzzed FMU carries: conditioned on a mouth, so that the mouth inputs
+    move its reference (non-zero mouth gains)."""
+    from vic.demos.give_water import demonstrations
+    from vic.learning.fit import FitOptions, fit_schedule
+    from vic.learning.schedule import save
+
+    return save(fit_schedule(demonstrations(5, seed=1), FitOptions(mouth=(0.56, 0.01, 0.5))),
+                path)
+
+
 def contract_sizes(kind: str) -> int:
     return sum(v.count for v in contract.variables() if v.type == kind)
 
@@ -459,14 +470,11 @@ def main(argv: list[str]) -> int:
         print("\n".join(problems) or f"FMI {versions[0]}: {args.sequences} sequences, no problem")
         return 1 if problems else 0
     from vic.controller.export import export
-    from vic.demos.give_water import demonstrations
-    from vic.learning.fit import fit_schedule
-    from vic.learning.schedule import save
 
     failed = 0
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        schedule = save(fit_schedule(demonstrations(5, seed=1)), tmp / "s.vics")
+        schedule = fuzz_schedule(tmp / "s.vics")
         for fmi in versions:
             binary, res = unpack(export(schedule, tmp / f"c{fmi}.fmu", fmi), tmp / f"u{fmi}", fmi)
             env = dict(os.environ)

@@ -13,9 +13,6 @@ import pytest
 
 import fmu_fuzz
 from vic.controller.export import export
-from vic.demos.give_water import demonstrations
-from vic.learning.fit import fit_schedule
-from vic.learning.schedule import save
 
 FUZZ = Path(__file__).with_name("fmu_fuzz.py")
 
@@ -23,7 +20,7 @@ FUZZ = Path(__file__).with_name("fmu_fuzz.py")
 @pytest.fixture(scope="module")
 def binaries(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("fuzz")
-    schedule = save(fit_schedule(demonstrations(5, seed=1)), tmp / "s.vics")
+    schedule = fmu_fuzz.fuzz_schedule(tmp / "s.vics")
     return {fmi: fmu_fuzz.unpack(export(schedule, tmp / f"c{fmi}.fmu", fmi), tmp / f"u{fmi}", fmi)
             for fmi in (2, 3)}
 
