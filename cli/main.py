@@ -176,22 +176,28 @@ def _read_log(name_or_path: str, steps: bool = True):
 @main.command()
 @CHECKOUT
 @click.option("-o", "--out", type=click.Path(file_okay=False), default=None,
-              help="Folder to write into (default: fmu_src/generated of the checkout).")
-@click.option("--check", is_flag=True, help="Only check that the folder is up to date.")
+              help="Folder to write into (default: fmu_src/generated of the checkout, and "
+                   "plant/fmu_src/generated for the plant; with -o, DIR and DIR/plant).")
+@click.option("--check", is_flag=True, help="Only check that the folders are up to date.")
 def codegen(checkout: str | None, out: str | None, check: bool) -> None:
-    """Generate the C of the WAM model, the torque laws and the contract with CasADi."""
+    """Generate the C of the WAM model, the torque laws and the contract, and of the plant's
+    dynamics, with CasADi."""
     from vic import checkout as repo
     from vic.controller import codegen as gen
+    from vic.plant import codegen as plant_gen
 
-    folder = Path(out) if out else repo.find(checkout) / "fmu_src" / "generated"
-    if check:
-        stale = gen.stale_files(folder)
-        if stale:
-            raise RunError(f"{folder}: out of date: {', '.join(stale)}; run `vic-run codegen`")
-        click.echo(f"{folder}: up to date")
-        return
-    for path in gen.write(folder):
-        click.echo(f"wrote {path}")
+    root = None if out else repo.find(checkout)
+    folders = ((gen, Path(out) if out else root / "fmu_src" / "generated"),
+               (plant_gen, Path(out) / "plant" if out else root / "plant" / "fmu_src" / "generated"))
+    for generator, folder in folders:
+        if check:
+            stale = generator.stale_files(folder)
+            if stale:
+                raise RunError(f"{folder}: out of date: {', '.join(stale)}; run `vic-run codegen`")
+            click.echo(f"{folder}: up to date")
+            continue
+        for path in generator.write(folder):
+            click.echo(f"wrote {path}")
 
 
 @main.group(invoke_without_command=True)

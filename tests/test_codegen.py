@@ -11,6 +11,7 @@ from click.testing import CliRunner
 
 from vic.cli.main import main
 from vic.controller import codegen
+from vic.plant import codegen as plant_codegen
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -64,6 +65,8 @@ def test_compiled_c_matches_casadi(library, model, random_configs):
 def test_committed_generated_code_is_fresh():
     assert codegen.stale_files(ROOT / "fmu_src" / "generated") == [], \
         "run `vic-run codegen` and commit fmu_src/generated"
+    assert plant_codegen.stale_files(ROOT / "plant" / "fmu_src" / "generated") == [], \
+        "run `vic-run codegen` and commit plant/fmu_src/generated"
 
 
 def test_codegen_command_writes_and_checks(tmp_path):
@@ -73,4 +76,6 @@ def test_codegen_command_writes_and_checks(tmp_path):
     assert runner.invoke(main, ["codegen", "-o", str(tmp_path)]).exit_code == 0
     result = runner.invoke(main, ["codegen", "--check", "-o", str(tmp_path)])
     assert result.exit_code == 0 and "up to date" in result.output
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(codegen.GENERATED)
+    assert sorted(p.name for p in tmp_path.iterdir() if p.is_file()) == sorted(codegen.GENERATED)
+    assert sorted(p.name for p in (tmp_path / "plant").iterdir()) == \
+        sorted(plant_codegen.GENERATED)

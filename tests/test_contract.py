@@ -40,7 +40,9 @@ def _code(text: str) -> str:
 
 
 def _defines(text: str) -> dict[str, str]:
-    return dict(re.findall(r"^\s*#\s*define\s+(\w+)(?:\s+(.*))?$", _code(text), flags=re.M))
+    # (blanks, not \s: a guard's #define without a value must not take the next line's)
+    return dict(re.findall(r"^[ \t]*#[ \t]*define[ \t]+(\w+)(?:[ \t]+(.*))?$", _code(text),
+                           flags=re.M))
 
 
 def _integers(line: str) -> list[int]:
@@ -73,6 +75,15 @@ def test_no_hand_written_c_types_a_shared_number():
         found = _offences(path.read_text(), names)
         if found:
             offences[path.name] = found
+    assert offences == {}
+
+
+def test_the_plants_hand_written_c_types_no_shared_number():
+    plant = ROOT / "plant" / "fmu_src"
+    names = set(_defines((plant / "generated" / "plant_contract.h").read_text()))
+    assert {"PLANT_JOINTS", "PLANT_LOWER", "PLANT_EFFORT", "PLANT_W"} <= names
+    offences = {path.name: found for path in sorted(plant.glob("*.[ch]"))
+                if (found := _offences(path.read_text(), names))}
     assert offences == {}
 
 
