@@ -477,14 +477,19 @@ def plot_stiffness(schedule_files: tuple, out: str) -> None:
 @click.option("--fmi", type=click.Choice(["3", "2"]), default="3", show_default=True,
               help="FMI version of the controller FMU.")
 @click.option("--gui", is_flag=True, help="Show PyBullet's window.")
-def run(scenario: str, out: str | None, fmi: str, gui: bool) -> None:
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
+              help="Set a key of the scenario (a key path as sweeps name them, e.g. "
+                   "controller.k_avoid=300 or obstacles[0].position[1]=0.03; the value is "
+                   "TOML); repeatable. The log's metadata records them.")
+def run(scenario: str, out: str | None, fmi: str, gui: bool, overrides: tuple) -> None:
     """Run a scenario (a file, or a shipped scenario's name): the controller FMU and the
     PyBullet WAM, logged to MCAP."""
+    from vic.scenario import load
     from vic.stop import stop_on_signals
     from vic.workflows.run import check_outputs
     from vic.workflows.run import run as run_scenario
 
-    loaded = _scenario(scenario)
+    loaded = load(scenario, overrides)
     check_outputs(loaded, Path(out) if out else loaded.output)  # before the progress bar
     n = numbers.steps(loaded.duration, loaded.step)
     with stop_on_signals() as stop, click.progressbar(length=n, label=f"{loaded.name}",
@@ -526,6 +531,8 @@ def info(log_file: str) -> None:
     click.echo(f"vic        {meta.get('vic_version', '?')}, FMI {meta.get('fmi_version', '?')}, "
                f"FMU sha256 {meta.get('fmu_sha256', '?')[:16]}")
     click.echo(f"stopped    {meta.get('stop_reason', '?')}")
+    if "overrides" in meta:
+        click.echo(f"--set      {' '.join(json.loads(meta['overrides']))}")
     if "complete_steps" in meta:
         recovered = ", recovered" if meta.get("recovered") == "true" else ""
         click.echo(f"complete   {meta['complete_steps']} steps{recovered}")
@@ -538,7 +545,8 @@ def info(log_file: str) -> None:
     for key in ("duration", "real_time_factor", "tracking_rms_pos", "tracking_max_pos",
                 "tracking_rms_ori", "saturated_steps", "min_clearance", "min_arm_clearance",
                 "arm_clearance_part", "contact_steps", "peak_contact_force",
-                "stiffness_energy"):
+                "stiffness_energy", "mouth_outside", "drinking_error_mean",
+                "drinking_error_max", "drinking_stiffness"):
         if key in summary:
             click.echo(f"{key:<18} {summary[key]}")
 

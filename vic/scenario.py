@@ -9,14 +9,17 @@ from __future__ import annotations
 import dataclasses
 import re
 import tomllib
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import tomli_w
 
 from vic import numbers, resources
 from vic.controller import contract
 from vic.errors import InputError
+from vic.keys import assign
 from vic.model.robots import SHIPPED, WAM, Robot, with_tool_offset
 from vic.model.urdf import UrdfError
 
@@ -92,6 +95,7 @@ class Scenario:
     mouth_waypoints: np.ndarray | None = None
     glass: tuple | None = None  # a held glass: radius, height, centre along tool z (m), axis
     robot: Robot = WAM
+    overrides: tuple[str, ...] = ()  # the "KEY=VALUE" it was loaded with (vic-run run --set)
 
     def papers_law(self) -> Scenario:
         """This scenario as the paper runs it: Eq. (21) repels the TCP alone (avoid_arm off),
@@ -286,10 +290,38 @@ def find(name_or_path: str | Path) -> Path:
     return find_file(name_or_path, resources.shipped_scenarios(), ScenarioError, "scenario")
 
 
-def load(name_or_path: str | Path) -> Scenario:
-    """Read and check a scenario file, given by path or by the name of a shipped one."""
+def load(name_or_path: str | Path, overrides: Sequence[str] = ()) -> Scenario:
+    """Read and check a scenario file, given by path or by the name of a shipped one, with
+    `overrides` ("KEY=VALUE": a key path as sweeps name them, a TOML value) set in it."""
     path = find(name_or_path)
-    return parse(*read_toml(path, ScenarioError), path)
+    text, data = read_toml(path, ScenarioError)
+    if not overrides:
+        return parse(text, data, path)
+    for override in overrides:
+        key, value = _override(override)
+        why = assign(data, key, value)
+        if why:
+            raise ScenarioError(f"--set {override}: {key}: {why}")
+    text = "".join(f"# --set {o}\n" for o in overrides) + tomli_w.dumps(data)
+    try:
+        scenario = parse(text, data, path)
+    except ScenarioError as exc:
+        # (the line numbers would be those of the file rewritten with the overrides)
+        raise ScenarioError(f"--set {' '.join(overrides)}: "
+                            f"{re.sub(r', line [0-9]+:', ':', str(exc), count=1)}") from None
+    return dataclasses.replace(scenario, overrides=tuple(overrides))
+
+
+def _override(text: str) -> tuple[str, object]:
+    """'controller.k_avoid=300' -> ('controller.k_avoid', 300), the value read as TOML."""
+    key, equals, value = text.partition("=")
+    if not equals or not key.strip():
+        raise ScenarioError(f"--set {text}: expected KEY=VALUE, e.g. controller.k_avoid=300")
+    try:
+        return key.strip(), tomllib.loads(f"value = {value.strip()}")["value"]
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"--set {text}: {key.strip()}: the value is not TOML ({exc}); "
+                            "strings need quotes: KEY='\"text\"'") from None
 
 
 def parse(text: str, data: dict, path: Path) -> Scenario:

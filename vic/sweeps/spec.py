@@ -22,6 +22,7 @@ import tomli_w
 from vic import numbers, resources
 from vic.controller.export import sources_digest
 from vic.errors import InputError
+from vic.keys import assign, tokens
 from vic.scenario import Checker, Scenario, ScenarioError, find, find_file, parse, read_toml
 from vic.sweeps.metrics import SUMMARY, Metrics, SignalMetric, parse_signal, summary_metric
 
@@ -47,7 +48,6 @@ FILE_KEYS = (("controller", "schedule"), ("controller", "demonstrations"))
 CRITERION = re.compile(r"^\s*([\w.\[\]-]+)\s*(>=|<=|==|!=|>|<)\s*(\S+)\s*$")
 OPERATORS = {">=": np.greater_equal, "<=": np.less_equal, "==": np.equal, "!=": np.not_equal,
              ">": np.greater, "<": np.less}
-_TOKEN = re.compile(r"([A-Za-z_][\w-]*)((?:\[\d+\])*)")
 
 
 @dataclass(frozen=True)
@@ -100,43 +100,6 @@ class Sweep:
     def columns(self) -> list[str]:
         """The table's value columns: each axis's key, then the keys linked to it."""
         return [k for axis in self.axes for k in (axis.key, *axis.linked)]
-
-
-def tokens(key: str) -> list:
-    """'obstacles[0].position[1]' -> ['obstacles', 0, 'position', 1]; [] if it is no key path."""
-    out = []
-    for part in key.split("."):
-        m = _TOKEN.fullmatch(part)
-        if not m:
-            return []
-        out.append(m.group(1))
-        out += [int(i) for i in re.findall(r"\[(\d+)\]", m.group(2))]
-    return out
-
-
-def assign(data: dict, key: str, value) -> str:
-    """Set the value at key path `key` in parsed TOML `data`; return "" or why it cannot be set.
-    Missing tables on the way are created; list items must exist."""
-    path = tokens(key)
-    if not path:
-        return "not a key path (e.g. obstacles[0].position[1] or controller.k_avoid)"
-    node = data
-    for k, token in enumerate(path):
-        last = k == len(path) - 1
-        if isinstance(token, int):
-            if not isinstance(node, list):
-                return f"{'.'.join(map(str, path[:k])) or 'the top level'} is not a list"
-            if token >= len(node):
-                return f"index {token} is out of range: the base has {len(node)}"
-        elif not isinstance(node, dict):
-            return f"{path[k - 1]} is not a table"
-        elif not last and token not in node:
-            node[token] = {} if isinstance(path[k + 1], str) else []
-        if last:
-            node[token] = value
-        else:
-            node = node[token]
-    return ""
 
 
 def _plain(value):

@@ -117,6 +117,8 @@ def record(setup: runner.Setup, output: Path, *, gui: bool = False, progress=Non
                              "tool_link": scenario.robot.tool_link,
                              "ellipsoid_scale": _ellipsoid_scale(scenario.robot)}),
         "step": repr(scenario.step)}
+    if scenario.overrides:  # vic-run run --set: the scenario text above has them applied
+        metadata["overrides"] = json.dumps(list(scenario.overrides))
     recorder = Recorder(output, writer_init(scenario, script), metadata, on_chunk=chunk)
     if stop is not None:
         stop.deferred = True  # from now on a signal ends the loop, and the log is finished
