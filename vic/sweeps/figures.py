@@ -13,6 +13,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from vic import outputs
+from vic.sweeps.labels import Label, key_label, metric_label
 from vic.sweeps.spec import Sweep
 
 
@@ -20,10 +21,11 @@ def _numeric(values) -> bool:
     return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
 
 
-def _positions(values) -> tuple[np.ndarray, list, list]:
-    """Plot coordinates of an axis's values, and tick positions and labels for non-numbers."""
+def _positions(values, label: Label) -> tuple[np.ndarray, list, list]:
+    """Plot coordinates of an axis's values (in the label's unit), and tick positions and
+    labels for non-numbers."""
     if _numeric(values):
-        return np.array(values, float), [], []
+        return label.scale * np.array(values, float), [], []
     levels = list(dict.fromkeys(map(str, values)))
     return np.array([levels.index(str(v)) for v in values], float), list(range(len(levels))), \
         levels
@@ -37,49 +39,59 @@ def draw(sweep: Sweep, rows: list[dict], folder: Path) -> list[Path]:
     """The figures of the table's rows into `folder`; return their paths."""
     if not rows or len(sweep.plot_axes) == 0:
         return []
+    base = sweep.points[0].scenario
+    labels = {key: key_label(key, base) for key in sweep.plot_axes}
     paths = []
     for metric in sweep.plot_metrics:
+        labels[metric] = metric_label(metric, sweep.metrics.signals)
         fig = Figure(figsize=(11, 4.2) if len(sweep.plot_axes) == 2 else (6.5, 4.2),
                      constrained_layout=True)
         if len(sweep.plot_axes) == 1:
-            _line(fig.subplots(), sweep.plot_axes[0], None, metric, rows)
+            _line(fig.subplots(), sweep.plot_axes[0], None, metric, rows, labels)
         else:
             left, right = fig.subplots(1, 2)
-            _map(fig, left, sweep, metric, rows)
-            _line(right, sweep.plot_axes[0], sweep.plot_axes[1], metric, rows)
-        fig.suptitle(f"{sweep.name}: {metric}")
+            _map(fig, left, sweep, metric, rows, labels)
+            _line(right, sweep.plot_axes[0], sweep.plot_axes[1], metric, rows, labels)
+        fig.suptitle(f"{sweep.name}: {labels[metric].name}")
         paths.append(folder / _file(metric))
         with outputs.writing(paths[-1], [sweep.path]) as partial:
             fig.savefig(partial, dpi=110)
     return paths
 
 
-def _line(ax, x_key: str, group_key: str | None, metric: str, rows: list[dict]) -> None:
+def _group(value, label: Label) -> str:
+    """A line's legend: the grouping axis's value in its unit."""
+    shown = f"{label.scale * value:g}" if _numeric([value]) else str(value)
+    return f"{label.name} = {shown}{f' {label.unit}' if label.unit and _numeric([value]) else ''}"
+
+
+def _line(ax, x_key: str, group_key: str | None, metric: str, rows: list[dict],
+          labels: dict[str, Label]) -> None:
     groups = {}
     for r in rows:
-        groups.setdefault(str(r[group_key]) if group_key else "", []).append(r)
+        groups.setdefault(_group(r[group_key], labels[group_key]) if group_key else "",
+                          []).append(r)
     for label, members in groups.items():
-        x, ticks, labels = _positions([r[x_key] for r in members])
-        y = np.array([r[metric] for r in members], float)
+        x, ticks, tick_labels = _positions([r[x_key] for r in members], labels[x_key])
+        y = labels[metric].scale * np.array([r[metric] for r in members], float)
         order = np.argsort(x, kind="stable")
-        ax.plot(x[order], y[order], marker="o", ms=3,
-                label=f"{group_key} = {label}" if group_key else None)
+        ax.plot(x[order], y[order], marker="o", ms=3, label=label or None)
         bad = np.array([not r["passed"] for r in members])
         if bad.any():
             ax.plot(x[bad], y[bad], "x", color="red", ms=7)
         if ticks:
-            ax.set_xticks(ticks, labels)
-    ax.set(xlabel=x_key, ylabel=metric)
+            ax.set_xticks(ticks, tick_labels)
+    ax.set(xlabel=labels[x_key].text, ylabel=labels[metric].text)
     ax.grid(alpha=0.3)
     if group_key and len(groups) <= 12:
         ax.legend(fontsize=7)
 
 
-def _map(fig, ax, sweep: Sweep, metric: str, rows: list[dict]) -> None:
+def _map(fig, ax, sweep: Sweep, metric: str, rows: list[dict], labels: dict[str, Label]) -> None:
     x_key, y_key = sweep.plot_axes
-    x, xt, xl = _positions([r[x_key] for r in rows])
-    y, yt, yl = _positions([r[y_key] for r in rows])
-    z = np.array([r[metric] for r in rows], float)
+    x, xt, xl = _positions([r[x_key] for r in rows], labels[x_key])
+    y, yt, yl = _positions([r[y_key] for r in rows], labels[y_key])
+    z = labels[metric].scale * np.array([r[metric] for r in rows], float)
     errors = np.array([bool(r["error"]) for r in rows])
     failed = np.array([not r["passed"] for r in rows]) & ~errors
     xs, ys = np.unique(x), np.unique(y)
@@ -91,7 +103,7 @@ def _map(fig, ax, sweep: Sweep, metric: str, rows: list[dict]) -> None:
                               cmap="viridis", shading="flat")
     else:
         image = ax.scatter(x, y, c=z, cmap="viridis", s=40)
-    fig.colorbar(image, ax=ax, label=metric)
+    fig.colorbar(image, ax=ax, label=labels[metric].text)
     if failed.any():
         ax.plot(x[failed], y[failed], "x", color="red", ms=8, mew=2, label="failed")
     if errors.any():
@@ -100,7 +112,7 @@ def _map(fig, ax, sweep: Sweep, metric: str, rows: list[dict]) -> None:
         ax.set_xticks(xt, xl)
     if yt:
         ax.set_yticks(yt, yl)
-    ax.set(xlabel=x_key, ylabel=y_key)
+    ax.set(xlabel=labels[x_key].text, ylabel=labels[y_key].text)
     if failed.any() or errors.any():
         ax.legend(fontsize=7, loc="upper right")
 
