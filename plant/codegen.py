@@ -15,11 +15,11 @@
 
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
 
 import casadi as ca
 
+from vic.controller.codegen import c_files, stale_texts, write_texts
 from vic.model.arm import model_of
 from vic.model.dynamics import functions
 
@@ -71,30 +71,16 @@ def generate(robot=None) -> dict[str, str]:
     pos, quat = model.tcp_pose(q)
     pose = ca.Function("plant_tcp", [q], [ca.densify(pos), ca.densify(quat)], ["q"],
                        ["pos", "quat"])
-    gen = ca.CodeGenerator("plant_dynamics.c", {"with_header": True})
-    gen.add(acc)
-    gen.add(pose)
-    with tempfile.TemporaryDirectory() as tmp:
-        gen.generate(tmp + "/")
-        files = {name: (Path(tmp) / name).read_text()
-                 for name in ("plant_dynamics.c", "plant_dynamics.h")}
+    files = c_files("plant_dynamics", (acc, pose))
     files["plant_contract.h"] = _contract(model, acc, pose)
     return files
 
 
 def write(folder: str | Path = FOLDER, robot=None) -> list[Path]:
     """Write the generated files into `folder` (created if missing); return their paths."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, text in generate(robot).items():
-        (folder / name).write_text(text)
-        paths.append(folder / name)
-    return paths
+    return write_texts(folder, generate(robot))
 
 
 def stale_files(folder: str | Path = FOLDER) -> list[str]:
     """Names of the generated files in `folder` that are missing or differ from a fresh run."""
-    folder = Path(folder)
-    return [name for name, text in generate().items()
-            if not (folder / name).is_file() or (folder / name).read_text() != text]
+    return stale_texts(folder, generate())

@@ -35,7 +35,8 @@ GENERATED = ("wam_model.c", "wam_model.h", "vic_law.c", "vic_law.h", "vic_law_dy
              "vic_law_dynamic.h", "contract.h")
 
 
-def _generate(basename: str, functions) -> dict[str, str]:
+def c_files(basename: str, functions) -> dict[str, str]:
+    """BASENAME.c and BASENAME.h of the CasADi `functions` (names -> texts)."""
     gen = ca.CodeGenerator(f"{basename}.c", {"with_header": True})
     for f in functions:
         gen.add(f)
@@ -50,7 +51,7 @@ def generate(robot=None) -> dict[str, str]:
     if robot is None:
         from vic.model.robots import WAM as robot
     model = model_of(robot)
-    files = _generate("wam_model", (model.tcp_pose, model.jacobian, model.gravity,
+    files = c_files("wam_model", (model.tcp_pose, model.jacobian, model.gravity,
                                     model.mass_matrix, model.quat_rate))
     links = geometry.tree(robot.description, robot.chain)
     capsules = geometry.capsules(geometry.collision_shapes(robot.description, links), links)
@@ -60,24 +61,32 @@ def generate(robot=None) -> dict[str, str]:
     for name, null_space in (("vic_law", 0), ("vic_law_dynamic", 1)):
         law = laws(model, null_space, robot.wrist, robot.ready)
         extra = arm if null_space == 0 else ()
-        files.update(_generate(name, (*law.values(), *torque_directions(law).values(), *extra)))
+        files.update(c_files(name, (*law.values(), *torque_directions(law).values(), *extra)))
     files["contract.h"] = contract.c_header(robot)
     return files
 
 
 def write(folder: str | Path, robot=None) -> list[Path]:
     """Write the generated files into `folder` (created if missing); return their paths."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, text in generate(robot).items():
-        (folder / name).write_text(text)
-        paths.append(folder / name)
-    return paths
+    return write_texts(folder, generate(robot))
 
 
 def stale_files(folder: str | Path) -> list[str]:
     """Names of the generated files in `folder` that are missing or differ from a fresh run."""
+    return stale_texts(folder, generate())
+
+
+def write_texts(folder: str | Path, texts: dict[str, str]) -> list[Path]:
+    """Write file name -> text into `folder` (created if missing); return the paths."""
     folder = Path(folder)
-    return [name for name, text in generate().items()
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, text in texts.items():
+        (folder / name).write_text(text)
+    return [folder / name for name in texts]
+
+
+def stale_texts(folder: str | Path, texts: dict[str, str]) -> list[str]:
+    """The names of `texts` whose file in `folder` is missing or holds another text."""
+    folder = Path(folder)
+    return [name for name, text in texts.items()
             if not (folder / name).is_file() or (folder / name).read_text() != text]
