@@ -182,7 +182,7 @@ def test_codes_follow_the_hierarchy():
 def test_a_bug_is_not_reported_as_bad_input(monkeypatch):
     from vic import scenario
 
-    def bug(name):
+    def bug(*args):
         return 1 / 0
     monkeypatch.setattr(scenario, "load", bug)
     result = CliRunner().invoke(main, ["run", "give_water"])
