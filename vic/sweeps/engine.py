@@ -218,8 +218,10 @@ def client(scheduler: str | None, workers: int | None):
         return
     from vic.sweeps.plugin import IgnoreInterrupt
 
+    # CRITICAL: a run's failure is its row's error; what distributed logs at ERROR is its own
+    # (a worker's heartbeat to a scheduler already stopped by Ctrl-C printed a traceback)
     with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                      processes=True, dashboard_address=":0", silence_logs=logging.ERROR,
+                      processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL,
                       plugins={IgnoreInterrupt()}) as cluster, Client(cluster) as dask:
         yield dask
 
