@@ -162,3 +162,39 @@ def test_fit_conditions_on_the_mouth(tmp_path):
     schedule = load_schedule(out)
     i = np.searchsorted(schedule.t, 0.55 * schedule.t[-1])
     assert np.linalg.norm(schedule.ref_pos[i] - [0.6, 0.05, 0.45]) < 0.002
+
+
+def _unreachable(task) -> list:
+    """The box's corners, face centres and centre (27 mouths) at which inverse kinematics finds
+    no WAM pose holding the glass upright or tilted 40 or 60 degrees towards the person, within
+    0.1 rad of every joint limit."""
+    import itertools
+
+    from scipy.spatial.transform import Rotation
+
+    from vic.model import ik
+    from vic.model.arm import model_of
+    from vic.model.robots import WAM
+
+    model = model_of(WAM)
+    rest = Rotation.from_rotvec(task.orientation)
+    missed = []
+    for corner in itertools.product((-1, 0, 1), repeat=3):
+        q = np.array(WAM.ready)
+        for tilt in (0.0, 40.0, 60.0):
+            quat = (Rotation.from_rotvec([0, np.radians(tilt), 0]) * rest).as_quat(scalar_first=True)
+            mouth = np.array(task.mouth) + np.array(corner) * np.array(task.mouth_region)
+            q, error = ik.solve(model, mouth, quat, q)
+            margin = np.min(np.minimum(q - model.lower, model.upper - q))
+            if error > 1e-6 or margin < 0.1:
+                missed.append((corner, tilt))
+    return missed
+
+
+def test_the_anywhere_layout_reaches_its_whole_box():
+    """The anywhere set's layout (docs/learning.md): the WAM reaches every corner of the +-10 cm
+    box with the glass tilted; round the one-mouth task's mouth it does not."""
+    from vic.demos.give_water import ANYWHERE, GiveWater
+
+    assert _unreachable(ANYWHERE["wam"]) == []
+    assert len(_unreachable(GiveWater(mouth_region=(0.1, 0.1, 0.1)))) >= 6

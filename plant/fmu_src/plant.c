@@ -48,14 +48,13 @@ static bool sub_step(Plant *p, double h) {
     const double *arg[] = {p->q, p->dq, tau, p->wrench, implicit};
     double *res[] = {ddq};
     plant_acceleration(arg, res, iw, w, 0);
-    Plant next = *p;
+    bool finite = true;
     for (int j = 0; j < PLANT_JOINTS; j++) {
-        next.dq[j] = p->dq[j] + h * ddq[j];  /* semi-implicit: the new velocity moves q */
-        next.q[j] = p->q[j] + h * next.dq[j];
-        if (!isfinite(next.q[j]) || !isfinite(next.dq[j])) return false;
+        p->dq[j] += h * ddq[j];  /* semi-implicit: the new velocity moves q */
+        p->q[j] += h * p->dq[j];
+        finite = finite && isfinite(p->q[j]) && isfinite(p->dq[j]);
     }
-    *p = next;
-    return true;
+    return finite;  /* (plant_do_step puts the state back if not) */
 }
 
 bool plant_do_step(Plant *p, double h) {

@@ -26,6 +26,7 @@ from vic.cosim.row import layout
 from vic.cosim.script import Script
 from vic.cosim.summary import Tally
 from vic.errors import RunError
+from vic.learning.conditioning import outside
 from vic.learning.fitted import fitted_schedule
 from vic.learning.options import FitOptions
 from vic.learning.schedule import load
@@ -49,8 +50,14 @@ class Setup:
     q0: np.ndarray  # (N_JOINTS,) rad, the start configuration
 
     def tally(self, script: Script) -> Tally:
-        """The summary's tally of this run (the reference's duration from the schedule)."""
-        return Tally(self.scenario, script, float(load(self.schedule).t[-1]))
+        """The summary's tally of this run, with what it takes from the schedule: the
+        reference's duration and how far outside the demonstrated mouths the mouth it was
+        conditioned on lies (0 if inside, or not conditioned)."""
+        schedule = load(self.schedule)
+        conditioned = schedule.meta.get("conditioned")
+        region = schedule.meta.get("demonstrated_mouths")
+        away = outside(region, np.array(conditioned["mouth"])) if conditioned and region else 0.0
+        return Tally(self.scenario, script, float(schedule.t[-1]), away)
 
 
 @dataclass(frozen=True)

@@ -94,10 +94,12 @@ DRINKING = (0.45, 0.65)
 
 class Tally:
     """The summary's numbers, gathered from rows (vic.cosim.row) a chunk at a time;
-    `reference` is the reference's duration (s), for the drinking window."""
+    `reference` is the reference's duration (s), for the drinking window, and
+    `mouth_outside` (m) the summary's (vic.cosim.runner.Setup.tally gives both)."""
 
-    def __init__(self, scenario: Scenario, script: Script, reference: float | None = None):
-        self.scenario, self.script = scenario, script
+    def __init__(self, scenario: Scenario, script: Script, reference: float | None = None,
+                 mouth_outside: float = 0.0):
+        self.scenario, self.script, self.mouth_outside = scenario, script, mouth_outside
         self.drinking = None if scenario.mouth is None or reference is None else \
             tuple(f * reference for f in DRINKING)
         self.drink_n, self.drink_sum, self.drink_max, self.drink_k = 0, 0.0, 0.0, 0.0
@@ -192,7 +194,7 @@ class Tally:
             arm_clearance_part={name: part for name, (_, part) in self.arm_clearance.items()},
             contact_steps=dict(self.contacts), peak_contact_force=dict(self.peak),
             saturated_steps=self.saturated, phase_end=self.phase, stiffness_energy=self.energy,
-            **self._drinking())
+            mouth_outside=self.mouth_outside, **self._drinking())
 
     def _drinking(self) -> dict:
         if not self.drink_n:

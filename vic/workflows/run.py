@@ -9,8 +9,6 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
-import numpy as np
-
 import vic
 from vic import numbers, outputs
 from vic.controller import gains
@@ -19,8 +17,6 @@ from vic.cosim.clearance import ArmClearance
 from vic.cosim.script import Script
 from vic.cosim.summary import Summary
 from vic.errors import InputError, RunError
-from vic.learning.conditioning import outside
-from vic.learning.schedule import load as load_schedule
 from vic.logs import size
 from vic.logs.ellipsoid import ellipsoid_scale
 from vic.logs.recorder import Recorder
@@ -85,16 +81,6 @@ def check_outputs(scenario: Scenario, output: Path) -> Path:
     return output
 
 
-def _mouth_outside(setup: runner.Setup) -> float:
-    """m: how far the mouth the schedule was conditioned on lies outside the demonstrated
-    ones (0 if inside, or not conditioned)."""
-    meta = load_schedule(setup.schedule).meta
-    conditioned, region = meta.get("conditioned"), meta.get("demonstrated_mouths")
-    if not conditioned or not region:
-        return 0.0
-    return outside(region, np.array(conditioned["mouth"]))
-
-
 def record(setup: runner.Setup, output: Path, *, gui: bool = False, progress=None,
            stop: StopRequest | None = None, on_chunk=None) -> Summary:
     """Co-simulate a prepared run and log it to `output`; `on_chunk(start, rows)` sees every
@@ -128,6 +114,5 @@ def record(setup: runner.Setup, output: Path, *, gui: bool = False, progress=Non
     finally:
         recorder.flush()  # the last steps reach the tally too
         summary = tally.summary(output, outcome.stop_reason, outcome.wall_time)
-        summary.mouth_outside = _mouth_outside(setup)
         recorder.close({"stop_reason": outcome.stop_reason, "summary": asdict(summary)})
     return summary
