@@ -26,7 +26,8 @@ def _plant_type(n):
     class Plant(ctypes.Structure):  # plant.h's Plant
         _fields_ = [("q", ctypes.c_double * n), ("dq", ctypes.c_double * n),
                     ("tau", ctypes.c_double * n), ("wrench", ctypes.c_double * 6),
-                    ("damping", ctypes.c_double * n), ("stop_stiffness", ctypes.c_double),
+                    ("damping", ctypes.c_double * n), ("gravity", ctypes.c_double * 3),
+                    ("stop_stiffness", ctypes.c_double),
                     ("stop_damping", ctypes.c_double), ("internal_step", ctypes.c_double),
                     ("time", ctypes.c_double), ("saturated", ctypes.c_bool * n)]
     return Plant

@@ -9,16 +9,14 @@
 static const double LOWER[PLANT_JOINTS] = PLANT_LOWER;
 static const double UPPER[PLANT_JOINTS] = PLANT_UPPER;
 static const double EFFORT[PLANT_JOINTS] = PLANT_EFFORT;
-static const double STOP_STIFFNESS = 1e4;  /* N m/rad: 1 mrad past a limit holds 10 N m */
-static const double STOP_DAMPING = 50.0;   /* N m s/rad */
-static const double INTERNAL_STEP = 1e-3;  /* s, as the PyBullet plant's step */
 
 void plant_start(Plant *p, const double q0[PLANT_JOINTS]) {
     memset(p, 0, sizeof *p);
     memcpy(p->q, q0, sizeof p->q);
-    p->stop_stiffness = STOP_STIFFNESS;
-    p->stop_damping = STOP_DAMPING;
-    p->internal_step = INTERNAL_STEP;
+    memcpy(p->gravity, &START_R[R_GRAVITY], sizeof p->gravity);
+    p->stop_stiffness = START_R[R_STOP_STIFFNESS];
+    p->stop_damping = START_R[R_STOP_DAMPING];
+    p->internal_step = START_R[R_INTERNAL_STEP];
 }
 
 /* The joint torques that act over a sub-step of h: the command clipped, the damping, and the
@@ -45,7 +43,7 @@ static bool sub_step(Plant *p, double h) {
     double tau[PLANT_JOINTS], implicit[PLANT_JOINTS], ddq[PLANT_JOINTS], w[PLANT_W];
     casadi_int iw[PLANT_IW];
     acting_torque(p, h, tau, implicit);
-    const double *arg[] = {p->q, p->dq, tau, p->wrench, implicit};
+    const double *arg[] = {p->q, p->dq, tau, p->wrench, implicit, p->gravity};
     double *res[] = {ddq};
     plant_acceleration(arg, res, iw, w, 0);
     bool finite = true;

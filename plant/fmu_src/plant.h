@@ -14,6 +14,7 @@ typedef struct {
     double tau[PLANT_JOINTS];      /* N m, commanded (input; clipped at the peak torques) */
     double wrench[PLANT_WRENCH];   /* N, N m: force then moment at the TCP, base frame (input) */
     double damping[PLANT_JOINTS];  /* N m s/rad, viscous joint damping */
+    double gravity[3];             /* m/s^2, base frame */
     double stop_stiffness;         /* N m/rad, the joint-limit stops' spring beyond a limit */
     double stop_damping;           /* N m s/rad, their damper beyond a limit */
     double internal_step;          /* s, the longest sub-step of a communication step */
@@ -21,7 +22,7 @@ typedef struct {
     bool saturated[PLANT_JOINTS];  /* the commanded torque was clipped in the last sub-step */
 } Plant;
 
-/* At rest at q0, no input, no damping, the default stops and sub-step. */
+/* At rest at q0, no input, no damping, the contract's gravity, stops and sub-step. */
 void plant_start(Plant *p, const double q0[PLANT_JOINTS]);
 
 /* Advance by h (s) in equal semi-implicit Euler sub-steps no longer than internal_step, the

@@ -19,9 +19,11 @@ from vic.model.urdf import Chain
 
 
 def inverse_dynamics(chain: Chain, q, dq, ddq, gravity=robot.GRAVITY):
-    """tau (N,) N m = M(q) ddq + c(q, dq) + g(q) for the chain, q, dq, ddq (N,) SX."""
+    """tau (N,) N m = M(q) ddq + c(q, dq) + g(q) for the chain, q, dq, ddq (N,) SX and
+    gravity (3,) m/s^2 (numbers, or an SX to leave it a parameter)."""
     rot, pos = ca.SX.eye(3), ca.SX.zeros(3)
-    w, alpha, acc = ca.SX.zeros(3), ca.SX.zeros(3), -ca.DM(gravity)
+    w, alpha = ca.SX.zeros(3), ca.SX.zeros(3)
+    acc = -ca.vertcat(*(gravity[i] for i in range(3)))  # a tuple or an SX (3,)
     joints, links, k = [], [], 0  # (axis, origin) per revolute joint; (moved by, c, F, N)
     for joint in chain.joints:
         step = rot @ joint.origin.xyz

@@ -2,6 +2,8 @@
 #ifndef PLANT_CONTRACT_H
 #define PLANT_CONTRACT_H
 
+#include <math.h>
+
 #define PLANT_JOINTS 7
 #define PLANT_WRENCH 6  /* force, moment */
 #define PLANT_POS 3
@@ -12,5 +14,47 @@
 #define PLANT_IW 1
 #define PLANT_W 432
 #define PLANT_MAX_SUB_STEPS 1e6  /* a longer communication step is refused */
+
+#define PLANT_TOKEN "{572c52ac-5d90-5e6c-810c-c79576457c33}"
+#define PLANT_SCALAR_BASE 1000000u
+
+#define R_Q0 0  /* q0[7] */
+#define R_DAMPING 7  /* damping[7] */
+#define R_GRAVITY 14  /* gravity[3] */
+#define R_INTERNAL_STEP 17
+#define R_STOP_STIFFNESS 18
+#define R_STOP_DAMPING 19
+#define R_TAU 20  /* tau[7] */
+#define R_FORCE 27  /* force[3] */
+#define R_MOMENT 30  /* moment[3] */
+#define R_Q 33  /* q[7] */
+#define R_DQ 40  /* dq[7] */
+#define R_TCP_POSITION 47  /* tcp_position[3] */
+#define R_TCP_QUATERNION 50  /* tcp_quaternion[4] */
+
+#define PLANT_N_REAL 54
+
+typedef enum { C_PARAMETER, C_INPUT, C_OUTPUT } Causality;
+typedef struct { unsigned offset, count; Causality causality; const char *name;
+                 double min; } VarInfo;  /* min: a parameter's lower bound */
+
+#define PLANT_N_VARIABLES 13
+static const VarInfo VARIABLES[PLANT_N_VARIABLES] = {
+    {0, 7, C_PARAMETER, "q0", -INFINITY},
+    {7, 7, C_PARAMETER, "damping", 0.0},
+    {14, 3, C_PARAMETER, "gravity", -INFINITY},
+    {17, 1, C_PARAMETER, "internal_step", 1e-07},
+    {18, 1, C_PARAMETER, "stop_stiffness", 0.0},
+    {19, 1, C_PARAMETER, "stop_damping", 0.0},
+    {20, 7, C_INPUT, "tau", -INFINITY},
+    {27, 3, C_INPUT, "force", -INFINITY},
+    {30, 3, C_INPUT, "moment", -INFINITY},
+    {33, 7, C_OUTPUT, "q", -INFINITY},
+    {40, 7, C_OUTPUT, "dq", -INFINITY},
+    {47, 3, C_OUTPUT, "tcp_position", -INFINITY},
+    {50, 4, C_OUTPUT, "tcp_quaternion", -INFINITY},
+};
+
+static const double START_R[PLANT_N_REAL] = {0.0, 0.4, 0.0, 2.2, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -9.81, 0.001, 10000.0, 50.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
 
 #endif

@@ -31,7 +31,7 @@ const casadi_int* plant_acceleration_sparsity_in(casadi_int i);
 const casadi_int* plant_acceleration_sparsity_out(casadi_int i);
 int plant_acceleration_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int plant_acceleration_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define plant_acceleration_SZ_ARG 5
+#define plant_acceleration_SZ_ARG 6
 #define plant_acceleration_SZ_RES 1
 #define plant_acceleration_SZ_IW 0
 #define plant_acceleration_SZ_W 0
