@@ -39,7 +39,6 @@ static const LawFn KEEP_DIRECTIONS[N_MODES] = {NULL, vic_arm_keep1_fwd, vic_arm_
 #define ARM_FWD_IW MAX5(vic_arm_push_fwd_SZ_IW, vic_arm_keep1_fwd_SZ_IW, \
                         vic_arm_keep2_fwd_SZ_IW, 1, 1)
 #define ARM_FWD_W MAX5(vic_arm_push_fwd_SZ_W, vic_arm_keep1_fwd_SZ_W, vic_arm_keep2_fwd_SZ_W, 1, 1)
-#define N_CATEGORIES 3
 #define MESSAGE_SIZE 1024
 #define PATH_SIZE 2048
 #define JACOBI_SWEEPS 20
@@ -54,44 +53,16 @@ typedef char law_args_match_the_contract[
     vic_law2_dynamic_SZ_RES == LAW_RESULTS && vic_arm_push_SZ_ARG == ARM_ARGS &&
     vic_arm_push_SZ_RES == ARM_RESULTS && vic_arm_keep2_SZ_ARG == KEEP_ARGS ? 1 : -1];
 
-static const char *const CATEGORIES[N_CATEGORIES] = {"logEvents", "logStatusWarning", "logStatusError"};
 
 void controller_log(const Controller *c, Status status, const char *format, ...) {
-    unsigned category = status >= ST_ERROR ? LOG_ERROR : status == ST_WARNING ? LOG_WARNING
-                                                                               : LOG_EVENTS;
-    /* errors are logged whatever loggingOn says */
-    if (!c->logger || !(c->log_mask & category || category == LOG_ERROR)) return;
-    char message[MESSAGE_SIZE];
     va_list args;
     va_start(args, format);
-    vsnprintf(message, sizeof message, format, args);
+    log_vmessage(&c->log, status, format, args);
     va_end(args);
-    const char *name = category == LOG_ERROR ? CATEGORIES[2]
-                       : category == LOG_WARNING ? CATEGORIES[1] : CATEGORIES[0];
-    c->logger(c->logger_env, status, name, message);
 }
 
 Status controller_set_logging(Controller *c, bool on, size_t n, const char *const categories[]) {
-    if (n > 0 && !categories) {
-        controller_log(c, ST_ERROR, "%zu log categories, but no array of them", n);
-        return ST_ERROR;
-    }
-    if (n == 0) {
-        c->log_mask = on ? LOG_ALL : 0;
-        return ST_OK;
-    }
-    for (size_t k = 0; k < n; k++) {
-        unsigned bit = 0;
-        for (unsigned j = 0; j < N_CATEGORIES; j++)
-            if (categories[k] && strcmp(categories[k], CATEGORIES[j]) == 0) bit = 1u << j;
-        if (!bit) {
-            controller_log(c, ST_ERROR, "unknown log category '%s' (logEvents, logStatusWarning, "
-                           "logStatusError)", categories[k] ? categories[k] : "(null)");
-            return ST_ERROR;
-        }
-        c->log_mask = on ? (c->log_mask | bit) : (c->log_mask & ~bit);
-    }
-    return ST_OK;
+    return log_set_categories(&c->log, on, n, categories);
 }
 
 static void set_starts(Values *v) {
@@ -108,9 +79,7 @@ Controller *controller_new(const char *resources, Logger logger, void *env, bool
     Controller *c = calloc(1, sizeof(Controller));
     if (!c) return NULL;
     if (resources) snprintf(c->resources, sizeof c->resources, "%s", resources);
-    c->logger = logger;
-    c->logger_env = env;
-    c->log_mask = logging_on ? LOG_ALL : 0;
+    c->log = log_new(logger, env, logging_on);
     set_starts(&c->v);
     return c;
 }

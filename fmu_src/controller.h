@@ -7,19 +7,10 @@
 #include <stdbool.h>
 #include <stddef.h>
 
+#include "fmu_common.h"
 #include "schedule.h"  /* and generated/contract.h */
 
 #define SCHEDULE_PATH_SIZE 1024
-
-typedef enum { ST_OK, ST_WARNING, ST_DISCARD, ST_ERROR, ST_FATAL } Status;  /* = fmi2/3 order */
-
-typedef enum { LOG_EVENTS = 1, LOG_WARNING = 2, LOG_ERROR = 4,
-               LOG_ALL = LOG_EVENTS | LOG_WARNING | LOG_ERROR } LogCategory;
-
-typedef enum { M_INSTANTIATED = 1, M_INIT = 1 << 1, M_STEP = 1 << 2, M_TERMINATED = 1 << 3 } Machine;
-
-/* Called for every message that passes the category filter. */
-typedef void (*Logger)(void *env, Status status, const char *category, const char *message);
 
 /* Everything that makes up the controller's state: values only, no pointers, so that a
  * copy is a serialized FMU state. */
@@ -45,9 +36,7 @@ typedef struct {
     Values v;
     Schedule *schedule;
     char resources[SCHEDULE_PATH_SIZE];
-    Logger logger;
-    void *logger_env;
-    unsigned log_mask;
+    Log log;
     bool outputs_valid;
     double kmin[2];          /* K_min of the schedule's K_P, position and orientation */
     double error[N_TWIST];   /* pose error of the last output evaluation */

@@ -112,7 +112,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
 
 void fmi2FreeInstance(fmi2Component c) {
     if (!c) return;
-    void *cb = C->logger_env;
+    void *cb = C->log.env;
     controller_free(C);
     free(cb);
 }

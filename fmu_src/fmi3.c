@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "fmi3Functions.h"
+#include "fmi3_unsupported.h"
 
 #include "controller.h"
 
@@ -13,11 +14,6 @@
         if (controller_check(C, (allowed), name) != ST_OK) return fmi3Error;     \
     } while (0)
 #define ANY (M_INSTANTIATED | M_INIT | M_STEP | M_TERMINATED)
-#define NOT_SUPPORTED(name)                                                      \
-    do {                                                                         \
-        if (instance) controller_log(C, ST_ERROR, "%s is not supported", name);  \
-        return fmi3Error;                                                        \
-    } while (0)
 
 typedef struct {
     fmi3InstanceEnvironment env;
@@ -31,33 +27,15 @@ static void log_fmi3(void *env, Status status, const char *category, const char 
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
+fmi3Status fmi3_not_supported(fmi3Instance instance, const char *function) {
+    if (instance) controller_log(C, ST_ERROR, "%s is not supported", function);
+    return fmi3Error;
+}
+
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t n,
                                const fmi3String categories[]) {
     CHECK(ANY, "fmi3SetDebugLogging");
     return (fmi3Status)controller_set_logging(C, loggingOn, n, categories);
-}
-
-fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token, fmi3String res,
-                                          fmi3Boolean visible, fmi3Boolean loggingOn,
-                                          fmi3InstanceEnvironment env,
-                                          fmi3LogMessageCallback log) {
-    (void)name; (void)token; (void)res; (void)visible; (void)loggingOn;
-    if (log) log(env, fmi3Error, "logStatusError", "vic_controller is a co-simulation FMU");
-    return NULL;
-}
-
-fmi3Instance fmi3InstantiateScheduledExecution(fmi3String name, fmi3String token,
-                                               fmi3String res, fmi3Boolean visible,
-                                               fmi3Boolean loggingOn,
-                                               fmi3InstanceEnvironment env,
-                                               fmi3LogMessageCallback log,
-                                               fmi3ClockUpdateCallback clockUpdate,
-                                               fmi3LockPreemptionCallback lock,
-                                               fmi3UnlockPreemptionCallback unlock) {
-    (void)name; (void)token; (void)res; (void)visible; (void)loggingOn;
-    (void)clockUpdate; (void)lock; (void)unlock;
-    if (log) log(env, fmi3Error, "logStatusError", "vic_controller is a co-simulation FMU");
-    return NULL;
 }
 
 fmi3Instance fmi3InstantiateCoSimulation(
@@ -86,7 +64,7 @@ fmi3Instance fmi3InstantiateCoSimulation(
 
 void fmi3FreeInstance(fmi3Instance instance) {
     if (!instance) return;
-    void *cb = C->logger_env;
+    void *cb = C->log.env;
     controller_free(C);
     free(cb);
 }
@@ -105,8 +83,6 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
     CHECK(M_INIT, "fmi3ExitInitializationMode");
     return (fmi3Status)controller_exit_initialization(C);
 }
-
-fmi3Status fmi3EnterEventMode(fmi3Instance instance) { NOT_SUPPORTED("fmi3EnterEventMode"); }
 
 fmi3Status fmi3Terminate(fmi3Instance instance) {
     CHECK(M_STEP, "fmi3Terminate");
@@ -259,68 +235,6 @@ fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference vr[], s
     return fmi3OK;
 }
 
-/* Types this FMU has no variables of. */
-#define NO_VARIABLES(get, set, type)                                                         \
-    fmi3Status get(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,          \
-                   type values[], size_t nValues) {                                           \
-        (void)vr; (void)values;                                                               \
-        if (nvr == 0 && nValues == 0) return fmi3OK;                                          \
-        NOT_SUPPORTED(#get " (no variables of this type)");                                   \
-    }                                                                                         \
-    fmi3Status set(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,          \
-                   const type values[], size_t nValues) {                                     \
-        (void)vr; (void)values;                                                               \
-        if (nvr == 0 && nValues == 0) return fmi3OK;                                          \
-        NOT_SUPPORTED(#set " (no variables of this type)");                                   \
-    }
-NO_VARIABLES(fmi3GetFloat32, fmi3SetFloat32, fmi3Float32)
-NO_VARIABLES(fmi3GetInt8, fmi3SetInt8, fmi3Int8)
-NO_VARIABLES(fmi3GetUInt8, fmi3SetUInt8, fmi3UInt8)
-NO_VARIABLES(fmi3GetInt16, fmi3SetInt16, fmi3Int16)
-NO_VARIABLES(fmi3GetUInt16, fmi3SetUInt16, fmi3UInt16)
-NO_VARIABLES(fmi3GetUInt32, fmi3SetUInt32, fmi3UInt32)
-NO_VARIABLES(fmi3GetInt64, fmi3SetInt64, fmi3Int64)
-NO_VARIABLES(fmi3GetUInt64, fmi3SetUInt64, fmi3UInt64)
-
-fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
-                         size_t sizes[], fmi3Binary values[], size_t nValues) {
-    (void)vr; (void)nvr; (void)sizes; (void)values; (void)nValues;
-    NOT_SUPPORTED("fmi3GetBinary (no variables of this type)");
-}
-
-fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
-                         const size_t sizes[], const fmi3Binary values[], size_t nValues) {
-    (void)vr; (void)nvr; (void)sizes; (void)values; (void)nValues;
-    NOT_SUPPORTED("fmi3SetBinary (no variables of this type)");
-}
-
-fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
-                        fmi3Clock values[]) {
-    (void)vr; (void)nvr; (void)values;
-    NOT_SUPPORTED("fmi3GetClock");
-}
-
-fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
-                        const fmi3Clock values[]) {
-    (void)vr; (void)nvr; (void)values;
-    NOT_SUPPORTED("fmi3SetClock");
-}
-
-fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference vr,
-                                               size_t *n) {
-    (void)vr; (void)n;
-    NOT_SUPPORTED("fmi3GetNumberOfVariableDependencies");
-}
-
-fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference dependent,
-                                       size_t elements[], fmi3ValueReference independents[],
-                                       size_t independentElements[],
-                                       fmi3DependencyKind kinds[], size_t n) {
-    (void)dependent; (void)elements; (void)independents; (void)independentElements;
-    (void)kinds; (void)n;
-    NOT_SUPPORTED("fmi3GetVariableDependencies");
-}
-
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *state) {
     CHECK(ANY, "fmi3GetFMUState");
     if (!state) return null_array(C);
@@ -395,122 +309,6 @@ fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueRe
     return out == nSensitivity ? fmi3OK : too_few(C);
 }
 
-fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],
-                                    size_t nUnknowns, const fmi3ValueReference knowns[],
-                                    size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
-                                    fmi3Float64 sensitivity[], size_t nSensitivity) {
-    (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed;
-    (void)sensitivity; (void)nSensitivity;
-    NOT_SUPPORTED("fmi3GetAdjointDerivative");
-}
-
-fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {
-    NOT_SUPPORTED("fmi3EnterConfigurationMode");
-}
-fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
-    NOT_SUPPORTED("fmi3ExitConfigurationMode");
-}
-
-fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference vr[],
-                                  size_t nvr, fmi3Float64 intervals[],
-                                  fmi3IntervalQualifier qualifiers[]) {
-    (void)vr; (void)nvr; (void)intervals; (void)qualifiers;
-    NOT_SUPPORTED("fmi3GetIntervalDecimal");
-}
-fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
-                               fmi3Float64 shifts[]) {
-    (void)vr; (void)nvr; (void)shifts;
-    NOT_SUPPORTED("fmi3GetShiftDecimal");
-}
-fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
-                                fmi3UInt64 counters[], fmi3UInt64 resolutions[]) {
-    (void)vr; (void)nvr; (void)counters; (void)resolutions;
-    NOT_SUPPORTED("fmi3GetShiftFraction");
-}
-fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference vr[],
-                                  size_t nvr, const fmi3Float64 intervals[]) {
-    (void)vr; (void)nvr; (void)intervals;
-    NOT_SUPPORTED("fmi3SetIntervalDecimal");
-}
-fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
-                               const fmi3Float64 shifts[]) {
-    (void)vr; (void)nvr; (void)shifts;
-    NOT_SUPPORTED("fmi3SetShiftDecimal");
-}
-fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[],
-                                   size_t nvr, fmi3UInt64 counters[], fmi3UInt64 resolutions[],
-                                   fmi3IntervalQualifier qualifiers[]) {
-    (void)vr; (void)nvr; (void)counters; (void)resolutions; (void)qualifiers;
-    NOT_SUPPORTED("fmi3GetIntervalFraction");
-}
-fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[],
-                                   size_t nvr, const fmi3UInt64 counters[],
-                                   const fmi3UInt64 resolutions[]) {
-    (void)vr; (void)nvr; (void)counters; (void)resolutions;
-    NOT_SUPPORTED("fmi3SetIntervalFraction");
-}
-fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
-                                const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]) {
-    (void)vr; (void)nvr; (void)counters; (void)resolutions;
-    NOT_SUPPORTED("fmi3SetShiftFraction");
-}
-fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
-    NOT_SUPPORTED("fmi3EvaluateDiscreteStates");
-}
-fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *a, fmi3Boolean *b,
-                                    fmi3Boolean *c, fmi3Boolean *d, fmi3Boolean *e,
-                                    fmi3Float64 *f) {
-    (void)a; (void)b; (void)c; (void)d; (void)e; (void)f;
-    NOT_SUPPORTED("fmi3UpdateDiscreteStates");
-}
-fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
-    NOT_SUPPORTED("fmi3EnterContinuousTimeMode");
-}
-fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean a, fmi3Boolean *b,
-                                       fmi3Boolean *c) {
-    (void)a; (void)b; (void)c;
-    NOT_SUPPORTED("fmi3CompletedIntegratorStep");
-}
-fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
-    (void)time;
-    NOT_SUPPORTED("fmi3SetTime");
-}
-fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 x[], size_t n) {
-    (void)x; (void)n;
-    NOT_SUPPORTED("fmi3SetContinuousStates");
-}
-fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 x[], size_t n) {
-    (void)x; (void)n;
-    NOT_SUPPORTED("fmi3GetContinuousStateDerivatives");
-}
-fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 x[], size_t n) {
-    (void)x; (void)n;
-    NOT_SUPPORTED("fmi3GetEventIndicators");
-}
-fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t n) {
-    (void)x; (void)n;
-    NOT_SUPPORTED("fmi3GetContinuousStates");
-}
-fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t n) {
-    (void)x; (void)n;
-    NOT_SUPPORTED("fmi3GetNominalsOfContinuousStates");
-}
-fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n) {
-    (void)n;
-    NOT_SUPPORTED("fmi3GetNumberOfEventIndicators");
-}
-fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *n) {
-    (void)n;
-    NOT_SUPPORTED("fmi3GetNumberOfContinuousStates");
-}
-fmi3Status fmi3EnterStepMode(fmi3Instance instance) { NOT_SUPPORTED("fmi3EnterStepMode"); }
-fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference vr[],
-                                    size_t nvr, const fmi3Int32 orders[], fmi3Float64 values[],
-                                    size_t nValues) {
-    (void)vr; (void)nvr; (void)orders; (void)values; (void)nValues;
-    NOT_SUPPORTED("fmi3GetOutputDerivatives");
-}
-
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 time, fmi3Float64 step,
                       fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                       fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation,
@@ -523,10 +321,4 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 time, fmi3Float64 step,
     if (earlyReturn) *earlyReturn = fmi3False;
     if (lastSuccessfulTime) *lastSuccessfulTime = C->v.time;
     return (fmi3Status)status;
-}
-
-fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clock,
-                                      fmi3Float64 activationTime) {
-    (void)clock; (void)activationTime;
-    NOT_SUPPORTED("fmi3ActivateModelPartition");
 }

@@ -29,9 +29,9 @@ from vic.controller import contract as V
 from vic.errors import RunError
 
 MODEL_IDENTIFIER = "vic_controller"
-HAND_WRITTEN = ("controller.c", "schedule.c")
-HEADERS = ("controller.h", "schedule.h", "generated/contract.h", "generated/vic_law.h",
-           "generated/vic_law_dynamic.h")
+HAND_WRITTEN = ("controller.c", "schedule.c", "fmu_common.c")
+HEADERS = ("controller.h", "schedule.h", "fmu_common.h", "fmi3_unsupported.h",
+           "generated/contract.h", "generated/vic_law.h", "generated/vic_law_dynamic.h")
 GENERATED = ("generated/vic_law.c", "generated/vic_law_dynamic.c")
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 # CasADi's generated C leaves work-array parameters unused; everything else stays an error.
@@ -45,7 +45,8 @@ class ExportError(RunError):
 
 def sources(fmi: int) -> list[str]:
     """The C files of the FMU for FMI version `fmi` (3 or 2), relative to fmu_src/."""
-    return [*HAND_WRITTEN, f"fmi{fmi}.c", *GENERATED]
+    wrappers = ["fmi3.c", "fmi3_unsupported.c"] if fmi == 3 else ["fmi2.c"]
+    return [*HAND_WRITTEN, *wrappers, *GENERATED]
 
 
 def binary_path(fmi: int) -> str:
@@ -283,6 +284,10 @@ def _schedule_end(schedule: Path) -> float:
         raise ExportError(f"{schedule}: its last line holds no sample time") from None
 
 
+def _generated_headers() -> set[str]:
+    return {name for name in HEADERS if name.startswith("generated/")}
+
+
 def robot_sources(robot=None) -> Path:
     """The C sources of the controller of `robot`: vic's own for the WAM (fmu_src/), else
     vic's hand-written C with the robot's generated C (vic.controller.codegen), written once
@@ -303,7 +308,7 @@ def robot_sources(robot=None) -> Path:
     if not (folder / "generated" / "contract.h").is_file():
         partial = Path(tempfile.mkdtemp(prefix=f"{folder.name}.", dir=folder.parent))
         try:
-            for name in (*HAND_WRITTEN, "fmi3.c", "fmi2.c", "controller.h", "schedule.h"):
+            for name in {*sources(3), *sources(2), *HEADERS} - {*GENERATED, *_generated_headers()}:
                 shutil.copyfile(shipped / name, partial / name)
             codegen.write(partial / "generated", robot)
             with contextlib.suppress(OSError):  # another process made it first: use that
