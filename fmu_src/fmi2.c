@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "fmi2_common.h"
 
 #include "controller.h"
 
@@ -17,25 +18,9 @@
 #define ANY (M_INSTANTIATED | M_INIT | M_STEP | M_TERMINATED)
 #define SETTABLE (M_INSTANTIATED | M_INIT | M_STEP)
 
-#define NAME_SIZE 256
-#define MESSAGE_SIZE 2048
-
-typedef struct {
-    fmi2CallbackFunctions functions;
-    char name[NAME_SIZE];
-} Callbacks;
-
-static void log_fmi2(void *env, Status status, const char *category, const char *message) {
-    Callbacks *cb = env;
-    char escaped[MESSAGE_SIZE];  /* the FMI 2 logger takes a format string: escape '%' */
-    size_t k = 0;
-    for (const char *p = message; *p && k + 2 < sizeof escaped; p++) {
-        if (*p == '%') escaped[k++] = '%';
-        escaped[k++] = *p;
-    }
-    escaped[k] = '\0';
-    cb->functions.logger(cb->functions.componentEnvironment, cb->name, (fmi2Status)status,
-                         category, escaped);
+fmi2Status fmi2_not_supported(fmi2Component c, const char *function) {
+    if (c) controller_log(C, ST_ERROR, "%s is not supported", function);
+    return fmi2Error;
 }
 
 static fmi2Status null_array(Controller *c) {
@@ -80,9 +65,6 @@ static void uri_to_path(const char *uri, char *out, size_t size) {
     out[k] = '\0';
 }
 
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-const char *fmi2GetVersion(void) { return fmi2Version; }
-
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t n,
                                const fmi2String categories[]) {
     CHECK(ANY, "fmi2SetDebugLogging");
@@ -99,13 +81,11 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                           "vic_controller is a co-simulation FMU with another GUID");
         return NULL;
     }
-    Callbacks *cb = calloc(1, sizeof *cb);
+    Fmi2Callbacks *cb = fmi2_callbacks_new(functions, name);
     if (!cb) return NULL;
-    cb->functions = *functions;
-    snprintf(cb->name, sizeof cb->name, "%s", name ? name : "");
     char path[SCHEDULE_PATH_SIZE];
     uri_to_path(resources, path, sizeof path);
-    Controller *ctl = controller_new(path, log_fmi2, cb, loggingOn);
+    Controller *ctl = controller_new(path, fmi2_log, cb, loggingOn);
     if (!ctl) free(cb);
     return ctl;
 }
@@ -311,38 +291,11 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
     return fmi2OK;
 }
 
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
-                                       size_t nvr, const fmi2Integer order[],
-                                       const fmi2Real value[]) {
-    (void)vr; (void)nvr; (void)order; (void)value;
-    if (c) controller_log(C, ST_ERROR, "fmi2SetRealInputDerivatives is not supported");
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
-                                        size_t nvr, const fmi2Integer order[],
-                                        fmi2Real value[]) {
-    (void)vr; (void)nvr; (void)order; (void)value;
-    if (c) controller_log(C, ST_ERROR, "fmi2GetRealOutputDerivatives is not supported");
-    return fmi2Error;
-}
-
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real time, fmi2Real step,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK(M_STEP, "fmi2DoStep");
     return (fmi2Status)controller_step(C, time, step);
-}
-
-fmi2Status fmi2CancelStep(fmi2Component c) {
-    if (c) controller_log(C, ST_ERROR, "fmi2CancelStep: doStep never returns fmi2Pending");
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-    (void)s; (void)value;
-    if (c) controller_log(C, ST_ERROR, "fmi2GetStatus: doStep never returns fmi2Pending");
-    return fmi2Discard;
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
@@ -352,19 +305,9 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
     return fmi2OK;
 }
 
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-    (void)s; (void)value; (void)c;
-    return fmi2Discard;
-}
-
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
     CHECK(ANY, "fmi2GetBooleanStatus");
     if (s != fmi2Terminated) return fmi2Discard;
     *value = fmi2False;
     return fmi2OK;
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-    (void)s; (void)value; (void)c;
-    return fmi2Discard;
 }

@@ -22,7 +22,9 @@ LAYERS = (
                     "vic.cache", "vic.checkout",
                     "vic.plant", "vic.fmu_src", "vic.scenarios")),
     ("model", ("vic.model",)),
-    ("controller", ("vic.controller", "vic.plant.codegen")),  # (the FMUs' generated C)
+    # (the FMUs' generated C and the plant FMU)
+    ("controller", ("vic.controller", "vic.plant.codegen", "vic.plant.contract",
+                    "vic.plant.export")),
     ("learning and scenario", ("vic.demos", "vic.learning", "vic.scenario")),
     ("co-simulation", ("vic.cosim", "vic.plant.arm")),
     ("logs, comparison and rendering", ("vic.logs", "vic.compare", "vic.plots", "vic.render")),

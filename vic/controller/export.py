@@ -19,6 +19,7 @@ import subprocess
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import fmpy
@@ -29,13 +30,35 @@ from vic.controller import contract as V
 from vic.errors import RunError
 
 MODEL_IDENTIFIER = "vic_controller"
-HAND_WRITTEN = ("controller.c", "schedule.c", "fmu_common.c")
-HEADERS = ("controller.h", "schedule.h", "fmu_common.h", "fmi3_unsupported.h",
-           "generated/contract.h", "generated/vic_law.h", "generated/vic_law_dynamic.h")
-GENERATED = ("generated/vic_law.c", "generated/vic_law_dynamic.c")
+# the FMI wrappers' files both FMUs share (fmu_src/; the plant's FMU carries copies)
+SHARED = ("fmu_common.c", "fmu_common.h", "fmi3_unsupported.c", "fmi3_unsupported.h",
+          "fmi2_common.c", "fmi2_common.h")
+WRAPPERS = {3: ("fmi3.c", "fmi3_unsupported.c"), 2: ("fmi2.c", "fmi2_common.c")}
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 # CasADi's generated C leaves work-array parameters unused; everything else stays an error.
 GENERATED_CFLAGS = CFLAGS + ["-Wno-unused-parameter"]
+
+
+@dataclass(frozen=True)
+class CSources:
+    """The C files of an FMU, relative to its source folder."""
+
+    identifier: str  # the model identifier: the binary's name
+    model: tuple[str, ...]  # hand-written C of the model (not the FMI wrappers)
+    generated: tuple[str, ...]  # generated C (compiled with GENERATED_CFLAGS)
+    headers: tuple[str, ...]
+
+    def sources(self, fmi: int) -> list[str]:
+        """The C files of the FMU for FMI version `fmi` (3 or 2)."""
+        return [*self.model, *WRAPPERS[fmi], *self.generated]
+
+
+CONTROLLER = CSources(
+    MODEL_IDENTIFIER, ("controller.c", "schedule.c", "fmu_common.c"),
+    ("generated/vic_law.c", "generated/vic_law_dynamic.c"),
+    ("controller.h", "schedule.h", "fmu_common.h", "fmi3_unsupported.h", "fmi2_common.h",
+     "generated/contract.h", "generated/vic_law.h", "generated/vic_law_dynamic.h"))
+HAND_WRITTEN, GENERATED, HEADERS = CONTROLLER.model, CONTROLLER.generated, CONTROLLER.headers
 FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
 
 
@@ -44,16 +67,15 @@ class ExportError(RunError):
 
 
 def sources(fmi: int) -> list[str]:
-    """The C files of the FMU for FMI version `fmi` (3 or 2), relative to fmu_src/."""
-    wrappers = ["fmi3.c", "fmi3_unsupported.c"] if fmi == 3 else ["fmi2.c"]
-    return [*HAND_WRITTEN, *wrappers, *GENERATED]
+    """The C files of the controller FMU for FMI version `fmi` (3 or 2), relative to fmu_src/."""
+    return CONTROLLER.sources(fmi)
 
 
-def binary_path(fmi: int) -> str:
+def binary_path(fmi: int, identifier: str = MODEL_IDENTIFIER) -> str:
     """Where the binary sits in the FMU: the platform folder and suffix FMPy knows for
     this machine (FMI 3: x86_64-linux, FMI 2: linux64)."""
     folder = fmpy.platform_tuple if fmi == 3 else fmpy.platform
-    return f"binaries/{folder}/{MODEL_IDENTIFIER}{fmpy.sharedLibraryExtension}"
+    return f"binaries/{folder}/{identifier}{fmpy.sharedLibraryExtension}"
 
 
 def _digest(src: Path, names, prefix: str = "") -> str:
@@ -70,13 +92,13 @@ def sources_digest() -> str:
     return _digest(resources.fmu_sources(), sorted({*sources(3), *sources(2), *HEADERS}))
 
 
-def build_binary(fmi: int, src: Path | None = None) -> Path:
-    """Compile (or reuse) the shared library for FMI version `fmi` from the C sources in
-    `src` (default: vic's own); return its path."""
+def build_binary(fmi: int, src: Path | None = None, spec: CSources = CONTROLLER) -> Path:
+    """Compile (or reuse) the shared library of the FMU `spec` (default the controller's) for
+    FMI version `fmi` from the C sources in `src` (default: vic's own); return its path."""
     if fmi not in (2, 3):
         raise ExportError(f"FMI version {fmi}: expected 3 or 2")
     src = resources.fmu_sources() if src is None else Path(src)
-    missing = [name for name in (*sources(fmi), *HEADERS) if not (src / name).is_file()]
+    missing = [name for name in (*spec.sources(fmi), *spec.headers) if not (src / name).is_file()]
     if missing:
         raise ExportError(f"{src}: C sources missing: {', '.join(missing)}")
     given = os.environ.get("CC")
@@ -84,14 +106,16 @@ def build_binary(fmi: int, src: Path | None = None) -> Path:
     if not cc:
         raise ExportError(f"no C compiler found ({f'CC={given}' if given else 'cc or gcc'}; "
                           "install one or set CC)")
-    headers = _digest(src, HEADERS, f"{cc} {CFLAGS} {GENERATED_CFLAGS}")
-    digest = _digest(src, sources(fmi), f"{fmi} {headers}")
+    headers = _digest(src, spec.headers, f"{cc} {CFLAGS} {GENERATED_CFLAGS}")
+    digest = _digest(src, spec.sources(fmi), f"{fmi} {headers}")
     suffix = fmpy.sharedLibraryExtension
-    out = cache.folder("fmu") / f"{MODEL_IDENTIFIER}-fmi{fmi}-{digest[:16]}{suffix}"
+    out = cache.folder("fmu") / f"{spec.identifier}-fmi{fmi}-{digest[:16]}{suffix}"
     if out.exists():
         return out
     with concurrent.futures.ThreadPoolExecutor(os.cpu_count() or 1) as pool:
-        objects = list(pool.map(lambda name: _compile(cc, src, name, headers), sources(fmi)))
+        objects = list(pool.map(lambda name: _compile(cc, src, name, headers,
+                                                      name in spec.generated),
+                                spec.sources(fmi)))
     with _partial(out) as partial:
         _run([cc, "-shared", "-o", str(partial), *map(str, objects), "-lm"])
     return out
@@ -110,12 +134,12 @@ def _partial(out: Path):
         Path(name).unlink(missing_ok=True)
 
 
-def _compile(cc: str, src: Path, name: str, headers: str) -> Path:
+def _compile(cc: str, src: Path, name: str, headers: str, generated: bool) -> Path:
     """The object file of source `name`, compiled or from the cache."""
     out = cache.folder("fmu") / f"{Path(name).stem}-{_digest(src, [name], headers)[:16]}.o"
     if out.exists():
         return out
-    flags = GENERATED_CFLAGS if name in GENERATED else CFLAGS
+    flags = GENERATED_CFLAGS if generated else CFLAGS
     with _partial(out) as partial:
         _run([cc, *flags, f"-I{src}", f"-I{FMI_HEADERS}", "-c", str(src / name), "-o",
               str(partial)])
@@ -129,17 +153,17 @@ def _run(command: list[str]) -> None:
 
 
 # -- model descriptions --------------------------------------------------------------
-def _units() -> list[str]:
-    return sorted({v.unit for v in V.variables() if v.unit})
+def _units(variables) -> list[str]:
+    return sorted({v.unit for v in variables if v.unit})
 
 
-def _start(v: V.Var, value) -> str:
+def start_text(v: V.Var, value) -> str:
     if v.type == "Boolean":
         return "true" if value else "false"
     return repr(float(value)) if v.type == "Float64" else str(value)
 
 
-def _range(v: V.Var) -> dict:
+def range_attributes(v: V.Var) -> dict:
     return {key: str(value) for key, value in (("min", v.min), ("max", v.max))
             if value is not None}
 
@@ -152,21 +176,24 @@ BASE_UNITS = {
     "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
     "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
     "N.m/s": {"kg": 1, "m": 2, "s": -3}, "J": {"kg": 1, "m": 2, "s": -2},
-    "W": {"kg": 1, "m": 2, "s": -3},
+    "W": {"kg": 1, "m": 2, "s": -3}, "m/s2": {"m": 1, "s": -2},
 }
 
 
-def _common(root: ET.Element, stop_time: float) -> None:
+def common_elements(root: ET.Element, stop_time: float, variables,
+                    events: str = "schedule loading, torque limits", step: float = 0.001) -> None:
+    """The unit definitions of `variables`' units, the log categories and the default
+    experiment of a model description."""
     units = ET.SubElement(root, "UnitDefinitions")
-    for unit in _units():
+    for unit in _units(variables):
         element = ET.SubElement(units, "Unit", name=unit)
         ET.SubElement(element, "BaseUnit", {k: str(v) for k, v in BASE_UNITS[unit].items()})
     categories = ET.SubElement(root, "LogCategories")
-    for name, text in (("logEvents", "schedule loading, torque limits"),
+    for name, text in (("logEvents", events),
                        ("logStatusWarning", "warnings"), ("logStatusError", "errors")):
         ET.SubElement(categories, "Category", name=name, description=text)
     ET.SubElement(root, "DefaultExperiment", startTime="0", stopTime=repr(stop_time),
-                  stepSize="0.001")
+                  stepSize=repr(step))
 
 
 def _robot(robot):
@@ -192,7 +219,7 @@ def model_description_fmi3(stop_time: float, robot=None) -> str:
                   canHandleVariableCommunicationStepSize="true", canGetAndSetFMUState="true",
                   canSerializeFMUState="true", providesDirectionalDerivatives="true",
                   hasEventMode="false")
-    _common(root, stop_time)
+    common_elements(root, stop_time, V.variables(robot))
     variables = ET.SubElement(root, "ModelVariables")
     ET.SubElement(variables, "Float64", name="time", valueReference="0",
                   causality="independent", variability="continuous")
@@ -203,8 +230,8 @@ def model_description_fmi3(stop_time: float, robot=None) -> str:
         if v.unit and v.type == "Float64":
             attrs["unit"] = v.unit
         if v.starts() and v.type != "String":
-            attrs["start"] = " ".join(_start(v, x) for x in v.starts())
-        attrs.update(_range(v))
+            attrs["start"] = " ".join(start_text(v, x) for x in v.starts())
+        attrs.update(range_attributes(v))
         elem = ET.SubElement(variables, v.type, attrs)
         if v.type == "String":
             ET.SubElement(elem, "Start", value=str(v.start))
@@ -216,7 +243,7 @@ def model_description_fmi3(stop_time: float, robot=None) -> str:
     for tag in ("Output", "InitialUnknown"):
         for vr in outputs:
             ET.SubElement(structure, tag, valueReference=vr)
-    return _xml(root)
+    return xml_text(root)
 
 
 def model_description_fmi2(stop_time: float, robot=None) -> str:
@@ -234,7 +261,7 @@ def model_description_fmi2(stop_time: float, robot=None) -> str:
     files = ET.SubElement(cs, "SourceFiles")
     for name in sources(2):
         ET.SubElement(files, "File", name=name)
-    _common(root, stop_time)
+    common_elements(root, stop_time, V.variables(robot))
     variables = ET.SubElement(root, "ModelVariables")
     off, outputs, index = V.offsets(), [], 0
     for v in V.variables(robot):
@@ -245,10 +272,10 @@ def model_description_fmi2(stop_time: float, robot=None) -> str:
                                  variability=v.variability, description=v.description)
             attrs = {}
             if v.starts():
-                attrs["start"] = str(v.start) if v.type == "String" else _start(v, v.starts()[e])
+                attrs["start"] = str(v.start) if v.type == "String" else start_text(v, v.starts()[e])
             if v.unit and v.type == "Float64":
                 attrs["unit"] = v.unit
-            attrs.update(_range(v))
+            attrs.update(range_attributes(v))
             ET.SubElement(elem, {"Float64": "Real", "Int32": "Integer"}.get(v.type, v.type),
                           attrs)
             if v.causality == "output":
@@ -258,7 +285,7 @@ def model_description_fmi2(stop_time: float, robot=None) -> str:
         group = ET.SubElement(structure, tag)
         for i in outputs:
             ET.SubElement(group, "Unknown", index=str(i))
-    return _xml(root)
+    return xml_text(root)
 
 
 def build_description() -> str:
@@ -267,10 +294,10 @@ def build_description() -> str:
     files = ET.SubElement(config, "SourceFileSet", language="C99")
     for name in sources(3):
         ET.SubElement(files, "SourceFile", name=name)
-    return _xml(root)
+    return xml_text(root)
 
 
-def _xml(root: ET.Element) -> str:
+def xml_text(root: ET.Element) -> str:
     ET.indent(root)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
@@ -335,12 +362,18 @@ def export(schedule: str | Path, out: str | Path, fmi: int = 3, src: Path | None
                   for name in (*sources(fmi), *HEADERS)})
     if fmi == 3:
         files["sources/buildDescription.xml"] = build_description().encode()
+    return pack(out, files, [schedule], "FMU")
+
+
+def pack(out: str | Path, files: dict[str, bytes], inputs, what: str) -> Path:
+    """Write the zip archive `out` (an FMU, an SSP) of `files` (name: bytes) all at once
+    (vic.outputs.writing: never over one of `inputs`); the same files give the same bytes."""
     # level 1: the generated C deflates four times faster, to a file a quarter larger
-    with outputs.writing(out, [schedule], what="FMU") as partial, \
-            zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
+    with outputs.writing(out, inputs, what=what) as partial, \
+            zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
         for name, data in files.items():  # fixed dates: the same inputs give the same bytes
             info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
             info.compress_type = zipfile.ZIP_DEFLATED
             info.external_attr = 0o644 << 16
-            fmu.writestr(info, data, compresslevel=1)
+            archive.writestr(info, data, compresslevel=1)
     return Path(out)
