@@ -481,15 +481,24 @@ def plot_stiffness(schedule_files: tuple, out: str) -> None:
               help="Set a key of the scenario (a key path as sweeps name them, e.g. "
                    "controller.k_avoid=300 or obstacles[0].position[1]=0.03; the value is "
                    "TOML); repeatable. The log's metadata records them.")
-def run(scenario: str, out: str | None, fmi: str, gui: bool, overrides: tuple) -> None:
+@click.option("--plant", type=click.Choice(["pybullet", "fmu"]), default=None,
+              help="The plant: PyBullet's arm, or the same arm as a plant FMU (no contact; "
+                   "docs/plant-fmu.md). Default: the scenario's [plant] kind, else pybullet.")
+def run(scenario: str, out: str | None, fmi: str, gui: bool, overrides: tuple,
+        plant: str | None) -> None:
     """Run a scenario (a file, or a shipped scenario's name): the controller FMU and the
-    PyBullet WAM, logged to MCAP."""
+    arm (PyBullet's, or the plant FMU), logged to MCAP."""
     from vic.scenario import load
     from vic.stop import stop_on_signals
     from vic.workflows.run import check_outputs
     from vic.workflows.run import run as run_scenario
 
+    if plant is not None:  # as a key of the scenario: checked, and in the log's metadata
+        overrides = (*overrides, f'plant.kind="{plant}"')
     loaded = load(scenario, overrides)
+    if gui and loaded.plant == "fmu":
+        raise click.UsageError("--gui shows PyBullet's window: it needs the PyBullet plant, "
+                               "not the plant FMU")
     check_outputs(loaded, Path(out) if out else loaded.output)  # before the progress bar
     n = numbers.steps(loaded.duration, loaded.step)
     with stop_on_signals() as stop, click.progressbar(length=n, label=f"{loaded.name}",
@@ -531,6 +540,7 @@ def info(log_file: str) -> None:
     click.echo(f"vic        {meta.get('vic_version', '?')}, FMI {meta.get('fmi_version', '?')}, "
                f"FMU sha256 {meta.get('fmu_sha256', '?')[:16]}")
     click.echo(f"stopped    {meta.get('stop_reason', '?')}")
+    click.echo(f"plant      {meta.get('plant', 'pybullet')}")
     if "overrides" in meta:
         click.echo(f"--set      {' '.join(json.loads(meta['overrides']))}")
     if "complete_steps" in meta:

@@ -96,6 +96,7 @@ class Scenario:
     glass: tuple | None = None  # a held glass: radius, height, centre along tool z (m), axis
     robot: Robot = WAM
     overrides: tuple[str, ...] = ()  # the "KEY=VALUE" it was loaded with (vic-run run --set)
+    plant: str = "pybullet"  # [plant] kind, one of PLANTS
 
     def papers_law(self) -> Scenario:
         """This scenario as the paper runs it: Eq. (21) repels the TCP alone (avoid_arm off),
@@ -248,7 +249,11 @@ class Checker:
 
 
 TOP = {"name", "description", "duration", "step", "seed", "output", "robot", "controller",
-       "obstacles", "pushes", "pauses", "scene"}
+       "obstacles", "pushes", "pauses", "scene", "plant"}
+PLANT = {"kind"}
+# the plants a run can use: PyBullet (contact, the head, rendering) or the plant FMU
+# (vic.plant.export: the same arm's dynamics, no contact)
+PLANTS = ("pybullet", "fmu")
 ROBOT = {"start", "joint_damping", "name", "urdf", "base_link", "tool_link", "ready",
          "packages", "tool_offset", "tool_rpy"}
 CONTROLLER = {"mode", "schedule", "demonstrations", "period", "condition", "split_units"}  # and the FMU's
@@ -427,6 +432,7 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
                             c.number(p, keys + ("duration",), low=0.0, open_low=True)))
 
     scene = c.table(data.get("scene", {}), ("scene",), SCENE)
+    plant = _plant_kind(c, data, robot, obstacles, pushes)
     name = c.string(data, ("name",), path.stem)
     # the default log goes under the current directory; a given one is beside the scenario
     output = (path.parent / c.string(data, ("output",))).resolve() if "output" in data \
@@ -449,7 +455,28 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
         pauses=tuple(pauses),
         mouth=c.vector(scene, ("scene", "mouth"), 3) if "mouth" in scene else None,
         mouth_waypoints=_mouth_waypoints(c, scene),
-        glass=held_glass(c, scene), robot=robot)
+        glass=held_glass(c, scene), robot=robot, plant=plant)
+
+
+def _plant_kind(c: Checker, data: dict, robot: Robot, obstacles, pushes) -> str:
+    """[plant] kind; the plant FMU refuses what it does not model: contact (a solid
+    obstacle) and a push anywhere but at the TCP (its wrench input)."""
+    table = c.table(data.get("plant", {}), ("plant",), PLANT)
+    kind = c.string(table, ("plant", "kind"), PLANTS[0])
+    if kind not in PLANTS:
+        c.fail(("plant", "kind"), f"expected one of {', '.join(map(repr, PLANTS))}, got {kind!r}")
+    if kind != "fmu":
+        return kind
+    for k, ob in enumerate(obstacles):
+        if ob.solid:
+            c.fail(("obstacles", k, "solid"), "the plant FMU models no contact, so a solid "
+                   f"obstacle needs the PyBullet plant; make it a ghost sphere (solid = false, "
+                   f"or --set obstacles[{k}].solid=false)")
+    for k, push in enumerate(pushes):
+        if push.link != robot.tool_link:
+            c.fail(("pushes", k, "link"), f"the plant FMU is pushed at the TCP only "
+                   f"({robot.tool_link!r}), not at {push.link!r}")
+    return kind
 
 
 def _mouth_waypoints(c: Checker, scene: dict) -> np.ndarray | None:

@@ -48,6 +48,7 @@ class Setup:
     schedule: Path  # the schedule file the FMU carries
     fmu: Path
     q0: np.ndarray  # (N_JOINTS,) rad, the start configuration
+    plant_fmu: Path | None = None  # the plant FMU ([plant] kind = "fmu"), or None: PyBullet
 
     def tally(self, script: Script) -> Tally:
         """The summary's tally of this run, with what it takes from the schedule: the
@@ -116,13 +117,28 @@ def start_configuration(scenario: Scenario, schedule_path: Path) -> np.ndarray:
 
 
 def prepare(scenario: Scenario, fmi: int, output: Path) -> Setup:
-    """The schedule and the FMU (beside `output`) and the start configuration."""
+    """The schedule and the FMUs (beside `output`) and the start configuration."""
     schedule = prepare_schedule(scenario, output.with_suffix(".vics"))
     fmu = export(schedule, output.with_suffix(f".fmi{fmi}.fmu"), fmi, robot=scenario.robot)
-    return Setup(scenario, fmi, schedule, fmu, start_configuration(scenario, schedule))
+    plant = None
+    if scenario.plant == "fmu":
+        from vic.plant.export import export_plant
+
+        plant = export_plant(output.with_suffix(f".plant.fmi{fmi}.fmu"), fmi, scenario.robot)
+    return Setup(scenario, fmi, schedule, fmu, start_configuration(scenario, schedule), plant)
 
 
-def _plant(scenario: Scenario, q0: np.ndarray, gui: bool):
+def _plant(setup: Setup, gui: bool):
+    scenario, q0 = setup.scenario, setup.q0
+    if setup.plant_fmu is not None:
+        if gui:
+            raise RunError("the GUI needs the PyBullet plant: the plant FMU draws nothing")
+        from vic.cosim.fmu_plant import FmuPlant
+        from vic.model.arm import model_of
+
+        return FmuPlant(setup.plant_fmu, setup.fmi, q0, model_of(scenario.robot).peak_torque,
+                        time_step=scenario.step, joint_damping=scenario.joint_damping,
+                        pushes=scenario.pushes)
     from vic.plant.arm import ArmPlant  # PyBullet, only once a run starts
 
     wam = ArmPlant(time_step=scenario.step, gui=gui, joint_damping=scenario.joint_damping, q0=q0,
@@ -178,7 +194,8 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
     started = clock.perf_counter()
     try:
         controller = FmuController(setup.fmu, setup.fmi, fmu_parameters(scenario))
-        wam = _plant(scenario, setup.q0, gui)
+        wam = _plant(setup, gui)
+        scene = setup.plant_fmu is None  # the PyBullet plant's bodies: obstacles, the head
         controller.input("obstacle.radius")[:] = script.radii
         for name, value in mouth_inputs(scenario).items():  # held in the arrays sent each step
             (controller.flag if name == "mouth.active" else controller.input)(name)[:] = value
@@ -217,7 +234,7 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
                     if mouth_in is not None:
                         for axis, value in zip(mouth_in, mouths[i]):
                             axis[0] = value
-                    if k % OBSTACLES_EVERY == 0:
+                    if scene and k % OBSTACLES_EVERY == 0:
                         wam.move_head(mouths[i])
                 controller.evaluate(changed[i])
                 if solid and moves[i]:
@@ -234,7 +251,7 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
                 row[contact] = 0.0
                 for j in solid:
                     row[contact.start + j] = wam.contact_force(scenario.obstacles[j].name)
-                if n_obs and k % OBSTACLES_EVERY == 0:
+                if scene and n_obs and k % OBSTACLES_EVERY == 0:
                     for j, ob in enumerate(scenario.obstacles):  # the ghost spheres, seen
                         if not ob.solid:
                             wam.move_obstacle(ob.name, centres[i, j])

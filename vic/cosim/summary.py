@@ -41,12 +41,15 @@ class Summary:
     drinking_error_mean: float | None = None
     drinking_error_max: float | None = None
     drinking_stiffness: float | None = None
+    plant: str = "pybullet"  # the plant it ran on (vic.scenario.PLANTS)
 
     def text(self) -> str:
         lines = [f"scenario        {self.scenario}",
                  f"log             {self.output}",
                  f"stopped         {self.stop_reason}",
                  f"simulated       {self.duration:.3f} s in {self.steps} steps",
+                 *(["plant           the plant FMU (no contact: the obstacles are ghost "
+                    "spheres, the head is not there)"] if self.plant == "fmu" else []),
                  f"wall time       {self.wall_time:.2f} s (real-time factor {self.real_time_factor:.1f})",
                  f"tracking        position RMS {1e3 * self.tracking_rms_pos:.2f} mm, max "
                  f"{1e3 * self.tracking_max_pos:.2f} mm; orientation RMS "
@@ -194,7 +197,7 @@ class Tally:
             arm_clearance_part={name: part for name, (_, part) in self.arm_clearance.items()},
             contact_steps=dict(self.contacts), peak_contact_force=dict(self.peak),
             saturated_steps=self.saturated, phase_end=self.phase, stiffness_energy=self.energy,
-            mouth_outside=self.mouth_outside, **self._drinking())
+            mouth_outside=self.mouth_outside, plant=scenario.plant, **self._drinking())
 
     def _drinking(self) -> dict:
         if not self.drink_n:

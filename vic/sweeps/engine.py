@@ -171,9 +171,20 @@ def plan(sweep: Sweep, folder: Path, keep_logs: bool, points=None) -> Plan:
                     files[digests[-1]] = data
                 builds[key] = (schedule, *digests)
             schedule, fmu_digest, schedule_digest = builds[key]
+            plant_digest = None
+            if scenario.plant == "fmu":  # one plant FMU per robot
+                plant_key = ("plant", scenario.robot)
+                if plant_key not in builds:
+                    from vic.plant.export import export_plant
+
+                    data = export_plant(Path(build) / f"plant{len(builds)}.fmu", sweep.fmi,
+                                        scenario.robot).read_bytes()
+                    builds[plant_key] = hashlib.sha256(data).hexdigest()
+                    files[builds[plant_key]] = data
+                plant_digest = builds[plant_key]
             q0 = runner.start_configuration(scenario, schedule)
             tasks.append(Task(point.index, point.id, scenario, q0, sweep.fmi, fmu_digest,
-                              schedule_digest, sweep.metrics, keep_logs))
+                              schedule_digest, sweep.metrics, keep_logs, plant_digest))
     return Plan(tasks, files, finished, warning=warning)
 
 

@@ -45,6 +45,7 @@ class Task:
     schedule: str  # sha256 of the schedule's bytes
     metrics: Metrics
     keep_log: bool
+    plant_fmu: str | None = None  # sha256 of the plant FMU's bytes ([plant] kind = "fmu")
 
 
 class RowSink:
@@ -135,7 +136,9 @@ def run_task(task: Task, stop: StopRequest | None = None) -> dict:
     try:
         # the log's metadata hashes the FMU file; a run without a log loads it extracted
         fmu = local_file(task.fmu) if task.keep_log else extracted(task.fmu)
-        setup = runner.Setup(task.scenario, task.fmi, local_file(task.schedule), fmu, task.q0)
+        plant = None if task.plant_fmu is None else local_file(task.plant_fmu)
+        setup = runner.Setup(task.scenario, task.fmi, local_file(task.schedule), fmu, task.q0,
+                             plant)
         scenario = setup.scenario
         row_layout = layout(len(scenario.robot.joint_names))
         signals = Accumulator(task.metrics, scenario.step, row_layout)

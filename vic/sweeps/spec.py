@@ -36,7 +36,7 @@ class _Checker(Checker):
 
 
 TOP = {"name", "description", "base", "fmi", "set", "axes", "combine", "samples", "seed",
-       "metrics", "signals", "pass", "plot"}
+       "metrics", "signals", "pass", "plot", "plant"}
 AXIS = {"key", "values", "linspace", "uniform", "normal", "integers", "count", "seed", "with"}
 SIGNAL = {"signal", "stat", "from", "to"}
 PLOT = {"metrics", "x", "y"}
@@ -141,6 +141,9 @@ def load(name_or_path: str | Path) -> Sweep:
     _absolute_files(base_data, base.parent)
     base_data.pop("output", None)  # the sweep decides where logs go
 
+    plant = c.table(data.get("plant", {}), ("plant",), {"kind"})
+    if "kind" in plant:  # [plant] kind: every point's plant (checked with each scenario)
+        assign(base_data, "plant.kind", plant["kind"])
     fixed = c.table(data.get("set", {}), ("set",), data.get("set", {}))
     for key, value in _flat(fixed).items():
         why = assign(base_data, key, value)

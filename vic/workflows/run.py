@@ -102,7 +102,7 @@ def record(setup: runner.Setup, output: Path, *, gui: bool = False, progress=Non
         "robot": json.dumps({"name": scenario.robot.name, "base_link": scenario.robot.base_link,
                              "tool_link": scenario.robot.tool_link,
                              "ellipsoid_scale": _ellipsoid_scale(scenario.robot)}),
-        "step": repr(scenario.step)}
+        "step": repr(scenario.step), "plant": scenario.plant}
     if scenario.overrides:  # vic-run run --set: the scenario text above has them applied
         metadata["overrides"] = json.dumps(list(scenario.overrides))
     recorder = Recorder(output, writer_init(scenario, script), metadata, on_chunk=chunk)

@@ -1,0 +1,172 @@
+"""The plant FMU (vic.plant.export) as the runner sees it: the arm driven through FMPy in
+place of the PyBullet plant, the same calls as vic.plant.arm.ArmPlant's that a run makes.
+
+A step costs three FMI calls on arrays allocated once: set the inputs (tau, then the TCP's
+force and moment, contiguous in the FMU's real array), doStep, get q and dq. Pushes at the
+TCP are its force and moment inputs over their windows (start <= t < stop, as the PyBullet
+plant applies them). Obstacles and the head are not bodies in it: nothing to move.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import tempfile
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback
+
+from vic.cosim.fmu import Messages
+from vic.errors import RunError
+from vic.plant import contract
+from vic.plant.export import MODEL_IDENTIFIER
+
+
+class PlantError(RunError):
+    """The plant FMU refused a call; the message holds what it logged."""
+
+
+class Report:
+    """What one step applied (the runner's view of ArmPlant's StepReport)."""
+
+    __slots__ = ("applied", "any_saturated")
+
+    def __init__(self, applied: np.ndarray, any_saturated: bool):
+        self.applied = applied  # (N,) N m, the torque after the peak-torque clip
+        self.any_saturated = any_saturated
+
+
+class FmuPlant:
+    """One instance of the plant FMU at `path` (FMI `fmi`) of a robot with these peak torques
+    (N,) N m, at rest at q0 (N,) rad, with viscous joint damping (N m s/rad) and pushes
+    (vic.scenario.Push, at the TCP), stepped by time_step s."""
+
+    def __init__(self, path, fmi: int, q0, peak_torque, *, time_step: float,
+                 joint_damping: float = 0.0, pushes=()):
+        self.fmi, self.time_step, self._steps = fmi, time_step, 0
+        self.messages = Messages()
+        self._dir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="vic-plant-"))
+        md = read_model_description(self._dir)
+        q0 = np.asarray(q0, float)
+        n = self.n_joints = len(q0)
+        self.peak_torque = np.asarray(peak_torque, float)
+        self._pushes = [(p.start, p.start + p.duration, np.concatenate([p.force, p.torque]))
+                        for p in pushes]
+        self._make(md)
+        off = contract.offsets(n)
+        try:
+            self._set([off["q0"] + j for j in range(n)], q0)
+            self._set([off["damping"] + j for j in range(n)], np.full(n, joint_damping))
+            self.fmu.exitInitializationMode()
+        except FMICallException:
+            self.close()
+            raise PlantError("; ".join(self.messages) or "initialization failed") from None
+        self._calls(off)
+
+    def _make(self, md) -> None:
+        if self.fmi == 3:
+            self.fmu = FMU3Slave(guid=md.instantiationToken, unzipDirectory=self._dir,
+                                 modelIdentifier=MODEL_IDENTIFIER, instanceName="plant")
+            self._log = fmi3LogMessageCallback(
+                lambda env, status, cat, msg: self.messages.append(msg.decode()))
+            self.fmu.instantiate(loggingOn=True, logMessage=self._log)
+            self.fmu.enterInitializationMode(startTime=0.0)
+            self._scalars = any(v.name == "q[1]" for v in md.modelVariables)
+        else:
+            self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._dir,
+                                 modelIdentifier=MODEL_IDENTIFIER, instanceName="plant")
+            self._log = fmi2CallbackLoggerTYPE(
+                lambda env, name, status, cat, msg: self.messages.append(msg.decode()))
+            callbacks = fmi2CallbackFunctions()
+            callbacks.logger = self._log
+            callbacks.allocateMemory = defaultCallbacks.allocateMemory
+            callbacks.freeMemory = defaultCallbacks.freeMemory
+            self.fmu.instantiate(loggingOn=True, callbacks=callbacks)
+            self.fmu.setupExperiment(startTime=0.0)
+            self.fmu.enterInitializationMode()
+
+    def _refs(self, offsets) -> list[int]:
+        """Value references of real-array elements: FMI 2's (the offsets), or FMI 3's, one
+        per element (the binary answers those whichever interface its description names)."""
+        return [int(o) + (contract.SCALAR_BASE if self.fmi == 3 else 0) for o in offsets]
+
+    def _set(self, offsets, values) -> None:
+        setter = self.fmu.setFloat64 if self.fmi == 3 else self.fmu.setReal
+        setter(self._refs(offsets), [float(v) for v in values])
+
+    def _calls(self, off: dict) -> None:
+        n = self.n_joints
+        c = ctypes.c_void_p(self.fmu.component)
+        ins = self._refs(range(off["tau"], off["moment"] + 3))
+        outs = self._refs(range(off["q"], off["dq"] + n))
+        self._in_vr = (ctypes.c_uint32 * len(ins))(*ins)
+        self._out_vr = (ctypes.c_uint32 * len(outs))(*outs)
+        self._in = (ctypes.c_double * len(ins))()
+        self._out = (ctypes.c_double * len(outs))()
+        self.inputs = np.ctypeslib.as_array(self._in)  # tau (N), force (3), moment (3)
+        self.state = np.ctypeslib.as_array(self._out)  # q (N), dq (N)
+        size, double = ctypes.c_size_t, ctypes.c_double
+        n_in, n_out = size(len(ins)), size(len(outs))
+
+        def raw(name):  # as vic.cosim.fmu: a fresh pointer without argtypes
+            function = self.fmu.dll[name]
+            function.restype = ctypes.c_int
+            return function
+        if self.fmi == 3:
+            set_real, get_real, do_step = (raw(f"fmi3{f}") for f in ("SetFloat64", "GetFloat64",
+                                                                     "DoStep"))
+            pending = self._pending = (ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool(),
+                                       ctypes.c_double())
+            step_args = (ctypes.c_bool(True), *[ctypes.byref(x) for x in pending])
+            self._set_inputs = lambda: set_real(c, self._in_vr, n_in, self._in, n_in)
+            self._get_state = lambda: get_real(c, self._out_vr, n_out, self._out, n_out)
+        else:
+            set_real, get_real, do_step = (raw(f"fmi2{f}") for f in ("SetReal", "GetReal",
+                                                                     "DoStep"))
+            step_args = (ctypes.c_int(1),)
+            self._set_inputs = lambda: set_real(c, self._in_vr, n_in, self._in)
+            self._get_state = lambda: get_real(c, self._out_vr, n_out, self._out)
+        self._do_step = lambda t, h: do_step(c, double(t), double(h), *step_args)
+        if self._get_state() > 1:
+            self._fail("getting the state")
+
+    @property
+    def time(self) -> float:
+        """Simulated time, s (counted in steps, as the PyBullet plant's)."""
+        return self._steps * self.time_step
+
+    def state_vector(self) -> np.ndarray:
+        """(2N,) q then dq, rad and rad/s (a copy)."""
+        return self.state.copy()
+
+    def step(self, tau) -> Report:
+        """Apply tau (N,) N m (clipped at the peak torques in the FMU) and the pushes acting
+        now for one time step."""
+        n, t = self.n_joints, self.time
+        self.inputs[:n] = tau
+        wrench = self.inputs[n:]
+        wrench[:] = 0.0
+        for start, stop, w in self._pushes:
+            if start <= t < stop:
+                wrench += w
+        if self._set_inputs() > 1 or self._do_step(t, self.time_step) > 1 \
+                or self._get_state() > 1:
+            self._fail("a step")
+        self._steps += 1
+        applied = np.clip(self.inputs[:n], -self.peak_torque, self.peak_torque)
+        return Report(applied, bool(np.any(applied != self.inputs[:n])))
+
+    def _fail(self, what: str):
+        raise PlantError("the plant FMU: " + ("; ".join(list(self.messages)[-3:])
+                                              or f"{what} failed"))
+
+    def close(self) -> None:
+        try:
+            self.fmu.terminate()
+        except FMICallException:
+            pass
+        self.fmu.freeInstance()
+        shutil.rmtree(self._dir, ignore_errors=True)
