@@ -76,6 +76,8 @@ def check_outputs(scenario: Scenario, output: Path) -> Path:
     written = [output.with_suffix(".fmi3.fmu"), output.with_suffix(".fmi2.fmu")]
     if scenario.schedule is None:  # a fitted (or holding) schedule is written beside the log
         written.append(output.with_suffix(".vics"))
+    if scenario.plant == "fmu":
+        written += [output.with_suffix(".plant.fmi3.fmu"), output.with_suffix(".plant.fmi2.fmu")]
     for sibling in written:
         outputs.check(sibling, scenario.inputs, what="run's file")
     return output
