@@ -455,6 +455,34 @@ def export(source: str, out: str, fmi: str, robot_name: str | None) -> None:
     click.echo(f"wrote {path} (FMI {fmi}.0 co-simulation)")
 
 
+@main.command("export-plant")
+@click.argument("scenario", required=False)
+@click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
+              help="FMU file to write.")
+@click.option("--fmi", type=click.Choice(["3", "2"]), default="3", show_default=True,
+              help="FMI version.")
+@click.option("--scalar", is_flag=True,
+              help="FMI 3 with one variable per element (q[1]..q[N], as FMI 2 names them), "
+                   "which SSP 1.0 can connect; default: arrays.")
+@click.option("--robot", "robot_name", default=None, metavar="NAME",
+              help="The shipped robot (`vic-run robots`; default: the scenario's, else wam).")
+def export_plant(scenario: str | None, out: str, fmi: str, scalar: bool,
+                 robot_name: str | None) -> None:
+    """Build the plant FMU: the arm of SCENARIO's robot (a scenario file or a shipped
+    scenario's name; or --robot) under joint torques and a wrench at its TCP
+    (docs/plant-fmu.md)."""
+    from vic.plant.export import export_plant as build
+
+    if scenario is not None and robot_name is not None:
+        raise click.UsageError("give a scenario or --robot, not both")
+    robot = _scenario(scenario).robot if scenario else _shipped_robot(robot_name)
+    if scalar and fmi != "3":
+        raise click.UsageError("--scalar is for FMI 3 (FMI 2's variables are scalars)")
+    outputs.check(out, _inputs(scenario) if scenario else [], what="FMU")
+    path = build(out, int(fmi), robot, scalar=scalar)
+    click.echo(f"wrote {path} (FMI {fmi}.0 co-simulation, the {robot.title})")
+
+
 @main.command("plot-stiffness")
 @click.argument("schedule_files", nargs=-1, required=True, type=click.Path())
 @click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,

@@ -1,12 +1,13 @@
-"""Random FMI call sequences against the controller FMU's binary, each in a forked child, so
-that a crash or a hang is seen from outside (tests/test_fmu_fuzz.py).
+"""Random FMI call sequences against the binary of the controller FMU or of the plant FMU, each
+in a forked child, so that a crash or a hang is seen from outside (tests/test_fmu_fuzz.py).
 
 Any function in any state, with values such as NaN, inf, 1e308, out-of-range integers, long
 or odd strings, NULL arrays, and serialized states cut short or with flipped bytes. Every call
 may return an error status; none may crash, hang or (under AddressSanitizer and UBSan) touch
 memory it does not own. Under the sanitizers:
 
-    python tests/fmu_fuzz.py --sanitize [--fmi 2|3] [--sequences N] [--seed S]
+    python tests/fmu_fuzz.py --sanitize [--fmu controller|plant] [--fmi 2|3] [--sequences N]
+                             [--seed S]
 
 builds the binary with -fsanitize=address,undefined and reruns itself with the sanitizer
 runtime preloaded (docs/fmu.md gives the result).
@@ -29,6 +30,7 @@ from pathlib import Path
 from fmpy.fmi2 import defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 
 from vic.controller import contract
+from vic.plant import contract as plant_contract
 
 HANG_SECONDS = 10
 REALS = (0.0, -0.0, 1.0, -2.5, 1e-3, 1e308, -1e308, float("inf"), float("-inf"), float("nan"))
@@ -42,11 +44,38 @@ def _values(rng: random.Random, pool, n: int) -> list:
             if isinstance(pool[0], float) else rng.choice(pool) for _ in range(n)]
 
 
+class Target:
+    """What the fuzz knows of an FMU: its token and its value references by type (FMI 2: the
+    offsets; FMI 3: each variable's, with its element count)."""
+
+    def __init__(self, name: str):
+        self.name = name
+        if name == "controller":
+            self.token = contract.token()
+            self.fmi2 = {kind: list(range(contract_sizes(kind)))
+                         for kind in ("Float64", "Int32", "Boolean")} | {"String": [0]}
+            self.count = {contract.fmi3_value_reference(k): v.count
+                          for k, v in enumerate(contract.variables())}
+            self.fmi3 = {}
+            for k, v in enumerate(contract.variables()):
+                self.fmi3.setdefault(v.type, []).append(contract.fmi3_value_reference(k))
+        else:  # the plant: Float64 only; the other types' calls are tried with made-up refs
+            size = sum(v.count for v in plant_contract.variables())
+            self.token = plant_contract.token()
+            none = {"Int32": [0, 1], "Boolean": [0, 1], "String": [0]}
+            self.fmi2 = {"Float64": list(range(size))} | none
+            scalars = [plant_contract.SCALAR_BASE + k for k in range(size)]
+            self.count = {plant_contract.fmi3_value_reference(k): v.count
+                          for k, v in enumerate(plant_contract.variables())}
+            self.fmi3 = {"Float64": [*self.count, *scalars]} | none
+
+
 class Fuzzer:
     """One instance's random calls; subclasses know the FMI version's functions."""
 
-    def __init__(self, library: ctypes.CDLL, resources: str, rng: random.Random):
-        self.lib, self.resources, self.rng = library, resources, rng
+    def __init__(self, library: ctypes.CDLL, resources: str, rng: random.Random,
+                 target: Target):
+        self.lib, self.resources, self.rng, self.target = library, resources, rng, target
         self.states: list[c_void_p] = []
         self.blobs: list[bytes] = []
         self.instance = None
@@ -144,11 +173,9 @@ class Fmi2(Fuzzer):
              "size": "fmi2SerializedFMUstateSize", "serialize": "fmi2SerializeFMUstate",
              "deserialize": "fmi2DeSerializeFMUstate", "logging": "fmi2SetDebugLogging"}
 
-    def __init__(self, library, resources, rng):
-        super().__init__(library, resources, rng)
-        self.valid = {"Float64": list(range(contract_sizes("Float64"))),
-                      "Int32": list(range(contract_sizes("Int32"))),
-                      "Boolean": list(range(contract_sizes("Boolean"))), "String": [0]}
+    def __init__(self, library, resources, rng, target):
+        super().__init__(library, resources, rng, target)
+        self.valid = target.fmi2
         self._logger = fmi2CallbackLoggerTYPE(lambda *args: None)
         self._callbacks = fmi2CallbackFunctions()
         self._callbacks.logger = self._logger
@@ -159,7 +186,7 @@ class Fmi2(Fuzzer):
     def instantiate(self):
         instantiate = self.f("fmi2Instantiate", c_void_p, c_char_p, c_int, c_char_p, c_char_p,
                              POINTER(fmi2CallbackFunctions), c_int, c_int)
-        self.instance = instantiate(b"fuzz", 1, contract.token().encode(),
+        self.instance = instantiate(b"fuzz", 1, self.target.token.encode(),
                                     ("file://" + self.resources).encode(),
                                     ctypes.byref(self._callbacks), 0, self.rng.choice((0, 1)))
 
@@ -240,14 +267,9 @@ class Fmi3(Fuzzer):
              "size": "fmi3SerializedFMUStateSize", "serialize": "fmi3SerializeFMUState",
              "deserialize": "fmi3DeserializeFMUState", "logging": "fmi3SetDebugLogging"}
 
-    def __init__(self, library, resources, rng):
-        super().__init__(library, resources, rng)
-        by_type = {}
-        for k, v in enumerate(contract.variables()):
-            by_type.setdefault(v.type, []).append(contract.fmi3_value_reference(k))
-        self.valid = by_type
-        self.count = {contract.fmi3_value_reference(k): v.count
-                      for k, v in enumerate(contract.variables())}
+    def __init__(self, library, resources, rng, target):
+        super().__init__(library, resources, rng, target)
+        self.valid, self.count = target.fmi3, target.count
         self._log = CFUNCTYPE(None, c_void_p, c_int, c_char_p, c_char_p)(lambda *args: None)
         self.time = 0.0
 
@@ -255,7 +277,7 @@ class Fmi3(Fuzzer):
         instantiate = self.f("fmi3InstantiateCoSimulation", c_void_p, c_char_p, c_char_p,
                              c_char_p, c_bool, c_bool, c_bool, c_bool, POINTER(c_uint32),
                              c_size_t, c_void_p, c_void_p, c_void_p)
-        self.instance = instantiate(b"fuzz", contract.token().encode(), self.resources.encode(),
+        self.instance = instantiate(b"fuzz", self.target.token.encode(), self.resources.encode(),
                                     False, self.rng.choice((False, True)), False, False, None, 0,
                                     None, ctypes.cast(self._log, c_void_p), None)
 
@@ -357,7 +379,8 @@ def contract_sizes(kind: str) -> int:
 def known_crash(library, resources, fmi: int) -> None:
     """The sequence that once crashed: enter initialization, get a real, set mode = -1, get a
     real again."""
-    fuzzer = (Fmi3 if fmi == 3 else Fmi2)(library, resources, random.Random(0))
+    fuzzer = (Fmi3 if fmi == 3 else Fmi2)(library, resources, random.Random(0),
+                                          Target("controller"))
     fuzzer.instantiate()
     c, f = fuzzer.instance, fuzzer.f
     mode = contract.offsets()["mode"] if fmi == 2 else contract.fmi3_value_reference(0)
@@ -402,16 +425,18 @@ def _child(job) -> None:
 
 
 def run(binary: Path, resources: str, fmi: int, sequences: int, seed: int,
-        calls: int = 40) -> list[str]:
-    """Run `sequences` seeded sequences (and the known crash) in children; the problems."""
+        calls: int = 40, fmu: str = "controller") -> list[str]:
+    """Run `sequences` seeded sequences (and, on the controller, the known crash) in children;
+    the problems."""
     library = ctypes.CDLL(str(binary))
-    problems = []
-    jobs = [("known crash", lambda: known_crash(library, resources, fmi))]
+    problems, target = [], Target(fmu)
+    jobs = [("known crash", lambda: known_crash(library, resources, fmi))] \
+        if fmu == "controller" else []
     for k in range(sequences):
         rng = random.Random(seed * 1_000_003 + k)
         cls = Fmi3 if fmi == 3 else Fmi2
         jobs.append((f"sequence {k} (seed {seed})",
-                     lambda rng=rng: cls(library, resources, rng).run(calls)))
+                     lambda rng=rng: cls(library, resources, rng, target).run(calls)))
     for name, job in jobs:
         status = _child(job)
         if os.WIFSIGNALED(status):
@@ -421,35 +446,53 @@ def run(binary: Path, resources: str, fmi: int, sequences: int, seed: int,
     return problems
 
 
-def unpack(fmu: Path, folder: Path, fmi: int) -> tuple[Path, str]:
+def unpack(fmu: Path, folder: Path, fmi: int, identifier: str = "vic_controller") -> tuple[Path, str]:
     """The FMU's binary and resources folder, unzipped into `folder`."""
     import fmpy
 
     with zipfile.ZipFile(fmu) as z:
         z.extractall(folder)
     platform = fmpy.platform_tuple if fmi == 3 else fmpy.platform
-    binary = folder / "binaries" / platform / f"vic_controller{fmpy.sharedLibraryExtension}"
+    binary = folder / "binaries" / platform / f"{identifier}{fmpy.sharedLibraryExtension}"
     return binary, str(folder / "resources") + os.sep
 
 
-def _sanitized(fmi: int, folder: Path) -> Path:
+def _sanitized(fmi: int, folder: Path, fmu: str) -> Path:
     """The FMU's binary built with AddressSanitizer and UBSan."""
     from vic import resources
     from vic.controller import export
 
-    src = resources.fmu_sources()
+    if fmu == "controller":
+        src, spec = resources.fmu_sources(), export.CONTROLLER
+    else:
+        from vic.plant.export import PLANT, plant_sources
+
+        src, spec = plant_sources(), PLANT
     flags = ["-g", "-fno-omit-frame-pointer", "-fsanitize=address,undefined",
              "-fno-sanitize-recover=undefined"]
     objects = []
-    for name in export.sources(fmi):
-        base = export.GENERATED_CFLAGS if name in export.GENERATED else export.CFLAGS
+    for name in spec.sources(fmi):
+        base = export.GENERATED_CFLAGS if name in spec.generated else export.CFLAGS
         obj = folder / (Path(name).stem + ".o")
         subprocess.run(["cc", *base, *flags, f"-I{src}", f"-I{export.FMI_HEADERS}", "-c",
                         str(src / name), "-o", str(obj)], check=True)
         objects.append(str(obj))
-    out = folder / "vic_controller_sanitized.so"
+    out = folder / f"{spec.identifier}_sanitized.so"
     subprocess.run(["cc", "-shared", *flags, "-o", str(out), *objects, "-lm"], check=True)
     return out
+
+
+def unpack_fmu(fmu: str, schedule: Path, folder: Path, fmi: int) -> tuple[Path, str]:
+    """Export the controller FMU (with `schedule`) or the plant FMU into `folder`; its binary
+    and resources folder."""
+    if fmu == "controller":
+        from vic.controller.export import export
+
+        return unpack(export(schedule, folder / f"c{fmi}.fmu", fmi), folder / f"u{fmi}", fmi)
+    from vic.plant.export import MODEL_IDENTIFIER, export_plant
+
+    return unpack(export_plant(folder / f"p{fmi}.fmu", fmi), folder / f"v{fmi}", fmi,
+                  MODEL_IDENTIFIER)
 
 
 def main(argv: list[str]) -> int:
@@ -457,6 +500,7 @@ def main(argv: list[str]) -> int:
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--fmi", type=int, choices=(2, 3), action="append")
+    parser.add_argument("--fmu", choices=("controller", "plant"), default="controller")
     parser.add_argument("--sequences", type=int, default=300)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--sanitize", action="store_true")
@@ -466,26 +510,25 @@ def main(argv: list[str]) -> int:
     versions = args.fmi or [2, 3]
     if args.binary:
         problems = run(Path(args.binary), args.resources, versions[0], args.sequences,
-                       args.seed)
+                       args.seed, fmu=args.fmu)
         print("\n".join(problems) or f"FMI {versions[0]}: {args.sequences} sequences, no problem")
         return 1 if problems else 0
-    from vic.controller.export import export
-
     failed = 0
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         schedule = fuzz_schedule(tmp / "s.vics")
         for fmi in versions:
-            binary, res = unpack(export(schedule, tmp / f"c{fmi}.fmu", fmi), tmp / f"u{fmi}", fmi)
+            binary, res = unpack_fmu(args.fmu, schedule, tmp, fmi)
             env = dict(os.environ)
             if args.sanitize:
-                binary = _sanitized(fmi, tmp)
+                binary = _sanitized(fmi, tmp, args.fmu)
                 runtime = subprocess.run(["cc", "-print-file-name=libasan.so"], check=True,
                                          capture_output=True, text=True).stdout.strip()
                 env.update(LD_PRELOAD=runtime, ASAN_OPTIONS="detect_leaks=0:abort_on_error=1",
                            UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1")
             result = subprocess.run([sys.executable, __file__, "--binary", str(binary),
-                                     "--resources", res, "--fmi", str(fmi), "--sequences",
+                                     "--resources", res, "--fmi", str(fmi), "--fmu", args.fmu,
+                                     "--sequences",
                                      str(args.sequences), "--seed", str(args.seed)], env=env)
             failed |= result.returncode
     return 1 if failed else 0

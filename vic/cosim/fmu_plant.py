@@ -107,6 +107,7 @@ class FmuPlant:
         self._in = (ctypes.c_double * len(ins))()
         self._out = (ctypes.c_double * len(outs))()
         self.inputs = np.ctypeslib.as_array(self._in)  # tau (N), force (3), moment (3)
+        self._tau, self._wrench, self._applied = self.inputs[:n], self.inputs[n:], np.empty(n)
         self.state = np.ctypeslib.as_array(self._out)  # q (N), dq (N)
         size, double = ctypes.c_size_t, ctypes.c_double
         n_in, n_out = size(len(ins)), size(len(outs))
@@ -145,19 +146,21 @@ class FmuPlant:
     def step(self, tau) -> Report:
         """Apply tau (N,) N m (clipped at the peak torques in the FMU) and the pushes acting
         now for one time step."""
-        n, t = self.n_joints, self.time
-        self.inputs[:n] = tau
-        wrench = self.inputs[n:]
-        wrench[:] = 0.0
-        for start, stop, w in self._pushes:
-            if start <= t < stop:
-                wrench += w
+        t = self.time
+        self._tau[:] = tau
+        if self._pushes:
+            self._wrench[:] = 0.0
+            for start, stop, w in self._pushes:
+                if start <= t < stop:
+                    self._wrench += w
         if self._set_inputs() > 1 or self._do_step(t, self.time_step) > 1 \
                 or self._get_state() > 1:
             self._fail("a step")
         self._steps += 1
-        applied = np.clip(self.inputs[:n], -self.peak_torque, self.peak_torque)
-        return Report(applied, bool(np.any(applied != self.inputs[:n])))
+        applied = self._applied  # the FMU's clip, redone here (minimum, maximum: cheap)
+        np.minimum(np.maximum(self._tau, -self.peak_torque, out=applied), self.peak_torque,
+                   out=applied)
+        return Report(applied.copy(), applied.tobytes() != self._tau.tobytes())
 
     def _fail(self, what: str):
         raise PlantError("the plant FMU: " + ("; ".join(list(self.messages)[-3:])

@@ -1,0 +1,67 @@
+/* Time the plant FMU's doStep of 1 ms in C (plant_fmu_step: the generated forward dynamics,
+ * the stops, semi-implicit Euler), at several sub-step counts, side by side in one run.
+ * Usage: plant_step [STEPS] */
+#define _POSIX_C_SOURCE 199309L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include "plant_fmu.h"
+
+static double now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+/* us per 1 ms doStep with internal_step = 1 ms / sub_steps, under a PD torque that holds the
+ * start pose (fresh inputs every step, as from a controller). */
+static double run(int sub_steps, long steps) {
+    PlantFmu *p = plant_fmu_new(NULL, NULL, false);
+    p->v.r[R_INTERNAL_STEP] = 1e-3 / sub_steps;
+    p->v.machine = M_INIT;
+    plant_fmu_exit_initialization(p);
+    double t0 = now(), sink = 0;
+    for (long n = 0; n < steps; n++) {
+        for (int j = 0; j < PLANT_JOINTS; j++)
+            p->v.r[R_TAU + j] = 50.0 * (START_R[R_Q0 + j] - p->v.plant.q[j]) -
+                                5.0 * p->v.plant.dq[j] + 1e-3 * sin(1e-3 * n + j);
+        if (plant_fmu_step(p, p->v.plant.time, 1e-3) != ST_OK) {
+            fprintf(stderr, "doStep failed at step %ld\n", n);
+            exit(1);
+        }
+        sink += p->v.plant.q[0];
+    }
+    double us = (now() - t0) / steps * 1e6;
+    if (!isfinite(sink)) fprintf(stderr, "not finite\n");
+    plant_fmu_free(p);
+    return us;
+}
+
+int main(int argc, char **argv) {
+    long steps = argc > 1 ? atol(argv[1]) : 100000;
+    const int subs[] = {1, 2, 4};
+    const int rounds = 5;
+    double best[3] = {INFINITY, INFINITY, INFINITY}, worst[3] = {0, 0, 0};
+    double all[3][5];
+    for (int r = 0; r < rounds; r++)
+        for (int k = 0; k < 3; k++) {  /* alternated: the machine's noise spreads evenly */
+            double us = run(subs[k], steps);
+            all[k][r] = us;
+            best[k] = fmin(best[k], us);
+            worst[k] = fmax(worst[k], us);
+        }
+    printf("| sub-steps per 1 ms doStep | us per doStep (median of %d) | range | us per sub-step |\n",
+           rounds);
+    printf("| --- | --- | --- | --- |\n");
+    for (int k = 0; k < 3; k++) {
+        double *x = all[k];  /* median of 5: sort */
+        for (int i = 0; i < rounds; i++)
+            for (int j = i + 1; j < rounds; j++)
+                if (x[j] < x[i]) { double t = x[i]; x[i] = x[j]; x[j] = t; }
+        printf("| %d | %.2f | %.2f-%.2f | %.2f |\n", subs[k], x[rounds / 2], best[k], worst[k],
+               x[rounds / 2] / subs[k]);
+    }
+    return 0;
+}
