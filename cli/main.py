@@ -483,6 +483,27 @@ def export_plant(scenario: str | None, out: str, fmi: str, scalar: bool,
     click.echo(f"wrote {path} (FMI {fmi}.0 co-simulation, the {robot.title})")
 
 
+@main.command("export-system")
+@click.argument("scenario")
+@click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,
+              help="SSP file to write (.ssp).")
+@click.option("--fmi", type=click.Choice(["3", "2"]), default="2", show_default=True,
+              help="FMI version of both FMUs (FMI 3 ones with scalar variables).")
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
+              help="Set a key of the scenario, as `vic-run run --set`; repeatable.")
+def export_system(scenario: str, out: str, fmi: str, overrides: tuple) -> None:
+    """Write the whole loop of SCENARIO as an SSP 1.0 archive: the controller FMU and the
+    plant FMU wired together, the scenario's values as parameters (docs/ssp.md)."""
+    from vic.scenario import load
+    from vic.workflows.system import export_system as build
+
+    loaded = load(scenario, overrides)
+    if Path(out).suffix != ".ssp":
+        raise click.BadParameter(f"{out}: an SSP file's name ends in .ssp", param_hint="'-o'")
+    path = build(loaded, out, int(fmi))
+    click.echo(f"wrote {path} (SSP 1.0: controller and plant, FMI {fmi}.0)")
+
+
 @main.command("plot-stiffness")
 @click.argument("schedule_files", nargs=-1, required=True, type=click.Path())
 @click.option("-o", "--out", type=click.Path(dir_okay=False), required=True,

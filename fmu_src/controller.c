@@ -103,9 +103,24 @@ Status controller_check(Controller *c, unsigned allowed, const char *function) {
     return ST_ERROR;
 }
 
-const VarInfo *controller_variable_fmi3(unsigned vr) {
-    if (vr < 1 || vr > N_VARIABLES) return NULL;
-    return &VARIABLES[vr - 1];
+const VarInfo *controller_variable_fmi3(unsigned vr, unsigned *first, unsigned *count) {
+    if (vr >= 1 && vr <= N_VARIABLES) {
+        *first = 0;
+        *count = VARIABLES[vr - 1].count;
+        return &VARIABLES[vr - 1];
+    }
+    static const unsigned BASES[] = {SCALAR_BASE_FLOAT64, SCALAR_BASE_INT32, SCALAR_BASE_BOOLEAN,
+                                     SCALAR_BASE_STRING};  /* by VarType */
+    for (size_t k = 0; k < N_VARIABLES; k++) {  /* the scalar interface: one element */
+        const VarInfo *var = &VARIABLES[k];
+        unsigned base = BASES[var->type];
+        if (vr >= base + var->offset && vr < base + var->offset + var->count) {
+            *first = vr - base - var->offset;
+            *count = 1;
+            return var;
+        }
+    }
+    return NULL;
 }
 
 Status controller_check_set(Controller *c, const VarInfo *var) {

@@ -72,7 +72,9 @@ Status controller_step(Controller *c, double time, double step);
  * joints whose torque a limit clamped. */
 Status controller_torque_jacobian(Controller *c);
 
-const VarInfo *controller_variable_fmi3(unsigned vr);
+/* The variable an FMI 3 value reference names: all its elements (first 0, count its count),
+ * or one (the scalar interface: SCALAR_BASE_<TYPE> + offset); NULL if none. */
+const VarInfo *controller_variable_fmi3(unsigned vr, unsigned *first, unsigned *count);
 /* Check a value before it is set: finite, and the variable settable in this state. */
 Status controller_check_set(Controller *c, const VarInfo *var);
 Status controller_set_real(Controller *c, const VarInfo *var, size_t first, const double *x,

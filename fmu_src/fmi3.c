@@ -96,9 +96,11 @@ fmi3Status fmi3Reset(fmi3Instance instance) {
     return fmi3OK;
 }
 
-/* Resolve a value reference of the given type, or log why not. */
-static const VarInfo *lookup(Controller *c, fmi3ValueReference vr, VarType type) {
-    const VarInfo *var = controller_variable_fmi3(vr);
+/* Resolve a value reference of the given type (its elements first .. first + count - 1), or
+ * log why not. */
+static const VarInfo *lookup(Controller *c, fmi3ValueReference vr, VarType type,
+                             unsigned *first, unsigned *count) {
+    const VarInfo *var = controller_variable_fmi3(vr, first, count);
     if (!var || var->type != type) {
         controller_log(c, ST_ERROR, "value reference %u is not a variable of this type", vr);
         return NULL;
@@ -127,11 +129,12 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
             values[k++] = C->v.time;
             continue;
         }
-        const VarInfo *var = lookup(C, vr[n], T_FLOAT64);
+        unsigned first, count;
+        const VarInfo *var = lookup(C, vr[n], T_FLOAT64, &first, &count);
         if (!var) return fmi3Error;
-        if (k + var->count > nValues) return too_few(C);
-        if (controller_get_real(C, var, 0, &values[k], var->count) != ST_OK) return fmi3Error;
-        k += var->count;
+        if (k + count > nValues) return too_few(C);
+        if (controller_get_real(C, var, first, &values[k], count) != ST_OK) return fmi3Error;
+        k += count;
     }
     return k == nValues ? fmi3OK : too_few(C);
 }
@@ -142,11 +145,12 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
     if ((nvr && !vr) || (nValues && !values)) return null_array(C);
     size_t k = 0;
     for (size_t n = 0; n < nvr; n++) {
-        const VarInfo *var = lookup(C, vr[n], T_FLOAT64);
+        unsigned first, count;
+        const VarInfo *var = lookup(C, vr[n], T_FLOAT64, &first, &count);
         if (!var || controller_check_set(C, var) != ST_OK) return fmi3Error;
-        if (k + var->count > nValues) return too_few(C);
-        if (controller_set_real(C, var, 0, &values[k], var->count) != ST_OK) return fmi3Error;
-        k += var->count;
+        if (k + count > nValues) return too_few(C);
+        if (controller_set_real(C, var, first, &values[k], count) != ST_OK) return fmi3Error;
+        k += count;
     }
     return k == nValues ? fmi3OK : too_few(C);
 }
@@ -157,9 +161,10 @@ fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference vr[], si
     if ((nvr && !vr) || (nValues && !values)) return null_array(C);
     if (nvr != nValues) return too_few(C);
     for (size_t n = 0; n < nvr; n++) {
-        const VarInfo *var = lookup(C, vr[n], T_INT32);
+        unsigned first, count;
+        const VarInfo *var = lookup(C, vr[n], T_INT32, &first, &count);
         if (!var) return fmi3Error;
-        values[n] = C->v.i[var->offset];
+        values[n] = C->v.i[var->offset + first];
     }
     return fmi3OK;
 }
@@ -170,9 +175,10 @@ fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference vr[], si
     if ((nvr && !vr) || (nValues && !values)) return null_array(C);
     if (nvr != nValues) return too_few(C);
     for (size_t n = 0; n < nvr; n++) {
-        const VarInfo *var = lookup(C, vr[n], T_INT32);
+        unsigned first, count;
+        const VarInfo *var = lookup(C, vr[n], T_INT32, &first, &count);
         if (!var || controller_check_set(C, var) != ST_OK ||
-            controller_set_integer(C, var, 0, values[n]) != ST_OK)
+            controller_set_integer(C, var, first, values[n]) != ST_OK)
             return fmi3Error;
     }
     return fmi3OK;
@@ -184,13 +190,14 @@ fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], 
     if ((nvr && !vr) || (nValues && !values)) return null_array(C);
     size_t k = 0;
     for (size_t n = 0; n < nvr; n++) {
-        const VarInfo *var = lookup(C, vr[n], T_BOOLEAN);
+        unsigned first, count;
+        const VarInfo *var = lookup(C, vr[n], T_BOOLEAN, &first, &count);
         if (!var) return fmi3Error;
-        if (k + var->count > nValues) return too_few(C);
+        if (k + count > nValues) return too_few(C);
         if (var->causality == C_OUTPUT && C->v.machine != M_INSTANTIATED &&
             controller_outputs(C) != ST_OK)
             return fmi3Error;
-        for (unsigned e = 0; e < var->count; e++) values[k++] = C->v.b[var->offset + e];
+        for (unsigned e = 0; e < count; e++) values[k++] = C->v.b[var->offset + first + e];
     }
     return k == nValues ? fmi3OK : too_few(C);
 }
@@ -201,10 +208,11 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], 
     if ((nvr && !vr) || (nValues && !values)) return null_array(C);
     size_t k = 0;
     for (size_t n = 0; n < nvr; n++) {
-        const VarInfo *var = lookup(C, vr[n], T_BOOLEAN);
+        unsigned first, count;
+        const VarInfo *var = lookup(C, vr[n], T_BOOLEAN, &first, &count);
         if (!var || controller_check_set(C, var) != ST_OK) return fmi3Error;
-        if (k + var->count > nValues) return too_few(C);
-        for (unsigned e = 0; e < var->count; e++) C->v.b[var->offset + e] = values[k++];
+        if (k + count > nValues) return too_few(C);
+        for (unsigned e = 0; e < count; e++) C->v.b[var->offset + first + e] = values[k++];
         C->outputs_valid = false;
     }
     return k == nValues ? fmi3OK : too_few(C);
@@ -216,7 +224,8 @@ fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference vr[], s
     if ((nvr && !vr) || (nValues && !values)) return null_array(C);
     if (nvr != nValues) return too_few(C);
     for (size_t n = 0; n < nvr; n++) {
-        if (!lookup(C, vr[n], T_STRING)) return fmi3Error;
+        unsigned first, count;
+        if (!lookup(C, vr[n], T_STRING, &first, &count)) return fmi3Error;
         values[n] = C->v.schedule;
     }
     return fmi3OK;
@@ -228,7 +237,8 @@ fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference vr[], s
     if ((nvr && !vr) || (nValues && !values)) return null_array(C);
     if (nvr != nValues) return too_few(C);
     for (size_t n = 0; n < nvr; n++) {
-        const VarInfo *var = lookup(C, vr[n], T_STRING);
+        unsigned first, count;
+        const VarInfo *var = lookup(C, vr[n], T_STRING, &first, &count);
         if (!var || controller_check_set(C, var) != ST_OK) return fmi3Error;
         if (controller_set_schedule(C, values[n]) != ST_OK) return fmi3Error;
     }
@@ -282,19 +292,21 @@ fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueRe
     if (controller_torque_jacobian(C) != ST_OK) return fmi3Error;
     size_t out = 0;
     for (size_t u = 0; u < nUnknowns; u++) {
-        const VarInfo *var = lookup(C, unknowns[u], T_FLOAT64);
+        unsigned first, count;
+        const VarInfo *var = lookup(C, unknowns[u], T_FLOAT64, &first, &count);
         if (!var || var->offset != R_TAU) {
             controller_log(C, ST_ERROR, "directional derivatives are provided of tau only");
             return fmi3Error;
         }
-        for (unsigned e = 0; e < var->count; e++, out++) {
+        for (unsigned e = first; e < first + count; e++, out++) {
             if (out >= nSensitivity) return too_few(C);
             double sum = 0;
             size_t s = 0;
             for (size_t k = 0; k < nKnowns; k++) {
-                const VarInfo *known = lookup(C, knowns[k], T_FLOAT64);
+                unsigned known_first, known_count;
+                const VarInfo *known = lookup(C, knowns[k], T_FLOAT64, &known_first, &known_count);
                 if (!known) return fmi3Error;
-                for (unsigned j = 0; j < known->count; j++, s++) {
+                for (unsigned j = known_first; j < known_first + known_count; j++, s++) {
                     double d;
                     if (s >= nSeed) return too_few(C);
                     if (controller_torque_derivative(C, e, known->offset + j, &d) != ST_OK)

@@ -97,6 +97,7 @@ class Scenario:
     robot: Robot = WAM
     overrides: tuple[str, ...] = ()  # the "KEY=VALUE" it was loaded with (vic-run run --set)
     plant: str = "pybullet"  # [plant] kind, one of PLANTS
+    coupling: str = "gauss-seidel"  # [plant] coupling, one of COUPLINGS
 
     def papers_law(self) -> Scenario:
         """This scenario as the paper runs it: Eq. (21) repels the TCP alone (avoid_arm off),
@@ -250,10 +251,14 @@ class Checker:
 
 TOP = {"name", "description", "duration", "step", "seed", "output", "robot", "controller",
        "obstacles", "pushes", "pauses", "scene", "plant"}
-PLANT = {"kind"}
+PLANT = {"kind", "coupling"}
 # the plants a run can use: PyBullet (contact, the head, rendering) or the plant FMU
 # (vic.plant.export: the same arm's dynamics, no contact)
 PLANTS = ("pybullet", "fmu")
+# how the runner couples the controller and the plant each step (docs/scenarios.md): the
+# controller's torque of the plant's present state (Gauss-Seidel), or, as fixed-step masters
+# such as libcosim and ecos do, every unit stepping on the values exchanged after the last step
+COUPLINGS = ("gauss-seidel", "jacobi")
 ROBOT = {"start", "joint_damping", "name", "urdf", "base_link", "tool_link", "ready",
          "packages", "tool_offset", "tool_rpy"}
 CONTROLLER = {"mode", "schedule", "demonstrations", "period", "condition", "split_units"}  # and the FMU's
@@ -433,6 +438,10 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
 
     scene = c.table(data.get("scene", {}), ("scene",), SCENE)
     plant = _plant_kind(c, data, robot, obstacles, pushes)
+    coupling = c.string(data.get("plant", {}), ("plant", "coupling"), COUPLINGS[0])
+    if coupling not in COUPLINGS:
+        c.fail(("plant", "coupling"), f"expected one of {', '.join(map(repr, COUPLINGS))}, "
+               f"got {coupling!r}")
     name = c.string(data, ("name",), path.stem)
     # the default log goes under the current directory; a given one is beside the scenario
     output = (path.parent / c.string(data, ("output",))).resolve() if "output" in data \
@@ -455,7 +464,7 @@ def parse(text: str, data: dict, path: Path) -> Scenario:
         pauses=tuple(pauses),
         mouth=c.vector(scene, ("scene", "mouth"), 3) if "mouth" in scene else None,
         mouth_waypoints=_mouth_waypoints(c, scene),
-        glass=held_glass(c, scene), robot=robot, plant=plant)
+        glass=held_glass(c, scene), robot=robot, plant=plant, coupling=coupling)
 
 
 def _plant_kind(c: Checker, data: dict, robot: Robot, obstacles, pushes) -> str:

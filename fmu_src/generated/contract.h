@@ -22,6 +22,11 @@
 #define OBSTACLE_ACTIVE 4
 
 #define VIC_TOKEN "{3192e59b-f07c-5d97-a375-39586907b491}"
+/* FMI 3 value references of the scalar interface: a type's base + offset */
+#define SCALAR_BASE_FLOAT64 1000000u
+#define SCALAR_BASE_INT32 2000000u
+#define SCALAR_BASE_BOOLEAN 3000000u
+#define SCALAR_BASE_STRING 4000000u
 
 #define I_MODE 0
 #define B_ONLINE_STIFFNESS 0

@@ -283,6 +283,17 @@ def fmi3_value_reference(index: int) -> int:
     return index + 1  # 0 is the independent variable `time`
 
 
+# FMI 3 value references of the scalar interface (export's `scalar`, for SSP 1.0): one per
+# element, the type's base + the element's offset in its value array
+SCALAR_BASE = {"Float64": 1_000_000, "Int32": 2_000_000, "Boolean": 3_000_000,
+               "String": 4_000_000}
+
+
+def fmi3_scalar_value_reference(v: Var, element: int, n: int = N_JOINTS) -> int:
+    """The scalar interface's value reference of element `element` of variable v (n joints)."""
+    return SCALAR_BASE[v.type] + offsets(n)[v.name] + element
+
+
 def _c_name(name: str) -> str:
     return name.replace(".", "_").upper()
 
@@ -301,7 +312,10 @@ def _c_variables(robot) -> list[str]:
     sizes = {t: 0 for t in TYPE_ARRAY}
     for v in variables(robot):
         sizes[v.type] += v.count
-    lines = [f'#define VIC_TOKEN "{token(robot)}"', ""]
+    lines = [f'#define VIC_TOKEN "{token(robot)}"',
+             "/* FMI 3 value references of the scalar interface: a type's base + offset */",
+             *(f"#define SCALAR_BASE_{kind.upper()} {base}u" for kind, base in SCALAR_BASE.items()),
+             ""]
     for v in variables(robot):
         define = f"#define {TYPE_ARRAY[v.type].upper()}_{_c_name(v.name)} {off[v.name]}"
         lines.append(define + (f"  /* {v.name}[{v.count}] */" if v.count > 1 else ""))

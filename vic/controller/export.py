@@ -207,10 +207,12 @@ def _describe(robot) -> str:
             f"{', '.join(robot.joint_names)}")
 
 
-def model_description_fmi3(stop_time: float, robot=None) -> str:
+def model_description_fmi3(stop_time: float, robot=None, scalar: bool = False) -> str:
     """modelDescription.xml of FMI 3.0 for `robot` (default the WAM); `stop_time` (s) is the
-    schedule's end."""
+    schedule's end. `scalar`: one variable per element, named as FMI 2 names them (value
+    references contract.SCALAR_BASE[type] + offset), which SSP 1.0 can connect."""
     robot = _robot(robot)
+    n = len(robot.joint_names)
     root = ET.Element("fmiModelDescription", fmiVersion="3.0", modelName=MODEL_IDENTIFIER,
                       instantiationToken=V.token(robot),
                       generationTool=f"vic {vic.__version__}",
@@ -223,23 +225,32 @@ def model_description_fmi3(stop_time: float, robot=None) -> str:
     variables = ET.SubElement(root, "ModelVariables")
     ET.SubElement(variables, "Float64", name="time", valueReference="0",
                   causality="independent", variability="continuous")
+    outputs = []
     for k, v in enumerate(V.variables(robot)):
-        attrs = {"name": v.name, "valueReference": str(V.fmi3_value_reference(k)),
-                 "causality": v.causality, "variability": v.variability,
+        attrs = {"causality": v.causality, "variability": v.variability,
                  "description": v.description}
         if v.unit and v.type == "Float64":
             attrs["unit"] = v.unit
-        if v.starts() and v.type != "String":
-            attrs["start"] = " ".join(start_text(v, x) for x in v.starts())
         attrs.update(range_attributes(v))
-        elem = ET.SubElement(variables, v.type, attrs)
-        if v.type == "String":
-            ET.SubElement(elem, "Start", value=str(v.start))
-        if v.count > 1:
-            ET.SubElement(elem, "Dimension", start=str(v.count))
+        if scalar:
+            elements = [(name, str(V.fmi3_scalar_value_reference(v, e, n)),
+                         v.starts()[e] if v.starts() else None)
+                        for e, name in enumerate(v.fmi2_names())]
+        else:
+            starts = " ".join(start_text(v, x) for x in v.starts()) if v.starts() else None
+            elements = [(v.name, str(V.fmi3_value_reference(k)), starts)]
+        for name, vr, start in elements:
+            element_attrs = {"name": name, "valueReference": vr, **attrs}
+            if start is not None and v.type != "String":
+                element_attrs["start"] = start if not scalar else start_text(v, start)
+            elem = ET.SubElement(variables, v.type, element_attrs)
+            if v.type == "String":
+                ET.SubElement(elem, "Start", value=str(v.start))
+            if v.count > 1 and not scalar:
+                ET.SubElement(elem, "Dimension", start=str(v.count))
+            if v.causality == "output":
+                outputs.append(vr)
     structure = ET.SubElement(root, "ModelStructure")
-    outputs = [str(V.fmi3_value_reference(k)) for k, v in enumerate(V.variables())
-               if v.causality == "output"]
     for tag in ("Output", "InitialUnknown"):
         for vr in outputs:
             ET.SubElement(structure, tag, valueReference=vr)
@@ -346,14 +357,14 @@ def robot_sources(robot=None) -> Path:
 
 
 def export(schedule: str | Path, out: str | Path, fmi: int = 3, src: Path | None = None,
-           robot=None) -> Path:
+           robot=None, scalar: bool = False) -> Path:
     """Write the controller FMU of `robot` (default the WAM) with `schedule` as its resource,
     built from the C sources in `src` (default: the robot's, robot_sources); return its
-    path."""
+    path. `scalar`: an FMI 3 model description with one variable per element (for SSP)."""
     src = robot_sources(robot) if src is None else Path(src)
     binary = build_binary(fmi, src)
     stop_time = _schedule_end(Path(schedule))
-    description = (model_description_fmi3(stop_time, robot) if fmi == 3
+    description = (model_description_fmi3(stop_time, robot, scalar) if fmi == 3
                    else model_description_fmi2(stop_time, robot))
     files = {"modelDescription.xml": description.encode(),
              binary_path(fmi): binary.read_bytes(),

@@ -216,6 +216,16 @@ class FmuController:
                 or self._get_real() > 1 or self._get_sat() > 1:  # worse than a warning
             self._fail("an FMU call")
 
+    def send(self, bools_changed: bool = True) -> None:
+        """Send the inputs only (Jacobi coupling: the outputs are read after the step)."""
+        if self._set_real() > 1 or (bools_changed and self._set_bool() > 1):
+            self._fail("an FMU call")
+
+    def receive(self) -> None:
+        """Read the outputs only."""
+        if self._get_real() > 1 or self._get_sat() > 1:
+            self._fail("an FMU call")
+
     def do_step(self, time: float, step: float) -> None:
         if self._do_step(time, step) > 1:
             self._fail("doStep")

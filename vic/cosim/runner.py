@@ -1,7 +1,11 @@
-"""Run a scenario: the controller FMU and the PyBullet WAM, coupled step by step (docs/scenarios.md).
+"""Run a scenario: the controller FMU and the plant (PyBullet's arm, or the plant FMU), coupled
+step by step (docs/scenarios.md).
 
-Each step: read the plant's joint state, give it to the FMU with the scripted obstacles and
-pause flag, read the torque, step the plant with it, then doStep the FMU. The FMU is the
+Each step (Gauss-Seidel, the default): read the plant's joint state, give it to the FMU with the
+scripted obstacles and pause flag, read the torque, step the plant with it, then doStep the
+FMU. With `[plant] coupling = "jacobi"`, as fixed-step masters do (docs/ssp.md): the plant
+steps on the torque the FMU gave after its last step (at the start: its torque of the start
+state), the FMU steps on the plant's present state, then its torque is read. The FMU is the
 only controller; the runner scripts the world and writes every step as a row
 (vic.cosim.row) into a sink: `sink.row()` is the next row to fill, `sink.commit()` ends it
 (vic.logs.recorder.Recorder logs them). The same scenario gives the same rows.
@@ -204,6 +208,7 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
         active_in, pause_in = controller.flag("obstacle.active"), controller.flag("pause")
         fmu_out, tau_out = controller.outputs, controller.out("tau")
         n_obs, step = len(scenario.obstacles), scenario.step
+        jacobi, held = scenario.coupling == "jacobi", np.zeros(len(tau_out))
         # the moving mouth ([scene] mouth_waypoints): into the FMU when it conditions on it
         mouth_in = [controller.input(f"mouth.{a}") for a in "xyz"] \
             if mouth_inputs(scenario) else None
@@ -236,12 +241,22 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
                             axis[0] = value
                     if scene and k % OBSTACLES_EVERY == 0:
                         wam.move_head(mouths[i])
-                controller.evaluate(changed[i])
                 if solid and moves[i]:
                     for j, where in zip(solid, placed[i]):
                         wam.move_obstacle(scenario.obstacles[j].name, where)
-                report = wam.step(tau_out)
-                controller.do_step(k * step, step)
+                if jacobi:  # every unit steps on the values of the last exchange
+                    controller.send(changed[i])
+                    if k == 0:  # the initial exchange: the controller's torque at the start
+                        controller.receive()
+                        held[:] = tau_out
+                    report = wam.step(held)
+                    controller.do_step(k * step, step)
+                    controller.receive()  # its torque after its step, for the next
+                    held[:] = tau_out
+                else:  # the torque of the present state, then both step
+                    controller.evaluate(changed[i])
+                    report = wam.step(tau_out)
+                    controller.do_step(k * step, step)
                 row = sink.row()
                 row[state] = qdq
                 row[applied] = report.applied
