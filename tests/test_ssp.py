@@ -11,12 +11,12 @@ import zipfile
 
 import numpy as np
 import pytest
-from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd
+from fmpy.ssp.ssd import read_ssd
 
 from vic.logs.reader import read
 from vic.scenario import load
 from vic.workflows.run import run
-from vic.workflows.system import OSP, SSD
+from vic.workflows.system import OSP, SSD, fmpy_parameters
 
 pytestmark = pytest.mark.skipif(not shutil.which("cc"), reason="needs a C compiler")
 JACOBI = ['plant.kind="fmu"', 'plant.coupling="jacobi"']
@@ -68,9 +68,7 @@ def test_the_archive_is_schema_valid_and_wires_the_loop(exported, fmi):
 
 
 def _ecos_library() -> bool:
-    return ctypes.util.find_library("tbb") is not None or any(
-        (p / "libtbb.so.12").exists() for p in map(__import__("pathlib").Path,
-                                                    ("/usr/lib/x86_64-linux-gnu", "/usr/lib")))
+    return ctypes.util.find_library("tbb") is not None  # libtbb.so.12, which ecos links
 
 
 @pytest.mark.parametrize("fmi", ["2", "3"])
@@ -124,20 +122,15 @@ def test_fmpy_runs_the_fmi2_archive_from_zero_inputs(exported):
     from fmpy.ssp.simulation import simulate_ssp
 
     tmp, log = exported
-    ssd = read_ssd(str(tmp / "loop2.ssp"))
-    parameters = ParameterSet(parameters=[
-        Parameter(name=f"{c.name}.{p.name}", type=p.type, value=p.value)
-        for c in ssd.system.elements for b in c.parameterBindings for s in b.parameterValues
-        for p in s.parameters])
     rows = simulate_ssp(str(tmp / "loop2.ssp"), stop_time=11.0, step_size=1e-3,
-                        parameter_set=parameters)
+                        parameter_set=fmpy_parameters(tmp / "loop2.ssp"))
     tau = np.array([rows[f"controller.tau[{j}]"][0] for j in range(1, 8)])
     peak = np.array(load("give_water").robot.torque_limits)
     assert np.allclose(np.abs(tau), peak)  # q = 0 at the first step: the peak torques
     # row k holds the values after step k: the state at the time of the log's row k + 1
     q = np.array([rows[f"plant.q[{j}]"][len(log.t) - 2] for j in range(1, 8)])
     assert np.all(np.isfinite(q))
-    assert np.abs(q - log.q[-1])[:4].max() < 5e-3  # the arm; measured 1.9 mm-rad, not 1e-3
+    assert np.abs(q - log.q[-1])[:4].max() < 5e-3  # the arm (measured: 1.9e-3 rad; the wrist 3e-2)
 
 
 @pytest.mark.parametrize("scenario, sets, key", [

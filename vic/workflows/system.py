@@ -148,6 +148,18 @@ def system_description(scenario: Scenario, q0: np.ndarray) -> str:
     return xml_text(root)
 
 
+def fmpy_parameters(path: str | Path):
+    """The archive's parameter sets as the one `fmpy.ssp.simulation.simulate_ssp` takes
+    (`parameter_set=`: names prefixed with their component), which it does not read itself."""
+    from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd
+
+    ssd = read_ssd(str(path))
+    return ParameterSet(parameters=[
+        Parameter(name=f"{c.name}.{p.name}", type=p.type, value=p.value)
+        for c in ssd.system.elements for b in c.parameterBindings for s in b.parameterValues
+        for p in s.parameters])
+
+
 def export_system(scenario: Scenario, out: str | Path, fmi: int = 3) -> Path:
     """Write the SSP of the scenario's loop to `out` (FMI `fmi` FMUs); return its path."""
     refuse_what_moves(scenario)
