@@ -20,8 +20,9 @@ from pathlib import Path
 import vic
 from vic import cache, resources
 from vic.controller import export as controller_export
-from vic.controller.export import (CSources, binary_path, build_binary, common_elements,
-                                   pack, range_attributes, start_text, xml_text)
+from vic.controller.export import (CSources, build_binary, common_elements, fmu_files,
+                                   model_structure, pack, range_attributes, start_text,
+                                   xml_text)
 from vic.plant import codegen, contract
 
 MODEL_IDENTIFIER = "vic_plant"
@@ -137,10 +138,7 @@ def model_description_fmi3(robot=None, scalar: bool = False, stop_time: float = 
                 ET.SubElement(element, "Dimension", start=str(v.count))
             if v.causality == "output":
                 outputs.append(vr)
-    structure = ET.SubElement(root, "ModelStructure")
-    for tag in ("Output", "InitialUnknown"):
-        for vr in outputs:
-            ET.SubElement(structure, tag, valueReference=vr)
+    model_structure(root, outputs, 3)
     return xml_text(root)
 
 
@@ -168,20 +166,7 @@ def model_description_fmi2(robot=None, stop_time: float = STOP_TIME) -> str:
         ET.SubElement(element, "Real", _attributes(v, start))
         if v.causality == "output":
             outputs.append(index)
-    structure = ET.SubElement(root, "ModelStructure")
-    for tag in ("Outputs", "InitialUnknowns"):
-        group = ET.SubElement(structure, tag)
-        for i in outputs:
-            ET.SubElement(group, "Unknown", index=str(i))
-    return xml_text(root)
-
-
-def _build_description() -> str:
-    root = ET.Element("fmiBuildDescription", fmiVersion="3.0")
-    config = ET.SubElement(root, "BuildConfiguration", modelIdentifier=MODEL_IDENTIFIER)
-    files = ET.SubElement(config, "SourceFileSet", language="C99")
-    for name in PLANT.sources(3):
-        ET.SubElement(files, "SourceFile", name=name)
+    model_structure(root, outputs, 2)
     return xml_text(root)
 
 
@@ -193,10 +178,4 @@ def export_plant(out: str | Path, fmi: int = 3, robot=None, *, scalar: bool = Fa
     binary = build_binary(fmi, src, PLANT)
     description = (model_description_fmi3(robot, scalar, stop_time) if fmi == 3
                    else model_description_fmi2(robot, stop_time))
-    files = {"modelDescription.xml": description.encode(),
-             binary_path(fmi, MODEL_IDENTIFIER): binary.read_bytes()}
-    files.update({f"sources/{name}": (src / name).read_bytes()
-                  for name in (*PLANT.sources(fmi), *PLANT.headers)})
-    if fmi == 3:
-        files["sources/buildDescription.xml"] = _build_description().encode()
-    return pack(out, files, [], "FMU")
+    return pack(out, fmu_files(PLANT, fmi, src, description, binary), [], "FMU")

@@ -250,10 +250,7 @@ def model_description_fmi3(stop_time: float, robot=None, scalar: bool = False) -
                 ET.SubElement(elem, "Dimension", start=str(v.count))
             if v.causality == "output":
                 outputs.append(vr)
-    structure = ET.SubElement(root, "ModelStructure")
-    for tag in ("Output", "InitialUnknown"):
-        for vr in outputs:
-            ET.SubElement(structure, tag, valueReference=vr)
+    model_structure(root, outputs, 3)
     return xml_text(root)
 
 
@@ -291,21 +288,44 @@ def model_description_fmi2(stop_time: float, robot=None) -> str:
                           attrs)
             if v.causality == "output":
                 outputs.append(index)
+    model_structure(root, outputs, 2)
+    return xml_text(root)
+
+
+def model_structure(root: ET.Element, outputs: list[str], fmi: int) -> None:
+    """The ModelStructure of a model description: the outputs, also the initial unknowns
+    (FMI 3: by value reference; FMI 2: by index in ModelVariables)."""
     structure = ET.SubElement(root, "ModelStructure")
+    if fmi == 3:
+        for tag in ("Output", "InitialUnknown"):
+            for vr in outputs:
+                ET.SubElement(structure, tag, valueReference=vr)
+        return
     for tag in ("Outputs", "InitialUnknowns"):
         group = ET.SubElement(structure, tag)
         for i in outputs:
             ET.SubElement(group, "Unknown", index=str(i))
-    return xml_text(root)
 
 
-def build_description() -> str:
+def build_description(spec: CSources = CONTROLLER) -> str:
+    """sources/buildDescription.xml (FMI 3) of the FMU `spec`."""
     root = ET.Element("fmiBuildDescription", fmiVersion="3.0")
-    config = ET.SubElement(root, "BuildConfiguration", modelIdentifier=MODEL_IDENTIFIER)
+    config = ET.SubElement(root, "BuildConfiguration", modelIdentifier=spec.identifier)
     files = ET.SubElement(config, "SourceFileSet", language="C99")
-    for name in sources(3):
+    for name in spec.sources(3):
         ET.SubElement(files, "SourceFile", name=name)
     return xml_text(root)
+
+
+def fmu_files(spec: CSources, fmi: int, src: Path, description: str, binary: Path) -> dict:
+    """An FMU's files but its resources: the model description, the binary, the C sources."""
+    files = {"modelDescription.xml": description.encode(),
+             binary_path(fmi, spec.identifier): binary.read_bytes()}
+    files.update({f"sources/{name}": (src / name).read_bytes()
+                  for name in (*spec.sources(fmi), *spec.headers)})
+    if fmi == 3:
+        files["sources/buildDescription.xml"] = build_description(spec).encode()
+    return files
 
 
 def xml_text(root: ET.Element) -> str:
@@ -366,13 +386,8 @@ def export(schedule: str | Path, out: str | Path, fmi: int = 3, src: Path | None
     stop_time = _schedule_end(Path(schedule))
     description = (model_description_fmi3(stop_time, robot, scalar) if fmi == 3
                    else model_description_fmi2(stop_time, robot))
-    files = {"modelDescription.xml": description.encode(),
-             binary_path(fmi): binary.read_bytes(),
-             "resources/schedule.vics": Path(schedule).read_bytes()}
-    files.update({f"sources/{name}": (src / name).read_bytes()
-                  for name in (*sources(fmi), *HEADERS)})
-    if fmi == 3:
-        files["sources/buildDescription.xml"] = build_description().encode()
+    files = fmu_files(CONTROLLER, fmi, src, description, binary)
+    files["resources/schedule.vics"] = Path(schedule).read_bytes()
     return pack(out, files, [schedule], "FMU")
 
 

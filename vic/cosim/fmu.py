@@ -56,6 +56,30 @@ def joint_count(md) -> int:
     return sum(v.name.startswith("q[") for v in md.modelVariables)  # FMI 2: its elements
 
 
+def instantiate(md, folder: str, fmi: int, name: str, messages: Messages):
+    """An FMU (FMI `fmi`, extracted into `folder`, model description `md`) instantiated as
+    `name` at t = 0 and in initialization mode, its log messages into `messages`; with the
+    logger callback, which must be kept alive as long as the FMU."""
+    kwargs = dict(unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName=name)
+    if fmi == 3:
+        fmu = FMU3Slave(guid=md.instantiationToken, **kwargs)
+        log = fmi3LogMessageCallback(lambda env, status, cat, msg: messages.append(msg.decode()))
+        fmu.instantiate(loggingOn=True, logMessage=log)
+        fmu.enterInitializationMode(startTime=0.0)
+        return fmu, log
+    fmu = FMU2Slave(guid=md.guid, **kwargs)
+    log = fmi2CallbackLoggerTYPE(lambda env, n, status, cat, msg: messages.append(msg.decode()))
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = log
+    callbacks.allocateMemory = defaultCallbacks.allocateMemory
+    callbacks.freeMemory = defaultCallbacks.freeMemory
+    fmu.instantiate(loggingOn=True, callbacks=callbacks)
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    return fmu, log
+
+
 class ControllerError(RunError):
     """The FMU refused a call; the message holds what it logged."""
 
@@ -87,27 +111,8 @@ class FmuController:
         md = read_model_description(self._dir)
         self.n_joints = joint_count(md)
         vr = {v.name: v.valueReference for v in md.modelVariables}
-        if fmi == 3:
-            self.fmu = FMU3Slave(guid=md.instantiationToken, unzipDirectory=self._dir,
-                                 modelIdentifier="vic_controller", instanceName="controller")
-            self._log = fmi3LogMessageCallback(
-                lambda env, status, cat, msg: self.messages.append(msg.decode()))
-            self.fmu.instantiate(loggingOn=True, logMessage=self._log)
-            self.fmu.enterInitializationMode()
-            names = lambda group: [vr[n] for n in group]  # noqa: E731
-        else:
-            self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._dir,
-                                 modelIdentifier="vic_controller", instanceName="controller")
-            self._log = fmi2CallbackLoggerTYPE(
-                lambda env, name, status, cat, msg: self.messages.append(msg.decode()))
-            callbacks = fmi2CallbackFunctions()
-            callbacks.logger = self._log
-            callbacks.allocateMemory = defaultCallbacks.allocateMemory
-            callbacks.freeMemory = defaultCallbacks.freeMemory
-            self.fmu.instantiate(loggingOn=True, callbacks=callbacks)
-            self.fmu.setupExperiment(startTime=0.0)
-            self.fmu.enterInitializationMode()
-            names = None
+        self.fmu, self._log = instantiate(md, self._dir, fmi, "controller", self.messages)
+        names = (lambda group: [vr[n] for n in group]) if fmi == 3 else None
         try:
             self._set_parameters(vr, parameters)
             self.fmu.exitInitializationMode()

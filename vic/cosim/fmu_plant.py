@@ -16,13 +16,10 @@ import tempfile
 import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback
 
-from vic.cosim.fmu import Messages
+from vic.cosim.fmu import Messages, instantiate
 from vic.errors import RunError
 from vic.plant import contract
-from vic.plant.export import MODEL_IDENTIFIER
 
 
 class PlantError(RunError):
@@ -55,7 +52,7 @@ class FmuPlant:
         self.peak_torque = np.asarray(peak_torque, float)
         self._pushes = [(p.start, p.start + p.duration, np.concatenate([p.force, p.torque]))
                         for p in pushes]
-        self._make(md)
+        self.fmu, self._log = instantiate(md, self._dir, fmi, "plant", self.messages)
         off = contract.offsets(n)
         try:
             self._set([off["q0"] + j for j in range(n)], q0)
@@ -65,28 +62,6 @@ class FmuPlant:
             self.close()
             raise PlantError("; ".join(self.messages) or "initialization failed") from None
         self._calls(off)
-
-    def _make(self, md) -> None:
-        if self.fmi == 3:
-            self.fmu = FMU3Slave(guid=md.instantiationToken, unzipDirectory=self._dir,
-                                 modelIdentifier=MODEL_IDENTIFIER, instanceName="plant")
-            self._log = fmi3LogMessageCallback(
-                lambda env, status, cat, msg: self.messages.append(msg.decode()))
-            self.fmu.instantiate(loggingOn=True, logMessage=self._log)
-            self.fmu.enterInitializationMode(startTime=0.0)
-            self._scalars = any(v.name == "q[1]" for v in md.modelVariables)
-        else:
-            self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._dir,
-                                 modelIdentifier=MODEL_IDENTIFIER, instanceName="plant")
-            self._log = fmi2CallbackLoggerTYPE(
-                lambda env, name, status, cat, msg: self.messages.append(msg.decode()))
-            callbacks = fmi2CallbackFunctions()
-            callbacks.logger = self._log
-            callbacks.allocateMemory = defaultCallbacks.allocateMemory
-            callbacks.freeMemory = defaultCallbacks.freeMemory
-            self.fmu.instantiate(loggingOn=True, callbacks=callbacks)
-            self.fmu.setupExperiment(startTime=0.0)
-            self.fmu.enterInitializationMode()
 
     def _refs(self, offsets) -> list[int]:
         """Value references of real-array elements: FMI 2's (the offsets), or FMI 3's, one
