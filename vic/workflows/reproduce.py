@@ -28,7 +28,7 @@ from vic.cosim.summary import orientation_error
 from vic.logs.reader import Run, read
 from vic.plots import run_figures
 from vic.scenario import Pause, Push, Scenario, load
-from vic.workflows import whole_arm
+from vic.workflows import plants, whole_arm
 from vic.workflows.run import run
 
 PHASES = ((0.0, 0.4, "approach"), (0.4, 0.7, "drinking"), (0.7, 1.0, "back-off"))
@@ -351,6 +351,9 @@ def _task_runs(folder: Path, names: dict[str, str]) -> dict[str, Scenario]:
     }
 
 
+# the task runs (_task_runs) compared on the two plants
+PLANT_RUNS = ("give_water", "give_water_latent", "one_obstacle", "push", "push_latent", "held",
+              "paused")
 PANDA = {"tag": "panda_", "give_water": "give_water_panda", "one_obstacle": "one_obstacle_panda",
          "push": "push_panda"}
 
@@ -458,6 +461,17 @@ def _anywhere(report: Report, runs: dict[str, Scenario]) -> None:
                after <= 0.008 and head.saturated_steps == 0)
 
 
+def _plants(report: Report, runs: dict[str, Scenario], logs: dict, agreements: dict) -> None:
+    """The robot's task runs again on the plant FMU (vic.workflows.plants)."""
+    rows = [plants.compare(name, runs[name], logs[name]) for name in PLANT_RUNS]
+    agreements[report.robot] = rows
+    worst_tcp, worst_gap = max(r.tcp for r in rows), max(r.clearance for r in rows)
+    report.add("the plant FMU runs as PyBullet's arm (no contact)",
+               "not addressed; target: TCP paths within 2 mm, clearances within 1 mm",
+               f"{len(rows)} runs: TCP paths {1e9 * worst_tcp:.1f} nm apart at most, "
+               f"clearances {1e9 * worst_gap:.1f} nm", all(r.holds for r in rows))
+
+
 def _learning(report: Report, folder: str, robot, figures: Path) -> None:
     demos = load_folder(resources.scenarios() / "demos" / folder)
     options = FitOptions.for_robot(robot)
@@ -473,7 +487,7 @@ def reproduce(out: str | Path, report_name: str = "report.md") -> Report:
     figures = {"wam": out / "figures", "panda": out / "figures" / "panda"}
     for folder in figures.values():
         folder.mkdir(parents=True, exist_ok=True)
-    report = Report()
+    report, agreements = Report(), {}
     with tempfile.TemporaryDirectory() as tmp:  # the logs: only the figures are kept
         wam_runs, panda_runs = _runs(Path(tmp)), _task_runs(Path(tmp), PANDA)
         for robot, folder, runs in (("wam", "give_water", wam_runs),
@@ -491,6 +505,7 @@ def reproduce(out: str | Path, report_name: str = "report.md") -> Report:
                         figures[robot])
             _tracking(report, {1: logs["give_water"], 2: logs["give_water_latent"]})
             _time_scaling(report, logs["held"], logs["paused"], HOLD, figures[robot])
+            _plants(report, runs, logs, agreements)
             if robot == "wam":
                 _on_path(report, logs["on_path"], logs["on_path_paper"], runs["on_path"])
                 _tank(report, logs["push_entering"], logs["push_entering_tank"])
@@ -501,6 +516,7 @@ def reproduce(out: str | Path, report_name: str = "report.md") -> Report:
                            figures[robot])
                 _anywhere(report, _anywhere_runs(Path(tmp)))
     report.robot = "wam"
+    report.sections.append(plants.table(agreements))
     (out / report_name).write_text(_markdown(report, out))
     return report
 
