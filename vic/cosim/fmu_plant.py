@@ -22,10 +22,6 @@ from vic.errors import RunError
 from vic.plant import contract
 
 
-class PlantError(RunError):
-    """The plant FMU refused a call; the message holds what it logged."""
-
-
 class Report:
     """What one step applied (the runner's view of ArmPlant's StepReport)."""
 
@@ -60,7 +56,7 @@ class FmuPlant:
             self.fmu.exitInitializationMode()
         except FMICallException:
             self.close()
-            raise PlantError("; ".join(self.messages) or "initialization failed") from None
+            raise RunError("; ".join(self.messages) or "initialization failed") from None
         self._calls(off)
 
     def _refs(self, offsets) -> list[int]:
@@ -138,7 +134,7 @@ class FmuPlant:
         return Report(applied.copy(), applied.tobytes() != self._tau.tobytes())
 
     def _fail(self, what: str):
-        raise PlantError("the plant FMU: " + ("; ".join(list(self.messages)[-3:])
+        raise RunError("the plant FMU: " + ("; ".join(list(self.messages)[-3:])
                                               or f"{what} failed"))
 
     def close(self) -> None:

@@ -32,29 +32,25 @@ COMPONENTS = {"controller": "resources/controller.fmu", "plant": "resources/plan
 FMU_TYPE = "application/x-fmu-sharedlibrary"
 
 
-class SystemExportError(InputError):
-    """The scenario cannot be exported as a static system; the message names the key."""
-
-
 def refuse_what_moves(scenario: Scenario) -> None:
-    """SystemExportError naming the first key of `scenario` a static SSP cannot carry."""
+    """InputError naming the first key of `scenario` a static SSP cannot carry."""
     where = f"{scenario.path}: export-system"
     for k, ob in enumerate(scenario.obstacles):
         key = f"obstacles[{k}]"
         if np.ptp(ob.waypoints[:, 1:], axis=0).max() > 0:
-            raise SystemExportError(f"{where}: {key} moves (velocity or waypoints): a system "
+            raise InputError(f"{where}: {key} moves (velocity or waypoints): a system "
                               "carries static obstacles only (their place as a parameter)")
         if ob.appear > 0 or np.isfinite(ob.disappear):
-            raise SystemExportError(f"{where}: {key}.appear/disappear: a system carries obstacles "
+            raise InputError(f"{where}: {key}.appear/disappear: a system carries obstacles "
                               "present the whole run")
         if ob.solid:
-            raise SystemExportError(f"{where}: {key}.solid: the plant FMU models no contact; make it a "
+            raise InputError(f"{where}: {key}.solid: the plant FMU models no contact; make it a "
                               f"ghost sphere (--set {key}.solid=false)")
     for table, what in (("pushes", scenario.pushes), ("pauses", scenario.pauses)):
         if what:
-            raise SystemExportError(f"{where}: {table}[0]: a system carries no scripted {table}")
+            raise InputError(f"{where}: {table}[0]: a system carries no scripted {table}")
     if scenario.mouth_waypoints is not None:
-        raise SystemExportError(f"{where}: scene.mouth_waypoints: a system carries the mouth where "
+        raise InputError(f"{where}: scene.mouth_waypoints: a system carries the mouth where "
                           "it is, not moving")
 
 
