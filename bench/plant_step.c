@@ -1,4 +1,4 @@
-/* Time the plant FMU's doStep of 1 ms in C (plant_fmu_step: the generated forward dynamics,
+/* Time the plant FMU's doStep of 1 ms in C (model_step of plant_fmu.c: the generated forward dynamics,
  * the stops, semi-implicit Euler), at several sub-step counts, side by side in one run.
  * Usage: plant_step [STEPS] */
 #define _POSIX_C_SOURCE 199309L
@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <time.h>
 
+#include "model.h"
 #include "plant_fmu.h"
 
 static double now(void) {
@@ -18,16 +19,16 @@ static double now(void) {
 /* us per 1 ms doStep with internal_step = 1 ms / sub_steps, under a PD torque that holds the
  * start pose (fresh inputs every step, as from a controller). */
 static double run(int sub_steps, long steps) {
-    PlantFmu *p = plant_fmu_new(NULL, NULL, false);
+    PlantFmu *p = model_new(NULL, NULL, NULL, false);
     p->v.r[R_INTERNAL_STEP] = 1e-3 / sub_steps;
     p->v.machine = M_INIT;
-    plant_fmu_exit_initialization(p);
+    model_exit_initialization(p);
     double t0 = now(), sink = 0;
     for (long n = 0; n < steps; n++) {
         for (int j = 0; j < PLANT_JOINTS; j++)
             p->v.r[R_TAU + j] = 50.0 * (START_R[R_Q0 + j] - p->v.plant.q[j]) -
                                 5.0 * p->v.plant.dq[j] + 1e-3 * sin(1e-3 * n + j);
-        if (plant_fmu_step(p, p->v.plant.time, 1e-3) != ST_OK) {
+        if (model_step(p, p->v.plant.time, 1e-3) != ST_OK) {
             fprintf(stderr, "doStep failed at step %ld\n", n);
             exit(1);
         }
@@ -35,7 +36,7 @@ static double run(int sub_steps, long steps) {
     }
     double us = (now() - t0) / steps * 1e6;
     if (!isfinite(sink)) fprintf(stderr, "not finite\n");
-    plant_fmu_free(p);
+    model_free(p);
     return us;
 }
 

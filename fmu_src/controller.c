@@ -61,10 +61,6 @@ void controller_log(const Controller *c, Status status, const char *format, ...)
     va_end(args);
 }
 
-Status controller_set_logging(Controller *c, bool on, size_t n, const char *const categories[]) {
-    return log_set_categories(&c->log, on, n, categories);
-}
-
 static void set_starts(Values *v) {
     memset(v, 0, sizeof *v);
     memcpy(v->r, START_R, sizeof v->r);
@@ -151,7 +147,7 @@ Status controller_set_real(Controller *c, const VarInfo *var, size_t first, cons
 
 Status controller_set_integer(Controller *c, const VarInfo *var, size_t element, int value) {
     if (value < var->min || value > var->max) {
-        controller_log(c, ST_ERROR, "%s = %d refused: expected %d to %d", var->name, value,
+        controller_log(c, ST_ERROR, "%s = %d refused: expected %g to %g", var->name, value,
                        var->min, var->max);
         return ST_ERROR;
     }

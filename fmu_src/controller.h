@@ -1,5 +1,6 @@
 /* The vic controller: variable impedance control of the WAM (docs/fmu.md).
- * Independent of FMI: fmi3.c and fmi2.c are thin wrappers around this. Each instance owns all
+ * Independent of FMI: fmi3.c and fmi2.c are thin wrappers around this (through
+ * controller_model.c, the model interface of model.h). Each instance owns all
  * its state; there is no global mutable state. */
 #ifndef VIC_CONTROLLER_H
 #define VIC_CONTROLLER_H
@@ -57,7 +58,6 @@ void controller_free(Controller *c);
 void controller_reset(Controller *c);
 
 void controller_log(const Controller *c, Status status, const char *format, ...);
-Status controller_set_logging(Controller *c, bool on, size_t n, const char *const categories[]);
 
 /* Strict state machine: ST_ERROR (and a logged message) unless the instance is in one of the
  * states in `allowed` (a mask of Machine values). */

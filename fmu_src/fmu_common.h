@@ -1,5 +1,6 @@
 /* What the controller's and the plant's FMU models share (docs/fmu.md): the statuses, the
- * FMI state machine's states and the log with its categories. */
+ * FMI state machine's states, the log with its categories, and how a variable is described
+ * (each model's generated contract holds a table of them). */
 #ifndef VIC_FMU_COMMON_H
 #define VIC_FMU_COMMON_H
 
@@ -16,6 +17,19 @@ typedef enum { M_INSTANTIATED = 1, M_INIT = 1 << 1, M_STEP = 1 << 2, M_TERMINATE
 
 /* Called for every message that passes the category filter. */
 typedef void (*Logger)(void *env, Status status, const char *category, const char *message);
+
+typedef enum { T_FLOAT64, T_INT32, T_BOOLEAN, T_STRING } VarType;
+typedef enum { C_PARAMETER, C_INPUT, C_OUTPUT } Causality;
+/* A variable: its FMI 3 value reference, its offset and element count in its type's value
+ * array, and the range the model checks when it is set (min > max: none). */
+typedef struct {
+    unsigned vr3;
+    VarType type;
+    unsigned offset, count;
+    Causality causality;
+    const char *name;
+    double min, max;
+} VarInfo;
 
 typedef struct {
     Logger logger;  /* NULL: nothing is logged */

@@ -96,15 +96,13 @@ def c_table(robot) -> list[str]:
         lines.append(f"#define R_{v.name.upper()} {off[v.name]}"
                      + (f"  /* {v.name}[{v.count}] */" if v.count > 1 else ""))
     lines += ["", f"#define PLANT_N_REAL {size(n)}", "",
-              "typedef enum { C_PARAMETER, C_INPUT, C_OUTPUT } Causality;",
-              "typedef struct { unsigned offset, count; Causality causality; const char *name;",
-              "                 double min; } VarInfo;  /* min: a parameter's lower bound */",
-              "", f"#define PLANT_N_VARIABLES {len(variables(robot))}",
+              "/* VarInfo (fmu_common.h), all Float64; min: the lowest value the FMU takes */",
+              f"#define PLANT_N_VARIABLES {len(variables(robot))}",
               "static const VarInfo VARIABLES[PLANT_N_VARIABLES] = {"]
-    for v in variables(robot):
+    for k, v in enumerate(variables(robot)):
         low = "-INFINITY" if v.min is None else repr(float(v.min))
-        lines.append(f'    {{{off[v.name]}, {v.count}, C_{v.causality.upper()}, "{v.name}", '
-                     f"{low}}},")
+        lines.append(f"    {{{fmi3_value_reference(k)}, T_FLOAT64, {off[v.name]}, {v.count}, "
+                     f'C_{v.causality.upper()}, "{v.name}", {low}, INFINITY}},')
     starts = [repr(float(x)) for v in variables(robot) for x in (v.starts() or [0.0] * v.count)]
     lines += ["};", "", f"static const double START_R[PLANT_N_REAL] = {{{', '.join(starts)}}};"]
     return lines

@@ -29,9 +29,9 @@ MODEL_IDENTIFIER = "vic_plant"
 PLANT = CSources(
     MODEL_IDENTIFIER, ("plant.c", "plant_fmu.c", "fmu_common.c"),
     ("generated/plant_dynamics.c",),
-    ("plant.h", "plant_fmu.h", "fmu_common.h", "fmi3_unsupported.h", "fmi2_common.h",
+    ("plant.h", "plant_fmu.h", "fmu_common.h", "fmi3_unsupported.h", "model.h",
      "generated/plant_contract.h", "generated/plant_dynamics.h"))
-OWN = ("plant.c", "plant.h", "plant_fmu.c", "plant_fmu.h", "fmi3.c", "fmi2.c")
+OWN = ("plant.c", "plant.h", "plant_fmu.c", "plant_fmu.h")
 STOP_TIME = 10.0  # s, the default experiment's (a scenario's SSP gives its own)
 
 

@@ -43,6 +43,7 @@ def built(request, tmp_path_factory):
     tmp = tmp_path_factory.mktemp(robot.name)
     shutil.copy(SOURCES / "plant.c", tmp)
     shutil.copy(SOURCES / "plant.h", tmp)
+    shutil.copy(resources.fmu_sources() / "fmu_common.h", tmp)  # (the contract's VarInfo)
     generated = codegen.write(tmp / "generated", robot)
     if robot is WAM:
         for path in generated:
@@ -52,7 +53,8 @@ def built(request, tmp_path_factory):
     for source, flags in ((tmp / "plant.c", FLAGS),
                           (tmp / "generated" / "plant_dynamics.c", FLAGS + ["-Wno-unused-parameter"])):
         objects.append(tmp / f"{source.stem}.o")
-        subprocess.run(["cc", *flags, "-c", str(source), "-o", str(objects[-1])], check=True)
+        subprocess.run(["cc", *flags, f"-I{tmp}", "-c", str(source), "-o", str(objects[-1])],
+                       check=True)
     library = tmp / "libplant.so"
     subprocess.run(["cc", "-shared", *map(str, objects), "-lm", "-o", str(library)], check=True)
     lib = ctypes.CDLL(str(library))

@@ -4,6 +4,8 @@
 
 #include <stdbool.h>
 
+#include "fmu_common.h"
+
 #define N_JOINTS 7
 #define N_MODES 3
 #define N_TWIST (2 * 3)  /* linear over angular */
@@ -101,11 +103,7 @@
 #define N_INTEGER 3
 #define N_BOOLEAN 15
 
-typedef enum { T_FLOAT64, T_INT32, T_BOOLEAN, T_STRING } VarType;
-typedef enum { C_PARAMETER, C_INPUT, C_OUTPUT } Causality;
-typedef struct { unsigned vr3; VarType type; unsigned offset; unsigned count;
-                 Causality causality; const char *name; int min, max; } VarInfo;
-
+/* VarInfo (fmu_common.h); min, max: an Int32's range, which the FMU checks */
 #define N_VARIABLES 68
 static const VarInfo VARIABLES[N_VARIABLES] = {
     {1, T_INT32, 0, 1, C_PARAMETER, "mode", 0, 2},

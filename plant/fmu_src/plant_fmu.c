@@ -1,5 +1,7 @@
-/* The plant FMU's instance (plant_fmu.h). */
+/* The plant FMU's instance (plant_fmu.h), as the FMI wrappers' model (model.h). */
 #include "plant_fmu.h"
+
+#include "model.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -12,7 +14,11 @@ static void set_starts(PlantValues *v) {
     plant_start(&v->plant, &v->r[R_Q0]);
 }
 
-PlantFmu *plant_fmu_new(Logger logger, void *env, bool logging_on) {
+const char MODEL_TOKEN[] = PLANT_TOKEN;
+const char MODEL_NAME[] = "vic_plant";
+
+void *model_new(const char *resources, Logger logger, void *env, bool logging_on) {
+    (void)resources;  /* it has none */
     PlantFmu *p = calloc(1, sizeof *p);
     if (!p) return NULL;
     p->log = log_new(logger, env, logging_on);
@@ -20,47 +26,49 @@ PlantFmu *plant_fmu_new(Logger logger, void *env, bool logging_on) {
     return p;
 }
 
-void plant_fmu_free(PlantFmu *p) { free(p); }
+void model_free(void *m) { free(m); }
+void model_reset(void *m) { set_starts(&((PlantFmu *)m)->v); }
+Log *model_log(void *m) { return &((PlantFmu *)m)->log; }
+Machine model_machine(const void *m) { return ((const PlantFmu *)m)->v.machine; }
+void model_set_machine(void *m, Machine machine) { ((PlantFmu *)m)->v.machine = machine; }
 
-void plant_fmu_reset(PlantFmu *p) { set_starts(&p->v); }
-
-void plant_fmu_log(const PlantFmu *p, Status status, const char *format, ...) {
+static void plant_log(const PlantFmu *p, Status status, const char *format, ...) {
     va_list args;
     va_start(args, format);
     log_vmessage(&p->log, status, format, args);
     va_end(args);
 }
 
-Status plant_fmu_check(PlantFmu *p, unsigned allowed, const char *function) {
+Status model_check(void *m, unsigned allowed, const char *function) {
+    PlantFmu *p = m;
     if (p->v.machine & allowed) return ST_OK;
-    plant_fmu_log(p, ST_ERROR, "%s is not allowed in this state", function);
+    plant_log(p, ST_ERROR, "%s is not allowed in this state", function);
     return ST_ERROR;
 }
 
-const VarInfo *plant_fmu_variable2(PlantFmu *p, unsigned vr, unsigned *first) {
-    for (unsigned k = 0; k < PLANT_N_VARIABLES; k++) {
+const VarInfo *model_variable2(void *m, unsigned vr, VarType type, unsigned *first) {
+    (void)m;
+    for (unsigned k = 0; k < PLANT_N_VARIABLES && type == T_FLOAT64; k++) {
         const VarInfo *var = &VARIABLES[k];
         if (vr >= var->offset && vr < var->offset + var->count) {
             *first = vr - var->offset;
             return var;
         }
     }
-    plant_fmu_log(p, ST_ERROR, "value reference %u is not a variable of this FMU", vr);
-    return NULL;
+    return NULL;  /* (it has Float64 variables only) */
 }
 
-const VarInfo *plant_fmu_variable3(PlantFmu *p, unsigned vr, unsigned *first, unsigned *count) {
+const VarInfo *model_variable3(void *m, unsigned vr, VarType type, unsigned *first,
+                               unsigned *count) {
+    if (type != T_FLOAT64) return NULL;
     if (vr >= 1 && vr <= PLANT_N_VARIABLES) {
         *first = 0;
         *count = VARIABLES[vr - 1].count;
         return &VARIABLES[vr - 1];
     }
-    if (vr >= PLANT_SCALAR_BASE && vr - PLANT_SCALAR_BASE < PLANT_N_REAL) {
-        *count = 1;
-        return plant_fmu_variable2(p, vr - PLANT_SCALAR_BASE, first);
-    }
-    plant_fmu_log(p, ST_ERROR, "value reference %u is not a variable of this FMU", vr);
-    return NULL;
+    *count = 1;  /* the scalar interface: one element */
+    return vr >= PLANT_SCALAR_BASE ? model_variable2(m, vr - PLANT_SCALAR_BASE, type, first)
+                                   : NULL;
 }
 
 /* The parameters and inputs as set, into the plant; before initialization ends, the plant
@@ -82,7 +90,8 @@ static void sync(PlantValues *v) {
     memcpy(plant->wrench + 3, &v->r[R_MOMENT], 3 * sizeof(double));
 }
 
-Status plant_fmu_get(PlantFmu *p, const VarInfo *var, unsigned first, unsigned n, double *x) {
+Status model_get_real(void *m, const VarInfo *var, unsigned first, unsigned n, double *x) {
+    PlantFmu *p = m;
     if (var->causality != C_OUTPUT) {
         memcpy(x, &p->v.r[var->offset + first], n * sizeof *x);
         return ST_OK;
@@ -97,20 +106,20 @@ Status plant_fmu_get(PlantFmu *p, const VarInfo *var, unsigned first, unsigned n
     return ST_OK;
 }
 
-Status plant_fmu_set(PlantFmu *p, const VarInfo *var, unsigned first, unsigned n,
-                     const double *x) {
+Status model_set_real(void *m, const VarInfo *var, unsigned first, unsigned n, const double *x) {
+    PlantFmu *p = m;
     if (var->causality == C_OUTPUT) {
-        plant_fmu_log(p, ST_ERROR, "%s is an output and cannot be set", var->name);
+        plant_log(p, ST_ERROR, "%s is an output and cannot be set", var->name);
         return ST_ERROR;
     }
     if (var->causality == C_PARAMETER && !(p->v.machine & (M_INSTANTIATED | M_INIT))) {
-        plant_fmu_log(p, ST_ERROR, "parameter %s can only be set before initialization ends",
+        plant_log(p, ST_ERROR, "parameter %s can only be set before initialization ends",
                       var->name);
         return ST_ERROR;
     }
     for (unsigned k = 0; k < n; k++) {
         if (!isfinite(x[k]) || x[k] < var->min) {
-            plant_fmu_log(p, ST_ERROR, "%s[%u] = %g: expected a finite value >= %g", var->name,
+            plant_log(p, ST_ERROR, "%s[%u] = %g: expected a finite value >= %g", var->name,
                           first + k + 1, x[k], var->min);
             return ST_ERROR;
         }
@@ -119,28 +128,31 @@ Status plant_fmu_set(PlantFmu *p, const VarInfo *var, unsigned first, unsigned n
     return ST_OK;
 }
 
-void plant_fmu_start_time(PlantFmu *p, double time) { p->v.start_time = time; }
+void model_set_start_time(void *m, double time) { ((PlantFmu *)m)->v.start_time = time; }
 
-Status plant_fmu_exit_initialization(PlantFmu *p) {
+Status model_exit_initialization(void *m) {
+    PlantFmu *p = m;
     sync(&p->v);  /* at rest at q0 at the start time */
     p->v.machine = M_STEP;
     return ST_OK;
 }
 
-double plant_fmu_time(const PlantFmu *p) {
+double model_time(const void *m) {
+    const PlantFmu *p = m;
     return p->v.machine & (M_INSTANTIATED | M_INIT) ? p->v.start_time : p->v.plant.time;
 }
 
-Status plant_fmu_step(PlantFmu *p, double time, double h) {
+Status model_step(void *m, double time, double h) {
+    PlantFmu *p = m;
     double now = p->v.plant.time;
     if (fabs(time - now) > 1e-9 * fmax(1.0, fabs(time))) {
-        plant_fmu_log(p, ST_ERROR, "doStep at t = %.17g s, but the FMU is at t = %.17g s", time,
+        plant_log(p, ST_ERROR, "doStep at t = %.17g s, but the FMU is at t = %.17g s", time,
                       now);
         return ST_ERROR;
     }
     sync(&p->v);
     if (!plant_do_step(&p->v.plant, h)) {
-        plant_fmu_log(p, ST_ERROR, "doStep of %g s refused: the step must be > 0 s and at most "
+        plant_log(p, ST_ERROR, "doStep of %g s refused: the step must be > 0 s and at most "
                       "%g sub-steps of internal_step = %g s, and the state finite (it is kept)",
                       h, PLANT_MAX_SUB_STEPS, p->v.plant.internal_step);
         return ST_ERROR;
@@ -148,10 +160,48 @@ Status plant_fmu_step(PlantFmu *p, double time, double h) {
     return ST_OK;
 }
 
-Status plant_fmu_get_state(PlantFmu *p, void **state) {
+/* What it has no variables of, and no directional derivatives. */
+static Status none(const PlantFmu *p, const char *what) {
+    plant_log(p, ST_ERROR, "%s: the plant FMU has none", what);
+    return ST_ERROR;
+}
+
+Status model_get_integer(void *m, const VarInfo *var, unsigned element, int *x) {
+    (void)var; (void)element; (void)x;
+    return none(m, "Int32 variables");
+}
+Status model_set_integer(void *m, const VarInfo *var, unsigned element, int x) {
+    (void)var; (void)element; (void)x;
+    return none(m, "Int32 variables");
+}
+Status model_get_boolean(void *m, const VarInfo *var, unsigned element, bool *x) {
+    (void)var; (void)element; (void)x;
+    return none(m, "Boolean variables");
+}
+Status model_set_boolean(void *m, const VarInfo *var, unsigned element, bool x) {
+    (void)var; (void)element; (void)x;
+    return none(m, "Boolean variables");
+}
+Status model_get_string(void *m, const VarInfo *var, const char **x) {
+    (void)var; (void)x;
+    return none(m, "String variables");
+}
+Status model_set_string(void *m, const VarInfo *var, const char *x) {
+    (void)var; (void)x;
+    return none(m, "String variables");
+}
+Status model_prepare_derivatives(void *m) { return none(m, "directional derivatives"); }
+Status model_derivative(void *m, const VarInfo *unknown, unsigned e, const VarInfo *known,
+                        unsigned j, double *d) {
+    (void)unknown; (void)e; (void)known; (void)j; (void)d;
+    return none(m, "directional derivatives");
+}
+
+Status model_get_state(void *m, void **state) {
+    PlantFmu *p = m;
     PlantValues *copy = *state ? *state : malloc(sizeof *copy);
     if (!copy) {
-        plant_fmu_log(p, ST_ERROR, "out of memory for an FMU state");
+        plant_log(p, ST_ERROR, "out of memory for an FMU state");
         return ST_ERROR;
     }
     *copy = p->v;
@@ -183,13 +233,14 @@ static Status check_values(const PlantFmu *p, const unsigned char *bytes) {
               isfinite(q->stop_stiffness) && isfinite(q->stop_damping) &&
               isfinite(q->time) && q->internal_step > 0 && isfinite(q->internal_step);
     if (ok) return ST_OK;
-    plant_fmu_log(p, ST_ERROR, "not a state of this FMU");
+    plant_log(p, ST_ERROR, "not a state of this FMU");
     return ST_ERROR;
 }
 
-Status plant_fmu_set_state(PlantFmu *p, const void *state) {
+Status model_set_state(void *m, const void *state) {
+    PlantFmu *p = m;
     if (!state) {
-        plant_fmu_log(p, ST_ERROR, "no FMU state given");
+        plant_log(p, ST_ERROR, "no FMU state given");
         return ST_ERROR;
     }
     if (check_values(p, state) != ST_OK) return ST_ERROR;
@@ -197,18 +248,18 @@ Status plant_fmu_set_state(PlantFmu *p, const void *state) {
     return ST_OK;
 }
 
-void plant_fmu_free_state(void **state) {
+void model_free_state(void **state) {
     if (!state) return;
     free(*state);
     *state = NULL;
 }
 
-size_t plant_fmu_state_size(void) { return sizeof PLANT_STATE_MAGIC - 1 + sizeof(PlantValues); }
+size_t model_state_size(void) { return sizeof PLANT_STATE_MAGIC - 1 + sizeof(PlantValues); }
 
-Status plant_fmu_serialize(PlantFmu *p, const void *state, unsigned char *out, size_t size) {
-    if (!state || !out || size != plant_fmu_state_size()) {
-        plant_fmu_log(p, ST_ERROR, "serialize: no state, or a buffer of %zu bytes, not %zu",
-                      size, plant_fmu_state_size());
+Status model_serialize(void *m, const void *state, unsigned char *out, size_t size) {
+    if (!state || !out || size != model_state_size()) {
+        plant_log(m, ST_ERROR, "serialize: no state, or a buffer of %zu bytes, not %zu", size,
+                  model_state_size());
         return ST_ERROR;
     }
     memcpy(out, PLANT_STATE_MAGIC, sizeof PLANT_STATE_MAGIC - 1);
@@ -216,10 +267,11 @@ Status plant_fmu_serialize(PlantFmu *p, const void *state, unsigned char *out, s
     return ST_OK;
 }
 
-Status plant_fmu_deserialize(PlantFmu *p, const unsigned char *in, size_t size, void **state) {
-    if (!in || !state || size != plant_fmu_state_size() ||
+Status model_deserialize(void *m, const unsigned char *in, size_t size, void **state) {
+    PlantFmu *p = m;
+    if (!in || !state || size != model_state_size() ||
         memcmp(in, PLANT_STATE_MAGIC, sizeof PLANT_STATE_MAGIC - 1)) {
-        plant_fmu_log(p, ST_ERROR, "not a serialized state of this FMU (%zu bytes)", size);
+        plant_log(p, ST_ERROR, "not a serialized state of this FMU (%zu bytes)", size);
         return ST_ERROR;
     }
     const unsigned char *bytes = in + sizeof PLANT_STATE_MAGIC - 1;

@@ -321,11 +321,7 @@ def _c_variables(robot) -> list[str]:
         lines.append(define + (f"  /* {v.name}[{v.count}] */" if v.count > 1 else ""))
     lines += ["", f"#define N_REAL {sizes['Float64']}", f"#define N_INTEGER {sizes['Int32']}",
               f"#define N_BOOLEAN {sizes['Boolean']}", "",
-              "typedef enum { T_FLOAT64, T_INT32, T_BOOLEAN, T_STRING } VarType;",
-              "typedef enum { C_PARAMETER, C_INPUT, C_OUTPUT } Causality;",
-              "typedef struct { unsigned vr3; VarType type; unsigned offset; unsigned count;",
-              "                 Causality causality; const char *name; int min, max; } VarInfo;",
-              "",
+              "/* VarInfo (fmu_common.h); min, max: an Int32's range, which the FMU checks */",
               f"#define N_VARIABLES {len(variables(robot))}",
               "static const VarInfo VARIABLES[N_VARIABLES] = {"]
     for k, v in enumerate(variables(robot)):
@@ -397,6 +393,7 @@ def c_header(robot=None) -> str:
     obstacle = [name for name, *_ in OBSTACLE_FIELDS]
     lines = ["/* Generated from vic/controller/contract.py by `vic-run codegen`; do not edit. */",
              "#ifndef VIC_CONTRACT_H", "#define VIC_CONTRACT_H", "", "#include <stdbool.h>", "",
+             '#include "fmu_common.h"', "",
              f"#define N_JOINTS {len(robot.joint_names)}", f"#define N_MODES {len(MODES)}", "#define N_TWIST (2 * 3)  /* linear over angular */",
              f"#define N_OBSTACLES {N_OBSTACLES}",
              "/* the C2 smoothstep's coefficients of s^3, s^4, s^5 (law.py) */",

@@ -30,10 +30,11 @@ from vic.controller import contract as V
 from vic.errors import RunError
 
 MODEL_IDENTIFIER = "vic_controller"
-# the FMI wrappers' files both FMUs share (fmu_src/; the plant's FMU carries copies)
-SHARED = ("fmu_common.c", "fmu_common.h", "fmi3_unsupported.c", "fmi3_unsupported.h",
-          "fmi2_common.c", "fmi2_common.h")
-WRAPPERS = {3: ("fmi3.c", "fmi3_unsupported.c"), 2: ("fmi2.c", "fmi2_common.c")}
+# the FMI wrappers and what else both FMUs share (fmu_src/; the plant's FMU carries copies):
+# each model implements model.h, which the wrappers call
+SHARED = ("fmi3.c", "fmi2.c", "fmu_common.c", "fmu_common.h", "fmi3_unsupported.c",
+          "fmi3_unsupported.h", "model.h")
+WRAPPERS = {3: ("fmi3.c", "fmi3_unsupported.c"), 2: ("fmi2.c",)}
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 # CasADi's generated C leaves work-array parameters unused; everything else stays an error.
 GENERATED_CFLAGS = CFLAGS + ["-Wno-unused-parameter"]
@@ -54,9 +55,9 @@ class CSources:
 
 
 CONTROLLER = CSources(
-    MODEL_IDENTIFIER, ("controller.c", "schedule.c", "fmu_common.c"),
+    MODEL_IDENTIFIER, ("controller.c", "controller_model.c", "schedule.c", "fmu_common.c"),
     ("generated/vic_law.c", "generated/vic_law_dynamic.c"),
-    ("controller.h", "schedule.h", "fmu_common.h", "fmi3_unsupported.h", "fmi2_common.h",
+    ("controller.h", "schedule.h", "fmu_common.h", "fmi3_unsupported.h", "model.h",
      "generated/contract.h", "generated/vic_law.h", "generated/vic_law_dynamic.h"))
 HAND_WRITTEN, GENERATED, HEADERS = CONTROLLER.model, CONTROLLER.generated, CONTROLLER.headers
 FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"

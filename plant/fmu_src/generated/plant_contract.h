@@ -4,6 +4,8 @@
 
 #include <math.h>
 
+#include "fmu_common.h"
+
 #define PLANT_JOINTS 7
 #define PLANT_WRENCH 6  /* force, moment */
 #define PLANT_POS 3
@@ -34,25 +36,22 @@
 
 #define PLANT_N_REAL 54
 
-typedef enum { C_PARAMETER, C_INPUT, C_OUTPUT } Causality;
-typedef struct { unsigned offset, count; Causality causality; const char *name;
-                 double min; } VarInfo;  /* min: a parameter's lower bound */
-
+/* VarInfo (fmu_common.h), all Float64; min: the lowest value the FMU takes */
 #define PLANT_N_VARIABLES 13
 static const VarInfo VARIABLES[PLANT_N_VARIABLES] = {
-    {0, 7, C_PARAMETER, "q0", -INFINITY},
-    {7, 7, C_PARAMETER, "damping", 0.0},
-    {14, 3, C_PARAMETER, "gravity", -INFINITY},
-    {17, 1, C_PARAMETER, "internal_step", 1e-07},
-    {18, 1, C_PARAMETER, "stop_stiffness", 0.0},
-    {19, 1, C_PARAMETER, "stop_damping", 0.0},
-    {20, 7, C_INPUT, "tau", -INFINITY},
-    {27, 3, C_INPUT, "force", -INFINITY},
-    {30, 3, C_INPUT, "moment", -INFINITY},
-    {33, 7, C_OUTPUT, "q", -INFINITY},
-    {40, 7, C_OUTPUT, "dq", -INFINITY},
-    {47, 3, C_OUTPUT, "tcp_position", -INFINITY},
-    {50, 4, C_OUTPUT, "tcp_quaternion", -INFINITY},
+    {1, T_FLOAT64, 0, 7, C_PARAMETER, "q0", -INFINITY, INFINITY},
+    {2, T_FLOAT64, 7, 7, C_PARAMETER, "damping", 0.0, INFINITY},
+    {3, T_FLOAT64, 14, 3, C_PARAMETER, "gravity", -INFINITY, INFINITY},
+    {4, T_FLOAT64, 17, 1, C_PARAMETER, "internal_step", 1e-07, INFINITY},
+    {5, T_FLOAT64, 18, 1, C_PARAMETER, "stop_stiffness", 0.0, INFINITY},
+    {6, T_FLOAT64, 19, 1, C_PARAMETER, "stop_damping", 0.0, INFINITY},
+    {7, T_FLOAT64, 20, 7, C_INPUT, "tau", -INFINITY, INFINITY},
+    {8, T_FLOAT64, 27, 3, C_INPUT, "force", -INFINITY, INFINITY},
+    {9, T_FLOAT64, 30, 3, C_INPUT, "moment", -INFINITY, INFINITY},
+    {10, T_FLOAT64, 33, 7, C_OUTPUT, "q", -INFINITY, INFINITY},
+    {11, T_FLOAT64, 40, 7, C_OUTPUT, "dq", -INFINITY, INFINITY},
+    {12, T_FLOAT64, 47, 3, C_OUTPUT, "tcp_position", -INFINITY, INFINITY},
+    {13, T_FLOAT64, 50, 4, C_OUTPUT, "tcp_quaternion", -INFINITY, INFINITY},
 };
 
 static const double START_R[PLANT_N_REAL] = {0.0, 0.4, 0.0, 2.2, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -9.81, 0.001, 10000.0, 50.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
