@@ -39,19 +39,19 @@ def refuse_what_moves(scenario: Scenario) -> None:
         key = f"obstacles[{k}]"
         if np.ptp(ob.waypoints[:, 1:], axis=0).max() > 0:
             raise InputError(f"{where}: {key} moves (velocity or waypoints): a system "
-                              "carries static obstacles only (their place as a parameter)")
+                             "carries static obstacles only (their place as a parameter)")
         if ob.appear > 0 or np.isfinite(ob.disappear):
             raise InputError(f"{where}: {key}.appear/disappear: a system carries obstacles "
-                              "present the whole run")
+                             "present the whole run")
         if ob.solid:
             raise InputError(f"{where}: {key}.solid: the plant FMU models no contact; make it a "
-                              f"ghost sphere (--set {key}.solid=false)")
+                             f"ghost sphere (--set {key}.solid=false)")
     for table, what in (("pushes", scenario.pushes), ("pauses", scenario.pauses)):
         if what:
             raise InputError(f"{where}: {table}[0]: a system carries no scripted {table}")
     if scenario.mouth_waypoints is not None:
         raise InputError(f"{where}: scene.mouth_waypoints: a system carries the mouth where "
-                          "it is, not moving")
+                         "it is, not moving")
 
 
 def _q(tag: str, ns: str = SSD) -> str:
