@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pyarrow.parquet as pq
 import pybullet
 import pytest
 from fmpy import extract, read_model_description
@@ -277,3 +278,39 @@ def test_the_refusals_name_the_key(tmp_path):
     gui = _vic_run("run", "give_water", "--plant", "fmu", "--gui", "-o", "x.mcap", cwd=tmp_path)
     assert gui.returncode == 2 and "--gui" in gui.stderr
     assert not (tmp_path / "x.mcap").exists()
+
+
+SWEEP = """
+name = "on_both"
+base = "one_obstacle"
+metrics = ["tracking_max_pos", "clearance.ball", "arm_clearance.ball"]
+[set]
+duration = 1.5
+"obstacles[0].solid" = false
+[[axes]]
+key = "obstacles[0].position[1]"
+values = [0.0, 0.04]
+"""
+
+
+def test_a_sweep_on_the_plant_fmu_gives_pybullets_table(tmp_path):
+    """`[plant] kind = "fmu"` in a sweep file: every point on the plant FMU, the same metrics
+    as on PyBullet; a sweep with points it cannot run (a solid ball) is refused when it is
+    read, naming the point and the key."""
+    from vic.sweeps import spec
+    from vic.sweeps.run import sweep
+
+    tables = {}
+    for kind in ("pybullet", "fmu"):
+        path = tmp_path / f"{kind}.toml"
+        path.write_text(SWEEP + f'[plant]\nkind = "{kind}"\n')
+        sweep(spec.load(path), tmp_path / kind, in_process=True, progress=False)
+        tables[kind] = pq.read_table(tmp_path / kind / "results.parquet").to_pylist()
+    for a, b in zip(*tables.values()):
+        assert a["error"] == b["error"] == ""
+        for metric in ("tracking_max_pos", "clearance.ball", "arm_clearance.ball"):
+            assert abs(a[metric] - b[metric]) < 1e-9
+    solid = tmp_path / "solid.toml"
+    solid.write_text(SWEEP.replace('"obstacles[0].solid" = false', "") + '[plant]\nkind = "fmu"\n')
+    with pytest.raises(spec.SweepError, match=r"obstacles\[0\]\.solid: the plant FMU models no"):
+        spec.load(solid)
