@@ -80,6 +80,17 @@ def instantiate(md, folder: str, fmi: int, name: str, messages: Messages):
     return fmu, log
 
 
+def close(fmu, folder: str | None) -> None:
+    """Terminate and free an instantiated FMU; remove the folder it was extracted into."""
+    try:
+        fmu.terminate()
+    except FMICallException:
+        pass
+    fmu.freeInstance()
+    if folder is not None:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 class ControllerError(RunError):
     """The FMU refused a call; the message holds what it logged."""
 
@@ -239,10 +250,4 @@ class FmuController:
         raise ControllerError("; ".join(list(self.messages)[-3:]) or f"{what} failed")
 
     def close(self) -> None:
-        try:
-            self.fmu.terminate()
-        except FMICallException:
-            pass
-        self.fmu.freeInstance()
-        if self._owned:
-            shutil.rmtree(self._dir, ignore_errors=True)
+        close(self.fmu, self._dir if self._owned else None)

@@ -10,14 +10,13 @@ plant applies them). Obstacles and the head are not bodies in it: nothing to mov
 from __future__ import annotations
 
 import ctypes
-import shutil
 import tempfile
 
 import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 
-from vic.cosim.fmu import Messages, instantiate
+from vic.cosim.fmu import Messages, close, instantiate
 from vic.errors import RunError
 from vic.plant import contract
 
@@ -138,9 +137,4 @@ class FmuPlant:
                                               or f"{what} failed"))
 
     def close(self) -> None:
-        try:
-            self.fmu.terminate()
-        except FMICallException:
-            pass
-        self.fmu.freeInstance()
-        shutil.rmtree(self._dir, ignore_errors=True)
+        close(self.fmu, self._dir)
