@@ -3,6 +3,9 @@
 
 #include "model.h"
 
+/* The TCP's pose is read from one array: the quaternion follows the position. */
+typedef char position_then_quaternion[R_TCP_QUATERNION == R_TCP_POSITION + PLANT_POS ? 1 : -1];
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -96,13 +99,15 @@ Status model_get_real(void *m, const VarInfo *var, unsigned first, unsigned n, d
         memcpy(x, &p->v.r[var->offset + first], n * sizeof *x);
         return ST_OK;
     }
-    sync(&p->v);
+    if (p->v.machine & (M_INSTANTIATED | M_INIT)) sync(&p->v);  /* at rest at q0 */
     const Plant *plant = &p->v.plant;
-    double out[PLANT_N_REAL];
-    memcpy(&out[R_Q], plant->q, sizeof plant->q);
-    memcpy(&out[R_DQ], plant->dq, sizeof plant->dq);
-    plant_tcp_pose(plant, &out[R_TCP_POSITION], &out[R_TCP_QUATERNION]);
-    memcpy(x, &out[var->offset + first], n * sizeof *x);
+    if (var->offset == R_Q || var->offset == R_DQ) {  /* the state: read, not computed */
+        memcpy(x, (var->offset == R_Q ? plant->q : plant->dq) + first, n * sizeof *x);
+        return ST_OK;
+    }
+    double pose[PLANT_POS + PLANT_QUAT];  /* the TCP's, only when it is asked for */
+    plant_tcp_pose(plant, pose, pose + PLANT_POS);
+    memcpy(x, &pose[var->offset - R_TCP_POSITION + first], n * sizeof *x);
     return ST_OK;
 }
 
