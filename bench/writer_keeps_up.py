@@ -34,12 +34,12 @@ class Nowhere:
     """A sink that keeps no row."""
 
     def __init__(self):
-        self._row = np.zeros(layout().width)
+        self._rows = np.zeros((500, layout().width))
 
-    def row(self):
-        return self._row
+    def rows(self):
+        return self._rows
 
-    def commit(self):
+    def commit(self, n=1):
         pass
 
 
@@ -47,13 +47,13 @@ class Keep:
     """A sink that keeps every row."""
 
     def __init__(self, steps: int):
-        self.rows, self.count = np.zeros((steps, layout().width)), 0
+        self.kept, self.count = np.zeros((steps, layout().width)), 0
 
-    def row(self):
-        return self.rows[self.count]
+    def rows(self):
+        return self.kept[self.count:]
 
-    def commit(self):
-        self.count += 1
+    def commit(self, n=1):
+        self.count += n
 
 
 def logged(setup, out: Path) -> tuple[float, float]:
@@ -86,7 +86,7 @@ def main(repeats: str = "3") -> None:
             if duration == 10.0:
                 rows, loop_us = Keep(10_000), statistics.median(bare) / 10_000 * 1e6
                 runner.simulate(setup, rows)
-                encode_us = statistics.median(_encoding(setup, rows.rows, Path(tmp))
+                encode_us = statistics.median(_encoding(setup, rows.kept, Path(tmp))
                                               for _ in range(int(repeats)))
         print(f"\nencoding a step in the writer: {encode_us:.1f} us (median of {repeats}); "
               f"the bare loop's step: {loop_us:.1f} us")

@@ -109,7 +109,7 @@ def _interrupted(tmp, mp):
         return simulate(setup, sink, **kwargs)
     mp.setattr(runner, "simulate", signalled)
     return ["run", "give_water", "-o", str(tmp / "r.mcap")], 143, \
-        "r.mcap: interrupted by SIGTERM; the log holds the 1001 steps that ran (1.001 s)"
+        "r.mcap: interrupted by SIGTERM; the log holds the 1500 steps that ran (1.500 s)"
 
 
 def _run_error(tmp, mp):

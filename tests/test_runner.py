@@ -83,7 +83,7 @@ def test_an_interrupted_run_leaves_a_finished_log(tmp_path, exc, reason):
     assert summary.stop_reason == reason
     log = read(scenario.output)
     assert log.metadata["stop_reason"] == reason
-    assert log.counts[T.JOINT_STATES] == summary.steps == 1501
+    assert log.counts[T.JOINT_STATES] == summary.steps == 1500  # progress after 3 blocks
 
 
 def test_one_obstacle_full_length(tmp_path):

@@ -48,10 +48,11 @@ class CSources:
     model: tuple[str, ...]  # hand-written C of the model (not the FMI wrappers)
     generated: tuple[str, ...]  # generated C (compiled with GENERATED_CFLAGS)
     headers: tuple[str, ...]
+    wrapped: bool = True  # False: not an FMU (vic.cosim.loop's helper), no FMI wrappers
 
     def sources(self, fmi: int) -> list[str]:
         """The C files of the FMU for FMI version `fmi` (3 or 2)."""
-        return [*self.model, *WRAPPERS[fmi], *self.generated]
+        return [*self.model, *(WRAPPERS[fmi] if self.wrapped else ()), *self.generated]
 
 
 CONTROLLER = CSources(

@@ -22,6 +22,7 @@ from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2Ca
 from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback
 
 from vic.controller import contract
+from vic.cosim.loop import Unit, unit
 from vic.errors import RunError
 
 MESSAGES_KEPT = 100  # the FMU's latest log messages; older ones are counted, not kept
@@ -171,12 +172,14 @@ class FmuController:
         self._sat = (bool_type * 1)()
         self.inputs = np.ctypeslib.as_array(self._in)
         lo, hi = _span(("q", "dq"), n)
+        self.state_at = lo - in_lo  # where q then dq start in `inputs`
         self.joint_state = self.inputs[lo - in_lo:hi - in_lo]  # (2N,) q then dq, one copy a step
         self.outputs = np.ctypeslib.as_array(self._out)
         self.bools = np.ctypeslib.as_array(self._b)
         self._slices = _slices(real_out, n)
-        self._in_index = _slices(real_in, n)
-        self._b_index = _slices(bool_in, n)
+        self.tau_at = self._slices["tau"].start  # where tau starts in `outputs`
+        self.input_index = _slices(real_in, n)  # name -> slice of `inputs`
+        self.flag_index = _slices(bool_in, n)  # name -> slice of `bools`
         # The step's calls go to fresh ctypes pointers into the FMU's library, without
         # argtypes, on arguments converted to ctypes once here: that halves ctypes' cost per
         # call (about 0.5 us instead of 1 us). Without argtypes ctypes checks nothing, so
@@ -213,11 +216,11 @@ class FmuController:
 
     def input(self, name: str) -> np.ndarray:
         """Writable view of a Float64 input in `inputs`."""
-        return self.inputs[self._in_index[name]]
+        return self.inputs[self.input_index[name]]
 
     def flag(self, name: str) -> np.ndarray:
         """Writable view of a Boolean input in `bools`."""
-        return self.bools[self._b_index[name]]
+        return self.bools[self.flag_index[name]]
 
     def out(self, name: str) -> np.ndarray:
         return self.outputs[self._slices[name]]
@@ -232,22 +235,21 @@ class FmuController:
                 or self._get_real() > 1 or self._get_sat() > 1:  # worse than a warning
             self._fail("an FMU call")
 
-    def send(self, bools_changed: bool = True) -> None:
-        """Send the inputs only (Jacobi coupling: the outputs are read after the step)."""
-        if self._set_real() > 1 or (bools_changed and self._set_bool() > 1):
-            self._fail("an FMU call")
-
-    def receive(self) -> None:
-        """Read the outputs only."""
-        if self._get_real() > 1 or self._get_sat() > 1:
-            self._fail("an FMU call")
-
     def do_step(self, time: float, step: float) -> None:
         if self._do_step(time, step) > 1:
             self._fail("doStep")
 
+    def unit(self) -> Unit:
+        """This instance as vic.cosim.loop drives it, on the same value arrays."""
+        return unit(self.fmu, self.fmi, (self._in_vr, self._in, self._out_vr, self._out),
+                    (self._b_vr, self._b, self._sat_vr, self._sat))
+
+    def refused(self, what: str) -> ControllerError:
+        """The error of a refused call: what the FMU logged last, or `what` failed."""
+        return ControllerError("; ".join(list(self.messages)[-3:]) or f"{what} failed")
+
     def _fail(self, what: str):
-        raise ControllerError("; ".join(list(self.messages)[-3:]) or f"{what} failed")
+        raise self.refused(what)
 
     def close(self) -> None:
         close(self.fmu, self._dir if self._owned else None)

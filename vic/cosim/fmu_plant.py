@@ -17,6 +17,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 
 from vic.cosim.fmu import Messages, close, instantiate
+from vic.cosim.loop import Unit, unit
 from vic.errors import RunError
 from vic.plant import contract
 
@@ -132,9 +133,17 @@ class FmuPlant:
                    out=applied)
         return Report(applied.copy(), applied.tobytes() != self._tau.tobytes())
 
+    def unit(self) -> Unit:
+        """This instance as vic.cosim.loop drives it, on the same value arrays."""
+        return unit(self.fmu, self.fmi, (self._in_vr, self._in, self._out_vr, self._out))
+
+    def refused(self, what: str) -> RunError:
+        """The error of a refused call: what the FMU logged last, or `what` failed."""
+        return RunError("the plant FMU: " + ("; ".join(list(self.messages)[-3:])
+                                               or f"{what} failed"))
+
     def _fail(self, what: str):
-        raise RunError("the plant FMU: " + ("; ".join(list(self.messages)[-3:])
-                                              or f"{what} failed"))
+        raise self.refused(what)
 
     def close(self) -> None:
         close(self.fmu, self._dir)

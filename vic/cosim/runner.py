@@ -26,6 +26,7 @@ import numpy as np
 from vic import cache, numbers, outputs
 from vic.controller.export import export
 from vic.cosim.fmu import FmuController
+from vic.cosim.loop import Loop
 from vic.cosim.row import layout
 from vic.cosim.script import Script
 from vic.cosim.summary import Tally
@@ -138,9 +139,11 @@ def _plant(setup: Setup, gui: bool):
         if gui:
             raise RunError("the GUI needs the PyBullet plant: the plant FMU draws nothing")
         from vic.cosim.fmu_plant import FmuPlant
-        from vic.model.arm import model_of
+        from vic.model.urdf import read_chain
 
-        return FmuPlant(setup.plant_fmu, setup.fmi, q0, model_of(scenario.robot).peak_torque,
+        robot = scenario.robot
+        chain = read_chain(robot.urdf, robot.tool_link, robot.base_link)
+        return FmuPlant(setup.plant_fmu, setup.fmi, q0, [j.effort for j in chain.revolute],
                         time_step=scenario.step, joint_damping=scenario.joint_damping,
                         pushes=scenario.pushes)
     from vic.plant.arm import ArmPlant  # PyBullet, only once a run starts
@@ -179,6 +182,41 @@ def mouth_inputs(scenario: Scenario) -> dict:
     return {**{f"mouth.{a}": float(v) for a, v in zip("xyz", mouth)}, "mouth.active": True}
 
 
+@dataclass
+class Block:
+    """The scripted inputs of steps first .. first + n - 1, as vic.cosim.loop takes them."""
+
+    first: int
+    script: np.ndarray  # (n, controller real inputs): every one, q and dq left to the plant
+    flags: np.ndarray  # (n, controller Boolean inputs) uint8
+    changed: np.ndarray  # (n,) uint8: the Booleans differ from the step before (sent only then)
+    paused: np.ndarray  # (n,) uint8
+    centres: np.ndarray  # (n, N_OBSTACLES, 3) m
+    active: np.ndarray  # (n, N_OBSTACLES) bool
+    mouths: np.ndarray | None  # (n, 3) m, the moving mouth, or None
+    wrench: np.ndarray | None  # (n, 6) the pushes at the TCP (plant FMU), or None
+
+
+def block_inputs(controller: FmuController, script: Script, first: int, stop: int,
+                 mouth_moves_input: bool) -> Block:
+    """The controller's inputs at steps first <= k < stop: its present values (parameters of
+    the run, radii, the mouth's start) with the script's obstacles, pauses and mouth."""
+    centres, active, pauses = script.steps(first, stop)
+    mouths = script.mouth(first, stop)
+    reals = np.tile(controller.inputs, (stop - first, 1))
+    flags = np.tile(controller.bools.astype(np.uint8), (stop - first, 1))
+    if script.obstacles:
+        for axis, name in enumerate("xyz"):
+            reals[:, controller.input_index[f"obstacle.{name}"]] = centres[:, :, axis]
+        flags[:, controller.flag_index["obstacle.active"]] = active
+    flags[:, controller.flag_index["pause"]] = pauses[:, None]
+    if mouths is not None and mouth_moves_input:
+        for axis, name in enumerate("xyz"):
+            reals[:, controller.input_index[f"mouth.{name}"]] = mouths[:, axis:axis + 1]
+    return Block(first, reals, flags, script.flag_changes(first, stop).astype(np.uint8),
+                 pauses.astype(np.uint8), centres, active, mouths, script.wrench(first, stop))
+
+
 def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
              stop: StopRequest | None = None) -> Outcome:
     """Run the loop, a row per step into `sink`; `progress(steps_done)` is called now and
@@ -188,10 +226,6 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
     n = numbers.steps(scenario.duration, scenario.step)
     script = Script(scenario)
     row_of = layout(len(scenario.robot.joint_names))
-    state, applied, outputs = row_of.span("q", "dq"), row_of["applied"], row_of.outputs
-    saturated, paused = row_of["saturated"].start, row_of["paused"].start
-    contact = row_of["contact"]
-    solid = [j for j, ob in enumerate(scenario.obstacles) if ob.solid]
     stopping = stop if stop is not None else StopRequest()
     controller = wam = None
     reason = "completed"
@@ -199,80 +233,36 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
     try:
         controller = FmuController(setup.fmu, setup.fmi, fmu_parameters(scenario))
         wam = _plant(setup, gui)
-        scene = setup.plant_fmu is None  # the PyBullet plant's bodies: obstacles, the head
         controller.input("obstacle.radius")[:] = script.radii
         for name, value in mouth_inputs(scenario).items():  # held in the arrays sent each step
             (controller.flag if name == "mouth.active" else controller.input)(name)[:] = value
-        state_in = controller.joint_state
-        ox, oy, oz = (controller.input(f"obstacle.{a}") for a in "xyz")
-        active_in, pause_in = controller.flag("obstacle.active"), controller.flag("pause")
-        fmu_out, tau_out = controller.outputs, controller.out("tau")
-        n_obs, step = len(scenario.obstacles), scenario.step
-        jacobi, held = scenario.coupling == "jacobi", np.zeros(len(tau_out))
-        # the moving mouth ([scene] mouth_waypoints): into the FMU when it conditions on it
-        mouth_in = [controller.input(f"mouth.{a}") for a in "xyz"] \
-            if mouth_inputs(scenario) else None
+        fmu_plant = setup.plant_fmu is not None
+        c = Loop(controller.unit(), wam.unit() if fmu_plant else None,
+                 wam.peak_torque, row_of, state_at=controller.state_at,
+                 tau_at=controller.tau_at, step=scenario.step,
+                 jacobi=scenario.coupling == "jacobi")
+        steps = _fmu_plant_steps if fmu_plant else _pybullet_steps(scenario, wam, row_of,
+                                                                    controller.out("tau"))
         started = clock.perf_counter()
-        for block in range(0, n, CHUNK):  # the script a block of steps at a time
-            end = min(n, block + CHUNK)
-            centres, active, pauses = script.steps(block, end)
-            mouths = script.mouth(block, end)
-            # the Boolean inputs (pause, obstacle.active) are sent only at the steps they change
-            changed = script.flag_changes(block, end).tolist()
-            pause_flags = pauses.tolist()
-            # a solid obstacle moves in the plant at the steps it moves or (dis)appears
-            placed = np.where(active[..., None], centres, AWAY)[:, solid]
-            moves = np.ones(len(placed), bool)
-            moves[1:] = np.any(placed[1:] != placed[:-1], axis=(1, 2))
-            moves = moves.tolist()
-            for i in range(len(pause_flags)):
+        for first in range(0, n, CHUNK):  # the script a block of steps at a time
+            block = block_inputs(controller, script, first, min(n, first + CHUNK),
+                                 bool(mouth_inputs(scenario)))
+            i = 0
+            while i < len(block.paused):
                 if stopping.signum:  # at a step boundary: every logged step is whole
                     raise Stopped(stopping.signum)
-                k = block + i
-                qdq = wam.state_vector()
-                state_in[:] = qdq
-                if n_obs:
-                    ox[:], oy[:], oz[:] = centres[i, :, 0], centres[i, :, 1], centres[i, :, 2]
-                    active_in[:] = active[i]
-                pause_in[0] = pause_flags[i]
-                if mouths is not None:
-                    if mouth_in is not None:
-                        for axis, value in zip(mouth_in, mouths[i]):
-                            axis[0] = value
-                    if scene and k % OBSTACLES_EVERY == 0:
-                        wam.move_head(mouths[i])
-                if solid and moves[i]:
-                    for j, where in zip(solid, placed[i]):
-                        wam.move_obstacle(scenario.obstacles[j].name, where)
-                if jacobi:  # every unit steps on the values of the last exchange
-                    controller.send(changed[i])
-                    if k == 0:  # the initial exchange: the controller's torque at the start
-                        controller.receive()
-                        held[:] = tau_out
-                    report = wam.step(held)
-                    controller.do_step(k * step, step)
-                    controller.receive()  # its torque after its step, for the next
-                    held[:] = tau_out
-                else:  # the torque of the present state, then both step
-                    controller.evaluate(changed[i])
-                    report = wam.step(tau_out)
-                    controller.do_step(k * step, step)
-                row = sink.row()
-                row[state] = qdq
-                row[applied] = report.applied
-                row[outputs] = fmu_out
-                row[saturated] = controller.saturated or report.any_saturated
-                row[paused] = pause_flags[i]
-                row[contact] = 0.0
-                for j in solid:
-                    row[contact.start + j] = wam.contact_force(scenario.obstacles[j].name)
-                if scene and n_obs and k % OBSTACLES_EVERY == 0:
-                    for j, ob in enumerate(scenario.obstacles):  # the ghost spheres, seen
-                        if not ob.solid:
-                            wam.move_obstacle(ob.name, centres[i, j])
-                sink.commit()
-                if progress is not None and k % 500 == 0:
-                    progress(k + 1)
+                rows = sink.rows()[:len(block.paused) - i]
+                done, error = steps(c, block, i, rows, stopping)
+                sink.commit(done)
+                i += done
+                if c.failed:
+                    raise (controller if c.failed == "controller" else wam).refused("a step")
+                if error is not None:
+                    raise error
+            if progress is not None:
+                progress(first + len(block.paused))
+        if not c.finish():
+            raise controller.refused("doStep")
     except Stopped as exc:
         reason = f"interrupted by {signal.Signals(exc.signum).name}"
     except KeyboardInterrupt:
@@ -286,3 +276,63 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
         if controller is not None:
             controller.close()
     return Outcome(reason, wall)
+
+
+def _fmu_plant_steps(c: Loop, block: Block, i: int, rows: np.ndarray, stopping):
+    """Steps block.first + i onward with the plant FMU, in C: (steps done, None)."""
+    wrench = None if block.wrench is None else block.wrench[i:]
+    return c.block(block.first + i, block.script[i:], block.flags[i:], block.changed[i:],
+                   block.paused[i:], wrench, rows), None
+
+
+def _pybullet_steps(scenario: Scenario, wam, row_of, torque: np.ndarray):
+    """The steps with the PyBullet plant: the controller's part of each in C (vic.cosim.loop),
+    the plant's and the scene's in Python. A function of (loop, block, i, rows, stop) that
+    returns (steps done, the exception that ended them early or None)."""
+    state, applied = row_of.span("q", "dq"), row_of["applied"]
+    saturated, contact = row_of["saturated"].start, row_of["contact"].start
+    solid = [j for j, ob in enumerate(scenario.obstacles) if ob.solid]
+    ghosts = [j for j, ob in enumerate(scenario.obstacles) if not ob.solid]
+    names = [ob.name for ob in scenario.obstacles]
+    jacobi = scenario.coupling == "jacobi"
+
+    def steps(c: Loop, block: Block, i: int, rows: np.ndarray, stopping):
+        # a solid obstacle moves in the plant at the steps it moves or (dis)appears
+        placed = np.where(block.active[..., None], block.centres, AWAY)[:, solid]
+        moves = np.ones(len(placed), bool)
+        moves[1:] = np.any(placed[1:] != placed[:-1], axis=(1, 2))
+        moves, changed, paused = moves.tolist(), block.changed.tolist(), block.paused.tolist()
+        script_at, flags_at = block.script.ctypes.data, block.flags.ctypes.data
+        script_stride, flags_stride = block.script.strides[0], block.flags.strides[0]
+        rows_at, row_stride = rows.ctypes.data, rows.strides[0]
+        tau = c.held if jacobi else torque  # the controller's output tau, a view
+        for j, row in enumerate(rows):
+            if j and stopping.signum:
+                return j, Stopped(stopping.signum)
+            b, k = i + j, block.first + i + j
+            row[state] = wam.state_vector()
+            if block.mouths is not None and k % OBSTACLES_EVERY == 0:
+                wam.move_head(block.mouths[b])
+            if solid and moves[b]:
+                for o, where in zip(solid, placed[b]):
+                    wam.move_obstacle(names[o], where)
+            address = rows_at + j * row_stride
+            if not c.controller(k, script_at + b * script_stride, flags_at + b * flags_stride,
+                                changed[b], paused[b], address):
+                return j, None
+            try:
+                report = wam.step(tau)
+            except ValueError as exc:
+                return j, exc
+            if jacobi and not c.exchange(k, paused[b], address):
+                return j, None
+            row[applied] = report.applied
+            if report.any_saturated:
+                row[saturated] = 1.0
+            for o in solid:
+                row[contact + o] = wam.contact_force(names[o])
+            if ghosts and k % OBSTACLES_EVERY == 0:
+                for o in ghosts:  # the ghost spheres, seen
+                    wam.move_obstacle(names[o], block.centres[b, o])
+        return len(rows), None
+    return steps

@@ -15,6 +15,7 @@ class Script:
         self.step = scenario.step
         self.obstacles = scenario.obstacles
         self.pauses = scenario.pauses
+        self.pushes = scenario.pushes
         self.radii = np.full(N_OBSTACLES, 0.05)  # m; the unused slots are never active
         self.radii[:len(self.obstacles)] = [ob.radius for ob in self.obstacles]
         self.mouth_waypoints = None  # (K, 4) t, x, y, z: [scene] mouth until the first
@@ -28,6 +29,19 @@ class Script:
             return None
         t, w = np.arange(start, stop) * self.step, self.mouth_waypoints
         return np.column_stack([np.interp(t, w[:, 0], w[:, k]) for k in (1, 2, 3)])
+
+    def wrench(self, start: int, stop: int) -> np.ndarray | None:
+        """The pushes' force and moment (n, 6) N and N m at steps start <= k < stop, summed
+        in the scenario's order (each acts while start <= t < start + duration), or None
+        without pushes. For the plant FMU, where every push is at the TCP."""
+        if not self.pushes:
+            return None
+        t = np.arange(start, stop) * self.step
+        out = np.zeros((len(t), 6))
+        for p in self.pushes:
+            out[(p.start <= t) & (t < p.start + p.duration)] += np.concatenate([p.force,
+                                                                                  p.torque])
+        return out
 
     def steps(self, start: int, stop: int):
         """For steps start <= k < stop: obstacle centres (n, N_OBSTACLES, 3) m, active flags

@@ -32,7 +32,8 @@ class LogWriteError(RunError):
 
 class Recorder:
     """Main-process side, a sink for vic.cosim.runner.simulate: `row()` is the row
-    (vic.cosim.row) of the next step; fill it, then `commit()`. `init` carries what the writer
+    (vic.cosim.row) of the next step, `rows()` those to the chunk's end; fill them, then
+    `commit(n)`. `init` carries what the writer
     needs besides the rows (vic/workflows/run.py), including `script(start, stop)`, the
     obstacles' centres and activity of those steps; `metadata` is what the log's metadata
     holds however the run ends. `on_chunk(start, rows)` sees every chunk of rows as it is
@@ -63,8 +64,13 @@ class Recorder:
     def row(self) -> np.ndarray:
         return self._rows[self._count]
 
-    def commit(self) -> None:
-        self._count += 1
+    def rows(self) -> np.ndarray:
+        """The next rows to fill, to the end of the present chunk (at least one)."""
+        return self._rows[self._count:]
+
+    def commit(self, n: int = 1) -> None:
+        """End the next n rows (at most those `rows()` gave)."""
+        self._count += n
         if self._count == CHUNK:
             self._hand_over()
 

@@ -56,11 +56,11 @@ class RowSink:
         self._rows = np.zeros((CHUNK, width))
         self._on_chunk, self._start, self._count = on_chunk, 0, 0
 
-    def row(self) -> np.ndarray:
-        return self._rows[self._count]
+    def rows(self) -> np.ndarray:
+        return self._rows[self._count:]
 
-    def commit(self) -> None:
-        self._count += 1
+    def commit(self, n: int = 1) -> None:
+        self._count += n
         if self._count == CHUNK:
             self.flush()
 

@@ -1,0 +1,123 @@
+"""The runner's step in C (vic/cosim/loop.c): the rows it writes are those of the same loop
+written out in Python on FMPy's units, and a unit that refuses mid-run ends the run there
+with what it said, the steps before it logged."""
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from vic.cosim import runner
+from vic.cosim.fmu import FmuController
+from vic.cosim.row import layout
+from vic.cosim.script import Script
+from vic.logs.reader import read
+from vic.scenario import load
+from vic.workflows.run import run
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+class Keep:
+    """A sink that keeps every row."""
+
+    def __init__(self, steps: int, width: int):
+        self.kept, self.count = np.full((steps, width), np.nan), 0
+
+    def rows(self):
+        return self.kept[self.count:self.count + 7]  # short chunks: the blocks split
+
+    def commit(self, n=1):
+        self.count += n
+
+
+def _scenario(tmp_path, plant, name="one_obstacle", duration=0.6, overrides=()):
+    scenario = load(ROOT / "scenarios" / f"{name}.toml",
+                    overrides=[f'plant.kind="{plant}"', *overrides])
+    return dataclasses.replace(scenario, duration=duration, output=tmp_path / f"{name}.mcap")
+
+
+def _python_rows(setup, steps: int) -> np.ndarray:
+    """The loop as vic ran it before its step moved to C: Gauss-Seidel, every FMI call from
+    Python through FMPy's units (vic.cosim.fmu.FmuController, the plant's step)."""
+    scenario = setup.scenario
+    script, row_of = Script(scenario), layout(len(scenario.robot.joint_names))
+    controller = FmuController(setup.fmu, setup.fmi, runner.fmu_parameters(scenario))
+    plant = runner._plant(setup, gui=False)
+    controller.input("obstacle.radius")[:] = script.radii
+    centres, active, pauses = script.steps(0, steps)
+    changed = script.flag_changes(0, steps)
+    rows = np.zeros((steps, row_of.width))
+    for k in range(steps):
+        qdq = plant.state_vector()
+        controller.joint_state[:] = qdq
+        for axis, name in enumerate("xyz"):
+            controller.input(f"obstacle.{name}")[:] = centres[k, :, axis]
+        controller.flag("obstacle.active")[:] = active[k]
+        controller.flag("pause")[0] = pauses[k]
+        controller.evaluate(bool(changed[k]))
+        report = plant.step(controller.out("tau"))
+        controller.do_step(k * scenario.step, scenario.step)
+        row = rows[k]
+        row[row_of.span("q", "dq")] = qdq
+        row[row_of["applied"]] = report.applied
+        row[row_of.outputs] = controller.outputs
+        row[row_of["saturated"]] = controller.saturated or report.any_saturated
+        row[row_of["paused"]] = pauses[k]
+    plant.close()
+    controller.close()
+    return rows
+
+
+@pytest.mark.parametrize("plant", ["pybullet", "fmu"])
+def test_its_rows_are_the_python_loops_bit_for_bit(tmp_path, plant):
+    # a ball on the path (obstacle inputs), the torque limit hit (saturation), a pause
+    scenario = _scenario(tmp_path, plant, overrides=[
+        "obstacles[0].solid=false", "controller.torque_limit=[10, 10, 10, 10, 1, 1, 0.5]",
+        "pauses=[{start=0.2, duration=0.1}]"])
+    setup = runner.prepare(scenario, 3, scenario.output)
+    steps = 600
+    sink = Keep(steps, layout(7).width)
+    assert runner.simulate(setup, sink).stop_reason == "completed"
+    reference = _python_rows(setup, steps)
+    assert sink.count == steps
+    assert reference[:, layout(7)["saturated"]].any() and reference[:, layout(7)["paused"]].any()
+    assert sink.kept.tobytes() == reference.tobytes()
+
+
+def _poisoned_steps(at: int):
+    real = Script.steps
+
+    def steps(self, start, stop):  # an obstacle's centre not finite from step `at` on
+        centres, active, paused = real(self, start, stop)
+        centres[max(at - start, 0):, 0, 0] = np.nan
+        return centres, active, paused
+    return steps
+
+
+@pytest.mark.parametrize("plant", ["pybullet", "fmu"])
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_a_controller_refusing_mid_run_ends_it_there(tmp_path, monkeypatch, plant, coupling):
+    scenario = _scenario(tmp_path, plant, overrides=["obstacles[0].solid=false",
+                                                     f'plant.coupling="{coupling}"'])
+    monkeypatch.setattr(Script, "steps", _poisoned_steps(437))
+    summary = run(scenario)
+    assert summary.stop_reason.startswith("error: ") and "must be finite" in summary.stop_reason
+    assert summary.steps == read(scenario.output).q.shape[0] == 437
+
+
+def test_the_plant_fmu_refusing_mid_run_ends_it_there(tmp_path, monkeypatch):
+    scenario = _scenario(tmp_path, "fmu", "give_water")
+    real = Script.wrench
+
+    def wrench(self, start, stop):  # a push that is not finite from step 250 on
+        out = np.zeros((stop - start, 6)) if real(self, start, stop) is None else real(
+            self, start, stop)
+        out[max(250 - start, 0):, 0] = np.nan
+        return out
+    monkeypatch.setattr(Script, "wrench", wrench)
+    summary = run(scenario)
+    assert summary.stop_reason.startswith("error: the plant FMU: ")
+    assert "force" in summary.stop_reason
+    assert summary.steps == read(scenario.output).q.shape[0] == 250
