@@ -1,10 +1,13 @@
-"""Benchmark the plant FMU: its doStep of 1 ms in C (bench/plant_step.c, the FMU's own sources
-and flags), and, side by side in one run, one step of each plant as the runner makes it from
-Python: the plant FMU through ctypes (vic.cosim.fmu_plant) and PyBullet (vic.plant.arm).
+"""Benchmark the plant FMU against PyBullet: the FMU's doStep of 1 ms in C (bench/plant_step.c,
+the FMU's own sources and flags); one step of each plant from Python (vic.cosim.fmu_plant,
+vic.plant.arm); the give_water loop on each plant, with its log and without; and a sweep on
+each (obstacle_offset's sideways axis, both laws, the ball a ghost: 26 runs, in-process).
+Side by side in one run, alternated; ratios are medians of the per-round ratios.
 
-    python bench/plant_step.py [STEPS]    (default 100 000 C steps per case and round)
+    python bench/plant_step.py [STEPS] [ROUNDS]    (default 100 000 C steps, 5 rounds)
 """
 
+import dataclasses
 import statistics
 import subprocess
 import sys
@@ -20,7 +23,23 @@ from vic.model.robots import WAM
 from vic.plant.export import PLANT, export_plant, plant_sources
 
 ROOT = Path(__file__).resolve().parents[1]
-PY_STEPS, ROUNDS = 11_000, 5
+PY_STEPS = 11_000
+PLANTS = ("pybullet", "fmu")
+SWEEP = """
+name = "plants"
+base = "{base}"
+metrics = ["clearance.ball", "tracking_rms_pos"]
+[set]
+"obstacles[0].solid" = false
+[plant]
+kind = "{kind}"
+[[axes]]
+key = "obstacles[0].position[1]"
+linspace = [-0.06, 0.06, 13]
+[[axes]]
+key = "controller.avoid_arm"
+values = [false, true]
+"""
 
 
 def build(folder: Path) -> Path:
@@ -38,7 +57,7 @@ def build(folder: Path) -> Path:
     return exe
 
 
-def python_steps(folder: Path) -> str:
+def python_steps(folder: Path, rounds: int) -> str:
     """us per step of each plant under gravity compensation, from Python, alternated."""
     from vic.cosim.fmu_plant import FmuPlant
     from vic.plant.arm import ArmPlant
@@ -48,7 +67,7 @@ def python_steps(folder: Path) -> str:
     tau = np.array(model.gravity(q0)).ravel()
     fmu = export_plant(folder / "plant.fmu", 3)
     times = {"plant FMU (FmuPlant.step)": [], "PyBullet (ArmPlant.step)": []}
-    for _ in range(ROUNDS):
+    for _ in range(rounds):
         for name in times:
             plant = (FmuPlant(fmu, 3, q0, model.peak_torque, time_step=1e-3)
                      if name.startswith("plant") else ArmPlant(q0=q0))
@@ -58,7 +77,7 @@ def python_steps(folder: Path) -> str:
                 plant.step(tau)
             times[name].append((time.perf_counter() - started) / PY_STEPS * 1e6)
             plant.close()
-    lines = [f"| one runner step of the plant, from Python | us (median of {ROUNDS}) | range |",
+    lines = [f"| one step of the plant, from Python | us (median of {rounds}) | range |",
              "| --- | --- | --- |"]
     for name, us in times.items():
         lines.append(f"| {name} | {statistics.median(us):.2f} | {min(us):.2f}-{max(us):.2f} |")
@@ -68,13 +87,92 @@ def python_steps(folder: Path) -> str:
     return "\n".join(lines)
 
 
-def main(steps: str = "100000") -> None:
+class Nowhere:
+    """A sink that keeps no row (a sweep's runs keep none either, but tally them)."""
+
+    def __init__(self, width: int):
+        self._rows = np.zeros((500, width))
+
+    def rows(self):
+        return self._rows
+
+    def commit(self, n=1):
+        pass
+
+
+def loops(folder: Path, rounds: int) -> str:
+    """give_water (11 s) on each plant: the runner's loop with its log, the whole run (the
+    log finished), and the loop writing its rows nowhere."""
+    from vic.cosim import runner
+    from vic.cosim.row import layout
+    from vic.scenario import load
+    from vic.workflows.run import run
+
+    times = {(plant, what): [] for plant in PLANTS for what in ("loop", "run", "bare")}
+    for _ in range(rounds + 1):  # the first round warms the caches up
+        for plant in PLANTS:
+            scenario = dataclasses.replace(load("give_water", [f'plant.kind="{plant}"']),
+                                           output=folder / f"{plant}.mcap")
+            started = time.perf_counter()
+            summary = run(scenario)
+            times[plant, "run"].append(time.perf_counter() - started)
+            times[plant, "loop"].append(summary.wall_time)
+            setup = runner.prepare(scenario, 3, scenario.output)
+            sink = Nowhere(layout(7).width)
+            times[plant, "bare"].append(runner.simulate(setup, sink).wall_time)
+    times = {key: values[1:] for key, values in times.items()}
+    lines = [f"| give_water, 11 s at 1 kHz (median of {rounds}) | PyBullet | plant FMU | "
+             "PyBullet / plant FMU (range) |", "| --- | --- | --- | --- |"]
+    for what, label in (("loop", "runner loop, logging on"),
+                        ("run", "whole run: FMUs from the cache, loop, log finished"),
+                        ("bare", "runner loop, rows written nowhere")):
+        a, b = times["pybullet", what], times["fmu", what]
+        ratios = [x / y for x, y in zip(a, b)]
+        lines.append(f"| {label} | {statistics.median(a):.3f} s | {statistics.median(b):.3f} s "
+                     f"| {statistics.median(ratios):.2f} ({min(ratios):.2f}-{max(ratios):.2f}) |")
+    return "\n".join(lines)
+
+
+def sweeps(folder: Path, rounds: int) -> str:
+    """The sweep of SWEEP on each plant, in-process (every run of it, its tables and figures)."""
+    from vic import resources
+    from vic.sweeps import spec
+    from vic.sweeps.run import sweep
+
+    base = resources.shipped_scenarios()["one_obstacle"]
+    loaded = {}
+    for plant in PLANTS:
+        path = folder / f"sweep-{plant}.toml"
+        path.write_text(SWEEP.format(base=base, kind=plant))
+        loaded[plant] = spec.load(path)
+        sweep(loaded[plant], folder / f"warm-{plant}", in_process=True, progress=False)
+    times = {plant: [] for plant in PLANTS}
+    for k in range(rounds):
+        for plant in PLANTS:
+            started = time.perf_counter()
+            sweep(loaded[plant], folder / f"{plant}{k}", in_process=True, progress=False)
+            times[plant].append(time.perf_counter() - started)
+    ratios = [a / b for a, b in zip(times["pybullet"], times["fmu"])]
+    n = len(loaded["fmu"].points)
+    return (f"| sweep of {n} runs, in-process (median of {rounds}) | PyBullet | plant FMU | "
+            f"PyBullet / plant FMU (range) |\n| --- | --- | --- | --- |\n"
+            f"| whole sweep | {statistics.median(times['pybullet']):.2f} s | "
+            f"{statistics.median(times['fmu']):.2f} s | {statistics.median(ratios):.2f} "
+            f"({min(ratios):.2f}-{max(ratios):.2f}) |")
+
+
+def main(steps: str = "100000", rounds: str = "5") -> None:
+    rounds = int(rounds)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         exe = build(tmp)
         print(subprocess.run([str(exe), steps], check=True, capture_output=True,
                              text=True).stdout)
-        print(python_steps(tmp))
+        print(python_steps(tmp, rounds))
+        print()
+        print(loops(tmp, rounds))
+        print()
+        print(sweeps(tmp, rounds))
 
 
 if __name__ == "__main__":

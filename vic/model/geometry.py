@@ -46,13 +46,23 @@ def transform(origin: Origin) -> np.ndarray:
     return out
 
 
-def _rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """(n, 4, 4) rotations about the unit `axis` by `angles` (n,) (Rodrigues)."""
+def _rotate(rot: np.ndarray, axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """rot (n, 3, 3) times the rotations about the unit `axis` by `angles` (n,) (Rodrigues:
+    R (1 + sin a K + (1 - cos a) K^2), the products with K as one matrix product each)."""
     k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
     s, c = np.sin(angles)[:, None, None], np.cos(angles)[:, None, None]
-    out = np.tile(np.eye(4), (len(angles), 1, 1))
-    out[:, :3, :3] = np.eye(3) + s * k + (1 - c) * (k @ k)
-    return out
+    return rot + s * _times(rot, k) + (1 - c) * _times(rot, k @ k)
+
+
+def _times(rot: np.ndarray, fixed: np.ndarray) -> np.ndarray:
+    """rot (n, 3, 3) @ fixed (3, 3), as one (3n, 3) @ (3, 3) product."""
+    return (rot.reshape(-1, 3) @ fixed).reshape(rot.shape)
+
+
+def _offset(frame: tuple, fixed: np.ndarray) -> tuple:
+    """A frame (R (n, 3, 3), p (n, 3)) composed with a fixed (4, 4) transform."""
+    rot, pos = frame
+    return _times(rot, fixed[:3, :3]), pos + (rot.reshape(-1, 3) @ fixed[:3, 3]).reshape(pos.shape)
 
 
 @dataclass(frozen=True)
@@ -81,21 +91,21 @@ def tree(description: str, chain: Chain) -> Tree:
     return Tree(chain, tuple(offsets))
 
 
-def link_poses(links: Chain | Tree, q: np.ndarray) -> dict[str, np.ndarray]:
-    """Per link of a chain (its root included) or a Tree: its frame (n, 4, 4) in the base
-    frame, at joint angles q (n, N)."""
+def link_poses(links: Chain | Tree, q: np.ndarray) -> dict[str, tuple]:
+    """Per link of a chain (its root included) or a Tree: its frame in the base frame at
+    joint angles q (n, N), as (R (n, 3, 3), origin (n, 3))."""
     chain = links.chain if isinstance(links, Tree) else links
     q = np.atleast_2d(q)
-    poses = {chain.root: np.tile(np.eye(4), (len(q), 1, 1))}
+    poses = {chain.root: (np.tile(np.eye(3), (len(q), 1, 1)), np.zeros((len(q), 3)))}
     k = 0
     for joint in chain.joints:
-        frame = poses[joint.parent] @ transform(joint.origin)
+        rot, pos = _offset(poses[joint.parent], transform(joint.origin))
         if joint.type == "revolute":
-            frame = frame @ _rotations(joint.axis, q[:, k])
+            rot = _rotate(rot, joint.axis, q[:, k])
             k += 1
-        poses[joint.child] = frame
+        poses[joint.child] = rot, pos
     for parent, child, offset in (links.offsets if isinstance(links, Tree) else ()):
-        poses[child] = poses[parent] @ offset
+        poses[child] = _offset(poses[parent], offset)
     return poses
 
 
@@ -244,8 +254,8 @@ def distances(shapes: list[Shape], poses: dict[str, np.ndarray], centres: np.nda
     n, k = centres.shape[:2]
     best, which = np.full((n, k), np.inf), np.zeros((n, k), int)
     for s, shape in enumerate(shapes):
-        frame = poses[shape.link] @ shape.pose  # (n, 4, 4)
-        local = np.einsum("nji,nkj->nki", frame[:, :3, :3], centres - frame[:, None, :3, 3])
+        rot, pos = _offset(poses[shape.link], shape.pose)
+        local = np.einsum("nji,nkj->nki", rot, centres - pos[:, None])
         d = _signed_distance(shape, local.reshape(-1, 3)).reshape(n, k) - radii
         closer = d < best
         best, which = np.where(closer, d, best), np.where(closer, s, which)
