@@ -753,6 +753,46 @@ def layout(checkout: str | None, out: str | None, robot_name: str | None) -> Non
 
 
 @main.command()
+@click.argument("log_file", metavar="RUN.mcap", type=click.Path(dir_okay=True))
+@click.option("--viewer", type=click.Path(), default=None,
+              help="A web viewer's folder (Lichtblick's static build); default $VIC_VIEWER.")
+@click.option("--port", type=click.IntRange(0, 65535), default=8765, show_default=True,
+              help="Port on 127.0.0.1 (0: any free one).")
+@click.option("--no-browser", is_flag=True, help="Print the URL only; open no browser.")
+def view(log_file: str, viewer: str | None, port: int, no_browser: bool) -> None:
+    """Open a run's log in a web viewer, with vic's layout: serve both from 127.0.0.1."""
+    from vic.logs import viewer as web
+
+    log = Path(log_file)
+    web.check_log(log)
+    folder = web.viewer_folder(viewer)
+    layout = web.log_layout(log)
+    path = log.with_suffix(".layout.json")
+    if folder is None:
+        web.write_layout(path, layout)
+        click.echo(f"no viewer folder (give --viewer DIR or set ${web.ENVIRONMENT}); wrote "
+                   f"{path}.\nOpen {log} in Foxglove (app or app.foxglove.dev: Open local "
+                   "file) or Lichtblick desktop, then import that layout (the layout menu: "
+                   "Import from file).")
+        return
+    server = web.Server(log.resolve(), folder, port, layout)
+    click.echo(f"serving {log} and {folder} on http://{web.HOST}:{server.port} (Ctrl-C stops)")
+    if not server.layout_placed:
+        web.write_layout(path, layout)
+        click.echo(f"{folder}/index.html has no default-layout placeholder: import {path} "
+                   "in the viewer (the layout menu: Import from file)", err=True)
+    click.echo(server.url)
+    if not no_browser and web.display_available():
+        import webbrowser
+
+        webbrowser.open(server.url)
+    try:
+        server.serve()
+    except Stopped as exc:
+        raise Interrupted(f"stopped serving {log}", exc.signum) from None
+
+
+@main.command()
 @CHECKOUT
 @click.option("-o", "--out", type=click.Path(file_okay=False), default="reproduction",
               show_default=True, help="Folder for the report and its figures.")

@@ -131,7 +131,8 @@ def test_the_foxglove_layout_is_fresh_and_names_logged_topics():
     committed = (ROOT / layout.FILE).read_text()
     assert committed == layout.text(), "run vic-run layout"
     text = json.dumps(json.loads(committed))
-    for topic in (T.ROBOT_DESCRIPTION, T.EE_POSE, T.EE_REFERENCE, T.OBSTACLES, T.STIFFNESS):
+    for topic in (T.ROBOT_DESCRIPTION, T.EE_POSE, T.EE_REFERENCE, T.OBSTACLES, T.STIFFNESS,
+                  T.STIFFNESS_ELLIPSOID, T.REFERENCE_PATH, T.TRAIL, T.CONTROLLER):
         assert topic in text
 
 
@@ -146,7 +147,7 @@ def test_another_robots_layout_follows_its_base_frame(tmp_path):
     result = CliRunner().invoke(main, ["layout", "--robot", "panda", "-o", str(out)])
     assert result.exit_code == 0, result.output
     text = out.read_text()
-    assert '"fixedFrame": "panda_link0"' in text and "wam_base" not in text
+    assert '"followTf": "panda_link0"' in text and "wam_base" not in text
     assert json.loads(text) and "Franka Emika Panda, reference, obstacles" in text
     refused = CliRunner().invoke(main, ["layout", "--robot", "panda"])
     assert refused.exit_code == 2 and "give -o" in refused.output

@@ -17,18 +17,18 @@ from vic.logs import topics as T
 
 RECORD = 31  # bytes of an MCAP message record around its data
 MESSAGE = {T.JOINT_STATES: 300, T.EE_POSE: 120, T.EE_REFERENCE: 120, T.CONTROLLER: 740,
-           T.STIFFNESS: 590, T.TF: 820, T.STIFFNESS_ELLIPSOID: 210}  # bytes of data
+           T.STIFFNESS: 590, T.TF: 820, T.STIFFNESS_ELLIPSOID: 210, T.TRAIL: 3200}  # bytes of data
 OBSTACLE = 100  # bytes of /obstacles data per obstacle (and message)
 CLEARANCE = 90  # bytes of /arm_clearance data per obstacle, plus 40 a message
 CONTACT = 30  # bytes of /contacts data per obstacle, plus 40 a message: every step, when touching
-FIXED = 64_000  # the URDF, schemas, channels, metadata, summary and index
+FIXED = 80_000  # the URDF, the reference's path, schemas, channels, metadata, summary, index
 COMPRESSED = 0.55  # of the messages' bytes, after zstd (at most 0.49 measured)
 
 
 def per_step(obstacles: int) -> float:
     """Bytes a control step adds to the log, on average."""
     every = {T.STIFFNESS: T.STIFFNESS_EVERY, T.TF: T.TF_EVERY,
-             T.STIFFNESS_ELLIPSOID: T.ELLIPSOID_EVERY}
+             T.STIFFNESS_ELLIPSOID: T.ELLIPSOID_EVERY, T.TRAIL: T.TRAIL_EVERY}
     size = sum((data + RECORD) / every.get(topic, 1) for topic, data in MESSAGE.items())
     if obstacles:
         size += (obstacles * OBSTACLE + RECORD) / T.OBSTACLES_EVERY

@@ -13,13 +13,18 @@ OBSTACLES = "/obstacles"  # foxglove.SceneUpdate, every OBSTACLES_EVERY steps
 PUSHES = "/pushes"  # JSON, when a push starts and when it ends
 ARM_CLEARANCE = "/arm_clearance"  # JSON, every CLEARANCE_EVERY steps (with obstacles)
 CONTACTS = "/contacts"  # JSON, every step the arm touches a solid obstacle, and the step after
-ROBOT_DESCRIPTION = "/robot_description"  # JSON {"data": URDF text}, once at t = 0
+ROBOT_DESCRIPTION = "/robot_description"  # JSON std_msgs/String {"data": URDF text}, at t = 0
+REFERENCE_PATH = "/reference_path"  # foxglove.SceneUpdate: the schedule's path, at t = 0
+TRAIL = "/ee/trail"  # foxglove.SceneUpdate: the TCP's path of the last 5 s, every TRAIL_EVERY
 
 EVERY_STEP = (JOINT_STATES, EE_POSE, EE_REFERENCE, CONTROLLER)
 STIFFNESS_EVERY = 10  # 100 Hz at 1 ms
 TF_EVERY = 10
 OBSTACLES_EVERY = 20  # 50 Hz at 1 ms
 CLEARANCE_EVERY = 10  # 100 Hz at 1 ms
+TRAIL_EVERY = 100  # 10 Hz at 1 ms: the TCP's trail, the last TRAIL_POINTS every TRAIL_STEP steps
+TRAIL_STEP, TRAIL_POINTS = 50, 100  # 5 s at 1 ms
+REFERENCE_POINTS = 500  # the reference's path at most: the schedule's samples, thinned
 ELLIPSOID_EVERY = 50  # 20 Hz at 1 ms (a multiple of STIFFNESS_EVERY: same stamps as /stiffness)
 ELLIPSOID_SCALE = 1e-4  # m: the ellipsoid's diameter along a principal axis per N/m of K_P
 FRAME = "wam_base"
@@ -70,6 +75,8 @@ PUSH_SCHEMA = {
     },
 }
 ROBOT_DESCRIPTION_SCHEMA = {"type": "object", "properties": {"data": {"type": "string"}}}
+# the name the viewers' URDF layers look for on a topic (std_msgs/String: its one field, data)
+ROBOT_DESCRIPTION_SCHEMA_NAME = "std_msgs/String"
 CONTACTS_SCHEMA = {
     "type": "object",
     "properties": {

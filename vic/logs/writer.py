@@ -90,8 +90,13 @@ class LogWriter:
                                             (T.STIFFNESS, T.STIFFNESS_SCHEMA),
                                             (T.PUSHES, T.PUSH_SCHEMA),
                                             (T.ARM_CLEARANCE, T.ARM_CLEARANCE_SCHEMA),
-                                            (T.CONTACTS, T.CONTACTS_SCHEMA),
-                                            (T.ROBOT_DESCRIPTION, T.ROBOT_DESCRIPTION_SCHEMA))}
+                                            (T.CONTACTS, T.CONTACTS_SCHEMA))}
+        self._json[T.ROBOT_DESCRIPTION] = foxglove.Channel(
+            T.ROBOT_DESCRIPTION, message_encoding="json", context=ctx,
+            schema=foxglove.Schema(name=T.ROBOT_DESCRIPTION_SCHEMA_NAME, encoding="jsonschema",
+                                   data=json.dumps(T.ROBOT_DESCRIPTION_SCHEMA).encode()))
+        self._lines = {topic: SceneUpdateChannel(topic, context=ctx)
+                       for topic in (T.REFERENCE_PATH, T.TRAIL)}
         self._log_step.append(self._json[T.CONTROLLER].base.log)
 
     def robot_description(self, urdf: str) -> None:
@@ -173,6 +178,18 @@ class LogWriter:
         self._ellipsoid.log(fm.SceneUpdate(entities=[fm.SceneEntity(
             timestamp=_stamp(ns), frame_id=self.frame, id="stiffness", frame_locked=False,
             spheres=[sphere])]), log_time=ns)
+
+    def polyline(self, ns: int, topic: str, points, color: tuple) -> None:
+        """The line through `points` (n, 3) m on `topic` (T.REFERENCE_PATH or T.TRAIL; a later
+        one replaces it)."""
+        self._lines[topic].log(fm.SceneUpdate(entities=[fm.SceneEntity(
+            timestamp=_stamp(ns), frame_id=self.frame, id=topic, frame_locked=False,
+            lines=[fm.LinePrimitive(
+                type=fm.LinePrimitiveLineType.LineStrip, thickness=4.0, scale_invariant=True,
+                pose=fm.Pose(position=fm.Vector3(x=0.0, y=0.0, z=0.0),
+                             orientation=fm.Quaternion(w=1.0, x=0.0, y=0.0, z=0.0)),
+                points=[fm.Point3(x=x, y=y, z=z) for x, y, z in np.asarray(points).tolist()],
+                color=fm.Color(r=color[0], g=color[1], b=color[2], a=1.0))])]), log_time=ns)
 
     def push(self, ns: int, time: float, link: str, force, torque, active: bool) -> None:
         self._json[T.PUSHES].log({"time": time, "link": link, "active": active,

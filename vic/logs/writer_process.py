@@ -13,6 +13,7 @@ cause and how much of the run the file holds (`vic-run recover` finishes it).
 
 from __future__ import annotations
 
+import collections
 import ctypes
 import os
 import signal
@@ -25,6 +26,7 @@ from vic.logs import topics as T
 from vic.logs.ellipsoid import stiffness_ellipsoids
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
+REFERENCE_COLOR, TRAIL_COLOR = (0.1, 0.75, 0.3), (1.0, 0.55, 0.0)  # green, orange
 RUNNER_DIED = "the runner died: its log writer finished the log with the steps handed over"
 
 
@@ -39,6 +41,8 @@ def serve(conn, runner_end, init: dict, ring: np.ndarray) -> None:
     try:
         writer = LogWriter(path, init["joint_names"], init["base_link"])
         writer.robot_description(init["urdf"])
+        if init.get("reference_path") is not None:
+            writer.polyline(0, T.REFERENCE_PATH, init["reference_path"], REFERENCE_COLOR)
         # at the start too: a log cut short by a crash still says what ran
         writer.metadata(dict(init["metadata"], stop_reason=T.UNFINISHED))
     except (OSError, RuntimeError) as exc:  # the SDK reports a failed first write as either
@@ -174,6 +178,7 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
     touching_before = np.concatenate([[init.get("touching", False)], touching[:-1]])
     init["touching"] = bool(touching[-1])  # for the next chunk
     *fields, (_, saturated), (_, paused), (_, k_pos), (_, k_ori) = places
+    trails = _trail(init, start, rows, sl)
     # plain floats for the JSON, of the columns it needs only: far cheaper than numpy scalars
     for i, row in enumerate(rows[:, columns].tolist()):
         k = start + i
@@ -187,6 +192,8 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
             writer.stiffness(ns, t, row[k_pos], row[k_ori], *norms[i])
         if i in frames:
             writer.frames(ns, frames[i])
+        if i in trails:
+            writer.polyline(ns, T.TRAIL, trails[i], TRAIL_COLOR)
         if i in ellipsoids:
             writer.ellipsoid(ns, rows[i, sl["ee_pos"]], *ellipsoids[i])
         if i in clearance:
@@ -203,6 +210,18 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
             if now != push_state[j]:
                 writer.push(ns, t, p["link"], p["force"], p["torque"], now)
                 push_state[j] = now
+
+
+def _trail(init: dict, start: int, rows: np.ndarray, sl) -> dict:
+    """Row index -> the TCP's trail to that row (m, (<= TRAIL_POINTS, 3)): the positions
+    every TRAIL_STEP steps, one every TRAIL_EVERY steps. The points so far wait in `init`."""
+    points = init.setdefault("trail", collections.deque(maxlen=T.TRAIL_POINTS))
+    trails = {}
+    for i in range((-start) % T.TRAIL_STEP, len(rows), T.TRAIL_STEP):
+        points.append(rows[i, sl["ee_pos"]])
+        if (start + i) % T.TRAIL_EVERY == 0 and len(points) > 1:
+            trails[i] = np.array(points)
+    return trails
 
 
 def _link_frames(init: dict, q: np.ndarray) -> np.ndarray:

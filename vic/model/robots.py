@@ -65,10 +65,15 @@ class Robot:
 
     @property
     def reach(self) -> float:
-        """m, an upper bound of the TCP's distance from the first joint: the lengths of the
-        joint offsets after it, added up."""
-        first = next(k for k, j in enumerate(self.chain.joints) if j.type == "revolute")
-        return float(sum(np.linalg.norm(j.origin.xyz) for j in self.chain.joints[first + 1:]))
+        """m, an upper bound of the TCP's distance from the first joint (reach_of)."""
+        return reach_of(self.chain)
+
+
+def reach_of(chain) -> float:
+    """m, an upper bound of the tip's distance from a chain's first joint: the lengths of
+    the joint offsets after it, added up."""
+    first = next(k for k, j in enumerate(chain.joints) if j.type == "revolute")
+    return float(sum(np.linalg.norm(j.origin.xyz) for j in chain.joints[first + 1:]))
 
 
 TOOL_FRAME = "vic_tcp"  # the link a tool offset adds

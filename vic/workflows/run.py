@@ -9,6 +9,8 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
+import numpy as np
+
 import vic
 from vic import numbers, outputs
 from vic.controller import gains
@@ -17,7 +19,9 @@ from vic.cosim.clearance import ArmClearance
 from vic.cosim.script import Script
 from vic.cosim.summary import Summary
 from vic.errors import InputError, RunError
+from vic.learning.schedule import load as load_schedule
 from vic.logs import size
+from vic.logs import topics as T
 from vic.logs.ellipsoid import ellipsoid_scale
 from vic.logs.recorder import Recorder
 from vic.model import cached
@@ -30,8 +34,9 @@ def _ellipsoid_scale(robot) -> float:
     return ellipsoid_scale(gains.scale(robot)["pos"])
 
 
-def writer_init(scenario: Scenario, script: Script) -> dict:
-    """What the log's writer process needs besides the rows (vic.logs.writer_process)."""
+def writer_init(scenario: Scenario, script: Script, reference=None) -> dict:
+    """What the log's writer process needs besides the rows (vic.logs.writer_process);
+    `reference`: the schedule's reference positions (P, 3) m, drawn as its path."""
     robot = scenario.robot
     links, link_frames = cached.link_frames(robot)
     return {"urdf": robot.description, "joint_names": list(robot.joint_names),
@@ -42,9 +47,17 @@ def writer_init(scenario: Scenario, script: Script) -> dict:
             "obstacles": [(ob.name, ob.radius) for ob in scenario.obstacles],
             "clearance": ArmClearance.of(scenario),
             "script": script.steps,
+            "reference_path": None if reference is None else _thinned(reference),
             "pushes": [{"link": p.link, "start": p.start, "duration": p.duration,
                         "force": p.force.tolist(), "torque": p.torque.tolist()}
                        for p in scenario.pushes]}
+
+
+def _thinned(points: np.ndarray) -> np.ndarray:
+    """At most REFERENCE_POINTS of `points` (n, 3), evenly spaced, the last one kept."""
+    keep = np.unique(np.linspace(0, len(points) - 1, min(len(points), T.REFERENCE_POINTS))
+                     .round().astype(int))
+    return points[keep]
 
 
 def run(scenario: Scenario, *, fmi: int = 3, output: str | Path | None = None, gui: bool = False,
@@ -107,7 +120,9 @@ def record(setup: runner.Setup, output: Path, *, gui: bool = False, progress=Non
         "step": repr(scenario.step), "plant": scenario.plant}
     if scenario.overrides:  # vic-run run --set: the scenario text above has them applied
         metadata["overrides"] = json.dumps(list(scenario.overrides))
-    recorder = Recorder(output, writer_init(scenario, script), metadata, on_chunk=chunk)
+    reference = load_schedule(setup.schedule).ref_pos
+    recorder = Recorder(output, writer_init(scenario, script, reference), metadata,
+                        on_chunk=chunk)
     if stop is not None:
         stop.deferred = True  # from now on a signal ends the loop, and the log is finished
     outcome = runner.Outcome("crashed", 0.0)  # what the log says if the loop itself fails
