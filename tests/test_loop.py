@@ -121,3 +121,27 @@ def test_the_plant_fmu_refusing_mid_run_ends_it_there(tmp_path, monkeypatch):
     assert summary.stop_reason.startswith("error: the plant FMU: ")
     assert "force" in summary.stop_reason
     assert summary.steps == read(scenario.output).q.shape[0] == 250
+
+
+def test_fmus_in_kept_folders_serve_the_next_run_the_same(tmp_path):
+    """A sweep's runs share extracted FMUs: the second run reuses the first's loaded
+    libraries (vic.cosim.fmu's spares) and gives the same rows."""
+    import zipfile
+
+    from vic.cosim import fmu as units
+
+    scenario = _scenario(tmp_path, "fmu", overrides=["obstacles[0].solid=false"])
+    setup = runner.prepare(scenario, 3, scenario.output)
+    folders = []
+    for name, path in (("controller", setup.fmu), ("plant", setup.plant_fmu)):
+        folders.append(tmp_path / name)
+        zipfile.ZipFile(path).extractall(folders[-1])
+    kept = dataclasses.replace(setup, fmu=folders[0], plant_fmu=folders[1])
+    runs = []
+    for _ in range(2):
+        runs.append(Keep(600, layout(7).width))
+        assert runner.simulate(kept, runs[-1]).stop_reason == "completed"
+        spares = {key[3]: len(v) for key, v in units._SPARE.items()
+                  if key[0] in {str(f.resolve()) for f in folders}}
+        assert spares == {"controller": 1, "plant": 1}  # one object each, back after the run
+    assert runs[0].kept.tobytes() == runs[1].kept.tobytes()

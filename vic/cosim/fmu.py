@@ -57,36 +57,53 @@ def joint_count(md) -> int:
     return sum(v.name.startswith("q[") for v in md.modelVariables)  # FMI 2: its elements
 
 
-def instantiate(md, folder: str, fmi: int, name: str, messages: Messages):
+# FMPy objects of FMUs in folders kept between runs (a sweep's), their libraries loaded and
+# their functions looked up (FMPy does that per object: 10 ms), free for a new instance.
+_SPARE: dict[tuple, list] = collections.defaultdict(list)
+
+
+def instantiate(md, folder: str, fmi: int, name: str, messages: Messages, kept: bool = False):
     """An FMU (FMI `fmi`, extracted into `folder`, model description `md`) instantiated as
     `name` at t = 0 and in initialization mode, its log messages into `messages`; with the
-    logger callback, which must be kept alive as long as the FMU."""
+    logger callback, which must be kept alive as long as the FMU. `kept`: the folder stays
+    after the run, so the library loaded for it may serve the next instance (close())."""
     kwargs = dict(unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
                   instanceName=name)
+    key = (str(Path(folder).resolve()), fmi, kwargs["modelIdentifier"], name)
+    spare = _SPARE[key] if kept else []
     if fmi == 3:
-        fmu = FMU3Slave(guid=md.instantiationToken, **kwargs)
+        fmu = spare.pop() if spare else FMU3Slave(guid=md.instantiationToken, **kwargs)
         log = fmi3LogMessageCallback(lambda env, status, cat, msg: messages.append(msg.decode()))
         fmu.instantiate(loggingOn=True, logMessage=log)
         fmu.enterInitializationMode(startTime=0.0)
-        return fmu, log
-    fmu = FMU2Slave(guid=md.guid, **kwargs)
-    log = fmi2CallbackLoggerTYPE(lambda env, n, status, cat, msg: messages.append(msg.decode()))
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = log
-    callbacks.allocateMemory = defaultCallbacks.allocateMemory
-    callbacks.freeMemory = defaultCallbacks.freeMemory
-    fmu.instantiate(loggingOn=True, callbacks=callbacks)
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
+    else:
+        fmu = spare.pop() if spare else FMU2Slave(guid=md.guid, **kwargs)
+        log = fmi2CallbackLoggerTYPE(lambda env, n, status, cat, msg:
+                                     messages.append(msg.decode()))
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = log
+        callbacks.allocateMemory = defaultCallbacks.allocateMemory
+        callbacks.freeMemory = defaultCallbacks.freeMemory
+        fmu.instantiate(loggingOn=True, callbacks=callbacks)
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+    fmu.vic_spare_key = key if kept else None
     return fmu, log
 
 
 def close(fmu, folder: str | None) -> None:
-    """Terminate and free an instantiated FMU; remove the folder it was extracted into."""
+    """Terminate and free an instantiated FMU; remove the folder it was extracted into, or
+    (a kept folder: None) keep its library loaded for the next instance."""
     try:
         fmu.terminate()
     except FMICallException:
         pass
+    if folder is None and fmu.vic_spare_key is not None:
+        free = fmu.fmi3FreeInstance if isinstance(fmu, FMU3Slave) else fmu.fmi2FreeInstance
+        free(fmu.component)
+        fmu.component = None
+        _SPARE[fmu.vic_spare_key].append(fmu)
+        return
     fmu.freeInstance()
     if folder is not None:
         shutil.rmtree(folder, ignore_errors=True)
@@ -123,7 +140,8 @@ class FmuController:
         md = read_model_description(self._dir)
         self.n_joints = joint_count(md)
         vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.fmu, self._log = instantiate(md, self._dir, fmi, "controller", self.messages)
+        self.fmu, self._log = instantiate(md, self._dir, fmi, "controller", self.messages,
+                                          kept=not self._owned)
         names = (lambda group: [vr[n] for n in group]) if fmi == 3 else None
         try:
             self._set_parameters(vr, parameters)

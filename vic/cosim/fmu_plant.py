@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import ctypes
 import tempfile
+from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -41,14 +42,19 @@ class FmuPlant:
                  joint_damping: float = 0.0, pushes=()):
         self.fmi, self.time_step, self._steps = fmi, time_step, 0
         self.messages = Messages()
-        self._dir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="vic-plant-"))
+        # an FMU file (extracted into a temporary folder, removed at close), or the folder
+        # of an extracted one (used as it is: a sweep's runs share one)
+        self._owned = not Path(path).is_dir()
+        self._dir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="vic-plant-")) \
+            if self._owned else str(path)
         md = read_model_description(self._dir)
         q0 = np.asarray(q0, float)
         n = self.n_joints = len(q0)
         self.peak_torque = np.asarray(peak_torque, float)
         self._pushes = [(p.start, p.start + p.duration, np.concatenate([p.force, p.torque]))
                         for p in pushes]
-        self.fmu, self._log = instantiate(md, self._dir, fmi, "plant", self.messages)
+        self.fmu, self._log = instantiate(md, self._dir, fmi, "plant", self.messages,
+                                          kept=not self._owned)
         off = contract.offsets(n)
         try:
             self._set([off["q0"] + j for j in range(n)], q0)
@@ -146,4 +152,4 @@ class FmuPlant:
         raise self.refused(what)
 
     def close(self) -> None:
-        close(self.fmu, self._dir)
+        close(self.fmu, self._dir if self._owned else None)

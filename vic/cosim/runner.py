@@ -139,11 +139,8 @@ def _plant(setup: Setup, gui: bool):
         if gui:
             raise RunError("the GUI needs the PyBullet plant: the plant FMU draws nothing")
         from vic.cosim.fmu_plant import FmuPlant
-        from vic.model.urdf import read_chain
 
-        robot = scenario.robot
-        chain = read_chain(robot.urdf, robot.tool_link, robot.base_link)
-        return FmuPlant(setup.plant_fmu, setup.fmi, q0, [j.effort for j in chain.revolute],
+        return FmuPlant(setup.plant_fmu, setup.fmi, q0, scenario.robot.torque_limits,
                         time_step=scenario.step, joint_damping=scenario.joint_damping,
                         pushes=scenario.pushes)
     from vic.plant.arm import ArmPlant  # PyBullet, only once a run starts

@@ -136,7 +136,7 @@ def run_task(task: Task, stop: StopRequest | None = None) -> dict:
     try:
         # the log's metadata hashes the FMU file; a run without a log loads it extracted
         fmu = local_file(task.fmu) if task.keep_log else extracted(task.fmu)
-        plant = None if task.plant_fmu is None else local_file(task.plant_fmu)
+        plant = None if task.plant_fmu is None else extracted(task.plant_fmu)
         setup = runner.Setup(task.scenario, task.fmi, local_file(task.schedule), fmu, task.q0,
                              plant)
         scenario = setup.scenario
