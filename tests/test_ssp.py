@@ -115,10 +115,12 @@ def test_libcosim_runs_the_fmi2_archive_as_vics_jacobi_runner(exported, tmp_path
     assert np.abs(theirs - q).max() < 1e-6  # (the issue asks 1e-3)
 
 
-def test_fmpy_runs_the_fmi2_archive_from_zero_inputs(exported):
+def test_fmpy_runs_the_fmi2_archive_as_vics_jacobi_from_zero_runner(exported, tmp_path):
     """FMPy's simulate_ssp is Jacobi too, but its connectors start at 0: the controller's
-    first step sees q = 0 and answers with its peak torques, a kick the loop recovers from
-    (docs/ssp.md). It runs the archive to the end; its first torque is that kick."""
+    first step is given q = 0 and answers with its peak torques, a kick the loop recovers
+    from (docs/ssp.md). vic's runner with [plant] coupling = "jacobi-from-zero" starts the
+    same way and gives FMPy's joint angles; from the start state (vic's "jacobi") the wrist
+    ends 3e-2 rad away."""
     from fmpy.ssp.simulation import simulate_ssp
 
     tmp, log = exported
@@ -127,10 +129,15 @@ def test_fmpy_runs_the_fmi2_archive_from_zero_inputs(exported):
     tau = np.array([rows[f"controller.tau[{j}]"][0] for j in range(1, 8)])
     peak = np.array(load("give_water").robot.torque_limits)
     assert np.allclose(np.abs(tau), peak)  # q = 0 at the first step: the peak torques
+    summary = run(load("give_water", ['plant.kind="fmu"', 'plant.coupling="jacobi-from-zero"']),
+                  fmi=2, output=tmp_path / "zero.mcap")
+    assert summary.stop_reason == "completed"
+    ours = read(tmp_path / "zero.mcap")
     # row k holds the values after step k: the state at the time of the log's row k + 1
-    q = np.array([rows[f"plant.q[{j}]"][len(log.t) - 2] for j in range(1, 8)])
-    assert np.all(np.isfinite(q))
-    assert np.abs(q - log.q[-1])[:4].max() < 5e-3  # the arm (measured: 1.9e-3 rad; the wrist 3e-2)
+    for k in (len(ours.t) // 2, len(ours.t) - 1):
+        theirs = np.array([rows[f"plant.q[{j}]"][k - 1] for j in range(1, 8)])
+        assert np.abs(theirs - ours.q[k]).max() < 1e-6  # (the issue asks 1e-3)
+    assert np.abs(ours.q[-1] - log.q[-1]).max() > 1e-3  # the start matters
 
 
 @pytest.mark.parametrize("scenario, sets, key", [

@@ -258,7 +258,7 @@ PLANTS = ("pybullet", "fmu")
 # how the runner couples the controller and the plant each step (docs/scenarios.md): the
 # controller's torque of the plant's present state (Gauss-Seidel), or, as fixed-step masters
 # such as libcosim and ecos do, every unit stepping on the values exchanged after the last step
-COUPLINGS = ("gauss-seidel", "jacobi")
+COUPLINGS = ("gauss-seidel", "jacobi", "jacobi-from-zero")  # docs/ssp.md
 ROBOT = {"start", "joint_damping", "name", "urdf", "base_link", "tool_link", "ready",
          "packages", "tool_offset", "tool_rpy"}
 CONTROLLER = {"mode", "schedule", "demonstrations", "period", "condition", "split_units"}  # and the FMU's

@@ -50,6 +50,8 @@ typedef struct {
     size_t tau_at;    /* where tau starts in the controller's real outputs */
     const double *peak_torque; /* (N) N m: the plant FMU's clip, redone for the row */
     int jacobi;       /* 1: the plant steps on the torque of the last exchange */
+    int from_zero;    /* Jacobi: the first exchange gives 0 for every input (FMPy's masters) */
+    const double *zeros; /* (2N) what the controller is given at step 0 from zero */
     double step;      /* s */
     double *held;     /* (N) Jacobi: the torque of the last exchange */
     double *applied;  /* (N) the torque the plant FMU applied in the last step */
@@ -138,6 +140,18 @@ static int receive(Loop *L) {
     return refused(get_real(c)) || refused(get_bool(c)) ? FAILED : OK;
 }
 
+/* Jacobi, before step 0: the torque the plant steps on first, the controller's at the start
+ * state (or 0, from zero). */
+static int initial_exchange(Loop *L) {
+    if (L->from_zero) {
+        memset(L->held, 0, L->n_joints * sizeof(double));
+        return OK;
+    }
+    if (receive(L)) return FAILED;
+    memcpy(L->held, L->controller.real_out + L->tau_at, L->n_joints * sizeof(double));
+    return OK;
+}
+
 /* One step of the plant FMU on torque `tau` (N) and `wrench` (6, or NULL: none) at time t;
  * `applied` gets the torque after the peak-torque clip. 1 if it clipped, -1 if refused. */
 static int step_plant(Loop *L, const double *tau, const double *wrench, double t) {
@@ -177,15 +191,12 @@ size_t loop_block(Loop *L, long long first, size_t n, const double *script,
         long long k = first + (long long)i;
         double t = (double)k * L->step, *row = rows + i * L->row.width;
         const double *w = wrench == NULL ? NULL : wrench + 6 * i;
-        memcpy(row + L->row.state, p->real_out, 2 * nj * sizeof(double)); /* q, dq given */
-        if (send(L, script + i * n_in, p->real_out, flags + i * n_b, changed[i]))
-            goto controller;
+        memcpy(row + L->row.state, p->real_out, 2 * nj * sizeof(double)); /* the plant's */
+        const double *given = L->from_zero && k == 0 ? L->zeros : p->real_out;
+        if (send(L, script + i * n_in, given, flags + i * n_b, changed[i])) goto controller;
         int clipped;
         if (L->jacobi) { /* every unit steps on the values of the last exchange */
-            if (k == 0) { /* the initial exchange: the controller's torque at the start */
-                if (receive(L)) goto controller;
-                memcpy(L->held, c->real_out + L->tau_at, nj * sizeof(double));
-            }
+            if (k == 0 && initial_exchange(L)) goto controller;
             clipped = step_plant(L, L->held, w, t);
             if (clipped < 0) goto plant;
             if (refused(do_step(c, t, L->step)) || receive(L)) goto controller;
@@ -215,7 +226,8 @@ size_t loop_block(Loop *L, long long first, size_t n, const double *script,
  * pending), this step's inputs from `script`, `flags` and the joint state the caller wrote
  * into `row`, and its outputs into `row`; `torque` is the controller's tau. Jacobi: the
  * inputs only, and at step 0 the initial exchange into `held`; loop_exchange follows the
- * plant's step. 0, or 1 if the controller refused. */
+ * plant's step. From zero, step 0's controller is given q = dq = 0. 0, or 1 if the controller
+ * refused. */
 int loop_controller(Loop *L, long long k, const double *script, const unsigned char *flags,
                     int changed, int paused, double *row) {
     Unit *c = &L->controller;
@@ -224,12 +236,10 @@ int loop_controller(Loop *L, long long k, const double *script, const unsigned c
         L->pending = -1;
         if (refused(do_step(c, t, L->step))) goto failed;
     }
-    if (send(L, script, row + L->row.state, flags, changed)) goto failed;
+    const double *given = L->from_zero && k == 0 ? L->zeros : row + L->row.state;
+    if (send(L, script, given, flags, changed)) goto failed;
     if (L->jacobi) {
-        if (k == 0) { /* the initial exchange: the controller's torque at the start */
-            if (receive(L)) goto failed;
-            memcpy(L->held, c->real_out + L->tau_at, L->n_joints * sizeof(double));
-        }
+        if (k == 0 && initial_exchange(L)) goto failed;
         return OK;
     }
     if (receive(L)) goto failed;

@@ -46,7 +46,8 @@ class _Row(ctypes.Structure):
 class _Loop(ctypes.Structure):
     _fields_ = [("controller", Unit), ("plant", Unit), ("row", _Row), ("n_joints", c_size_t),
                 ("state_at", c_size_t), ("tau_at", c_size_t), ("peak_torque", c_void_p),
-                ("jacobi", c_int), ("step", c_double), ("held", c_void_p),
+                ("jacobi", c_int), ("from_zero", c_int), ("zeros", c_void_p),
+                ("step", c_double), ("held", c_void_p),
                 ("applied", c_void_p), ("pending", c_longlong), ("failed", c_int)]
 
 
@@ -86,19 +87,22 @@ def library() -> ctypes.CDLL:
 class Loop:
     """The step of a run in C: the controller `controller` (its Unit) and, if not None, the
     plant FMU `plant` (its Unit, peak torques (N,) N m); rows of layout `row`; state_at and
-    tau_at: where q, dq start in the controller's real inputs and tau in its outputs."""
+    tau_at: where q, dq start in the controller's real inputs and tau in its outputs;
+    `coupling` one of vic.scenario.COUPLINGS."""
 
     def __init__(self, controller: Unit, plant: Unit | None, peak_torque, row: RowLayout, *,
-                 state_at: int, tau_at: int, step: float, jacobi: bool):
+                 state_at: int, tau_at: int, step: float, coupling: str):
         n = row.n_joints
         self._peak = np.ascontiguousarray(peak_torque, float)
         self.held = np.zeros(n)  # Jacobi: the torque the plant steps on
-        self._applied = np.zeros(n)
+        self._applied, self._zeros = np.zeros(n), np.zeros(2 * n)
         fields = _Row(row.width, *(row[name].start for name in ("q", "applied")),
                       row.outputs.start, row["saturated"].start, row["paused"].start,
                       row["contact"].start, row["contact"].stop - row["contact"].start)
         self._c = _Loop(controller, plant if plant is not None else Unit(), fields, n,
-                        state_at, tau_at, self._peak.ctypes.data, int(jacobi), step,
+                        state_at, tau_at, self._peak.ctypes.data,
+                        int(coupling.startswith("jacobi")), int(coupling == "jacobi-from-zero"),
+                        self._zeros.ctypes.data, step,
                         self.held.ctypes.data, self._applied.ctypes.data, -1, 0)
         self._lib = library()
         self._ref = ctypes.addressof(self._c)

@@ -5,7 +5,9 @@ Each step (Gauss-Seidel, the default): read the plant's joint state, give it to 
 scripted obstacles and pause flag, read the torque, step the plant with it, then doStep the
 FMU. With `[plant] coupling = "jacobi"`, as fixed-step masters do (docs/ssp.md): the plant
 steps on the torque the FMU gave after its last step (at the start: its torque of the start
-state), the FMU steps on the plant's present state, then its torque is read. The FMU is the
+state), the FMU steps on the plant's present state, then its torque is read;
+"jacobi-from-zero" starts that exchange from 0 (FMPy's simulate_ssp: the FMU's first step is
+given q = dq = 0, the plant's first step no torque). The FMU is the
 only controller; the runner scripts the world and writes every step as a row
 (vic.cosim.row) into a sink: `sink.row()` is the next row to fill, `sink.commit()` ends it
 (vic.logs.recorder.Recorder logs them). The same scenario gives the same rows.
@@ -237,7 +239,7 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
         c = Loop(controller.unit(), wam.unit() if fmu_plant else None,
                  wam.peak_torque, row_of, state_at=controller.state_at,
                  tau_at=controller.tau_at, step=scenario.step,
-                 jacobi=scenario.coupling == "jacobi")
+                 coupling=scenario.coupling)
         steps = _fmu_plant_steps if fmu_plant else _pybullet_steps(scenario, wam, row_of,
                                                                     controller.out("tau"))
         started = clock.perf_counter()
@@ -291,7 +293,7 @@ def _pybullet_steps(scenario: Scenario, wam, row_of, torque: np.ndarray):
     solid = [j for j, ob in enumerate(scenario.obstacles) if ob.solid]
     ghosts = [j for j, ob in enumerate(scenario.obstacles) if not ob.solid]
     names = [ob.name for ob in scenario.obstacles]
-    jacobi = scenario.coupling == "jacobi"
+    jacobi = scenario.coupling.startswith("jacobi")
 
     def steps(c: Loop, block: Block, i: int, rows: np.ndarray, stopping):
         # a solid obstacle moves in the plant at the steps it moves or (dis)appears
