@@ -58,8 +58,21 @@ def joint_count(md) -> int:
 
 
 # FMPy objects of FMUs in folders kept between runs (a sweep's), their libraries loaded and
-# their functions looked up (FMPy does that per object: 10 ms), free for a new instance.
+# their functions looked up (FMPy does that per object: 10 ms), free for a new instance; and
+# their model descriptions, read once (5 ms each).
 _SPARE: dict[tuple, list] = collections.defaultdict(list)
+_DESCRIPTIONS: dict[str, object] = {}
+
+
+def model_description(folder: str, kept: bool):
+    """FMPy's reading of the model description of the FMU extracted into `folder`; of a kept
+    folder, read once per process."""
+    if not kept:
+        return read_model_description(folder)
+    key = str(Path(folder).resolve())
+    if key not in _DESCRIPTIONS:
+        _DESCRIPTIONS[key] = read_model_description(folder)
+    return _DESCRIPTIONS[key]
 
 
 def instantiate(md, folder: str, fmi: int, name: str, messages: Messages, kept: bool = False):
@@ -137,7 +150,7 @@ class FmuController:
         self._owned = not Path(path).is_dir()
         self._dir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="vic-fmu-")) \
             if self._owned else str(path)
-        md = read_model_description(self._dir)
+        md = model_description(self._dir, kept=not self._owned)
         self.n_joints = joint_count(md)
         vr = {v.name: v.valueReference for v in md.modelVariables}
         self.fmu, self._log = instantiate(md, self._dir, fmi, "controller", self.messages,

@@ -14,10 +14,10 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from fmpy import extract, read_model_description
+from fmpy import extract
 from fmpy.fmi1 import FMICallException
 
-from vic.cosim.fmu import Messages, close, instantiate
+from vic.cosim.fmu import Messages, close, instantiate, model_description
 from vic.cosim.loop import Unit, unit
 from vic.errors import RunError
 from vic.plant import contract
@@ -47,7 +47,7 @@ class FmuPlant:
         self._owned = not Path(path).is_dir()
         self._dir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="vic-plant-")) \
             if self._owned else str(path)
-        md = read_model_description(self._dir)
+        md = model_description(self._dir, kept=not self._owned)
         q0 = np.asarray(q0, float)
         n = self.n_joints = len(q0)
         self.peak_torque = np.asarray(peak_torque, float)

@@ -114,15 +114,15 @@ class LogWriter:
                                                  pose.T))) for pose in (ee, ref)]
         return self._joint_layout.rows(joints), *poses
 
-    def step(self, ns: int, joints: bytes, ee: bytes, ref: bytes, controller: dict) -> None:
-        """The every-step topics, from the bodies `encode` made. This runs 1000 times a
-        simulated second."""
+    def step(self, ns: int, joints: bytes, ee: bytes, ref: bytes, controller: bytes) -> None:
+        """The every-step topics, from the bodies `encode` made and /controller's JSON. This
+        runs 1000 times a simulated second."""
         stamp = protobuf.timestamp_field(ns)
         log_joints, log_ee, log_ref, log_controller = self._log_step
         log_joints(stamp + joints, ns)
         log_ee(stamp + ee, ns)
         log_ref(stamp + ref, ns)
-        log_controller(orjson.dumps(controller), ns)
+        log_controller(controller, ns)
 
     def stiffness(self, ns: int, time: float, k_pos: list, k_ori: list, pos_norms: list,
                   ori_norms: list) -> None:

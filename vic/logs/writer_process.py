@@ -20,6 +20,7 @@ import signal
 import sys
 
 import numpy as np
+import orjson
 
 from vic.cosim.row import layout
 from vic.logs import topics as T
@@ -177,18 +178,17 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
     touching = np.any(rows[:, contact] > 0, axis=1)
     touching_before = np.concatenate([[init.get("touching", False)], touching[:-1]])
     init["touching"] = bool(touching[-1])  # for the next chunk
-    *fields, (_, saturated), (_, paused), (_, k_pos), (_, k_ori) = places
     trails = _trail(init, start, rows, sl)
-    # plain floats for the JSON, of the columns it needs only: far cheaper than numpy scalars
-    for i, row in enumerate(rows[:, columns].tolist()):
+    table = rows[:, columns]
+    controller = _controller_messages(table, places, start, step, mode)
+    _, k_pos = places[-2]
+    _, k_ori = places[-1]
+    for i in range(len(rows)):
         k = start + i
         ns, t = k * step_ns, k * step
-        message = {"time": t, "mode": mode}
-        for name, at in fields:
-            message[name] = row[at]
-        message["saturated"], message["paused"] = bool(row[saturated]), bool(row[paused])
-        writer.step(ns, joints[i], ee_poses[i], references[i], message)
+        writer.step(ns, joints[i], ee_poses[i], references[i], controller[i])
         if i in norms:
+            row = table[i].tolist()
             writer.stiffness(ns, t, row[k_pos], row[k_ori], *norms[i])
         if i in frames:
             writer.frames(ns, frames[i])
@@ -210,6 +210,20 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
             if now != push_state[j]:
                 writer.push(ns, t, p["link"], p["force"], p["torque"], now)
                 push_state[j] = now
+
+
+def _controller_messages(table: np.ndarray, places: list, start: int, step: float,
+                         mode: int) -> list[bytes]:
+    """The /controller JSON of each row of `table` (the rows' columns `_json_columns` names),
+    built a field at a time: each column becomes plain floats once (far cheaper than numpy
+    scalars), each message a dict zipped from them."""
+    *fields, (_, saturated), (_, paused), _, _ = places
+    keys = ("time", "mode", *(name for name, _ in fields), "saturated", "paused")
+    columns = [(np.arange(start, start + len(table)) * step).tolist(), [mode] * len(table),
+               *(table[:, at].tolist() for _, at in fields),
+               (table[:, saturated] != 0).tolist(), (table[:, paused] != 0).tolist()]
+    dumps = orjson.dumps
+    return [dumps(dict(zip(keys, values))) for values in zip(*columns)]
 
 
 def _trail(init: dict, start: int, rows: np.ndarray, sl) -> dict:
