@@ -15,6 +15,7 @@ only controller; the runner scripts the world and writes every step as a row
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import shutil
@@ -61,11 +62,22 @@ class Setup:
         """The summary's tally of this run, with what it takes from the schedule: the
         reference's duration and how far outside the demonstrated mouths the mouth it was
         conditioned on lies (0 if inside, or not conditioned)."""
-        schedule = load(self.schedule)
-        conditioned = schedule.meta.get("conditioned")
-        region = schedule.meta.get("demonstrated_mouths")
-        away = outside(region, np.array(conditioned["mouth"])) if conditioned and region else 0.0
-        return Tally(self.scenario, script, float(schedule.t[-1]), away)
+        path = Path(self.schedule)
+        stat = path.stat()
+        duration, away = _schedule_facts(str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+        return Tally(self.scenario, script, duration, away)
+
+
+@functools.lru_cache(maxsize=64)
+def _schedule_facts(path: str, mtime_ns: int, size: int) -> tuple[float, float]:
+    """The reference's duration (s) in the schedule file at `path` and how far outside the
+    demonstrated mouths (m) the mouth it was conditioned on lies; read once per version of
+    the file (a sweep's runs share one)."""
+    schedule = load(Path(path))
+    conditioned = schedule.meta.get("conditioned")
+    region = schedule.meta.get("demonstrated_mouths")
+    away = outside(region, np.array(conditioned["mouth"])) if conditioned and region else 0.0
+    return float(schedule.t[-1]), float(away)
 
 
 @dataclass(frozen=True)
