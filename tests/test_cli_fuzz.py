@@ -3,7 +3,7 @@ compare, sweep and demos, and the numbers of scenario, sweep and tolerance files
 NaN, infinities, 0, negatives, 1e300, 1e-300, huge counts and wrong types. Each case runs
 `vic-run` under a memory limit and a timeout and must end with exit 0, 1 or 2, no traceback,
 one error line, no partial file, and its inputs unchanged. Tables given values of other
-types too. CASES cases in all (README)."""
+types too. CASES cases in all (docs/usage.md)."""
 
 import concurrent.futures
 import hashlib
