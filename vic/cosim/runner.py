@@ -8,9 +8,11 @@ steps on the torque the FMU gave after its last step (at the start: its torque o
 state), the FMU steps on the plant's present state, then its torque is read;
 "jacobi-from-zero" starts that exchange from 0 (FMPy's simulate_ssp: the FMU's first step is
 given q = dq = 0, the plant's first step no torque). The FMU is the
-only controller; the runner scripts the world and writes every step as a row
-(vic.cosim.row) into a sink: `sink.row()` is the next row to fill, `sink.commit()` ends it
-(vic.logs.recorder.Recorder logs them). The same scenario gives the same rows.
+only controller; the runner scripts the world a block of steps at a time and writes every
+step as a row (vic.cosim.row) into a sink: `sink.rows()` are the next rows to fill (to the
+end of its chunk), `sink.commit(n)` ends n of them (vic.logs.recorder.Recorder logs them).
+The step's FMI calls and its row are made in C (vic.cosim.loop): with the plant FMU, a whole
+block at once. The same scenario gives the same rows.
 """
 
 from __future__ import annotations
