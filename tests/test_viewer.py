@@ -162,11 +162,14 @@ def test_refusals_say_what_is_wrong_in_one_line(tmp_path, log):
     (viewer / "index.html").write_text("<html>/*LICHTBLICK_SUITE_DEFAULT_LAYOUT_PLACEHOLDER*/</html>")
     not_mcap = tmp_path / "notes.mcap"
     not_mcap.write_text("not a log")
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(log.read_bytes()[:100_000])
     busy = socket.socket()
     busy.bind(("127.0.0.1", 0))
     busy.listen()
     cases = [((tmp_path / "missing.mcap", "--viewer", viewer), "cannot read the log"),
              ((not_mcap, "--viewer", viewer), "not an MCAP file"),
+             ((cut, "--viewer", viewer), "vic-run recover"),
              ((log, "--viewer", tmp_path), "no index.html"),
              ((log, "--viewer", viewer, "--port", busy.getsockname()[1]), "port")]
     try:

@@ -27,7 +27,6 @@ from vic.logs import layout as vic_layout
 
 ENVIRONMENT = "VIC_VIEWER"  # the viewer folder, when --viewer is not given
 PLACEHOLDER = b"/*LICHTBLICK_SUITE_DEFAULT_LAYOUT_PLACEHOLDER*/"
-MCAP_MAGIC = b"\x89MCAP0\r\n"
 HOST = "127.0.0.1"
 LOG_PATH = "/log/"  # the log is served under this path, by its own file name
 RANGE = re.compile(r"bytes=(\d*)-(\d*)$")
@@ -50,16 +49,21 @@ def viewer_folder(given: str | None) -> Path | None:
 
 
 def check_log(path: Path) -> None:
-    """InputError unless `path` is a readable file that starts as an MCAP file does."""
+    """InputError unless `path` is a readable, finished MCAP file (a viewer reads a remote
+    file through its index, which an unfinished one lacks)."""
+    from vic.logs.recover import state
+
     try:
-        with path.open("rb") as f:
-            head = f.read(len(MCAP_MAGIC))
+        kind = state(path)
     except IsADirectoryError:
         raise InputError(f"{path}: a folder, not a log") from None
     except OSError as exc:
         raise InputError(f"{path}: cannot read the log: {exc.strerror}") from None
-    if head != MCAP_MAGIC:
+    if kind == "not mcap":
         raise InputError(f"{path}: not an MCAP file (a vic log starts with the MCAP magic)")
+    if kind == "unfinished":
+        raise InputError(f"{path}: an unfinished log (its run was killed, or a write failed): "
+                         f"`vic-run recover {path} -o FIXED.mcap` finishes it")
 
 
 def log_layout(path: Path) -> dict:
