@@ -1,10 +1,9 @@
-"""The plant FMU (vic.plant.export) as the runner sees it: the arm driven through FMPy in
-place of the PyBullet plant, the same calls as vic.plant.arm.ArmPlant's that a run makes.
-
-A step costs three FMI calls on arrays allocated once: set the inputs (tau, then the TCP's
-force and moment, contiguous in the FMU's real array), doStep, get q and dq. Pushes at the
-TCP are its force and moment inputs over their windows (start <= t < stop, as the PyBullet
-plant applies them). Obstacles and the head are not bodies in it: nothing to move.
+"""The plant FMU (vic.plant.export) as the runner sees it: the arm loaded through FMPy in
+place of the PyBullet plant. A run steps it in C (vic.cosim.loop, on this object's value
+arrays: `unit()`); `step()` makes the same three FMI calls from Python, on arrays allocated
+once: set the inputs (tau, then the TCP's force and moment, contiguous in the FMU's real
+array), doStep, get q and dq. Pushes at the TCP are its force and moment inputs
+(vic.cosim.script.Script.wrench). Obstacles and the head are not bodies in it.
 """
 
 from __future__ import annotations
@@ -35,11 +34,11 @@ class Report:
 
 class FmuPlant:
     """One instance of the plant FMU at `path` (FMI `fmi`) of a robot with these peak torques
-    (N,) N m, at rest at q0 (N,) rad, with viscous joint damping (N m s/rad) and pushes
-    (vic.scenario.Push, at the TCP), stepped by time_step s."""
+    (N,) N m, at rest at q0 (N,) rad, with viscous joint damping (N m s/rad), stepped by
+    time_step s."""
 
     def __init__(self, path, fmi: int, q0, peak_torque, *, time_step: float,
-                 joint_damping: float = 0.0, pushes=()):
+                 joint_damping: float = 0.0):
         self.fmi, self.time_step, self._steps = fmi, time_step, 0
         self.messages = Messages()
         # an FMU file (extracted into a temporary folder, removed at close), or the folder
@@ -51,8 +50,6 @@ class FmuPlant:
         q0 = np.asarray(q0, float)
         n = self.n_joints = len(q0)
         self.peak_torque = np.asarray(peak_torque, float)
-        self._pushes = [(p.start, p.start + p.duration, np.concatenate([p.force, p.torque]))
-                        for p in pushes]
         self.fmu, self._log = instantiate(md, self._dir, fmi, "plant", self.messages,
                                           kept=not self._owned)
         off = contract.offsets(n)
@@ -120,16 +117,13 @@ class FmuPlant:
         """(2N,) q then dq, rad and rad/s (a copy)."""
         return self.state.copy()
 
-    def step(self, tau) -> Report:
-        """Apply tau (N,) N m (clipped at the peak torques in the FMU) and the pushes acting
-        now for one time step."""
+    def step(self, tau, wrench=None) -> Report:
+        """Apply tau (N,) N m (clipped at the peak torques in the FMU) and the wrench at the
+        TCP (6,) N and N m, force then moment (None: none; vic.cosim.script.Script.wrench
+        gives a scenario's pushes), for one time step."""
         t = self.time
         self._tau[:] = tau
-        if self._pushes:
-            self._wrench[:] = 0.0
-            for start, stop, w in self._pushes:
-                if start <= t < stop:
-                    self._wrench += w
+        self._wrench[:] = 0.0 if wrench is None else wrench
         if self._set_inputs() > 1 or self._do_step(t, self.time_step) > 1 \
                 or self._get_state() > 1:
             self._fail("a step")

@@ -157,8 +157,7 @@ def _plant(setup: Setup, gui: bool):
         from vic.cosim.fmu_plant import FmuPlant
 
         return FmuPlant(setup.plant_fmu, setup.fmi, q0, scenario.robot.torque_limits,
-                        time_step=scenario.step, joint_damping=scenario.joint_damping,
-                        pushes=scenario.pushes)
+                        time_step=scenario.step, joint_damping=scenario.joint_damping)
     from vic.plant.arm import ArmPlant  # PyBullet, only once a run starts
 
     wam = ArmPlant(time_step=scenario.step, gui=gui, joint_damping=scenario.joint_damping, q0=q0,
@@ -256,10 +255,10 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
                  coupling=scenario.coupling)
         steps = _fmu_plant_steps if fmu_plant else _pybullet_steps(scenario, wam, row_of,
                                                                     controller.out("tau"))
+        conditioned = bool(mouth_inputs(scenario))  # the moving mouth goes into the FMU
         started = clock.perf_counter()
         for first in range(0, n, CHUNK):  # the script a block of steps at a time
-            block = block_inputs(controller, script, first, min(n, first + CHUNK),
-                                 bool(mouth_inputs(scenario)))
+            block = block_inputs(controller, script, first, min(n, first + CHUNK), conditioned)
             i = 0
             while i < len(block.paused):
                 if stopping.signum:  # at a step boundary: every logged step is whole
