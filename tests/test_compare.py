@@ -146,3 +146,28 @@ def test_a_changed_controller_gain_makes_compare_exit_1(tmp_path):
                       "--tolerances", str(BASELINES / "tolerances.toml"))
     assert result.returncode == 1
     assert "/stiffness.position" in result.stdout
+
+
+def test_a_log_with_the_json_controller_reads_and_compares_as_todays(tmp_path):
+    """/controller was JSON before 2026-12-17; tests/old_logs/ holds one_obstacle's first
+    0.1 s written then. Today's run of it logs /controller as protobuf, and every field reads
+    back value for value, so older baselines compare as before."""
+    from mcap.reader import make_reader
+
+    from vic.scenario import load
+
+    old_path = ROOT / "tests" / "old_logs" / "one_obstacle_json_controller.mcap"
+    new_path = tmp_path / "new.mcap"
+    run(dataclasses.replace(load("one_obstacle"), duration=0.1, output=new_path))
+    encodings = []
+    for path in (old_path, new_path):
+        with path.open("rb") as f:
+            channels = make_reader(f).get_summary().channels.values()
+            encodings.append({c.topic: c.message_encoding for c in channels}[T.CONTROLLER])
+    assert encodings == ["json", "protobuf"]
+    old, new = read(old_path), read(new_path)
+    assert list(old.controller) == list(new.controller) and len(new.t) == 100
+    for key, values in old.controller.items():
+        np.testing.assert_array_equal(values, new.controller[key], err_msg=key)
+    result = compare(old, new)
+    assert result.passed and all(v.max_error == 0 for v in result.verdicts)

@@ -79,3 +79,32 @@ def test_frame_transforms_decode_as_the_sdks():
             for link, f in zip(links, frames[i])]).encode()
         assert decode(mine) == decode(sdk)
         assert (mine == sdk) == (i != 1)
+
+
+def test_controller_is_googles_encoding_of_its_schema():
+    """vic.Controller against Google's protobuf, from the schema the log carries: the same
+    bytes where no field is zero (Google leaves zeros out; written, they decode the same)."""
+    from vic.logs import topics as T
+
+    fields = [(name, kind, part.stop - part.start)
+              for name, kind, part in T.controller_columns(7)]
+    schema = type("Schema", (), {"name": protobuf.CONTROLLER_MESSAGE,
+                                 "data": protobuf.controller_schema(fields)})
+    cls = _message_class(schema)
+    rng = np.random.default_rng(3)
+    n = 4
+    columns = {"time": rng.uniform(0, 20, n)}
+    for name, kind, width in fields:
+        columns[name] = (rng.integers(0, 2, n) if kind == "bool" else
+                         rng.normal(size=(n, width)) if kind == "doubles" else rng.normal(size=n))
+    columns["saturated"][:3] = columns["paused"][:3] = 1
+    columns["time"][3], columns["tau"][3, 2] = 0.0, 0.0
+    for mode in (2, 0):
+        rows = protobuf.controller(fields, mode).rows(columns)
+        for i, body in enumerate(rows):
+            google = cls(time=columns["time"][i], mode=mode, **{
+                name: (columns[name][i].tolist() if kind == "doubles" else
+                       bool(columns[name][i]) if kind == "bool" else columns[name][i])
+                for name, kind, _ in fields})
+            assert cls.FromString(body) == google
+            assert (body == google.SerializeToString()) == (i < 3 and mode != 0)

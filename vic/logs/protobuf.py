@@ -1,4 +1,5 @@
-"""Foxglove's protobuf messages that the log writes every step, encoded a chunk at a time.
+"""The protobuf messages that the log writes every step, encoded a chunk at a time:
+Foxglove's, and vic's own /controller (vic.Controller, its schema built here).
 
 The Foxglove SDK builds a Python object per message, field and joint: about half of the
 writer's time. These messages have a fixed layout but for the timestamp (doubles are fixed
@@ -6,7 +7,8 @@ writer's time. These messages have a fixed layout but for the timestamp (doubles
 structured array whose double columns are filled at once, cut into rows, each behind its
 timestamp field. The bytes equal the SDK's own encoding, except that a pose component that
 is exactly zero is written where the SDK leaves it out (it decodes the same; tested), and
-the SDK's schemas describe them (foxglove.messages.X.get_schema()).
+the SDK's schemas describe them (foxglove.messages.X.get_schema()). vic.Controller is all
+fixed fields too: doubles, packed arrays of doubles of a fixed length, bools (one byte).
 
 Wire format: a field is a tag, (number << 3) | type, then its value: type 0 a varint, 1 a
 64-bit little-endian double, 2 a varint length and that many bytes (a string or a message).
@@ -14,13 +16,16 @@ Wire format: a field is a tag, (number << 3) | type, then its value: type 0 a va
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
+from google.protobuf import descriptor_pb2
 
 DOUBLE, LENGTH, VARINT = 1, 2, 0
 
 
 def _tag(number: int, kind: int) -> bytes:
-    return bytes([number << 3 | kind])
+    return _varint(number << 3 | kind)
 
 
 def _varint(value: int) -> bytes:
@@ -34,6 +39,7 @@ def _varint(value: int) -> bytes:
             return bytes(out)
 
 
+@functools.lru_cache(maxsize=1024)
 def _length(number: int, size: int) -> bytes:
     return _tag(number, LENGTH) + _varint(size)
 
@@ -43,25 +49,30 @@ def _string(number: int, text: str) -> bytes:
     return _length(number, len(data)) + data
 
 
-_NANOS: dict[int, bytes] = {}  # nanos -> its field: a run's steps repeat them every second
+_PARTS: dict[int, bytes] = {}  # seconds (negative) or nanos -> its field: a run repeats them
+
+
+def _part(key: int, tag: bytes, value: int) -> bytes:
+    part = _PARTS.get(key)
+    if part is None:
+        if len(_PARTS) > 100_000:
+            _PARTS.clear()
+        part = _PARTS[key] = tag + _varint(value) if value else b""
+    return part
 
 
 def timestamp_field(ns: int) -> bytes:
     """Field 1: a google.protobuf.Timestamp of `ns` nanoseconds (seconds, nanos; a zero one
     left out, as the SDK does)."""
     seconds, nanos = divmod(ns, 1_000_000_000)
-    part = _NANOS.get(nanos)
-    if part is None:
-        part = _NANOS[nanos] = b"\x10" + _varint(nanos) if nanos else b""
-        if len(_NANOS) > 100_000:
-            _NANOS.clear()
-    body = (b"\x08" + _varint(seconds) if seconds else b"") + part
+    body = _part(-seconds - 1, b"\x08", seconds) + _part(nanos, b"\x10", nanos)
     return b"\x0a" + bytes((len(body),)) + body  # a body is never 128 bytes long
 
 
 class Layout:
-    """A message's constant bytes with double fields between them: `parts` alternate a
-    constant (bytes) and the name of a double column."""
+    """A message's constant bytes with fixed-size fields between them: `parts` alternate a
+    constant (bytes) and a column: the name of a double, or (name, numpy dtype) for any
+    other fixed size (("tau", ("<f8", 7)): seven doubles; ("paused", "u1"): one byte)."""
 
     def __init__(self, parts: list):
         fields, self.constants, self.columns = [], {}, []
@@ -70,12 +81,14 @@ class Layout:
                 fields.append((f"c{k}", f"S{len(part)}"))
                 self.constants[f"c{k}"] = part
             else:
-                fields.append((part, "<f8"))
-                self.columns.append(part)
+                name, kind = (part, "<f8") if isinstance(part, str) else part
+                fields.append((name, *kind) if isinstance(kind, tuple) else (name, kind))
+                self.columns.append(name)
         self.dtype = np.dtype(fields)
 
     def rows(self, values: dict) -> list[bytes]:
-        """One message body per row of the (n,) columns in `values`."""
+        """One message body per row of the columns in `values` ((n,), or (n, k) for an
+        array of k)."""
         n = len(next(iter(values.values())))
         table = np.empty(n, self.dtype)
         for name, constant in self.constants.items():
@@ -135,3 +148,46 @@ def pose_in_frame(frame: str) -> Layout:
     pose = [_length(1, 3 * 9), *position, _length(2, 4 * 9), *orientation]
     size = 2 + 3 * 9 + 2 + 4 * 9
     return Layout(_merge([_string(2, frame), _length(3, size), *pose]))
+
+
+CONTROLLER_MESSAGE = "vic.Controller"
+_PROTO = descriptor_pb2.FieldDescriptorProto
+_KINDS = {"double": (_PROTO.TYPE_DOUBLE, _PROTO.LABEL_OPTIONAL),
+          "doubles": (_PROTO.TYPE_DOUBLE, _PROTO.LABEL_REPEATED),
+          "bool": (_PROTO.TYPE_BOOL, _PROTO.LABEL_OPTIONAL)}
+
+
+def _controller_fields(fields: list[tuple[str, str, int]]) -> list[tuple[int, str, str, int]]:
+    """(number, name, kind, width) of vic.Controller's fields: time (1) and mode (2, an
+    int32), then `fields` (name, kind: double, doubles or bool, width) from 3 on."""
+    return [(1, "time", "double", 1), (2, "mode", "int32", 1),
+            *((k + 3, name, kind, width) for k, (name, kind, width) in enumerate(fields))]
+
+
+def controller_schema(fields: list[tuple[str, str, int]]) -> bytes:
+    """vic.Controller's FileDescriptorSet (proto3; the arrays packed, as proto3 has them)."""
+    message = descriptor_pb2.DescriptorProto(name=CONTROLLER_MESSAGE.split(".")[1])
+    for number, name, kind, _ in _controller_fields(fields):
+        kind, label = _KINDS.get(kind, (_PROTO.TYPE_INT32, _PROTO.LABEL_OPTIONAL))
+        message.field.add(name=name, number=number, type=kind, label=label)
+    files = descriptor_pb2.FileDescriptorSet()
+    files.file.add(name="vic/Controller.proto", package="vic", syntax="proto3",
+                   message_type=[message])
+    return files.SerializeToString()
+
+
+def controller(fields: list[tuple[str, str, int]], mode: int) -> Layout:
+    """vic.Controller with its mode fixed: columns time, then each field's name (a double,
+    `width` doubles, or a byte 0 or 1 for a bool). Every field is written, a zero too (it
+    decodes the same)."""
+    parts = []
+    for number, name, kind, width in _controller_fields(fields):
+        if kind == "int32":
+            parts.append(_tag(number, VARINT) + _varint(mode))
+        elif kind == "double":
+            parts += _double(number, name)
+        elif kind == "doubles":
+            parts += [_length(number, 8 * width), (name, ("<f8", (width,)))]
+        else:
+            parts += [_tag(number, VARINT), (name, "u1")]
+    return Layout(_merge(parts))

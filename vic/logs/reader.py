@@ -64,6 +64,13 @@ def _pose(msg):
     return [p.x, p.y, p.z], [o.w, o.x, o.y, o.z]
 
 
+def _fields(message) -> dict:
+    """A protobuf message's fields as JSON gives them (vic.Controller; /controller was JSON
+    before 2026-12-17, and such logs read the same)."""
+    return {f.name: list(value) if f.is_repeated else value
+            for f in message.DESCRIPTOR.fields for value in (getattr(message, f.name),)}
+
+
 def read(path: str | Path) -> Run:
     """Read a vic log; LogError if the file is missing, unfinished, not MCAP, or not a vic
     log."""
@@ -103,7 +110,7 @@ def read(path: str | Path) -> Run:
         setattr(run, pos, np.array([p for p, _ in poses]).reshape(-1, 3))
         setattr(run, quat, np.array([o for _, o in poses]).reshape(-1, 4))
     for topic, target in ((T.CONTROLLER, run.controller), (T.STIFFNESS, run.stiffness)):
-        messages = raw.get(topic, [])
+        messages = [m if isinstance(m, dict) else _fields(m) for m in raw.get(topic, [])]
         for key in (messages[0] if messages else {}):
             target[key] = np.array([m[key] for m in messages])
     for t, update in zip(times.get(T.OBSTACLES, []), raw.get(T.OBSTACLES, [])):

@@ -1,11 +1,12 @@
 """The log's topics, their schemas and rates (docs/log.md), shared by writer and reader."""
 
 from vic.controller import contract
+from vic.cosim.row import layout
 
 JOINT_STATES = "/joint_states"  # foxglove.JointStates, every control step
 EE_POSE = "/ee/pose"  # foxglove.PoseInFrame, every control step
 EE_REFERENCE = "/ee/reference"  # foxglove.PoseInFrame, every control step
-CONTROLLER = "/controller"  # JSON, every control step
+CONTROLLER = "/controller"  # vic.Controller (protobuf; JSON before 2026-12-17), every step
 STIFFNESS = "/stiffness"  # JSON, every STIFFNESS_EVERY steps
 STIFFNESS_ELLIPSOID = "/stiffness/ellipsoid"  # foxglove.SceneUpdate, every ELLIPSOID_EVERY steps
 TF = "/tf"  # foxglove.FrameTransforms, every TF_EVERY steps
@@ -43,18 +44,18 @@ def controller_fields() -> list[str]:
     return [v.name for v in contract.outputs("Float64") if v.name not in ROUTED]
 
 
-def controller_schema() -> dict:
-    numbers = {"type": "array", "items": {"type": "number"}}
-    properties = {"time": {"type": "number", "description": "s"}, "mode": {"type": "integer"},
-                  "tau": dict(numbers, description="applied joint torques, N m")}
-    for v in contract.outputs("Float64"):
-        if v.name not in ROUTED:
-            kind = numbers if v.count > 1 else {"type": "number"}
-            properties[v.name] = dict(kind, description=", ".join(filter(None, (v.description,
-                                                                             v.unit))))
-    properties["saturated"] = {"type": "boolean"}
-    properties["paused"] = {"type": "boolean"}
-    return {"type": "object", "properties": properties}
+def controller_columns(n_joints: int) -> list[tuple[str, str, slice]]:
+    """/controller's fields (vic.Controller but its time and mode) for a robot of n_joints:
+    name, kind (double, doubles or bool) and where it sits in the row (vic.cosim.row). tau
+    is the applied torque, always an array; an FMU output of one value is a double."""
+    sl = layout(n_joints)
+    fields = [("tau", "doubles", sl["applied"])]
+    for name in controller_fields():
+        part = sl[name]
+        fields.append((name, "doubles" if part.stop - part.start > 1 else "double", part))
+    return fields + [("saturated", "bool", sl["saturated"]), ("paused", "bool", sl["paused"])]
+
+
 STIFFNESS_SCHEMA = {
     "type": "object",
     "properties": {

@@ -84,10 +84,16 @@ class LogWriter:
         self._log_tf, self._tf_layouts = self._tf.base.log, {}
         self._obstacles = SceneUpdateChannel(T.OBSTACLES, context=ctx)
         self._ellipsoid = SceneUpdateChannel(T.STIFFNESS_ELLIPSOID, context=ctx)
+        self._controller_fields = [(name, kind, part.stop - part.start) for name, kind, part
+                                   in T.controller_columns(len(joint_names))]
+        self._controller_layouts = {}  # mode -> its vic.Controller layout
+        self._controller = foxglove.Channel(
+            T.CONTROLLER, message_encoding="protobuf", context=ctx, schema=foxglove.Schema(
+                name=protobuf.CONTROLLER_MESSAGE, encoding="protobuf",
+                data=protobuf.controller_schema(self._controller_fields)))
         self._json = {topic: foxglove.Channel(topic, schema=schema, message_encoding="json",
                                               context=ctx)
-                      for topic, schema in ((T.CONTROLLER, T.controller_schema()),
-                                            (T.STIFFNESS, T.STIFFNESS_SCHEMA),
+                      for topic, schema in ((T.STIFFNESS, T.STIFFNESS_SCHEMA),
                                             (T.PUSHES, T.PUSH_SCHEMA),
                                             (T.ARM_CLEARANCE, T.ARM_CLEARANCE_SCHEMA),
                                             (T.CONTACTS, T.CONTACTS_SCHEMA))}
@@ -97,7 +103,7 @@ class LogWriter:
                                    data=json.dumps(T.ROBOT_DESCRIPTION_SCHEMA).encode()))
         self._lines = {topic: SceneUpdateChannel(topic, context=ctx)
                        for topic in (T.REFERENCE_PATH, T.TRAIL)}
-        self._log_step.append(self._json[T.CONTROLLER].base.log)
+        self._log_step.append(self._controller.base.log)
 
     def robot_description(self, urdf: str) -> None:
         self._json[T.ROBOT_DESCRIPTION].log({"data": urdf}, log_time=0)
@@ -114,15 +120,29 @@ class LogWriter:
                                                  pose.T))) for pose in (ee, ref)]
         return self._joint_layout.rows(joints), *poses
 
-    def step(self, ns: int, joints: bytes, ee: bytes, ref: bytes, controller: bytes) -> None:
-        """The every-step topics, from the bodies `encode` made and /controller's JSON. This
-        runs 1000 times a simulated second."""
-        stamp = protobuf.timestamp_field(ns)
+    def encode_controller(self, mode: int, columns: dict) -> list[bytes]:
+        """A chunk's /controller messages: `columns` holds time (n,) and every field of
+        T.controller_columns ((n,) or (n, width); a bool as 0 or 1)."""
+        if mode not in self._controller_layouts:
+            self._controller_layouts[mode] = protobuf.controller(self._controller_fields, mode)
+        return self._controller_layouts[mode].rows(columns)
+
+    def steps(self, ns: list[int], joints: list, ee: list, ref: list, controller: list,
+              after: dict) -> None:
+        """The every-step topics of a chunk, from the bodies `encode` and `encode_controller`
+        made; after step i, the calls in after[i] (the other topics' messages of that step,
+        so the file keeps the steps in order). This runs 1000 times a simulated second."""
         log_joints, log_ee, log_ref, log_controller = self._log_step
-        log_joints(stamp + joints, ns)
-        log_ee(stamp + ee, ns)
-        log_ref(stamp + ref, ns)
-        log_controller(controller, ns)
+        stamp = protobuf.timestamp_field
+        for i, (t, j, e, r, c) in enumerate(zip(ns, joints, ee, ref, controller)):
+            head = stamp(t)
+            log_joints(head + j, t)
+            log_ee(head + e, t)
+            log_ref(head + r, t)
+            log_controller(c, t)
+            if i in after:
+                for call in after[i]:
+                    call()
 
     def stiffness(self, ns: int, time: float, k_pos: list, k_ori: list, pos_norms: list,
                   ori_norms: list) -> None:

@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import collections
 import ctypes
+import functools
 import os
 import signal
 import sys
 
 import numpy as np
-import orjson
 
 from vic.cosim.row import layout
 from vic.logs import topics as T
@@ -122,108 +122,97 @@ def _reply(conn, message) -> None:
         pass  # the runner is gone: the file is finished all the same
 
 
-def _json_columns(n_joints: int) -> tuple[list, list]:
-    """The row's columns that /controller and /stiffness carry, and per field its name and
-    where it sits among those columns (an int for a scalar, a slice for an array)."""
-    sl = layout(n_joints)
-    fields = [("tau", sl["applied"]), *((name, sl[name]) for name in T.controller_fields()),
-              ("saturated", sl["saturated"]), ("paused", sl["paused"]),
-              ("stiffness_pos", sl["stiffness_pos"]), ("stiffness_ori", sl["stiffness_ori"])]
-    columns, places = [], []
-    for name, part in fields:
-        first = len(columns)
-        columns += range(part.start, part.stop)
-        width = part.stop - part.start
-        places.append((name, slice(first, first + width) if width > 1 or name == "tau"
-                       else first))
-    return columns, places
-
-
 def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -> None:
     """Encode rows (n, width) of steps start .. start + n - 1."""
-    step_ns, step, mode = init["step_ns"], init["step"], init["mode"]
+    step_ns, step, n = init["step_ns"], init["step"], len(rows)
     names, links = init["obstacles"], init["links"]
     if names:
-        centres, active, _ = init["script"](start, start + len(rows))
+        centres, active, _ = init["script"](start, start + n)
     sl = layout(len(init["joint_names"]))
     q = sl["q"]
+    steps = np.arange(start, start + n)
+    ns, times = (steps * step_ns).tolist(), (steps * step).tolist()
+    after = collections.defaultdict(list)  # row -> its other topics' messages, in order
+
+    def every(period: int) -> list[int]:
+        return list(range((-start) % period, n, period))
+
+    # /stiffness: the K_P blocks and their column norms
+    k_rows = every(T.STIFFNESS_EVERY)
+    if k_rows:
+        blocks = [rows[k_rows, sl[b]] for b in ("stiffness_pos", "stiffness_ori")]
+        norms = [np.linalg.norm(b.reshape(-1, 3, 3), axis=1).tolist() for b in blocks]
+        for k, i in enumerate(k_rows):
+            after[i].append(functools.partial(
+                writer.stiffness, ns[i], times[i], blocks[0][k].tolist(), blocks[1][k].tolist(),
+                norms[0][k], norms[1][k]))
     # /tf as robot_state_publisher makes it: the URDF's forward kinematics of the logged q
-    tf_rows = [i for i in range(len(rows)) if (start + i) % T.TF_EVERY == 0]
-    frames = writer.encode_frames(links, _link_frames(init, rows[tf_rows, q])) if tf_rows else []
-    frames = dict(zip(tf_rows, frames))
-    # the stiffness's column norms, for the rows that log it, at once
-    k_rows = [i for i in range(len(rows)) if (start + i) % T.STIFFNESS_EVERY == 0]
-    norms = {i: (a, b) for i, a, b in zip(k_rows, *(
-        np.linalg.norm(rows[k_rows, sl[block]].reshape(-1, 3, 3), axis=1).tolist()
-        for block in ("stiffness_pos", "stiffness_ori")))}
-    # the stiffness ellipsoids, for the rows that log them, at once
-    e_rows = [i for i in range(len(rows)) if (start + i) % T.ELLIPSOID_EVERY == 0]
-    ellipsoids = dict(zip(e_rows, zip(*stiffness_ellipsoids(
-        rows[e_rows, sl["stiffness_pos"]].reshape(-1, 3, 3), init["ellipsoid_scale"])))) \
-        if e_rows else {}
+    tf_rows = every(T.TF_EVERY)
+    if tf_rows:
+        frames = writer.encode_frames(links, _link_frames(init, rows[tf_rows, q]))
+        for i, bodies in zip(tf_rows, frames):
+            after[i].append(functools.partial(writer.frames, ns[i], bodies))
+    for i, points in _trail(init, start, rows, sl).items():
+        after[i].append(functools.partial(writer.polyline, ns[i], T.TRAIL, points, TRAIL_COLOR))
+    # the stiffness ellipsoids
+    e_rows = every(T.ELLIPSOID_EVERY)
+    if e_rows:
+        for i, (quat, size) in zip(e_rows, zip(*stiffness_ellipsoids(
+                rows[e_rows, sl["stiffness_pos"]].reshape(-1, 3, 3), init["ellipsoid_scale"]))):
+            after[i].append(functools.partial(writer.ellipsoid, ns[i], rows[i, sl["ee_pos"]],
+                                              quat, size))
+    if names:
+        _obstacle_topics(writer, init, start, rows, sl, (centres, active), ns, times, after)
+    for j, p in enumerate(init["pushes"]):
+        for i in range(n):
+            now = p["start"] <= times[i] < p["start"] + p["duration"]
+            if now != push_state[j]:
+                after[i].append(functools.partial(writer.push, ns[i], times[i], p["link"],
+                                                  p["force"], p["torque"], now))
+                push_state[j] = now
     joints, ee_poses, references = writer.encode(
         rows[:, q], rows[:, sl["dq"]], rows[:, sl["applied"]],
         rows[:, sl.span("ee_pos", "ee_quat")], rows[:, sl.span("ref_pos", "ref_quat")])
-    columns, places = _json_columns(len(init["joint_names"]))
-    # the whole arm's clearance, for the rows that log it, at once
-    c_rows = [i for i in range(len(rows))
-              if init.get("clearance") is not None and (start + i) % T.CLEARANCE_EVERY == 0]
-    clearance = {}
-    if c_rows:
-        distance, part = init["clearance"].measure(rows[c_rows, q], centres[c_rows, :len(names)])
-        clearance = {i: (distance[j], part[j]) for j, i in enumerate(c_rows)}
+    controller = writer.encode_controller(init["mode"], _controller_columns(rows, sl, times))
+    writer.steps(ns, joints, ee_poses, references, controller, after)
+
+
+def _controller_columns(rows: np.ndarray, sl, times: list) -> dict:
+    """/controller's columns from the rows (writer.encode_controller)."""
+    columns = {"time": times}
+    for name, kind, part in T.controller_columns(sl.n_joints):
+        if kind == "doubles":
+            columns[name] = rows[:, part]
+        else:
+            columns[name] = rows[:, part.start] != 0 if kind == "bool" else rows[:, part.start]
+    return columns
+
+
+def _obstacle_topics(writer, init, start, rows, sl, script, ns, times, after) -> None:
+    """/arm_clearance, /contacts and /obstacles of a chunk's rows, into `after`."""
+    (centres, active), names = script, init["obstacles"]
     obstacle_names = [name for name, _ in names]
+    k = len(names)
+    # the whole arm's clearance, for the rows that log it, at once
+    c_rows = list(range((-start) % T.CLEARANCE_EVERY, len(rows), T.CLEARANCE_EVERY))
+    if init.get("clearance") is not None and c_rows:
+        distance, part = init["clearance"].measure(rows[c_rows, sl["q"]], centres[c_rows, :k])
+        for j, i in enumerate(c_rows):
+            after[i].append(functools.partial(
+                writer.arm_clearance, ns[i], times[i], obstacle_names, distance[j],
+                [init["clearance"].names[p] for p in part[j]], active[i, :k]))
     # /contacts: the steps with a contact force, and the one after each (its end)
-    contact = slice(sl["contact"].start, sl["contact"].start + len(names))
+    contact = slice(sl["contact"].start, sl["contact"].start + k)
     touching = np.any(rows[:, contact] > 0, axis=1)
     touching_before = np.concatenate([[init.get("touching", False)], touching[:-1]])
     init["touching"] = bool(touching[-1])  # for the next chunk
-    trails = _trail(init, start, rows, sl)
-    table = rows[:, columns]
-    controller = _controller_messages(table, places, start, step, mode)
-    _, k_pos = places[-2]
-    _, k_ori = places[-1]
-    for i in range(len(rows)):
-        k = start + i
-        ns, t = k * step_ns, k * step
-        writer.step(ns, joints[i], ee_poses[i], references[i], controller[i])
-        if i in norms:
-            row = table[i].tolist()
-            writer.stiffness(ns, t, row[k_pos], row[k_ori], *norms[i])
-        if i in frames:
-            writer.frames(ns, frames[i])
-        if i in trails:
-            writer.polyline(ns, T.TRAIL, trails[i], TRAIL_COLOR)
-        if i in ellipsoids:
-            writer.ellipsoid(ns, rows[i, sl["ee_pos"]], *ellipsoids[i])
-        if i in clearance:
-            distance, part = clearance[i]
-            writer.arm_clearance(ns, t, obstacle_names, distance,
-                                 [init["clearance"].names[p] for p in part], active[i, :len(names)])
-        if names and (touching[i] or touching_before[i]):
-            writer.contacts(ns, t, obstacle_names, rows[i, contact])
-        if names and k % T.OBSTACLES_EVERY == 0:
-            writer.obstacles(ns, [(name, centres[i, j], radius, bool(active[i, j]))
-                                  for j, (name, radius) in enumerate(names)])
-        for j, p in enumerate(init["pushes"]):
-            now = p["start"] <= t < p["start"] + p["duration"]
-            if now != push_state[j]:
-                writer.push(ns, t, p["link"], p["force"], p["torque"], now)
-                push_state[j] = now
-
-
-def _controller_messages(table: np.ndarray, places: list, start: int, step: float,
-                         mode: int) -> list[bytes]:
-    """The /controller JSON of each row of `table` (the rows' columns `_json_columns` names),
-    built a field at a time: each column becomes plain floats once (far cheaper than numpy
-    scalars), each message a dict zipped from them."""
-    *fields, (_, saturated), (_, paused), _, _ = places
-    keys = ("time", "mode", *(name for name, _ in fields), "saturated", "paused")
-    columns = [(np.arange(start, start + len(table)) * step).tolist(), [mode] * len(table),
-               *(table[:, at].tolist() for _, at in fields),
-               (table[:, saturated] != 0).tolist(), (table[:, paused] != 0).tolist()]
-    dumps = orjson.dumps
-    return [dumps(dict(zip(keys, values))) for values in zip(*columns)]
+    for i in np.flatnonzero(touching | touching_before).tolist():
+        after[i].append(functools.partial(writer.contacts, ns[i], times[i], obstacle_names,
+                                          rows[i, contact]))
+    for i in range((-start) % T.OBSTACLES_EVERY, len(rows), T.OBSTACLES_EVERY):
+        after[i].append(functools.partial(writer.obstacles, ns[i], [
+            (name, centres[i, j], radius, bool(active[i, j]))
+            for j, (name, radius) in enumerate(names)]))
 
 
 def _trail(init: dict, start: int, rows: np.ndarray, sl) -> dict:
