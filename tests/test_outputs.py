@@ -201,9 +201,9 @@ def test_a_run_whose_log_would_not_fit_is_refused(tmp_path, monkeypatch):
     from vic.logs import size
 
     monkeypatch.setattr(size.shutil, "disk_usage", lambda p: SimpleNamespace(free=5_000_000))
-    result = _cli(["run", "give_water", "-o", tmp_path / "r.mcap"])  # 11 000 steps: ~10 MB
+    result = _cli(["run", "give_water", "-o", tmp_path / "r.mcap"])  # 11 000 steps: ~8 MB
     assert result.exit_code == 2, result.output
-    assert "would take about 10 MB, and 5 MB are free" in result.output
+    assert "would take about 8 MB, and 5 MB are free" in result.output
     assert list(tmp_path.iterdir()) == []
 
 

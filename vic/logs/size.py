@@ -2,9 +2,10 @@
 run whose log cannot fit on its disk is refused before it starts (docs/log.md).
 
 The bytes of each topic's messages with their MCAP record headers were measured on the
-shipped baselines (about 1560 bytes a step); zstd makes them 0.49 of that on the baselines'
-1.5 s runs and 0.23 on a 9000 s run, so the estimate takes 0.55: it errs on the large side
-(tests/test_outputs.py checks it stays above every baseline).
+shipped baselines (about 1330 bytes a step since /controller is protobuf; 1560 with its
+JSON); zstd makes them 0.41-0.43 of that on the baselines' 1.5-2.4 s runs (0.49 with the
+JSON, 0.23 on a 9000 s run), so the estimate takes 0.55: it errs on the large side
+(tests/test_outputs.py checks it stays above every baseline, within 1.5 times).
 """
 
 from __future__ import annotations
@@ -16,13 +17,13 @@ from vic.errors import InputError
 from vic.logs import topics as T
 
 RECORD = 31  # bytes of an MCAP message record around its data
-MESSAGE = {T.JOINT_STATES: 300, T.EE_POSE: 120, T.EE_REFERENCE: 120, T.CONTROLLER: 740,
+MESSAGE = {T.JOINT_STATES: 300, T.EE_POSE: 120, T.EE_REFERENCE: 120, T.CONTROLLER: 480,
            T.STIFFNESS: 590, T.TF: 820, T.STIFFNESS_ELLIPSOID: 210, T.TRAIL: 3200}  # bytes of data
 OBSTACLE = 100  # bytes of /obstacles data per obstacle (and message)
 CLEARANCE = 90  # bytes of /arm_clearance data per obstacle, plus 40 a message
 CONTACT = 30  # bytes of /contacts data per obstacle, plus 40 a message: every step, when touching
 FIXED = 80_000  # the URDF, the reference's path, schemas, channels, metadata, summary, index
-COMPRESSED = 0.55  # of the messages' bytes, after zstd (at most 0.49 measured)
+COMPRESSED = 0.55  # of the messages' bytes, after zstd (at most 0.43 measured)
 
 
 def per_step(obstacles: int) -> float:
