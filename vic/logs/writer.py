@@ -104,6 +104,7 @@ class LogWriter:
         self._lines = {topic: SceneUpdateChannel(topic, context=ctx)
                        for topic in (T.REFERENCE_PATH, T.TRAIL)}
         self._log_step.append(self._controller.base.log)
+        self._log_stiffness = self._json[T.STIFFNESS].base.log
 
     def robot_description(self, urdf: str) -> None:
         self._json[T.ROBOT_DESCRIPTION].log({"data": urdf}, log_time=0)
@@ -147,10 +148,9 @@ class LogWriter:
     def stiffness(self, ns: int, time: float, k_pos: list, k_ori: list, pos_norms: list,
                   ori_norms: list) -> None:
         """The K_P blocks in use (9 floats each, row-major) and their column norms (3 each)."""
-        self._json[T.STIFFNESS].log(orjson.dumps({
+        self._log_stiffness(orjson.dumps({
             "time": time, "position": k_pos, "orientation": k_ori,
-            "position_column_norms": pos_norms, "orientation_column_norms": ori_norms}),
-            log_time=ns)
+            "position_column_norms": pos_norms, "orientation_column_norms": ori_norms}), ns)
 
     def encode_frames(self, links: list[str], frames: np.ndarray) -> list[list[bytes]]:
         """Per row of frames (n, L, 7: per link its origin, then w, x, y, z in the base frame)

@@ -229,11 +229,16 @@ def _trail(init: dict, start: int, rows: np.ndarray, sl) -> dict:
 
 def _link_frames(init: dict, q: np.ndarray) -> np.ndarray:
     """Per row of q (n, N): the links' frames (n, L, 7: position, quaternion), in one call of the model's
-    link_frames (given serialized: the runner need not import CasADi)."""
+    link_frames (given serialized: the runner need not import CasADi), mapped over n rows
+    (the map built once per n: building it costs more than calling it)."""
     if "frames_function" not in init:
         import casadi
 
         init["frames_function"] = casadi.Function.deserialize(init["link_frames"])
+        init["frames_maps"] = {}
     n, links = len(q), len(init["links"])
-    frames = np.array(init["frames_function"].map(n)(q.T))  # (7, n L)
+    maps = init["frames_maps"]
+    if n not in maps:
+        maps[n] = init["frames_function"].map(n)
+    frames = np.array(maps[n](q.T))  # (7, n L)
     return frames.T.reshape(n, links, 7)
