@@ -131,6 +131,7 @@ class ArmPlant:
             urdf = Path(self._folder.name) / urdf.name
             urdf.write_text(robot.description)
         self._p = _Client(gui)
+        self._gui = gui
         self._p.setPhysicsEngineParameter(fixedTimeStep=time_step, deterministicOverlappingPairs=1)
         self._p.setGravity(*GRAVITY)
         self.time_step = time_step
@@ -248,7 +249,7 @@ class ArmPlant:
         self._p.stepSimulation()
         self._steps += 1
         self._state = None
-        if self._glass is not None:
+        if self._gui:  # seen as it moves; otherwise placed when a camera looks
             self._sync_glass()
         return StepReport(command, applied, self)
 
@@ -284,6 +285,7 @@ class ArmPlant:
         """(height, width, 3) uint8 RGB of the scene through a camera (PyBullet's view and
         projection matrices, column-major lists of 16), by the software TinyRenderer: no
         display or GPU needed."""
+        self._sync_glass()
         _, _, rgba, _, _ = self._p.getCameraImage(width, height, view, projection,
                                                   renderer=self._p.ER_TINY_RENDERER)
         return np.asarray(rgba, np.uint8).reshape(height, width, 4)[:, :, :3]
@@ -368,6 +370,7 @@ class ArmPlant:
         return list(self._p.getQuaternionFromAxisAngle(about, math.atan2(s, a[2])))
 
     def _sync_glass(self) -> None:
+        """The glass (visual only: nothing touches it) put at the TCP."""
         if self._glass is None:
             return
         body, offset, turn = self._glass

@@ -154,6 +154,8 @@ def test_head_and_glass(wam):
     body, _, _ = wam._glass
     for _ in range(50):
         wam.step(np.zeros(7))
+    view = pybullet.computeViewMatrix([1.5, 0, 1], [0, 0, 0.5], [0, 0, 1])
+    wam.camera_image(8, 8, view, pybullet.computeProjectionMatrixFOV(60, 1, 0.1, 5))  # places it
     tcp, quat = wam.tcp_pose()
     glass, turn = pybullet.getBasePositionAndOrientation(body, physicsClientId=wam._p.id)
     tool = np.array(pybullet.getMatrixFromQuaternion([*quat[1:], quat[0]])).reshape(3, 3)

@@ -1,0 +1,92 @@
+"""The co-simulation loop on PyBullet against bare physics: vic's runner loop (the FMU, the
+plant, full logging) on give_water (mode 1) and one_obstacle (mode 2), against a bare
+PyBullet torque loop of as many steps on the same URDF that reads the joint states, computes
+gravity compensation with PyBullet's own calculateInverseDynamics and steps (no controller,
+no log). Alternated, ROUNDS rounds; the ratio is the median of the per-round ratios
+(issue 25's target: at most 1.4).
+
+    python bench/pybullet_loop.py [ROUNDS] [--markdown]    (default 7 rounds)
+
+The runner loop's time is the run's own loop (summary.wall_time: the steps, from the first
+to the handing over of the last chunk to the log's writer); the whole run adds the FMU's
+load, the plant's creation and the log's finishing. What separates the loop from bare
+physics is the controller's step (one ctypes call into vic/cosim/loop.c), the plant's Python
+(ArmPlant's torque checks and saturation) and the row's bookkeeping.
+"""
+
+import dataclasses
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pybullet
+from report import Table, emit, markdown_wanted, ratios, spread
+
+from vic.model.robot import GRAVITY
+from vic.model.robots import WAM
+from vic.scenario import load
+from vic.workflows.run import run
+
+SCENARIOS = ("give_water", "one_obstacle")
+
+
+def bare_loop(steps: int) -> float:
+    """Seconds for `steps` steps of a plain PyBullet torque loop with gravity compensation."""
+    client = pybullet.connect(pybullet.DIRECT)
+    robot = pybullet.loadURDF(str(WAM.urdf), useFixedBase=True,
+                              flags=pybullet.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
+    pybullet.setGravity(*GRAVITY, physicsClientId=client)
+    pybullet.setTimeStep(1e-3, physicsClientId=client)
+    joints = list(range(len(WAM.ready)))
+    pybullet.setJointMotorControlArray(robot, joints, pybullet.VELOCITY_CONTROL,
+                                       forces=[0.0] * len(joints), physicsClientId=client)
+    for j, q in enumerate(WAM.ready):
+        pybullet.resetJointState(robot, j, q, physicsClientId=client)
+    zero = [0.0] * len(joints)
+    start = time.perf_counter()
+    for _ in range(steps):
+        states = pybullet.getJointStates(robot, joints, physicsClientId=client)
+        q = [s[0] for s in states]
+        _ = [s[1] for s in states]
+        tau = pybullet.calculateInverseDynamics(robot, q, zero, zero, physicsClientId=client)
+        pybullet.setJointMotorControlArray(robot, joints, pybullet.TORQUE_CONTROL,
+                                           forces=tau, physicsClientId=client)
+        pybullet.stepSimulation(physicsClientId=client)
+    elapsed = time.perf_counter() - start
+    pybullet.disconnect(client)
+    return elapsed
+
+
+def measure(name: str, folder: Path, rounds: int) -> dict[str, list[float]]:
+    scenario = dataclasses.replace(load(name), output=folder / f"{name}.mcap")
+    steps = round(scenario.duration / scenario.step)
+    run(scenario)  # warm up: the caches (fitted schedule, compiled FMU)
+    times = {"loop": [], "run": [], "bare": [], "steps": [steps]}
+    for _ in range(rounds):  # alternately, so both see the same machine
+        started = time.perf_counter()
+        summary = run(scenario)
+        times["run"].append(time.perf_counter() - started)
+        times["loop"].append(summary.wall_time)
+        times["bare"].append(bare_loop(steps))
+    return times
+
+
+def main(argv: list[str]) -> None:
+    markdown, args = markdown_wanted(argv)
+    rounds = int(args[0]) if args else 7
+    table = Table("scenario", "runner loop, logging on", "bare loop", "runner / bare",
+                  "whole run")
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in SCENARIOS:
+            t = measure(name, Path(tmp), rounds)
+            per_step = [1e6 * x / t["steps"][0] for x in t["loop"]]
+            bare_step = [1e6 * x / t["steps"][0] for x in t["bare"]]
+            table.add(f"{name} ({t['steps'][0]} steps)", spread(per_step, "us/step", 1),
+                      spread(bare_step, "us/step", 1), ratios(t["loop"], t["bare"]),
+                      spread(t["run"], "s"))
+    emit(__file__, __doc__, [table], markdown)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
