@@ -57,11 +57,6 @@ static double run(const char *schedule, int mode, bool online, int obstacles, in
     return per_step;
 }
 
-static int compare(const void *a, const void *b) {
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
 int main(int argc, char **argv) {
     if (argc < 2) {
         fprintf(stderr, "usage: %s SCHEDULE [STEPS]\n", argv[0]);
@@ -85,20 +80,19 @@ int main(int argc, char **argv) {
         {"mode 2, 2 obstacles, the mouth moving every step", 2, false, 2, 0, 0, true},
     };
     enum { CASES = sizeof cases / sizeof cases[0], ROUNDS = 7 };
-    double times[CASES][ROUNDS], median[CASES];
+    double times[CASES][ROUNDS];
     run(argv[1], 2, false, 2, 0, 0, false, steps / 4);  /* warm up caches and the CPU clock */
     for (int round = 0; round < ROUNDS; round++)  /* interleaved, so noise hits all alike */
         for (int k = 0; k < CASES; k++)
             times[k][round] = run(argv[1], cases[k].mode, cases[k].online, cases[k].obstacles,
                                   cases[k].passivity, cases[k].null_space, cases[k].mouth,
                                   steps);
+    /* per case its name, then us per step of each round, in round order (bench/fmu_step.py
+       makes the table) */
     for (int k = 0; k < CASES; k++) {
-        qsort(times[k], ROUNDS, sizeof(double), compare);
-        median[k] = times[k][ROUNDS / 2];
+        printf("%s", cases[k].name);
+        for (int round = 0; round < ROUNDS; round++) printf("\t%.4f", 1e6 * times[k][round]);
+        printf("\n");
     }
-    printf("| configuration | us per step (median of %d) | ratio to mode 2, schedule K_P |\n"
-           "|---|---|---|\n", ROUNDS);
-    for (int k = 0; k < CASES; k++)
-        printf("| %s | %.3f | %.2f |\n", cases[k].name, 1e6 * median[k], median[k] / median[3]);
     return 0;
 }

@@ -1,15 +1,25 @@
-"""Benchmark one controller step in C (bench/fmu_step.c), with the FMU's own compiler flags.
+"""One controller step in C as doStep runs it (schedule interpolation, the torque law,
+limits, phase update), bench/fmu_step.c built from the FMU's own sources with its compiler
+flags, on a schedule fitted from the shipped demonstrations: every configuration, 7
+interleaved rounds of STEPS steps; the ratio is to the mode-2 step with two obstacles, per
+round (issue 25's targets: that step under 1.0 us, the dynamic projector's at most 1.8 us).
 
-    python bench/fmu_step.py [STEPS]    (default 100 000 steps per case and round)
+    python bench/fmu_step.py [STEPS] [--markdown]    (default 100 000 steps per case and round)
 
-Fits a schedule from the shipped demonstrations, compiles the controller with the same
-sources and flags as the FMU, and prints a table of microseconds per step.
+Every one of the 8 obstacle slots is evaluated, active or not. The dynamically consistent
+projector adds M(q) (composite rigid bodies), its Cholesky factor, J M^-1 J^T and the
+guarded solves; computing the stiffness online adds Eqs. 12-13 every step, which the paper
+avoided by precomputing them at T = 0.1 s; whole-arm avoidance costs per active obstacle
+(each link capsule's closest point, Eq. 22 and the force) and once a step (the pushes' sum
+kept out of the task). A 1 kHz loop has 1000 us a step.
 """
 
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+from report import Table, emit, arguments, ratios, samples, spread
 
 from vic import resources
 from vic.controller.export import CFLAGS, GENERATED, GENERATED_CFLAGS, HAND_WRITTEN
@@ -43,13 +53,25 @@ def build(src: Path, folder: Path) -> Path:
     return exe
 
 
-def main(steps: str = "100000") -> None:
+REFERENCE = "mode 2, 2 obstacles, schedule K_P"
+
+
+def step_times(exe: Path, schedule_file: Path, steps: str) -> dict[str, list[float]]:
+    """configuration -> us per step of each round."""
+    return samples(subprocess.run([str(exe), str(schedule_file), steps], check=True,
+                                  capture_output=True, text=True).stdout)
+
+
+def main(argv: list[str]) -> None:
+    markdown, (steps,) = arguments(argv, "100000")
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        exe = build(resources.fmu_sources(), tmp / "wam")
-        print(subprocess.run([str(exe), str(schedule(tmp)), steps], check=True,
-                             capture_output=True, text=True).stdout)
+        times = step_times(build(resources.fmu_sources(), tmp / "wam"), schedule(tmp), steps)
+    table = Table("configuration", "us per step", f"ratio to {REFERENCE}")
+    for case, us in times.items():
+        table.add(case, spread(us), ratios(us, times[REFERENCE]))
+    emit(__file__, __doc__, [table], markdown)
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:])
+    main(sys.argv[1:])

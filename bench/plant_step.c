@@ -44,25 +44,15 @@ int main(int argc, char **argv) {
     long steps = argc > 1 ? atol(argv[1]) : 100000;
     const int subs[] = {1, 2, 4};
     const int rounds = 5;
-    double best[3] = {INFINITY, INFINITY, INFINITY}, worst[3] = {0, 0, 0};
     double all[3][5];
     for (int r = 0; r < rounds; r++)
-        for (int k = 0; k < 3; k++) {  /* alternated: the machine's noise spreads evenly */
-            double us = run(subs[k], steps);
-            all[k][r] = us;
-            best[k] = fmin(best[k], us);
-            worst[k] = fmax(worst[k], us);
-        }
-    printf("| sub-steps per 1 ms doStep | us per doStep (median of %d) | range | us per sub-step |\n",
-           rounds);
-    printf("| --- | --- | --- | --- |\n");
+        for (int k = 0; k < 3; k++)  /* alternated: the machine's noise spreads evenly */
+            all[k][r] = run(subs[k], steps);
+    /* per sub-step count, us per doStep of each round (bench/plant_step.py makes the table) */
     for (int k = 0; k < 3; k++) {
-        double *x = all[k];  /* median of 5: sort */
-        for (int i = 0; i < rounds; i++)
-            for (int j = i + 1; j < rounds; j++)
-                if (x[j] < x[i]) { double t = x[i]; x[i] = x[j]; x[j] = t; }
-        printf("| %d | %.2f | %.2f-%.2f | %.2f |\n", subs[k], x[rounds / 2], best[k], worst[k],
-               x[rounds / 2] / subs[k]);
+        printf("%d", subs[k]);
+        for (int r = 0; r < rounds; r++) printf("\t%.4f", all[k][r]);
+        printf("\n");
     }
     return 0;
 }

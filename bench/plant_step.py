@@ -1,14 +1,19 @@
-"""Benchmark the plant FMU against PyBullet: the FMU's doStep of 1 ms in C (bench/plant_step.c,
-the FMU's own sources and flags); one step of each plant from Python (vic.cosim.fmu_plant,
-vic.plant.arm); the give_water loop on each plant, with its log and without; and a sweep on
-each (obstacle_offset's sideways axis, both laws, the ball a ghost: 26 runs, in-process).
-Side by side in one run, alternated; ratios are medians of the per-round ratios.
+"""The plant FMU against PyBullet: the FMU's doStep of 1 ms in C (bench/plant_step.c, the
+FMU's own sources and flags, per sub-step count); one step of each plant from Python
+(vic.cosim.fmu_plant, vic.plant.arm); the give_water loop on each plant, with its log and
+without; and a sweep on each (obstacle_offset's sideways axis, both laws, the ball a ghost:
+26 runs, in-process). Side by side in one run, alternated; ratios are medians of the
+per-round ratios (issue 24's targets: doStep under 3 us, the loop and the sweep at least 5
+and 4 times as fast on the plant FMU).
 
-    python bench/plant_step.py [STEPS] [ROUNDS]    (default 100 000 C steps, 5 rounds)
+    python bench/plant_step.py [STEPS] [ROUNDS] [--markdown]    (default 100 000 C steps, 5 rounds)
+
+With its log on, a loop faster than the log's writer process waits for it once the ring of
+chunks it may be ahead is full (docs/log.md), so the logged loop on the plant FMU runs at the
+writer's pace; the rows written nowhere are what a sweep's runs do.
 """
 
 import dataclasses
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -16,6 +21,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from report import Table, arguments, emit, ratios, samples, spread
 
 from vic.controller.export import CFLAGS, GENERATED_CFLAGS
 from vic.model.arm import model_of
@@ -57,8 +63,9 @@ def build(folder: Path) -> Path:
     return exe
 
 
-def python_steps(folder: Path, rounds: int) -> str:
-    """us per step of each plant under gravity compensation, from Python, alternated."""
+def python_steps(folder: Path, rounds: int) -> Table:
+    """us per step of each plant under gravity compensation, from Python, alternated
+    (PY_STEPS steps a round)."""
     from vic.cosim.fmu_plant import FmuPlant
     from vic.plant.arm import ArmPlant
 
@@ -77,14 +84,11 @@ def python_steps(folder: Path, rounds: int) -> str:
                 plant.step(tau)
             times[name].append((time.perf_counter() - started) / PY_STEPS * 1e6)
             plant.close()
-    lines = [f"| one step of the plant, from Python | us (median of {rounds}) | range |",
-             "| --- | --- | --- |"]
-    for name, us in times.items():
-        lines.append(f"| {name} | {statistics.median(us):.2f} | {min(us):.2f}-{max(us):.2f} |")
-    pybullet = statistics.median(times["PyBullet (ArmPlant.step)"])
-    fmu_us = statistics.median(times["plant FMU (FmuPlant.step)"])
-    lines.append(f"\nPyBullet / plant FMU: {pybullet / fmu_us:.2f}x ({PY_STEPS} steps a round)")
-    return "\n".join(lines)
+    table = Table("one step of the plant, from Python", "us", "PyBullet / plant FMU")
+    fmu_us, pybullet = times["plant FMU (FmuPlant.step)"], times["PyBullet (ArmPlant.step)"]
+    table.add("plant FMU (FmuPlant.step)", spread(fmu_us, "", 2), ratios(pybullet, fmu_us))
+    table.add("PyBullet (ArmPlant.step)", spread(pybullet, "", 2), "")
+    return table
 
 
 class Nowhere:
@@ -100,7 +104,7 @@ class Nowhere:
         pass
 
 
-def loops(folder: Path, rounds: int) -> str:
+def loops(folder: Path, rounds: int) -> Table:
     """give_water (11 s) on each plant: the runner's loop with its log, the whole run (the
     log finished), and the loop writing its rows nowhere."""
     from vic.cosim import runner
@@ -121,19 +125,16 @@ def loops(folder: Path, rounds: int) -> str:
             sink = Nowhere(layout(7).width)
             times[plant, "bare"].append(runner.simulate(setup, sink).wall_time)
     times = {key: values[1:] for key, values in times.items()}
-    lines = [f"| give_water, 11 s at 1 kHz (median of {rounds}) | PyBullet | plant FMU | "
-             "PyBullet / plant FMU (range) |", "| --- | --- | --- | --- |"]
+    table = Table("give_water, 11 s at 1 kHz", "PyBullet", "plant FMU", "PyBullet / plant FMU")
     for what, label in (("loop", "runner loop, logging on"),
                         ("run", "whole run: FMUs from the cache, loop, log finished"),
                         ("bare", "runner loop, rows written nowhere")):
         a, b = times["pybullet", what], times["fmu", what]
-        ratios = [x / y for x, y in zip(a, b)]
-        lines.append(f"| {label} | {statistics.median(a):.3f} s | {statistics.median(b):.3f} s "
-                     f"| {statistics.median(ratios):.2f} ({min(ratios):.2f}-{max(ratios):.2f}) |")
-    return "\n".join(lines)
+        table.add(label, spread(a, "s"), spread(b, "s"), ratios(a, b))
+    return table
 
 
-def sweeps(folder: Path, rounds: int) -> str:
+def sweeps(folder: Path, rounds: int) -> Table:
     """The sweep of SWEEP on each plant, in-process (every run of it, its tables and figures)."""
     from vic import resources
     from vic.sweeps import spec
@@ -152,28 +153,31 @@ def sweeps(folder: Path, rounds: int) -> str:
             started = time.perf_counter()
             sweep(loaded[plant], folder / f"{plant}{k}", in_process=True, progress=False)
             times[plant].append(time.perf_counter() - started)
-    ratios = [a / b for a, b in zip(times["pybullet"], times["fmu"])]
-    n = len(loaded["fmu"].points)
-    return (f"| sweep of {n} runs, in-process (median of {rounds}) | PyBullet | plant FMU | "
-            f"PyBullet / plant FMU (range) |\n| --- | --- | --- | --- |\n"
-            f"| whole sweep | {statistics.median(times['pybullet']):.2f} s | "
-            f"{statistics.median(times['fmu']):.2f} s | {statistics.median(ratios):.2f} "
-            f"({min(ratios):.2f}-{max(ratios):.2f}) |")
+    table = Table(f"sweep of {len(loaded['fmu'].points)} runs, in-process", "PyBullet",
+                  "plant FMU", "PyBullet / plant FMU")
+    table.add("whole sweep", spread(times["pybullet"], "s", 2), spread(times["fmu"], "s", 2),
+              ratios(times["pybullet"], times["fmu"]))
+    return table
 
 
-def main(steps: str = "100000", rounds: str = "5") -> None:
+def do_steps(exe: Path, steps: str) -> Table:
+    """The plant FMU's doStep in C, per sub-step count."""
+    table = Table("sub-steps per 1 ms doStep", "us per doStep", "us per sub-step")
+    for subs, us in samples(subprocess.run([str(exe), steps], check=True, capture_output=True,
+                                           text=True).stdout).items():
+        table.add(subs, spread(us, "", 2), spread([u / int(subs) for u in us], "", 2))
+    return table
+
+
+def main(argv: list[str]) -> None:
+    markdown, (steps, rounds) = arguments(argv, "100000", "5")
     rounds = int(rounds)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        exe = build(tmp)
-        print(subprocess.run([str(exe), steps], check=True, capture_output=True,
-                             text=True).stdout)
-        print(python_steps(tmp, rounds))
-        print()
-        print(loops(tmp, rounds))
-        print()
-        print(sweeps(tmp, rounds))
+        tables = [do_steps(build(tmp), steps), python_steps(tmp, rounds), loops(tmp, rounds),
+                  sweeps(tmp, rounds)]
+    emit(__file__, __doc__, tables, markdown)
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:])
+    main(sys.argv[1:])

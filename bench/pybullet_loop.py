@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 import pybullet
-from report import Table, emit, markdown_wanted, ratios, spread
+from report import Table, emit, arguments, ratios, spread
 
 from vic.model.robot import GRAVITY
 from vic.model.robots import WAM
@@ -73,8 +73,8 @@ def measure(name: str, folder: Path, rounds: int) -> dict[str, list[float]]:
 
 
 def main(argv: list[str]) -> None:
-    markdown, args = markdown_wanted(argv)
-    rounds = int(args[0]) if args else 7
+    markdown, (rounds,) = arguments(argv, "7")
+    rounds = int(rounds)
     table = Table("scenario", "runner loop, logging on", "bare loop", "runner / bare",
                   "whole run")
     with tempfile.TemporaryDirectory() as tmp:

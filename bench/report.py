@@ -44,9 +44,10 @@ class Table:
         return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in self.rows])
 
 
-def markdown_wanted(argv: list[str]) -> tuple[bool, list[str]]:
-    """(--markdown given, the other arguments)."""
-    return "--markdown" in argv, [a for a in argv if a != "--markdown"]
+def arguments(argv: list[str], *defaults: str) -> tuple[bool, list[str]]:
+    """(--markdown given, the positional arguments with `defaults` for those not given)."""
+    given = [a for a in argv if a != "--markdown"]
+    return "--markdown" in argv, given + list(defaults[len(given):])
 
 
 def emit(module_file: str, doc: str, parts: list, markdown: bool) -> None:
@@ -61,3 +62,14 @@ def emit(module_file: str, doc: str, parts: list, markdown: bool) -> None:
         parts = [*parts, *text[1:]]
     print("\n\n".join(str(p) for p in parts))
     sys.stdout.flush()
+
+
+def samples(text: str) -> dict[str, list[float]]:
+    """name -> values, from lines of a name and its values separated by tabs (what the C
+    benches print: one value per round, in round order)."""
+    out = {}
+    for line in text.splitlines():
+        if "\t" in line:
+            name, *values = line.split("\t")
+            out[name] = [float(v) for v in values]
+    return out

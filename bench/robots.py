@@ -1,13 +1,15 @@
-"""The Panda against the WAM, side by side in one run (issue 21): the controller step in C of
-each robot's own generated sources (bench/fmu_step.c, alternating, ROUNDS rounds), the time to
-generate and compile a new robot's controller (a copy of the Panda's URDF that no cache
-holds), and a warm mode-0 run of each.
+"""The Panda against the WAM, side by side in one run: the controller step in C of each
+robot's own generated sources (bench/fmu_step.c, alternating, ROUNDS rounds of its 7), the
+time to generate and compile a new robot's controller (a copy of the Panda's URDF that no
+cache holds), and a warm 2 s mode-0 `vic-run run` of each (3 after a first).
 
-    python bench/robots.py [STEPS] [ROUNDS]    (default 50 000 steps per case, 5 rounds)
+    python bench/robots.py [STEPS] [ROUNDS] [--markdown]    (default 50 000 steps per case, 5 rounds)
+
+A robot's generated C has its own numbers but the same operations for the same joint count,
+so the steps should take about as long; the new robot's build is CasADi's code generation of
+the model and law plus the C compiler.
 """
 
-import re
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -15,7 +17,8 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from fmu_step import build, schedule
+from fmu_step import build, schedule, step_times
+from report import Table, emit, arguments, ratios, spread
 
 from vic import resources
 from vic.controller.export import export, robot_sources
@@ -24,23 +27,16 @@ from vic.model.robots import PANDA
 EXE = Path(sys.executable).with_name("vic-run")
 
 
-def _table(text: str) -> dict[str, float]:
-    """configuration -> us per step, from fmu_step's table."""
-    return {m.group(1): float(m.group(2))
-            for m in re.finditer(r"^\| ([^|]+?) \| ([0-9.]+) \|", text, re.M)}
-
-
-def step_times(folder: Path, steps: str, rounds: int) -> dict[str, dict[str, list[float]]]:
+def robot_step_times(folder: Path, steps: str, rounds: int) -> dict[str, dict[str, list]]:
+    """robot -> configuration -> us per step of every round (rounds alternate the robots)."""
     exes = {"wam": build(resources.fmu_sources(), folder / "wam"),
             "panda": build(robot_sources(PANDA), folder / "panda")}
     s = schedule(folder)
     out = {name: {} for name in exes}
     for _ in range(rounds):
         for name, exe in exes.items():
-            text = subprocess.run([str(exe), str(s), steps], check=True, capture_output=True,
-                                  text=True).stdout
-            for case, us in _table(text).items():
-                out[name].setdefault(case, []).append(us)
+            for case, us in step_times(exe, s, steps).items():
+                out[name].setdefault(case, []).extend(us)
     return out
 
 
@@ -64,23 +60,25 @@ def warm_run(folder: Path, robot: str) -> float:
     return time.perf_counter() - started
 
 
-def main(steps: str = "50000", rounds: str = "5") -> None:
+def main(argv: list[str]) -> None:
+    markdown, (steps, rounds) = arguments(argv, "50000", "5")
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        times = step_times(tmp, steps, int(rounds))
-        print(f"| configuration | WAM us/step | Panda us/step | Panda / WAM |  (medians of "
-              f"{rounds} alternating rounds, {steps} steps)")
-        print("| --- | --- | --- | --- |")
+        times = robot_step_times(tmp, steps, int(rounds))
+        steps_table = Table("configuration", "WAM us/step", "Panda us/step", "Panda / WAM")
         for case in times["wam"]:
-            w, p = (statistics.median(times[n][case]) for n in ("wam", "panda"))
-            print(f"| {case} | {w:.3f} | {p:.3f} | {p / w:.2f} |")
-        print(f"new robot's FMU generated and compiled: {new_robot_build(tmp):.1f} s")
+            w, p = times["wam"][case], times["panda"][case]
+            steps_table.add(case, spread(w), spread(p), ratios(p, w))
+        build_s = new_robot_build(tmp)
         for robot in ("wam", "panda"):
             warm_run(tmp, robot)  # the first run fills the caches
         runs = {robot: [warm_run(tmp, robot) for _ in range(3)] for robot in ("wam", "panda")}
-        print("warm vic-run run of a 2 s mode-0 scenario: " + ", ".join(
-            f"{robot} {statistics.median(t):.2f} s" for robot, t in runs.items()))
+    other = Table("measure", "time")
+    other.add("a new robot's controller FMU generated and compiled", f"{build_s:.1f} s (1 run)")
+    for robot, t in runs.items():
+        other.add(f"warm `vic-run run` of a 2 s mode-0 scenario, {robot}", spread(t, "s", 2))
+    emit(__file__, __doc__, [steps_table, other], markdown)
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:])
+    main(sys.argv[1:])

@@ -1,15 +1,19 @@
-"""Peak memory of a run against its length: one_obstacle for 5 s and for 120 s at 1 kHz.
+"""Peak memory of a run against its length: one_obstacle for 5 s and for 120 s at 1 kHz,
+logging on, each run a fresh process (so each peak is its own), the schedule and the FMU
+from the cache: the peak resident set size of the run's process and of its log writer
+process (the largest child it waited for). One run each.
 
-    python bench/run_memory.py
+    python bench/run_memory.py [--markdown]
 
-Each run is a fresh process (so each peak is its own), logging on; the schedule and the FMU
-come from the cache. Prints the peak resident set size of the run's process and of its log
-writer process (the largest child it waited for).
+A run's memory should not grow with its length: the loop keeps a ring of chunks of rows and
+the writer a chunk at a time.
 """
 
 import subprocess
 import sys
 from pathlib import Path
+
+from report import Table, arguments, emit
 
 ROOT = Path(__file__).resolve().parents[1]
 CHILD = """
@@ -32,13 +36,15 @@ def peak_mb(duration: float) -> tuple[float, float]:
     return float(run_mb), float(writer_mb)
 
 
-def main() -> None:
+def main(argv: list[str]) -> None:
+    markdown, _ = arguments(argv)
     peak_mb(1.0)  # fills the caches
-    short, long = peak_mb(5.0), peak_mb(120.0)
-    print("| one_obstacle run, logging on | peak RSS, run | peak RSS, log writer |\n|---|---|---|")
-    for label, (run_mb, writer_mb) in (("5 s (5 000 steps)", short), ("120 s (120 000 steps)", long)):
-        print(f"| {label} | {run_mb:.0f} MB | {writer_mb:.0f} MB |")
+    table = Table("one_obstacle run, logging on", "peak RSS, run", "peak RSS, log writer")
+    for label, duration in (("5 s (5 000 steps)", 5.0), ("120 s (120 000 steps)", 120.0)):
+        run_mb, writer_mb = peak_mb(duration)
+        table.add(label, f"{run_mb:.0f} MB", f"{writer_mb:.0f} MB")
+    emit(__file__, __doc__, [table], markdown)
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

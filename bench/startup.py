@@ -1,21 +1,23 @@
 """Start-up cost of vic-run: `vic-run --help`, and whole warm runs (schedule and FMU from the
-cache) of give_water, of give_water_panda and of a user's URDF (a copy of the Panda's, mode 0,
-11 s), each against a bare `python -c pass`, interleaved.
+cache, 11 s simulated, the log finished) of give_water, of give_water_panda and of a user's
+URDF (a copy of the Panda's, mode 0), each a fresh process from a temporary folder, against
+a bare `python -c pass`, REPEATS interleaved rounds; the ratio is per round.
 
-    python bench/startup.py [REPEATS]      (default 9)
+    python bench/startup.py [REPEATS] [--markdown]      (default 9)
 
-Runs in a temporary folder (the run's log goes to its runs/), with vic-run beside this
-Python. Prints the median wall time of each command and its median ratio to the bare
-interpreter, per interleaved round.
+`vic-run --help` loads click and vic's command table only; a run's process imports no
+CasADi, SciPy or matplotlib backend (the cached schedule, start configuration and links'
+frame function come from vic's cache; the log's writer process loads CasADi).
 """
 
 import shutil
-import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from report import Table, arguments, emit, ratios, spread
 
 VIC_RUN = str(Path(sys.executable).with_name("vic-run"))
 COMMANDS = {
@@ -44,7 +46,8 @@ def _time(command, cwd) -> float:
     return time.perf_counter() - start
 
 
-def main(repeats: str = "9") -> None:
+def main(argv: list[str]) -> None:
+    markdown, (repeats,) = arguments(argv, "9")
     folder = tempfile.mkdtemp(prefix="vic-startup-")
     try:
         _user_scenario(folder)
@@ -54,15 +57,13 @@ def main(repeats: str = "9") -> None:
         for _ in range(int(repeats)):
             for name, command in COMMANDS.items():
                 times[name].append(_time(command, folder))
-        bare = times["python -c pass"]
-        print(f"| command (median of {repeats}) | wall time | ratio to python -c pass |")
-        print("|---|---|---|")
-        for name, values in times.items():
-            ratio = statistics.median(v / b for v, b in zip(values, bare))
-            print(f"| {name} | {statistics.median(values):.3f} s | {ratio:.1f} |")
     finally:
         shutil.rmtree(folder, ignore_errors=True)
+    table = Table("command", "wall time", "ratio to python -c pass")
+    for name, values in times.items():
+        table.add(name, spread(values, "s"), ratios(values, times["python -c pass"], 1))
+    emit(__file__, __doc__, [table], markdown)
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:])
+    main(sys.argv[1:])

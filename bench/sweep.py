@@ -1,6 +1,7 @@
-"""Benchmark a sweep: serial in one process against a 2-worker Dask LocalCluster.
+"""A sweep serial in one process against 2 Dask workers (issue 25's target: the runs on a warm
+2-worker cluster at least 1.7 times as fast as serial, on obstacle_offset).
 
-    python bench/sweep.py [ROUNDS] [SWEEP]
+    python bench/sweep.py [ROUNDS] [SWEEP] [--markdown]    (default 3 rounds, the 12-run sweep)
 
 The sweep: 12 runs of give_water shortened to 10 s (1 kHz, mode 1), one per joint damping.
 Each round times, each into a fresh folder: the whole sweep serial (--in-process) and on a
@@ -18,12 +19,13 @@ is then left out.
 import contextlib
 import json
 import math
-import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from report import Table, arguments, emit, ratios, spread
 
 from vic.sweeps import engine, spec
 from vic.sweeps.run import sweep
@@ -90,7 +92,9 @@ def warm_cluster(folder: Path):
             proc.wait()
 
 
-def main(rounds: int, name: str | None) -> None:
+def main(argv: list[str]) -> None:
+    markdown, (rounds, name) = arguments(argv, "3", "")
+    rounds = int(rounds)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         path = tmp / "bench.toml"
@@ -115,28 +119,24 @@ def main(rounds: int, name: str | None) -> None:
                 if k:  # round 0 warms the workers up
                     overhead += [r["wall_time_s"] - r["loop_time_s"] for r in rows]
                     loops += [r["loop_time_s"] for r in rows]
-                print(f"round {k}: whole sweep serial {serial[-1]:.2f} s, on a LocalCluster "
-                      f"from its start {cold[-1]:.2f} s; the runs alone serial {here[-1]:.2f} s, "
-                      f"on the warm cluster {warm[-1]:.2f} s; a vic-run per point "
-                      f"{apart[-1]:.2f} s", flush=True)
-
-    def ratio(a, b):
-        return statistics.median(x / y for x, y in zip(a, b))
-    print(f"{len(loaded.points)} runs of {loaded.name}, medians: whole sweep serial "
-          f"{statistics.median(serial):.2f} s, "
-          f"2-worker LocalCluster from its start {statistics.median(cold):.2f} s; runs alone "
-          f"serial {statistics.median(here):.2f} s, warm cluster {statistics.median(warm):.2f} s")
-    print(f"speed-up (median of per-round ratios): whole sweep, cluster started for it "
-          f"{ratio(serial, cold):.2f}; the runs on a warm cluster {ratio(here, warm):.2f}")
+                print(f"round {k} done", file=sys.stderr, flush=True)
+    table = Table(f"{len(loaded.points)} runs of {loaded.name}", "time",
+                  "speed-up against serial")
+    table.add("whole sweep, serial (--in-process)", spread(serial, "s", 2), "")
+    table.add("whole sweep, a 2-worker LocalCluster started for it", spread(cold, "s", 2),
+              ratios(serial, cold))
+    table.add("the runs alone, serial", spread(here, "s", 2), "")
+    table.add("the runs alone, on a warm 2-worker cluster", spread(warm, "s", 2),
+              ratios(here, warm))
     if not name:
-        print(f"against a vic-run process per point ({statistics.median(apart):.2f} s): the "
-              f"serial sweep {ratio(apart, serial):.2f} times as fast, the LocalCluster from "
-              f"its start {ratio(apart, cold):.2f} times")
+        table.add("a `vic-run run` process per point", spread(apart, "s", 2),
+                  ratios(serial, apart))
+    parts = [table]
     if overhead:
-        print(f"per-run overhead on a warm worker beyond the loop: median "
-              f"{statistics.median(overhead):.3f} s, max {max(overhead):.3f} s "
-              f"(loop median {statistics.median(loops):.3f} s)")
+        parts.append(f"Per run on a warm worker, beyond its loop: {spread(overhead, 's')} "
+                     f"(its loop {spread(loops, 's')}).")
+    emit(__file__, __doc__, parts, markdown)
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 3, sys.argv[2] if len(sys.argv) > 2 else None)
+    main(sys.argv[1:])

@@ -1,23 +1,23 @@
-"""Does the log writer keep up with the loop? give_water at 10 s and 120 s, each run twice,
-interleaved: the loop writing every step to the log (until the log is finished) against the
-same loop writing its rows nowhere.
+"""Does the log writer keep up with the loop? give_water on PyBullet at 10 s and 120 s,
+REPEATS interleaved pairs: the loop writing every step to the log (until the log is
+finished) against the same loop writing its rows nowhere; the ratio is logged / bare per
+pair (1.0: logging costs the run nothing; the target is at most 1.1 at 120 s). Then what
+the writer process spends encoding a step (vic.logs.writer_process.encode on the rows of the
+10 s run, in this process) beside the bare loop's step.
 
-    python bench/writer_keeps_up.py [REPEATS]      (default 3)
+    python bench/writer_keeps_up.py [REPEATS] [--markdown]      (default 3)
 
-The ratio is logged / bare per pair, median over the pairs: 1.0 means logging costs the run
-nothing; the target is at most 1.1 at 120 s. Last, what the writer process spends encoding a
-step (vic.logs.writer_process.encode on the rows of the 10 s run, in this process) beside
-what the bare loop spends on it.
+At 10 s the fixed costs (forking the writer, its last chunk, closing the file) weigh more.
 """
 
 import dataclasses
-import statistics
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from report import Table, arguments, emit, ratios, spread
 
 from vic.cosim import runner
 from vic.cosim.row import layout
@@ -66,30 +66,28 @@ def logged(setup, out: Path) -> tuple[float, float]:
     return time.perf_counter() - start, outcome.wall_time
 
 
-def main(repeats: str = "3") -> None:
-    print("| run | loop, no log | loop, logged, to the log's end | ratio (median of pairs) |")
-    print("|---|---|---|---|")
+def main(argv: list[str]) -> None:
+    markdown, (repeats,) = arguments(argv, "3")
+    repeats = int(repeats)
+    table = Table("run", "loop, no log", "loop, logged, to the log's end", "logged / no log")
     with tempfile.TemporaryDirectory() as tmp:
         for duration in (10.0, 120.0):
             scenario = dataclasses.replace(load("give_water"), duration=duration)
             setup = runner.prepare(scenario, 3, Path(tmp) / "run.mcap")
-            bare, full, ratios = [], [], []
-            for k in range(int(repeats)):
-                b = runner.simulate(setup, Nowhere()).wall_time
-                f, _ = logged(setup, Path(tmp) / f"log{k}.mcap")
-                bare.append(b)
-                full.append(f)
-                ratios.append(f / b)
-            print(f"| {duration:.0f} s | {statistics.median(bare):.2f} s | "
-                  f"{statistics.median(full):.2f} s | {statistics.median(ratios):.2f} "
-                  f"({min(ratios):.2f} to {max(ratios):.2f}) |")
+            bare, full = [], []
+            for k in range(repeats):
+                bare.append(runner.simulate(setup, Nowhere()).wall_time)
+                full.append(logged(setup, Path(tmp) / f"log{k}.mcap")[0])
+            table.add(f"{duration:.0f} s", spread(bare, "s", 2), spread(full, "s", 2),
+                      ratios(full, bare))
             if duration == 10.0:
-                rows, loop_us = Keep(10_000), statistics.median(bare) / 10_000 * 1e6
+                rows, loop_us = Keep(10_000), [b / 10_000 * 1e6 for b in bare]
                 runner.simulate(setup, rows)
-                encode_us = statistics.median(_encoding(setup, rows.kept, Path(tmp))
-                                              for _ in range(int(repeats)))
-        print(f"\nencoding a step in the writer: {encode_us:.1f} us (median of {repeats}); "
-              f"the bare loop's step: {loop_us:.1f} us")
+                encode_us = [_encoding(setup, rows.kept, Path(tmp)) for _ in range(repeats)]
+    steps = Table("per step", "us")
+    steps.add("the writer encoding a step (10 s run)", spread(encode_us, "", 1))
+    steps.add("the bare loop's step (10 s run)", spread(loop_us, "", 1))
+    emit(__file__, __doc__, [table, steps], markdown)
 
 
 def _encoding(setup, rows: np.ndarray, folder: Path) -> float:
@@ -105,4 +103,4 @@ def _encoding(setup, rows: np.ndarray, folder: Path) -> float:
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:])
+    main(sys.argv[1:])

@@ -211,8 +211,8 @@ class ArmPlant:
     def state_vector(self) -> np.ndarray:
         """(2N,) joint positions then velocities, read-only (one array: cheap to copy on)."""
         if self._state is None:
-            states = self._p.getJointStates(self.robot, self._joints)
-            self._state = np.array([s[0] for s in states] + [s[1] for s in states])
+            q, dq, _, _ = zip(*self._p.getJointStates(self.robot, self._joints))
+            self._state = np.array(q + dq)
             self._state.flags.writeable = False
         return self._state
 
