@@ -36,16 +36,26 @@ static double run(const char *schedule, int mode, bool online, int obstacles, in
         fprintf(stderr, "cannot load %s\n", schedule);
         exit(1);
     }
+    /* fresh inputs every step, as from a plant: made before the clock starts (their sines
+       would cost a third of a mode-0 step), TABLE sets cycled */
+    enum { TABLE = 1024 };
+    static double q[TABLE][7], dq[TABLE][7], mouth_y[TABLE];
+    for (int n = 0; n < TABLE; n++) {
+        for (int j = 0; j < 7; j++) {
+            q[n][j] = home[j] + 1e-3 * sin(1e-3 * n + j);
+            dq[n][j] = 1e-2 * cos(1e-3 * n + j);
+        }
+        mouth_y[n] = 0.04 * sin(1e-3 * n);
+    }
+    if (mouth) c->v.b[B_MOUTH_ACTIVE] = true;  /* the reference follows the moving mouth */
     double t0 = now(), sink = 0;
     for (long n = 0; n < steps; n++) {
-        for (int j = 0; j < 7; j++) {  /* fresh inputs every step, as from a plant */
-            c->v.r[R_Q + j] = home[j] + 1e-3 * sin(1e-3 * n + j);
-            c->v.r[R_DQ + j] = 1e-2 * cos(1e-3 * n + j);
+        const int k = (int)(n % TABLE);
+        for (int j = 0; j < 7; j++) {
+            c->v.r[R_Q + j] = q[k][j];
+            c->v.r[R_DQ + j] = dq[k][j];
         }
-        if (mouth) {  /* the mouth input moving every step: the reference follows it */
-            c->v.b[B_MOUTH_ACTIVE] = true;
-            c->v.r[R_MOUTH_Y] = 0.04 * sin(1e-3 * n);
-        }
+        if (mouth) c->v.r[R_MOUTH_Y] = mouth_y[k];
         c->outputs_valid = false;
         controller_step(c, c->v.time, 1e-3);
         sink += c->v.r[R_TAU];

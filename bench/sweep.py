@@ -12,13 +12,15 @@ own). The speed-ups are medians of the per-round ratios. Each round also runs th
 sweep: a `vic-run run` process per point's scenario file, one after another. The per-run overhead is each run's wall time on a warm
 worker (its second and later runs) less its co-simulation loop: the task's unpickling, the FMU
 load and instantiation, the plant's creation, the summary and the row. SWEEP (a file or a
-shipped sweep's name, e.g. obstacle_offset) replaces the 12-run sweep; the vic-run per point
-is then left out.
+shipped sweep's name, e.g. obstacle_offset) replaces the 12-run sweep and times only the runs
+alone, serial and on the warm cluster (a large sweep's whole-sweep rounds would take long).
+
+Two simulations at once on a 2-core machine run slower each than one alone, so a 2-worker
+cluster gains less than 2 there, varying with the machine's load.
 """
 
 import contextlib
 import json
-import math
 import subprocess
 import sys
 import tempfile
@@ -104,13 +106,14 @@ def main(argv: list[str]) -> None:
         serial, cold, here, warm, overhead, loops, apart = [], [], [], [], [], [], []
         with warm_cluster(tmp) as address:
             for k in range(rounds):
-                started = time.perf_counter()
-                sweep(loaded, tmp / f"serial{k}", in_process=True, progress=False)
-                serial.append(time.perf_counter() - started)
-                started = time.perf_counter()
-                sweep(loaded, tmp / f"cold{k}", workers=2, progress=False)
-                cold.append(time.perf_counter() - started)
-                apart.append(math.nan if name else separate_processes(loaded, tmp / f"apart{k}"))
+                if not name:
+                    started = time.perf_counter()
+                    sweep(loaded, tmp / f"serial{k}", in_process=True, progress=False)
+                    serial.append(time.perf_counter() - started)
+                    started = time.perf_counter()
+                    sweep(loaded, tmp / f"cold{k}", workers=2, progress=False)
+                    cold.append(time.perf_counter() - started)
+                    apart.append(separate_processes(loaded, tmp / f"apart{k}"))
                 here.append(runs_only(loaded, tmp / f"here{k}")[0])
                 with engine.client(address, None) as dask:
                     dask.wait_for_workers(2)
@@ -122,9 +125,10 @@ def main(argv: list[str]) -> None:
                 print(f"round {k} done", file=sys.stderr, flush=True)
     table = Table(f"{len(loaded.points)} runs of {loaded.name}", "time",
                   "speed-up against serial")
-    table.add("whole sweep, serial (--in-process)", spread(serial, "s", 2), "")
-    table.add("whole sweep, a 2-worker LocalCluster started for it", spread(cold, "s", 2),
-              ratios(serial, cold))
+    if not name:
+        table.add("whole sweep, serial (--in-process)", spread(serial, "s", 2), "")
+        table.add("whole sweep, a 2-worker LocalCluster started for it", spread(cold, "s", 2),
+                  ratios(serial, cold))
     table.add("the runs alone, serial", spread(here, "s", 2), "")
     table.add("the runs alone, on a warm 2-worker cluster", spread(warm, "s", 2),
               ratios(here, warm))

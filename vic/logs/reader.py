@@ -64,11 +64,15 @@ def _pose(msg):
     return [p.x, p.y, p.z], [o.w, o.x, o.y, o.z]
 
 
-def _fields(message) -> dict:
-    """A protobuf message's fields as JSON gives them (vic.Controller; /controller was JSON
-    before 2026-12-17, and such logs read the same)."""
-    return {f.name: list(value) if f.is_repeated else value
-            for f in message.DESCRIPTOR.fields for value in (getattr(message, f.name),)}
+def _as_dicts(messages: list) -> list[dict]:
+    """Messages as JSON gives them: a protobuf message's fields by name, a repeated one as a
+    list (vic.Controller; /controller was JSON before 2026-12-17, and such logs read the
+    same)."""
+    if not messages or isinstance(messages[0], dict):
+        return messages
+    fields = [(f.name, f.is_repeated) for f in messages[0].DESCRIPTOR.fields]
+    return [{name: list(getattr(m, name)) if repeated else getattr(m, name)
+             for name, repeated in fields} for m in messages]
 
 
 def read(path: str | Path) -> Run:
@@ -110,7 +114,7 @@ def read(path: str | Path) -> Run:
         setattr(run, pos, np.array([p for p, _ in poses]).reshape(-1, 3))
         setattr(run, quat, np.array([o for _, o in poses]).reshape(-1, 4))
     for topic, target in ((T.CONTROLLER, run.controller), (T.STIFFNESS, run.stiffness)):
-        messages = [m if isinstance(m, dict) else _fields(m) for m in raw.get(topic, [])]
+        messages = _as_dicts(raw.get(topic, []))
         for key in (messages[0] if messages else {}):
             target[key] = np.array([m[key] for m in messages])
     for t, update in zip(times.get(T.OBSTACLES, []), raw.get(T.OBSTACLES, [])):
