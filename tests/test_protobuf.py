@@ -108,3 +108,21 @@ def test_controller_is_googles_encoding_of_its_schema():
                 for name, kind, _ in fields})
             assert cls.FromString(body) == google
             assert (body == google.SerializeToString()) == (i < 3 and mode != 0)
+
+
+@pytest.mark.parametrize("n", [0, 1, 100])
+def test_a_line_strip_decodes_as_the_sdks(n):
+    decode = _message_class(fm.SceneUpdate.get_schema()).FromString
+    points = np.random.default_rng(n).normal(size=(n, 3))
+    ns = 12_345_000_000
+    mine = protobuf.line_strip(protobuf.timestamp_field(ns), "wam_base", "/ee/trail", points,
+                               (1.0, 0.55, 0.0), 4.0)
+    sdk = fm.SceneUpdate(entities=[fm.SceneEntity(
+        timestamp=_stamp(ns), frame_id="wam_base", id="/ee/trail", frame_locked=False,
+        lines=[fm.LinePrimitive(
+            type=fm.LinePrimitiveLineType.LineStrip, thickness=4.0, scale_invariant=True,
+            pose=fm.Pose(position=fm.Vector3(x=0.0, y=0.0, z=0.0),
+                         orientation=fm.Quaternion(w=1.0, x=0.0, y=0.0, z=0.0)),
+            points=[fm.Point3(x=x, y=y, z=z) for x, y, z in points.tolist()],
+            color=fm.Color(r=1.0, g=0.55, b=0.0, a=1.0))])]).encode()
+    assert decode(mine) == decode(sdk)

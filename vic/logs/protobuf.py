@@ -86,17 +86,21 @@ class Layout:
                 self.columns.append(name)
         self.dtype = np.dtype(fields)
 
-    def rows(self, values: dict) -> list[bytes]:
-        """One message body per row of the columns in `values` ((n,), or (n, k) for an
-        array of k)."""
+    def blob(self, values: dict) -> bytes:
+        """The messages of the columns in `values` ((n,), or (n, k) for an array of k), one
+        after another."""
         n = len(next(iter(values.values())))
         table = np.empty(n, self.dtype)
         for name, constant in self.constants.items():
             table[name] = constant
         for name in self.columns:
             table[name] = values[name]
-        blob, size = table.tobytes(), self.dtype.itemsize
-        return [blob[k:k + size] for k in range(0, n * size, size)]
+        return table.tobytes()
+
+    def rows(self, values: dict) -> list[bytes]:
+        """One message body per row of the columns in `values` (as `blob` takes them)."""
+        blob, size = self.blob(values), self.dtype.itemsize
+        return [blob[k:k + size] for k in range(0, len(blob), size)]
 
 
 def _double(number: int, column: str) -> list:
@@ -191,3 +195,23 @@ def controller(fields: list[tuple[str, str, int]], mode: int) -> Layout:
         else:
             parts += [_tag(number, VARINT), (name, "u1")]
     return Layout(_merge(parts))
+
+
+_POINT = Layout(_merge([_length(5, 27), *_double(1, "x"), *_double(2, "y"), *_double(3, "z")]))
+
+
+def line_strip(stamp: bytes, frame: str, name: str, points: np.ndarray, color: tuple,
+               thickness: float) -> bytes:
+    """foxglove.SceneUpdate of one entity `name` (its timestamp field `stamp`, in `frame`)
+    with one line strip through `points` (n, 3) m, `thickness` px, scale invariant, at the
+    identity pose, in `color` (r, g, b; opaque). The points, a fixed layout each, are
+    encoded at once."""
+    points = np.asarray(points, float)
+    body = _POINT.blob(dict(zip("xyz", points.T))) if len(points) else b""
+    pose = _length(1, 0) + _length(2, 9) + _tag(4, DOUBLE) + np.float64(1.0).tobytes()
+    rgba = b"".join(_tag(k + 1, DOUBLE) + np.float64(v).tobytes()
+                    for k, v in enumerate((*color, 1.0)))
+    line = (_length(2, len(pose)) + pose + _tag(3, DOUBLE) + np.float64(thickness).tobytes()
+            + _tag(4, VARINT) + b"\x01" + body + _length(6, len(rgba)) + rgba)
+    entity = stamp + _string(2, frame) + _string(3, name) + _length(11, len(line)) + line
+    return _length(2, len(entity)) + entity

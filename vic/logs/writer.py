@@ -101,7 +101,8 @@ class LogWriter:
             T.ROBOT_DESCRIPTION, message_encoding="json", context=ctx,
             schema=foxglove.Schema(name=T.ROBOT_DESCRIPTION_SCHEMA_NAME, encoding="jsonschema",
                                    data=json.dumps(T.ROBOT_DESCRIPTION_SCHEMA).encode()))
-        self._lines = {topic: SceneUpdateChannel(topic, context=ctx)
+        self._lines = {topic: foxglove.Channel(topic, schema=fm.SceneUpdate.get_schema(),
+                                               message_encoding="protobuf", context=ctx).base.log
                        for topic in (T.REFERENCE_PATH, T.TRAIL)}
         self._log_step.append(self._controller.base.log)
         self._log_stiffness = self._json[T.STIFFNESS].base.log
@@ -201,15 +202,9 @@ class LogWriter:
 
     def polyline(self, ns: int, topic: str, points, color: tuple) -> None:
         """The line through `points` (n, 3) m on `topic` (T.REFERENCE_PATH or T.TRAIL; a later
-        one replaces it)."""
-        self._lines[topic].log(fm.SceneUpdate(entities=[fm.SceneEntity(
-            timestamp=_stamp(ns), frame_id=self.frame, id=topic, frame_locked=False,
-            lines=[fm.LinePrimitive(
-                type=fm.LinePrimitiveLineType.LineStrip, thickness=4.0, scale_invariant=True,
-                pose=fm.Pose(position=fm.Vector3(x=0.0, y=0.0, z=0.0),
-                             orientation=fm.Quaternion(w=1.0, x=0.0, y=0.0, z=0.0)),
-                points=[fm.Point3(x=x, y=y, z=z) for x, y, z in np.asarray(points).tolist()],
-                color=fm.Color(r=color[0], g=color[1], b=color[2], a=1.0))])]), log_time=ns)
+        one replaces it), 4 px wide (vic.logs.protobuf.line_strip)."""
+        self._lines[topic](protobuf.line_strip(protobuf.timestamp_field(ns), self.frame, topic,
+                                               points, color, 4.0), ns)
 
     def push(self, ns: int, time: float, link: str, force, torque, active: bool) -> None:
         self._json[T.PUSHES].log({"time": time, "link": link, "active": active,
