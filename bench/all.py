@@ -62,8 +62,9 @@ def commit() -> str:
     def git(*args):
         return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True).stdout
     head = git("rev-parse", "--short", "HEAD").strip() or "no commit"
-    return head + (" with changes" if git("status", "--porcelain", "--untracked-files=no")
-                   .strip() else "")
+    changed = git("status", "--porcelain", "--untracked-files=no", "--", ".",
+                  f":!{PAGE.relative_to(ROOT)}").strip()  # the page itself is being written
+    return head + (" with changes" if changed else "")
 
 
 def run(name: str) -> str:
