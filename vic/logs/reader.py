@@ -64,13 +64,20 @@ def _pose(msg):
     return [p.x, p.y, p.z], [o.w, o.x, o.y, o.z]
 
 
+def _repeated(field) -> bool:
+    try:
+        return field.is_repeated  # protobuf's newer versions; older ones have only the label
+    except AttributeError:
+        return field.label == field.LABEL_REPEATED
+
+
 def _as_dicts(messages: list) -> list[dict]:
     """Messages as JSON gives them: a protobuf message's fields by name, a repeated one as a
     list (vic.Controller; /controller was JSON before 2026-12-17, and such logs read the
     same)."""
     if not messages or isinstance(messages[0], dict):
         return messages
-    fields = [(f.name, f.is_repeated) for f in messages[0].DESCRIPTOR.fields]
+    fields = [(f.name, _repeated(f)) for f in messages[0].DESCRIPTOR.fields]
     return [{name: list(getattr(m, name)) if repeated else getattr(m, name)
              for name, repeated in fields} for m in messages]
 

@@ -124,21 +124,39 @@ def _reply(conn, message) -> None:
 
 def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -> None:
     """Encode rows (n, width) of steps start .. start + n - 1."""
-    step_ns, step, n = init["step_ns"], init["step"], len(rows)
-    names, links = init["obstacles"], init["links"]
-    if names:
-        centres, active, _ = init["script"](start, start + n)
+    n = len(rows)
     sl = layout(len(init["joint_names"]))
-    q = sl["q"]
     steps = np.arange(start, start + n)
-    ns, times = (steps * step_ns).tolist(), (steps * step).tolist()
+    ns, times = (steps * init["step_ns"]).tolist(), (steps * init["step"]).tolist()
     after = collections.defaultdict(list)  # row -> its other topics' messages, in order
+    _stiffness(writer, start, rows, sl, ns, times, after)
+    # /tf as robot_state_publisher makes it: the URDF's forward kinematics of the logged q
+    tf_rows = _every(start, n, T.TF_EVERY)
+    if tf_rows:
+        frames = writer.encode_frames(init["links"], _link_frames(init, rows[tf_rows, sl["q"]]))
+        for i, bodies in zip(tf_rows, frames):
+            after[i].append(functools.partial(writer.frames, ns[i], bodies))
+    for i, points in _trail(init, start, rows, sl).items():
+        after[i].append(functools.partial(writer.polyline, ns[i], T.TRAIL, points, TRAIL_COLOR))
+    _ellipsoids(writer, init, start, rows, sl, ns, after)
+    if init["obstacles"]:
+        _obstacle_topics(writer, init, start, rows, sl, ns, times, after)
+    _push_topics(writer, init, ns, times, push_state, after)
+    joints, ee_poses, references = writer.encode(
+        rows[:, sl["q"]], rows[:, sl["dq"]], rows[:, sl["applied"]],
+        rows[:, sl.span("ee_pos", "ee_quat")], rows[:, sl.span("ref_pos", "ref_quat")])
+    controller = writer.encode_controller(init["mode"], _controller_columns(rows, sl, times))
+    writer.steps(ns, joints, ee_poses, references, controller, after)
 
-    def every(period: int) -> list[int]:
-        return list(range((-start) % period, n, period))
 
-    # /stiffness: the K_P blocks and their column norms
-    k_rows = every(T.STIFFNESS_EVERY)
+def _every(start: int, n: int, period: int) -> list[int]:
+    """The rows of steps start .. start + n - 1 whose step is a multiple of `period`."""
+    return list(range((-start) % period, n, period))
+
+
+def _stiffness(writer, start, rows, sl, ns, times, after) -> None:
+    """/stiffness of a chunk's rows (the K_P blocks and their column norms), into `after`."""
+    k_rows = _every(start, len(rows), T.STIFFNESS_EVERY)
     if k_rows:
         blocks = [rows[k_rows, sl[b]] for b in ("stiffness_pos", "stiffness_ori")]
         norms = [np.linalg.norm(b.reshape(-1, 3, 3), axis=1).tolist() for b in blocks]
@@ -146,35 +164,29 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
             after[i].append(functools.partial(
                 writer.stiffness, ns[i], times[i], blocks[0][k].tolist(), blocks[1][k].tolist(),
                 norms[0][k], norms[1][k]))
-    # /tf as robot_state_publisher makes it: the URDF's forward kinematics of the logged q
-    tf_rows = every(T.TF_EVERY)
-    if tf_rows:
-        frames = writer.encode_frames(links, _link_frames(init, rows[tf_rows, q]))
-        for i, bodies in zip(tf_rows, frames):
-            after[i].append(functools.partial(writer.frames, ns[i], bodies))
-    for i, points in _trail(init, start, rows, sl).items():
-        after[i].append(functools.partial(writer.polyline, ns[i], T.TRAIL, points, TRAIL_COLOR))
-    # the stiffness ellipsoids
-    e_rows = every(T.ELLIPSOID_EVERY)
+
+
+def _ellipsoids(writer, init, start, rows, sl, ns, after) -> None:
+    """/stiffness/ellipsoid of a chunk's rows, into `after`."""
+    e_rows = _every(start, len(rows), T.ELLIPSOID_EVERY)
     if e_rows:
-        for i, (quat, size) in zip(e_rows, zip(*stiffness_ellipsoids(
-                rows[e_rows, sl["stiffness_pos"]].reshape(-1, 3, 3), init["ellipsoid_scale"]))):
+        shapes = stiffness_ellipsoids(rows[e_rows, sl["stiffness_pos"]].reshape(-1, 3, 3),
+                                      init["ellipsoid_scale"])
+        for i, quat, size in zip(e_rows, *shapes):
             after[i].append(functools.partial(writer.ellipsoid, ns[i], rows[i, sl["ee_pos"]],
                                               quat, size))
-    if names:
-        _obstacle_topics(writer, init, start, rows, sl, (centres, active), ns, times, after)
+
+
+def _push_topics(writer, init, ns, times, push_state, after) -> None:
+    """/pushes: a message where a push starts or ends (push_state: each push's on or off at
+    the chunk's start, updated)."""
     for j, p in enumerate(init["pushes"]):
-        for i in range(n):
-            now = p["start"] <= times[i] < p["start"] + p["duration"]
+        for i, t in enumerate(times):
+            now = p["start"] <= t < p["start"] + p["duration"]
             if now != push_state[j]:
-                after[i].append(functools.partial(writer.push, ns[i], times[i], p["link"],
+                after[i].append(functools.partial(writer.push, ns[i], t, p["link"],
                                                   p["force"], p["torque"], now))
                 push_state[j] = now
-    joints, ee_poses, references = writer.encode(
-        rows[:, q], rows[:, sl["dq"]], rows[:, sl["applied"]],
-        rows[:, sl.span("ee_pos", "ee_quat")], rows[:, sl.span("ref_pos", "ref_quat")])
-    controller = writer.encode_controller(init["mode"], _controller_columns(rows, sl, times))
-    writer.steps(ns, joints, ee_poses, references, controller, after)
 
 
 def _controller_columns(rows: np.ndarray, sl, times: list) -> dict:
@@ -188,13 +200,14 @@ def _controller_columns(rows: np.ndarray, sl, times: list) -> dict:
     return columns
 
 
-def _obstacle_topics(writer, init, start, rows, sl, script, ns, times, after) -> None:
+def _obstacle_topics(writer, init, start, rows, sl, ns, times, after) -> None:
     """/arm_clearance, /contacts and /obstacles of a chunk's rows, into `after`."""
-    (centres, active), names = script, init["obstacles"]
+    names = init["obstacles"]
+    centres, active, _ = init["script"](start, start + len(rows))
     obstacle_names = [name for name, _ in names]
     k = len(names)
     # the whole arm's clearance, for the rows that log it, at once
-    c_rows = list(range((-start) % T.CLEARANCE_EVERY, len(rows), T.CLEARANCE_EVERY))
+    c_rows = _every(start, len(rows), T.CLEARANCE_EVERY)
     if init.get("clearance") is not None and c_rows:
         distance, part = init["clearance"].measure(rows[c_rows, sl["q"]], centres[c_rows, :k])
         for j, i in enumerate(c_rows):
@@ -209,7 +222,7 @@ def _obstacle_topics(writer, init, start, rows, sl, script, ns, times, after) ->
     for i in np.flatnonzero(touching | touching_before).tolist():
         after[i].append(functools.partial(writer.contacts, ns[i], times[i], obstacle_names,
                                           rows[i, contact]))
-    for i in range((-start) % T.OBSTACLES_EVERY, len(rows), T.OBSTACLES_EVERY):
+    for i in _every(start, len(rows), T.OBSTACLES_EVERY):
         after[i].append(functools.partial(writer.obstacles, ns[i], [
             (name, centres[i, j], radius, bool(active[i, j]))
             for j, (name, radius) in enumerate(names)]))
