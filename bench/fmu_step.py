@@ -6,7 +6,8 @@ round (issue 25's targets: that step under 1.0 us, the dynamic projector's at mo
 
     python bench/fmu_step.py [STEPS] [--markdown]    (default 100 000 steps per case and round)
 
-Every one of the 8 obstacle slots is evaluated, active or not. The dynamically consistent
+While no obstacle beyond the first two slots is active, mode 2 runs the law of those two
+(vic_law2_few, the same numbers); otherwise all 8 slots are evaluated. The dynamically consistent
 projector adds M(q) (composite rigid bodies), its Cholesky factor, J M^-1 J^T and the
 guarded solves; computing the stiffness online adds Eqs. 12-13 every step, which the paper
 avoided by precomputing them at T = 0.1 s; whole-arm avoidance costs per active obstacle

@@ -15,15 +15,19 @@ typedef int (*LawFn)(const casadi_real **, casadi_real **, casadi_int *, casadi_
 #define N_NULL_SPACES 2
 static const LawFn LAWS[N_NULL_SPACES][N_MODES] = {
     {vic_law0, vic_law1, vic_law2}, {vic_law0, vic_law1_dynamic, vic_law2_dynamic}};
+/* mode 2 while no obstacle beyond the first FEW_OBSTACLES slots is active (few_obstacles) */
+static const LawFn FEW_LAWS[N_NULL_SPACES] = {vic_law2_few, vic_law2_dynamic_few};
 static const LawFn DIRECTIONS[N_NULL_SPACES][N_MODES] = {  /* d tau / d (q, dq) seed */
     {vic_law0_fwd, vic_law1_fwd, vic_law2_fwd},
     {vic_law0_fwd, vic_law1_dynamic_fwd, vic_law2_dynamic_fwd}};
 #define MAX2(a, b) ((a) > (b) ? (a) : (b))
 #define MAX5(a, b, c, d, e) MAX2(MAX2(MAX2(a, b), MAX2(c, d)), e)
 #define LAW_IW MAX5(vic_law0_SZ_IW, vic_law1_SZ_IW, vic_law2_SZ_IW, vic_law1_dynamic_SZ_IW, \
-                    MAX2(vic_law2_dynamic_SZ_IW, 1))
+                    MAX5(vic_law2_dynamic_SZ_IW, vic_law2_few_SZ_IW, \
+                         vic_law2_dynamic_few_SZ_IW, 1, 1))
 #define LAW_W MAX5(vic_law0_SZ_W, vic_law1_SZ_W, vic_law2_SZ_W, vic_law1_dynamic_SZ_W, \
-                   MAX2(vic_law2_dynamic_SZ_W, 1))
+                   MAX5(vic_law2_dynamic_SZ_W, vic_law2_few_SZ_W, vic_law2_dynamic_few_SZ_W, \
+                        1, 1))
 #define FWD_IW MAX5(vic_law0_fwd_SZ_IW, vic_law1_fwd_SZ_IW, vic_law2_fwd_SZ_IW, \
                     vic_law1_dynamic_fwd_SZ_IW, MAX2(vic_law2_dynamic_fwd_SZ_IW, 1))
 #define FWD_W MAX5(vic_law0_fwd_SZ_W, vic_law1_fwd_SZ_W, vic_law2_fwd_SZ_W, \
@@ -647,6 +651,14 @@ static void arm_avoidance(Controller *c, const LawInput *in, double tau[N_JOINTS
     for (int j = 0; j < N_JOINTS; j++) tau[j] += kept[j];
 }
 
+/* No obstacle beyond the first FEW_OBSTACLES slots is active: the law of those slots alone
+ * gives the same numbers (an inactive slot adds nothing), with a quarter fewer operations. */
+static bool few_obstacles(const Controller *c) {
+    for (int k = FEW_OBSTACLES; k < N_OBSTACLES; k++)
+        if (c->v.b[B_OBSTACLE_ACTIVE + k]) return false;
+    return true;
+}
+
 Status controller_outputs(Controller *c) {
     if (c->outputs_valid) return ST_OK;
     Status status = controller_load_schedule(c);
@@ -671,7 +683,8 @@ Status controller_outputs(Controller *c) {
     res[LAW_RES_JACOBIAN] = c->jacobian;
     casadi_int iw[LAW_IW];
     double w[LAW_W];
-    LawFn law = LAWS[c->v.i[I_NULL_SPACE]][c->v.i[I_MODE]];
+    LawFn law = c->v.i[I_MODE] == 2 && few_obstacles(c) ? FEW_LAWS[c->v.i[I_NULL_SPACE]]
+                                                        : LAWS[c->v.i[I_NULL_SPACE]][c->v.i[I_MODE]];
     bool tank = c->v.i[I_PASSIVITY] == 1;
     if (c->v.machine & (M_INSTANTIATED | M_INIT)) c->v.tank = r[R_TANK_INITIAL];  /* not yet run */
     c->valve = tank ? spend_valve(c, c->v.tank) : 1.0;

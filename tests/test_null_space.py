@@ -158,3 +158,50 @@ def test_on_one_obstacle_the_dynamic_projector_disturbs_the_task_less(tmp_path, 
     # the guard never acts along the task (docs/fmu.md): the projector is exact there
     for q in read(out).q[::100]:
         assert _guard_inactive(np.array(model.mass_matrix(q)), np.array(model.jacobian(q)))
+
+
+@pytest.mark.parametrize("null_space", [0, 1])
+def test_the_few_obstacle_law_gives_the_full_laws_numbers(null_space, model, random_configs):
+    """While no obstacle beyond the first FEW_OBSTACLES slots is active, the FMU steps
+    vic_law2[_dynamic]_few: the same outputs, bit for bit, as the law of every slot, whatever
+    the inactive slots hold (their escape directions are the law's own zeros)."""
+    full = laws(model, null_space=null_space)[2]
+    few = laws(model, null_space=null_space, few=True)[2]
+    assert few.name().endswith("_few") and few.n_instructions() < 0.9 * full.n_instructions()
+    rng = np.random.default_rng(null_space)
+    omega = np.linalg.qr(rng.normal(size=(6, 3)))[0]
+    for q in random_configs[:30]:
+        pos = np.array(model.tcp_pose(q)[0]).ravel()
+        obstacles = np.zeros((len(contract.OBSTACLE_FIELDS), contract.N_OBSTACLES))
+        obstacles[:3] = pos[:, None] + rng.normal(size=(3, contract.N_OBSTACLES)) * 0.05
+        obstacles[3] = rng.uniform(0.01, 0.06, contract.N_OBSTACLES)
+        obstacles[4, :contract.FEW_OBSTACLES] = rng.integers(0, 2, contract.FEW_OBSTACLES)
+        escape = rng.normal(size=(3, contract.N_OBSTACLES))
+        escape[:, contract.FEW_OBSTACLES:] = 0.0
+        args = dict(q=q, dq=rng.normal(size=7) * 0.3, ref_pos=pos + 0.01, ref_quat=[1, 0, 0, 0],
+                    ref_vel=rng.normal(size=6) * 0.1, kp=np.diag(rng.uniform(100, 900, 6)),
+                    kd=np.diag(rng.uniform(5, 40, 6)), projector=omega @ omega.T,
+                    obstacles=obstacles, kmin=[50, 5], valve=rng.uniform(0.5, 1),
+                    params=[100, 600, 0.5, 35, 0.03, 50, 0.05, 0.02, 0.05, 1, 10],
+                    escape_last=escape, arm_activation=rng.uniform(0, 1))
+        a, b = full(**args), few(**args)
+        assert np.all(np.isfinite(np.array(a["tau"])))
+        for name in contract.LAW_OUTPUTS:
+            assert np.array_equal(np.array(a[name]), np.array(b[name])), name
+
+
+def test_a_run_on_the_few_obstacle_law_is_the_full_laws(tmp_path):
+    """one_obstacle with the paper's law steps vic_law2_few; with a third obstacle active far
+    away (a ghost) it steps the law of every slot: the same joint angles and torques, bit
+    for bit, while the ball on the path acts."""
+    base = load("one_obstacle").papers_law()
+    far = dataclasses.replace(base.obstacles[0], name="far", solid=False, appear=0.0,
+                              disappear=float("inf"), waypoints=np.array([[0.0, 3.0, 3.0, 3.0]]))
+    runs = []
+    for k, scenario in enumerate((base, dataclasses.replace(
+            base, obstacles=(*base.obstacles, dataclasses.replace(far, name="far1"), far)))):
+        run(dataclasses.replace(scenario, duration=6.0, output=tmp_path / f"{k}.mcap"))
+        runs.append(read(tmp_path / f"{k}.mcap"))
+    few, full = runs
+    assert few.controller["lambda"][:, 0].max() > 0.5  # the ball acted
+    assert np.array_equal(few.q, full.q) and np.array_equal(few.tau, full.tau)

@@ -10,6 +10,7 @@
 #define N_MODES 3
 #define N_TWIST (2 * 3)  /* linear over angular */
 #define N_OBSTACLES 8
+#define FEW_OBSTACLES 2
 /* the C2 smoothstep's coefficients of s^3, s^4, s^5 (law.py) */
 #define SMOOTHSTEP_3 10.0
 #define SMOOTHSTEP_4 -15.0

@@ -53,6 +53,24 @@ int vic_law2_dynamic_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
 #define vic_law2_dynamic_SZ_RES 12
 #define vic_law2_dynamic_SZ_IW 0
 #define vic_law2_dynamic_SZ_W 0
+int vic_law2_dynamic_few(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int vic_law2_dynamic_few_checkout(void);
+void vic_law2_dynamic_few_release(int mem);
+void vic_law2_dynamic_few_incref(void);
+void vic_law2_dynamic_few_decref(void);
+casadi_int vic_law2_dynamic_few_n_in(void);
+casadi_int vic_law2_dynamic_few_n_out(void);
+casadi_real vic_law2_dynamic_few_default_in(casadi_int i);
+const char* vic_law2_dynamic_few_name_in(casadi_int i);
+const char* vic_law2_dynamic_few_name_out(casadi_int i);
+const casadi_int* vic_law2_dynamic_few_sparsity_in(casadi_int i);
+const casadi_int* vic_law2_dynamic_few_sparsity_out(casadi_int i);
+int vic_law2_dynamic_few_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int vic_law2_dynamic_few_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define vic_law2_dynamic_few_SZ_ARG 14
+#define vic_law2_dynamic_few_SZ_RES 12
+#define vic_law2_dynamic_few_SZ_IW 0
+#define vic_law2_dynamic_few_SZ_W 0
 int vic_law1_dynamic_fwd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int vic_law1_dynamic_fwd_checkout(void);
 void vic_law1_dynamic_fwd_release(int mem);

@@ -10,10 +10,12 @@
       wam_gravity(q[7])  -> g[7]
       wam_mass_matrix(q[7]) -> M[7x7]
       wam_quat_rate(Q[4]) -> H[3x4] (paper Eq. 30)
-- vic_law.{c,h}: the torque laws vic_law0..2 and their directional derivatives vic_law0..2_fwd
-  (vic/controller/law.py), with the kinematic null-space projector;
-- vic_law_dynamic.{c,h}: vic_law1_dynamic, vic_law2_dynamic and their derivatives, with the
-  dynamically consistent one (its own file: it is large, and compiles beside the other);
+- vic_law.{c,h}: the torque laws vic_law0..2, vic_law2_few (mode 2 with the first
+  contract.FEW_OBSTACLES obstacle slots only) and their directional derivatives
+  vic_law0..2_fwd (vic/controller/law.py), with the kinematic null-space projector;
+- vic_law_dynamic.{c,h}: vic_law1_dynamic, vic_law2_dynamic, vic_law2_dynamic_few and their
+  derivatives, with the dynamically consistent one (its own file: it is large, and compiles
+  beside the other);
 - contract.h: the variable table and every number the C shares with the Python
   (vic/controller/contract.py).
 """
@@ -60,8 +62,10 @@ def generate(robot=None) -> dict[str, str]:
            *keep_directions(model).values())
     for name, null_space in (("vic_law", 0), ("vic_law_dynamic", 1)):
         law = laws(model, null_space, robot.wrist, robot.ready)
+        few = laws(model, null_space, robot.wrist, robot.ready, few=True)[2]
         extra = arm if null_space == 0 else ()
-        files.update(c_files(name, (*law.values(), *torque_directions(law).values(), *extra)))
+        files.update(c_files(name, (*law.values(), few, *torque_directions(law).values(),
+                                    *extra)))
     files["contract.h"] = contract.c_header(robot)
     return files
 

@@ -26,6 +26,9 @@ from vic.controller.gains import GAINS, parameter_starts
 N_JOINTS = 7  # the WAM's; a robot's own count is len(robot.joint_names) (variables(robot))
 MODES = ("gravity compensation", "Cartesian impedance", "latent-space impedance")  # by number
 N_OBSTACLES = 8  # obstacle inputs of the FMU; unused ones stay inactive
+# While no obstacle beyond the first FEW_OBSTACLES slots is active, the mode-2 step runs a
+# law of that many slots (vic_law2_few: the same numbers, a quarter fewer operations)
+FEW_OBSTACLES = 2
 # An obstacle, as FMU inputs obstacle.NAME[N_OBSTACLES] and as a column of the law's
 # (len(OBSTACLE_FIELDS), N_OBSTACLES) matrix: name, FMU type, start, description, unit.
 OBSTACLE_FIELDS = (
@@ -395,7 +398,7 @@ def c_header(robot=None) -> str:
              "#ifndef VIC_CONTRACT_H", "#define VIC_CONTRACT_H", "", "#include <stdbool.h>", "",
              '#include "fmu_common.h"', "",
              f"#define N_JOINTS {len(robot.joint_names)}", f"#define N_MODES {len(MODES)}", "#define N_TWIST (2 * 3)  /* linear over angular */",
-             f"#define N_OBSTACLES {N_OBSTACLES}",
+             f"#define N_OBSTACLES {N_OBSTACLES}", f"#define FEW_OBSTACLES {FEW_OBSTACLES}",
              "/* the C2 smoothstep's coefficients of s^3, s^4, s^5 (law.py) */",
              *(f"#define SMOOTHSTEP_{k + 3} {c!r}" for k, c in enumerate(SMOOTHSTEP)),
              f"#define MOUTH_SETTLE {MOUTH_SETTLE!r}",

@@ -162,11 +162,14 @@ def _joint_damping(par, q, dq, wrist, inertia):
 
 def laws(model: ArmModel | None = None, null_space: int = 0,
          wrist: tuple[int, int, int] | None = WAM.wrist,
-         ready: tuple[float, ...] = WAM.ready) -> dict[int, ca.Function]:
+         ready: tuple[float, ...] = WAM.ready, few: bool = False) -> dict[int, ca.Function]:
     """The torque laws, by mode, for the null-space projector `null_space` (0 kinematic, 1
     dynamic; mode 0 has none), the robot's `wrist` (its Robot.wrist) and its `ready` pose
     (where the self-motion's damping takes the joints' inertia). Each maps
-    contract.LAW_INPUTS to LAW_OUTPUTS (dense), for the model's joints."""
+    contract.LAW_INPUTS to LAW_OUTPUTS (dense), for the model's joints. With `few` the
+    obstacle slots beyond the first FEW_OBSTACLES are left out (their outputs zero, as an
+    inactive slot's are; the names end in _few): while those are inactive, the same numbers
+    (an inactive slot adds a zero push and keeps the null-space force by a factor 1)."""
     model = build_model() if model is None else model
     n = len(model.chain.revolute)
     x = _symbols(n)
@@ -213,7 +216,8 @@ def laws(model: ArmModel | None = None, null_space: int = 0,
                         par["null_stiffness_ori"] * err[3:] + par["null_damping_ori"] * derr[3:])
     keep, push = 1, ca.SX.zeros(3)
     lambdas, alphas, escapes = [], [], []
-    for k in range(contract.N_OBSTACLES):
+    slots = min(contract.FEW_OBSTACLES, contract.N_OBSTACLES) if few else contract.N_OBSTACLES
+    for k in range(slots):
         ob = x["obstacles"][:, k]
         r = pos - ca.vertcat(ob[field["x"]], ob[field["y"]], ob[field["z"]])
         dist = ca.fmax(ca.norm_2(r), 1e-9)
@@ -242,6 +246,10 @@ def laws(model: ArmModel | None = None, null_space: int = 0,
 
     zeros6, zeros_n = ca.SX.zeros(6), ca.SX.zeros(n)
     zeros8, zeros38 = ca.SX.zeros(contract.N_OBSTACLES), ca.SX.zeros(3, contract.N_OBSTACLES)
+    unused = contract.N_OBSTACLES - slots
+    lambdas += [ca.SX(0)] * unused
+    alphas += [ca.SX(0)] * unused
+    escapes += [ca.SX.zeros(3)] * unused
     # The variable part's wrench in each law, and the power of the damper that acts
     f_var = {0: zeros6, 1: x["valve"] * k_var @ err, 2: p @ (x["valve"] * k_var @ (p @ err))}
     damper = {0: ca.SX(0), 1: ca.dot(derr, x["kd"] @ derr),
@@ -258,7 +266,7 @@ def laws(model: ArmModel | None = None, null_space: int = 0,
     escape = {0: zeros38, 1: zeros38, 2: ca.horzcat(*escapes)}
     assert len(cases) == len(contract.MODES)
     inputs = [x[name] for name in contract.LAW_INPUTS]
-    suffix = "" if null_space == 0 else "_dynamic"
+    suffix = ("" if null_space == 0 else "_dynamic") + ("_few" if few else "")
     modes = cases if null_space == 0 else {m: cases[m] for m in (1, 2)}
     return {mode: ca.Function(
         f"vic_law{mode}{suffix}", inputs,
