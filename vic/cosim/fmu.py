@@ -104,6 +104,19 @@ def instantiate(md, folder: str, fmi: int, name: str, messages: Messages, kept: 
     return fmu, log
 
 
+def load(path, fmi: int, name: str, messages: Messages, prefix: str):
+    """The FMU at `path` instantiated as `name` (instantiate): an FMU file, extracted into a
+    temporary folder removed at close, or the folder of an extracted one, used as it is (a
+    sweep's runs share one: its library and model description serve the next instance).
+    Returns the folder to remove at close (None: a kept one), the model description, the
+    FMU and its logger callback."""
+    kept = Path(path).is_dir()
+    folder = str(path) if kept else extract(str(path), unzipdir=tempfile.mkdtemp(prefix=prefix))
+    md = model_description(folder, kept=kept)
+    fmu, log = instantiate(md, folder, fmi, name, messages, kept=kept)
+    return None if kept else folder, md, fmu, log
+
+
 def close(fmu, folder: str | None) -> None:
     """Terminate and free an instantiated FMU; remove the folder it was extracted into, or
     (a kept folder: None) keep its library loaded for the next instance."""
@@ -143,18 +156,13 @@ class FmuController:
     `evaluate()`; `outputs` (and `saturated`) hold the results, sliced by `out(name)`."""
 
     def __init__(self, path, fmi: int, parameters: dict):
-        """`path`: an FMU file (extracted into a temporary folder, removed at close), or the
-        folder of an extracted one (used as it is: a sweep's runs share one)."""
+        """`path`: an FMU file or the folder of an extracted one (load)."""
         self.fmi = fmi
         self.messages = Messages()
-        self._owned = not Path(path).is_dir()
-        self._dir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="vic-fmu-")) \
-            if self._owned else str(path)
-        md = model_description(self._dir, kept=not self._owned)
+        self._remove, md, self.fmu, self._log = load(path, fmi, "controller", self.messages,
+                                                     "vic-fmu-")
         self.n_joints = joint_count(md)
         vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.fmu, self._log = instantiate(md, self._dir, fmi, "controller", self.messages,
-                                          kept=not self._owned)
         names = (lambda group: [vr[n] for n in group]) if fmi == 3 else None
         try:
             self._set_parameters(vr, parameters)
@@ -283,4 +291,4 @@ class FmuController:
         raise self.refused(what)
 
     def close(self) -> None:
-        close(self.fmu, self._dir if self._owned else None)
+        close(self.fmu, self._remove)

@@ -9,14 +9,11 @@ array), doStep, get q and dq. Pushes at the TCP are its force and moment inputs
 from __future__ import annotations
 
 import ctypes
-import tempfile
-from pathlib import Path
 
 import numpy as np
-from fmpy import extract
 from fmpy.fmi1 import FMICallException
 
-from vic.cosim.fmu import Messages, close, instantiate, model_description
+from vic.cosim.fmu import Messages, close, load
 from vic.cosim.loop import Unit, unit
 from vic.errors import RunError
 from vic.plant import contract
@@ -41,17 +38,12 @@ class FmuPlant:
                  joint_damping: float = 0.0):
         self.fmi, self.time_step, self._steps = fmi, time_step, 0
         self.messages = Messages()
-        # an FMU file (extracted into a temporary folder, removed at close), or the folder
-        # of an extracted one (used as it is: a sweep's runs share one)
-        self._owned = not Path(path).is_dir()
-        self._dir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="vic-plant-")) \
-            if self._owned else str(path)
-        md = model_description(self._dir, kept=not self._owned)
+        # an FMU file or the folder of an extracted one (vic.cosim.fmu.load)
+        self._remove, _, self.fmu, self._log = load(path, fmi, "plant", self.messages,
+                                                    "vic-plant-")
         q0 = np.asarray(q0, float)
         n = self.n_joints = len(q0)
         self.peak_torque = np.asarray(peak_torque, float)
-        self.fmu, self._log = instantiate(md, self._dir, fmi, "plant", self.messages,
-                                          kept=not self._owned)
         off = contract.offsets(n)
         try:
             self._set([off["q0"] + j for j in range(n)], q0)
@@ -146,4 +138,4 @@ class FmuPlant:
         raise self.refused(what)
 
     def close(self) -> None:
-        close(self.fmu, self._dir if self._owned else None)
+        close(self.fmu, self._remove)

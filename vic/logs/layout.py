@@ -21,7 +21,6 @@ from vic.logs import topics as T
 from vic.model.robots import WAM, Robot
 
 FILE = Path("docs") / "foxglove_layout.json"  # in the checkout
-PLOTS = ("kp_position", "kp_orientation", "activation", "tank", "tcp_x", "tcp_y", "tcp_z")
 
 
 def _plot(title: str, series: list[tuple[str, str]]) -> dict:
@@ -80,7 +79,7 @@ def layout_for(title: str, base_link: str, reach: float) -> dict:
         **{f"tcp_{a}": _plot(f"TCP {a} against the reference (m)", [
             (f"{T.EE_POSE}.pose.position.{a}", "performed"),
             (f"{T.EE_REFERENCE}.pose.position.{a}", "reference")]) for a in "xyz"}}
-    ids = {name: f"Plot!{name}" for name in PLOTS}
+    ids = {name: f"Plot!{name}" for name in plots}
     left = _split(_split(ids["kp_position"], ids["kp_orientation"], "column"),
                   _split(ids["activation"], ids["tank"], "column"), "column")
     right = _split(ids["tcp_x"], _split(ids["tcp_y"], ids["tcp_z"], "column"), "column", 33.3)

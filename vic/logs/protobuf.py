@@ -158,7 +158,8 @@ CONTROLLER_MESSAGE = "vic.Controller"
 _PROTO = descriptor_pb2.FieldDescriptorProto
 _KINDS = {"double": (_PROTO.TYPE_DOUBLE, _PROTO.LABEL_OPTIONAL),
           "doubles": (_PROTO.TYPE_DOUBLE, _PROTO.LABEL_REPEATED),
-          "bool": (_PROTO.TYPE_BOOL, _PROTO.LABEL_OPTIONAL)}
+          "bool": (_PROTO.TYPE_BOOL, _PROTO.LABEL_OPTIONAL),
+          "int32": (_PROTO.TYPE_INT32, _PROTO.LABEL_OPTIONAL)}
 
 
 def _controller_fields(fields: list[tuple[str, str, int]]) -> list[tuple[int, str, str, int]]:
@@ -172,7 +173,7 @@ def controller_schema(fields: list[tuple[str, str, int]]) -> bytes:
     """vic.Controller's FileDescriptorSet (proto3; the arrays packed, as proto3 has them)."""
     message = descriptor_pb2.DescriptorProto(name=CONTROLLER_MESSAGE.split(".")[1])
     for number, name, kind, _ in _controller_fields(fields):
-        kind, label = _KINDS.get(kind, (_PROTO.TYPE_INT32, _PROTO.LABEL_OPTIONAL))
+        kind, label = _KINDS[kind]
         message.field.add(name=name, number=number, type=kind, label=label)
     files = descriptor_pb2.FileDescriptorSet()
     files.file.add(name="vic/Controller.proto", package="vic", syntax="proto3",
