@@ -21,7 +21,7 @@ from vic.model.quaternion import (
     quat_multiply,
     quat_rate_matrix,
     rotation_from_axis_angle,
-    rotation_from_quat,
+    rotation_from_rpy,
 )
 from vic.model.urdf import Chain, read_chain
 
@@ -60,7 +60,7 @@ def link_frames_of(chain: Chain, q: ca.SX):
     for joint in chain.joints:
         pos = pos + rot @ joint.origin.xyz
         quat_origin = quat_from_rpy(joint.origin.rpy)
-        rot = rot @ rotation_from_quat(quat_origin)
+        rot = rot @ rotation_from_rpy(joint.origin.rpy)
         quat = quat_multiply(quat, quat_origin)
         if joint.type == "revolute":
             axes.append(rot @ joint.axis)
@@ -80,28 +80,36 @@ def build_model(urdf: str | Path = robot.URDF_PATH, tip: str = robot.TOOL_LINK,
     n = len(chain.revolute)
     q = ca.SX.sym("q", n)
     frames = link_frames_of(chain, q)
-    rot_tip, pos_tip, quat_tip, axes_tip, _ = frames[tip]
+    rot_tip, pos_tip, quat_tip, axes_tip, origins_tip = frames[tip]
 
-    jac_lin = ca.jacobian(pos_tip, q)
+    # column j: a_j x (p - o_j), the TCP's velocity from joint j turning at unit rate
+    jac_lin = ca.horzcat(*(ca.cross(a, pos_tip - o) for a, o in zip(axes_tip, origins_tip)),
+                         ca.SX.zeros(3, n - len(axes_tip)))
     jac_ang = ca.horzcat(*axes_tip, ca.SX.zeros(3, n - len(axes_tip)))
 
-    potential = 0
     g = ca.DM(gravity)
     # Per joint j, the composite of the links it moves (composite-rigid-body algorithm, base
     # frame, about the base origin): mass m_j, first moment h_j = sum m c, and rotational
     # inertia I_j = sum (R I R^T + m (c^T c 1 - c c^T)).
+    # Summed from the tip down: the links just after joint j (before joint j + 1), then j's
+    # composite = those plus joint j + 1's (O(N) sums, not O(N^2)).
     composite = [[0, ca.SX.zeros(3), ca.SX.zeros(3, 3)] for _ in range(n)]
+    potential = 0  # V = -sum m g.c, g(q) = dV/dq (by reverse AD: it needs only c's height)
     for link, inertial in chain.inertials.items():
         rot, pos, _, axes, _ = frames[link]
+        if not axes:
+            continue  # fixed to the base: moved by no joint
         com = pos + rot @ inertial.origin.xyz
-        rot_in = rot @ rotation_from_quat(quat_from_rpy(inertial.origin.rpy))
         potential -= inertial.mass * ca.dot(g, com)
+        rot_in = rot @ rotation_from_rpy(inertial.origin.rpy)
         rotational = (rot_in @ inertial.inertia @ rot_in.T
                       + inertial.mass * (ca.dot(com, com) * ca.SX.eye(3) - com @ com.T))
-        for j in range(len(axes)):  # the joints that move this link
-            composite[j][0] += inertial.mass
-            composite[j][1] += inertial.mass * com
-            composite[j][2] += rotational
+        after = composite[len(axes) - 1]
+        after[0] += inertial.mass
+        after[1] += inertial.mass * com
+        after[2] += rotational
+    for j in reversed(range(n - 1)):
+        composite[j] = [mine + theirs for mine, theirs in zip(composite[j], composite[j + 1])]
     # M_ij (i <= j) = a_i . (L_j - o_i x p_j): the angular momentum about joint i's origin o_i
     # of composite j turning at unit rate about joint j's axis a_j through o_j, with linear
     # momentum p_j = a_j x (h_j - m_j o_j) and angular momentum about the base origin

@@ -14,7 +14,7 @@ from __future__ import annotations
 import casadi as ca
 
 from vic.model import robot
-from vic.model.quaternion import quat_from_rpy, rotation_from_axis_angle, rotation_from_quat
+from vic.model.quaternion import rotation_from_axis_angle, rotation_from_rpy
 from vic.model.urdf import Chain
 
 
@@ -29,7 +29,7 @@ def inverse_dynamics(chain: Chain, q, dq, ddq, gravity=robot.GRAVITY):
         step = rot @ joint.origin.xyz
         acc = acc + ca.cross(alpha, step) + ca.cross(w, ca.cross(w, step))
         pos = pos + step
-        rot = rot @ rotation_from_quat(quat_from_rpy(joint.origin.rpy))
+        rot = rot @ rotation_from_rpy(joint.origin.rpy)
         if joint.type == "revolute":
             axis = rot @ joint.axis
             alpha = alpha + axis * ddq[k] + ca.cross(w, axis * dq[k])
@@ -42,7 +42,7 @@ def inverse_dynamics(chain: Chain, q, dq, ddq, gravity=robot.GRAVITY):
             continue
         arm = rot @ inertial.origin.xyz
         acc_c = acc + ca.cross(alpha, arm) + ca.cross(w, ca.cross(w, arm))
-        rot_in = rot @ rotation_from_quat(quat_from_rpy(inertial.origin.rpy))
+        rot_in = rot @ rotation_from_rpy(inertial.origin.rpy)
         inertia = rot_in @ inertial.inertia @ rot_in.T
         links.append((len(joints), pos + arm, inertial.mass * acc_c,
                       inertia @ alpha + ca.cross(w, inertia @ w)))

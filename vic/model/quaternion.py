@@ -29,13 +29,30 @@ def quat_from_axis_angle(axis: np.ndarray, angle):
     return ca.vertcat(ca.cos(angle / 2), axis[0] * s, axis[1] * s, axis[2] * s)
 
 
-def quat_from_rpy(rpy: np.ndarray):
-    """(4,) quaternion of the URDF roll-pitch-yaw rotation Rz(yaw) Ry(pitch) Rx(roll)."""
+def quat_from_rpy(rpy: np.ndarray) -> ca.DM:
+    """(4,) quaternion of the URDF roll-pitch-yaw rotation Rz(yaw) Ry(pitch) Rx(roll), rpy
+    numbers (rad); its entries within 1e-12 of 0 or +-1 made exact (vic.model.quaternion.exact)."""
     ex, ey, ez = np.eye(3)
-    return quat_multiply(
+    return exact(quat_multiply(
         quat_from_axis_angle(ez, rpy[2]),
         quat_multiply(quat_from_axis_angle(ey, rpy[1]), quat_from_axis_angle(ex, rpy[0])),
-    )
+    ))
+
+
+def rotation_from_rpy(rpy: np.ndarray) -> ca.DM:
+    """(3, 3) rotation matrix of the URDF roll-pitch-yaw rpy (numbers, rad), made exact."""
+    return exact(rotation_from_quat(quat_from_rpy(rpy)))
+
+
+def exact(values, tol: float = 1e-12) -> ca.DM:
+    """The numbers `values` with those within `tol` of 0, 1 or -1 made exactly that: a
+    constant frame's round-off (cos(pi/2) = 6e-17) would otherwise multiply the joint
+    angles' terms in every expression built on it, and CasADi drops a product with an exact
+    0 or 1."""
+    a = np.array(ca.DM(values), dtype=float)
+    for target in (0.0, 1.0, -1.0):
+        a[np.abs(a - target) < tol] = target
+    return ca.DM(a)
 
 
 def rotation_from_quat(quat):
@@ -49,9 +66,23 @@ def rotation_from_quat(quat):
 
 
 def rotation_from_axis_angle(axis: np.ndarray, angle):
-    """(3, 3) rotation by `angle` (rad) about the unit vector `axis` (3,) (Rodrigues)."""
-    k = ca.skew(ca.DM(axis))
-    return ca.DM.eye(3) + ca.sin(angle) * k + (1 - ca.cos(angle)) * (k @ k)
+    """(3, 3) rotation by `angle` (rad) about the unit vector `axis` (3,) numbers (Rodrigues,
+    R = a a^T + cos (I - a a^T) + sin [a]x), written entry by entry so that an entry with a
+    zero coefficient has no term (an axis along x, y or z gives the textbook matrix)."""
+    a = np.array(exact(axis)).ravel()
+    outer, cross = np.outer(a, a), np.array(ca.skew(ca.DM(a)))
+    c, s = ca.cos(angle), ca.sin(angle)
+    rows = []
+    for i in range(3):
+        row = []
+        for j in range(3):
+            entry = outer[i, j]
+            for coefficient, term in ((float(i == j) - outer[i, j], c), (cross[i, j], s)):
+                if coefficient != 0:
+                    entry = entry + (term if coefficient == 1 else coefficient * term)
+            row.append(entry)
+        rows.append(ca.horzcat(*row))
+    return ca.vertcat(*rows)
 
 
 def quat_rate_matrix(quat):
