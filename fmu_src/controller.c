@@ -485,7 +485,7 @@ static void move_to_mouth(const Controller *c, Sample *s);
 
 static void law_input(Controller *c, LawInput *in) {
     const double *r = c->v.r;
-    schedule_sample(c->schedule, c->v.phase, &in->s);
+    schedule_sample(c->schedule, c->v.phase, &c->schedule_hint, &in->s);
     gains(c, &in->s, in->kp, in->kd);
     for (int k = 0; k < N_TWIST; k++)
         in->s.ref_vel[k] *= c->v.phase_rate;  /* d x_d/dt = rate dx_d/dt_k */

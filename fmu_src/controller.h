@@ -36,6 +36,7 @@ typedef struct {
 typedef struct {
     Values v;
     Schedule *schedule;
+    size_t schedule_hint;    /* the schedule's interval at the last sample (a cache: no state) */
     char resources[SCHEDULE_PATH_SIZE];
     Log log;
     bool outputs_valid;

@@ -120,24 +120,36 @@ void schedule_free(Schedule *s) {
     free(s);
 }
 
-static void lerp(const double *a, const double *b, double w, size_t n, double *out) {
+/* a Sample is its SCHEDULE_WIDTH columns, doubles without padding (schedule_sample lerps it whole) */
+typedef char sample_is_its_columns[sizeof(Sample) == SCHEDULE_WIDTH * sizeof(double) ? 1 : -1];
+
+static void lerp(const double *restrict a, const double *restrict b, double w, size_t n,
+                 double *restrict out) {
     for (size_t i = 0; i < n; i++) out[i] = a[i] + w * (b[i] - a[i]);
 }
 
-void schedule_sample(const Schedule *s, double t, Sample *out) {
-    const Sample *first = &s->samples[0], *last = &s->samples[s->n - 1];
-    if (t <= first->t) { *out = *first; return; }
-    if (t >= last->t) { *out = *last; return; }
+/* The interval lo of samples[lo].t <= t < samples[lo + 1].t, for first.t < t < last.t. */
+static size_t interval(const Schedule *s, double t, size_t hint) {
+    for (size_t lo = hint; lo < hint + 2 && lo + 1 < s->n; lo++)
+        if (s->samples[lo].t <= t && t < s->samples[lo + 1].t) return lo;
     size_t lo = 0, hi = s->n - 1;  /* samples[lo].t <= t < samples[hi].t */
     while (hi - lo > 1) {
         size_t mid = (lo + hi) / 2;
         if (s->samples[mid].t <= t) lo = mid; else hi = mid;
     }
-    const Sample *a = &s->samples[lo], *b = &s->samples[hi];
+    return lo;
+}
+
+void schedule_sample(const Schedule *s, double t, size_t *hint, Sample *out) {
+    const Sample *first = &s->samples[0], *last = &s->samples[s->n - 1];
+    if (t <= first->t) { *out = *first; return; }
+    if (t >= last->t) { *out = *last; return; }
+    size_t lo = *hint = interval(s, t, *hint);
+    const Sample *a = &s->samples[lo], *b = &s->samples[lo + 1];
     double w = (t - a->t) / (b->t - a->t);
-#define LERP_COLUMN(name, first, count) \
-    lerp((const double *)&a->name, (const double *)&b->name, w, (count), (double *)&out->name);
-    SCHEDULE_COLUMNS(LERP_COLUMN)
+    /* every column at once (a Sample is SCHEDULE_WIDTH doubles): one loop the compiler
+       vectorises, not one per column */
+    lerp((const double *)a, (const double *)b, w, SCHEDULE_WIDTH, (double *)out);
     out->t = t;
     /* the quaternion on the nearer cover, normalised */
     double dot = 0, qb[4], norm = 0;

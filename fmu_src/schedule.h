@@ -22,7 +22,9 @@ void schedule_free(Schedule *schedule);
 
 /* Interpolate linearly in time t (s), clamped to the schedule's span. Linear interpolation
  * keeps K_P symmetric positive definite (a convex combination); the quaternion is
- * interpolated on the nearer cover and normalised. */
-void schedule_sample(const Schedule *schedule, double t, Sample *out);
+ * interpolated on the nearer cover and normalised. `*hint` is the caller's: the interval
+ * of its last call (0 at first), tried first and then its successor (the phase moves on by
+ * less than a sample a step), before a binary search. */
+void schedule_sample(const Schedule *schedule, double t, size_t *hint, Sample *out);
 
 #endif

@@ -3,8 +3,9 @@
 import casadi as ca
 import numpy as np
 
-from vic.model.quaternion import (quat_from_axis_angle, quat_from_rpy, quat_multiply,
-                                  rotation_from_axis_angle, rotation_from_quat)
+from vic.model.quaternion import (exact, joint_turn, quat_from_axis_angle, quat_from_rpy,
+                                  quat_multiply, rotation_from_axis_angle, rotation_from_quat,
+                                  rotation_from_rpy)
 
 
 def _np(x):
@@ -63,3 +64,29 @@ def test_rpy_is_urdf_fixed_axis_order():
     ref = _rotation_np([0, 0, 1], yaw) @ _rotation_np([0, 1, 0], pitch) @ _rotation_np([1, 0, 0], roll)
     assert np.allclose(_np(rotation_from_quat(quat_from_rpy(np.array([roll, pitch, yaw])))), ref,
                        atol=1e-12)
+
+
+def test_a_joint_turn_from_half_angles_is_the_rotation_and_quaternion_of_its_angle():
+    rng = np.random.default_rng(7)
+    axes = [np.eye(3)[i] * sign for i in range(3) for sign in (1, -1)]
+    axes += [v / np.linalg.norm(v) for v in rng.normal(size=(6, 3))]
+    for axis in axes:
+        for angle in rng.uniform(-2 * np.pi, 2 * np.pi, 5):
+            rot, quat = joint_turn(axis, angle)
+            assert np.allclose(_np(rot), _rotation_np(axis, angle), atol=1e-14)
+            assert np.allclose(_np(quat), _np(quat_from_axis_angle(axis, angle)), atol=1e-15)
+    # about z, symbolically: the textbook matrix, one cosine and one sine of q / 2
+    q = ca.SX.sym("q")
+    rot, _ = joint_turn(np.array([0.0, 0.0, 1.0]), q)
+    assert [str(rot[i, j]) for i, j in ((2, 2), (0, 2), (2, 0))] == ["1", "0", "0"]
+    f = ca.Function("turn", [q], [rot])
+    ops = [f.instruction_id(k) for k in range(f.n_instructions())]
+    assert ops.count(ca.OP_SIN) == 1 and ops.count(ca.OP_COS) == 1
+
+
+def test_a_fixed_frames_round_off_is_made_exact():
+    rot = _np(rotation_from_rpy(np.array([-np.pi / 2, 0.0, np.pi / 2])))
+    assert set(np.unique(rot)) <= {-1.0, 0.0, 1.0}
+    assert np.array_equal(rot, np.array([[0, 0, -1], [1, 0, 0], [0, -1, 0]]))
+    assert np.array_equal(_np(exact([1e-13, 1 - 1e-13, -1 + 1e-13, 0.5, 1e-11])),
+                          [0, 1, -1, 0.5, 1e-11])

@@ -16,11 +16,10 @@ import numpy as np
 
 from vic.model import robot
 from vic.model.quaternion import (
-    quat_from_axis_angle,
+    joint_turn,
     quat_from_rpy,
     quat_multiply,
     quat_rate_matrix,
-    rotation_from_axis_angle,
     rotation_from_rpy,
 )
 from vic.model.urdf import Chain, read_chain
@@ -65,8 +64,9 @@ def link_frames_of(chain: Chain, q: ca.SX):
         if joint.type == "revolute":
             axes.append(rot @ joint.axis)
             origins.append(pos)
-            rot = rot @ rotation_from_axis_angle(joint.axis, q[k])
-            quat = quat_multiply(quat, quat_from_axis_angle(joint.axis, q[k]))
+            turn, turn_quat = joint_turn(joint.axis, q[k])
+            rot = rot @ turn
+            quat = quat_multiply(quat, turn_quat)
             k += 1
         frames[joint.child] = (rot, pos, quat, list(axes), list(origins))
     return frames

@@ -66,12 +66,17 @@ def rotation_from_quat(quat):
 
 
 def rotation_from_axis_angle(axis: np.ndarray, angle):
-    """(3, 3) rotation by `angle` (rad) about the unit vector `axis` (3,) numbers (Rodrigues,
-    R = a a^T + cos (I - a a^T) + sin [a]x), written entry by entry so that an entry with a
-    zero coefficient has no term (an axis along x, y or z gives the textbook matrix)."""
+    """(3, 3) rotation by `angle` (rad) about the unit vector `axis` (3,) numbers."""
+    return rotation_about(axis, ca.cos(angle), ca.sin(angle))
+
+
+def rotation_about(axis: np.ndarray, c, s):
+    """(3, 3) rotation about the unit vector `axis` (3,) numbers by the angle whose cosine and
+    sine are c and s (Rodrigues, R = a a^T + c (I - a a^T) + s [a]x), written entry by entry
+    so that an entry with a zero coefficient has no term (an axis along x, y or z gives the
+    textbook matrix)."""
     a = np.array(exact(axis)).ravel()
     outer, cross = np.outer(a, a), np.array(ca.skew(ca.DM(a)))
-    c, s = ca.cos(angle), ca.sin(angle)
     rows = []
     for i in range(3):
         row = []
@@ -83,6 +88,17 @@ def rotation_from_axis_angle(axis: np.ndarray, angle):
             row.append(entry)
         rows.append(ca.horzcat(*row))
     return ca.vertcat(*rows)
+
+
+def joint_turn(axis: np.ndarray, angle):
+    """A revolute joint's turn by `angle` (rad) about `axis` (3,) numbers: its rotation
+    (3, 3) and its quaternion (4,), from one sine and cosine of angle / 2 (cos angle =
+    (c - s)(c + s), sin angle = 2 s c: half the trigonometric calls of computing both)."""
+    c, s = ca.cos(angle / 2), ca.sin(angle / 2)
+    a = np.array(exact(axis)).ravel()
+    quat = ca.vertcat(c, *(a[i] * s if a[i] not in (0, 1) else (s if a[i] == 1 else 0)
+                           for i in range(3)))
+    return rotation_about(axis, (c - s) * (c + s), 2 * s * c), quat
 
 
 def quat_rate_matrix(quat):
