@@ -56,7 +56,10 @@ def test_short_run_logs_every_topic_at_its_rate(name, tmp_path):
 
 
 def test_two_runs_give_identical_payloads(tmp_path):
-    first = _short("one_obstacle", tmp_path / "a", 1.0)
+    from vic.logs.recorder import CHUNK, RING
+
+    # longer than the writer's ring, whose slots are reused from then on
+    first = _short("one_obstacle", tmp_path / "a", 1.2 * RING * CHUNK * 1e-3)
     second = dataclasses.replace(first, output=tmp_path / "b" / "one_obstacle.mcap")
     run(first)
     run(second)
@@ -151,3 +154,25 @@ def test_another_robots_layout_follows_its_base_frame(tmp_path):
     assert json.loads(text) and "Franka Emika Panda, reference, obstacles" in text
     refused = CliRunner().invoke(main, ["layout", "--robot", "panda"])
     assert refused.exit_code == 2 and "give -o" in refused.output
+
+
+def test_the_tcp_trail_is_the_logged_tcp_path_after_the_ring_wraps(tmp_path):
+    """/ee/trail's points are the logged TCP positions of every TRAIL_STEP-th step (the trail
+    once kept views of the writer's ring, which later chunks overwrote after 4 s)."""
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    from vic.logs.recorder import CHUNK, RING
+
+    scenario = _short("give_water", tmp_path, 1.5 * RING * CHUNK * 1e-3)
+    run(scenario)
+    log = read(scenario.output)
+    with open(scenario.output, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        trails = [(m.log_time, [(p.x, p.y, p.z) for p in d.entities[0].lines[0].points])
+                  for _, _, m, d in reader.iter_decoded_messages(topics=[T.TRAIL])]
+    assert len(trails) == round(scenario.duration / scenario.step) // T.TRAIL_EVERY - 1
+    for ns, points in trails:
+        step = ns // round(scenario.step * 1e9)
+        steps = np.arange(step, -1, -T.TRAIL_STEP)[:T.TRAIL_POINTS][::-1]
+        assert np.array_equal(np.array(points), log.ee_pos[steps]), ns

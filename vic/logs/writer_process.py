@@ -234,7 +234,7 @@ def _trail(init: dict, start: int, rows: np.ndarray, sl) -> dict:
     points = init.setdefault("trail", collections.deque(maxlen=T.TRAIL_POINTS))
     trails = {}
     for i in range((-start) % T.TRAIL_STEP, len(rows), T.TRAIL_STEP):
-        points.append(rows[i, sl["ee_pos"]])
+        points.append(rows[i, sl["ee_pos"]].copy())  # a copy: the ring slot is reused
         if (start + i) % T.TRAIL_EVERY == 0 and len(points) > 1:
             trails[i] = np.array(points)
     return trails
