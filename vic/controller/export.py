@@ -35,7 +35,11 @@ MODEL_IDENTIFIER = "vic_controller"
 SHARED = ("fmi3.c", "fmi2.c", "fmu_common.c", "fmu_common.h", "fmi3_unsupported.c",
           "fmi3_unsupported.h", "model.h")
 WRAPPERS = {3: ("fmi3.c", "fmi3_unsupported.c"), 2: ("fmi2.c",)}
-CFLAGS = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+# -fno-semantic-interposition: CasADi's helpers (casadi_sq, casadi_fmax) are global functions, which
+# -fPIC would otherwise call through the PLT, spilling registers at each of 90 calls a step;
+# -fno-math-errno: sqrt as one instruction (nothing reads errno). The same numbers either way.
+CFLAGS = ["-std=c99", "-O2", "-fPIC", "-fno-semantic-interposition", "-fno-math-errno", "-Wall",
+          "-Wextra", "-Werror", "-pedantic"]
 # CasADi's generated C leaves work-array parameters unused; everything else stays an error.
 GENERATED_CFLAGS = CFLAGS + ["-Wno-unused-parameter"]
 
