@@ -651,6 +651,13 @@ static void arm_avoidance(Controller *c, const LawInput *in, double tau[N_JOINTS
     for (int j = 0; j < N_JOINTS; j++) tau[j] += kept[j];
 }
 
+/* fmin(fmax(x, lo), hi) without the library calls: the same bits (a NaN x gives lo), as
+ * vic.controller.codegen.INLINE_MINMAX, which tests/test_codegen.py checks. */
+static double clamp(double x, double lo, double hi) {
+    double y = x > lo || lo != lo ? x : lo;
+    return y < hi || hi != hi ? y : hi;
+}
+
 /* No obstacle beyond the first FEW_OBSTACLES slots is active: the law of those slots alone
  * gives the same numbers (an inactive slot adds nothing), with a quarter fewer operations. */
 static bool few_obstacles(const Controller *c) {
@@ -707,9 +714,9 @@ Status controller_outputs(Controller *c) {
         double t = tau[j], limit = r[R_TORQUE_LIMIT + j];
         if (c->v.last_step > 0) {
             double band = r[R_TORQUE_RATE_LIMIT] * c->v.last_step;
-            t = fmin(fmax(t, c->v.tau_prev[j] - band), c->v.tau_prev[j] + band);
+            t = clamp(t, c->v.tau_prev[j] - band, c->v.tau_prev[j] + band);
         }
-        t = fmin(fmax(t, -limit), limit);
+        t = clamp(t, -limit, limit);
         c->clamped[j] = t != tau[j];
         saturated |= c->clamped[j];
         r[R_TAU + j] = t;

@@ -79,3 +79,48 @@ def test_codegen_command_writes_and_checks(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir() if p.is_file()) == sorted(codegen.GENERATED)
     assert sorted(p.name for p in (tmp_path / "plant").iterdir()) == \
         sorted(plant_codegen.GENERATED)
+
+
+def test_the_inline_min_and_max_give_the_c_librarys_bits(tmp_path):
+    """codegen.INLINE_MINMAX and controller.c's clamp against fmax and fmin, bit for bit, on
+    signed zeros, NaNs, infinities and ordinary numbers (every ordered pair)."""
+    inline_max, inline_min = (line.strip()[len("return "):-1]
+                              for line in codegen.INLINE_MINMAX.values())
+    controller = (ROOT / "fmu_src" / "controller.c").read_text()
+    clamp = controller[controller.index("static double clamp("):]
+    clamp = clamp[:clamp.index("\n}\n") + 3]
+    source = tmp_path / "minmax.c"
+    source.write_text(f"""#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+static double max_of(double x, double y) {{ return {inline_max}; }}
+static double min_of(double x, double y) {{ return {inline_min}; }}
+{clamp}
+static uint64_t bits(double x) {{ uint64_t u; memcpy(&u, &x, 8); return u; }}
+int main(void) {{
+    volatile double v[] = {{0.0, -0.0, 1.0, -1.0, NAN, -NAN, INFINITY, -INFINITY, 1e-300, 2.5}};
+    int n = sizeof v / sizeof v[0], bad = 0, checked = 0;
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) {{
+            double a = v[i], b = v[j];
+            bad += bits(fmax(a, b)) != bits(max_of(a, b));
+            bad += bits(fmin(a, b)) != bits(min_of(a, b));
+            for (int k = 0; k < n; k++, checked++)
+                bad += bits(fmin(fmax(a, b), v[k])) != bits(clamp(a, b, v[k]));
+        }}
+    printf("%d %d\\n", bad, checked);
+    return 0;
+}}
+""")
+    exe = tmp_path / "minmax"
+    subprocess.run(["cc", "-O2", "-std=c99", str(source), "-o", str(exe), "-lm"], check=True)
+    bad, checked = map(int, subprocess.run([str(exe)], capture_output=True, text=True,
+                                           check=True).stdout.split())
+    assert checked == 1000 and bad == 0
+
+
+def test_the_generated_min_and_max_are_inline():
+    text = (ROOT / "fmu_src" / "generated" / "vic_law.c").read_text()
+    assert "casadi_real casadi_fmax(" in text and "fmax(x, y)" not in text
+    assert "fmin(x, y)" not in text

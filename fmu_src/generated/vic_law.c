@@ -83,7 +83,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
 #else
-  return fmax(x, y);
+  return x > y || y != y ? x : y;
 #endif
 }
 
@@ -92,7 +92,7 @@ casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x<y ? x : y;
 #else
-  return fmin(x, y);
+  return x < y || y != y ? x : y;
 #endif
 }
 
@@ -1553,7 +1553,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a145=(a145*a100);
   a144=(a144+a145);
   a145=(a143*a106);
-  a100=1.2281830301402272e-03;
+  a100=1.2281830301402279e-03;
   a100=(a100*a146);
   a100=(a100*a106);
   a145=(a145+a100);
@@ -5492,7 +5492,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a167=(a167*a142);
   a089=(a089+a167);
   a167=(a170*a148);
-  a142=1.2281830301402272e-03;
+  a142=1.2281830301402279e-03;
   a142=(a142*a164);
   a142=(a142*a148);
   a167=(a167+a142);
@@ -8420,7 +8420,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a167=(a167*a142);
   a089=(a089+a167);
   a167=(a170*a148);
-  a142=1.2281830301402272e-03;
+  a142=1.2281830301402279e-03;
   a142=(a142*a164);
   a142=(a142*a148);
   a167=(a167+a142);
@@ -12084,7 +12084,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a095=(a109*a095);
   a100=(a100+a095);
   a095=(a123*a143);
-  a215=1.2281830301402272e-03;
+  a215=1.2281830301402279e-03;
   a215=(a215*a098);
   a097=(a215*a143);
   a095=(a095+a097);
@@ -20327,7 +20327,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a130=(a095*a130);
   a135=(a135+a130);
   a130=(a137*a186);
-  a069=1.2281830301402272e-03;
+  a069=1.2281830301402279e-03;
   a069=(a069*a083);
   a687=(a069*a186);
   a130=(a130+a687);

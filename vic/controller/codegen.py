@@ -37,6 +37,13 @@ GENERATED = ("wam_model.c", "wam_model.h", "vic_law.c", "vic_law.h", "vic_law_dy
              "vic_law_dynamic.h", "contract.h")
 
 
+# CasADi's casadi_fmax and casadi_fmin call C's fmax and fmin, library calls that compilers
+# inline only under -ffinite-math-only. These comparisons give the same bits (a NaN argument
+# gives the other; tests/test_codegen.py checks them against the C library), inline.
+INLINE_MINMAX = {"  return fmax(x, y);\n": "  return x > y || y != y ? x : y;\n",
+                 "  return fmin(x, y);\n": "  return x < y || y != y ? x : y;\n"}
+
+
 def c_files(basename: str, functions) -> dict[str, str]:
     """BASENAME.c and BASENAME.h of the CasADi `functions` (names -> texts)."""
     gen = ca.CodeGenerator(f"{basename}.c", {"with_header": True})
@@ -44,7 +51,17 @@ def c_files(basename: str, functions) -> dict[str, str]:
         gen.add(f)
     with tempfile.TemporaryDirectory() as tmp:
         gen.generate(tmp + "/")
-        return {name: (Path(tmp) / name).read_text() for name in (f"{basename}.c", f"{basename}.h")}
+        texts = {name: (Path(tmp) / name).read_text() for name in (f"{basename}.c", f"{basename}.h")}
+    return {name: _inline_minmax(text) for name, text in texts.items()}
+
+
+def _inline_minmax(text: str) -> str:
+    for helper, (call, inline) in zip(("casadi_fmax", "casadi_fmin"), INLINE_MINMAX.items()):
+        if f"casadi_real {helper}(" in text:
+            if call not in text:
+                raise RuntimeError(f"CasADi's {helper} changed: update codegen.INLINE_MINMAX")
+            text = text.replace(call, inline)
+    return text
 
 
 def generate(robot=None) -> dict[str, str]:

@@ -17,7 +17,7 @@ import casadi as ca
 from vic.controller import contract
 from vic.model.quaternion import pose_error, pose_error_rate
 from vic.model.robots import WAM
-from vic.model.arm import ArmModel, build_model, link_frames_of
+from vic.model.arm import ArmModel, build_model, link_frames_of, symmetric
 
 
 CSE = {"cse": True}  # CasADi merges repeated subexpressions (a smaller, faster C)
@@ -99,7 +99,7 @@ def _cartesian_inertia_inverse(model: ArmModel, q, jac):
     """
     mass = _cholesky(model.mass_matrix(q))
     b = ca.horzcat(*(ca.vertcat(*_forward(mass, jac[i, :].T)) for i in range(6)))
-    a = b.T @ b  # J L^-T L^-1 J^T, M = L L^T
+    a = symmetric(b.T @ b)  # J L^-T L^-1 J^T, M = L L^T
     # the scale of each row: its diagonal, kept positive where a direction cannot move at all
     scale = ca.diag(a) + 1e-9 * ca.sum1(ca.diag(a)) / 6
     ratio = ca.mmin(ca.vertcat(*_pivot_ratios(a, scale)))

@@ -72,6 +72,15 @@ def link_frames_of(chain: Chain, q: ca.SX):
     return frames
 
 
+def symmetric(a):
+    """The symmetric matrix of square a's lower triangle: for an `a` symmetric in exact
+    arithmetic whose upper entries are the same numbers computed otherwise (a product's
+    factors swapped), which CasADi's common-subexpression elimination cannot tell."""
+    n = a.shape[0]
+    return ca.vertcat(*(ca.horzcat(*(a[max(i, j), min(i, j)] for j in range(n)))
+                        for i in range(n)))
+
+
 def build_model(urdf: str | Path = robot.URDF_PATH, tip: str = robot.TOOL_LINK,
                 gravity=robot.GRAVITY, base: str | None = None) -> ArmModel:
     """Build the symbolic model of the chain from link `base` (default: the URDF's root) to
@@ -102,8 +111,8 @@ def build_model(urdf: str | Path = robot.URDF_PATH, tip: str = robot.TOOL_LINK,
         com = pos + rot @ inertial.origin.xyz
         potential -= inertial.mass * ca.dot(g, com)
         rot_in = rot @ rotation_from_rpy(inertial.origin.rpy)
-        rotational = (rot_in @ inertial.inertia @ rot_in.T
-                      + inertial.mass * (ca.dot(com, com) * ca.SX.eye(3) - com @ com.T))
+        rotational = symmetric(rot_in @ inertial.inertia @ rot_in.T
+                                + inertial.mass * (ca.dot(com, com) * ca.SX.eye(3) - com @ com.T))
         after = composite[len(axes) - 1]
         after[0] += inertial.mass
         after[1] += inertial.mass * com
@@ -115,14 +124,16 @@ def build_model(urdf: str | Path = robot.URDF_PATH, tip: str = robot.TOOL_LINK,
     # momentum p_j = a_j x (h_j - m_j o_j) and angular momentum about the base origin
     # L_j = I_j a_j - h_j x (a_j x o_j).
     _, _, _, axes, origins = frames[tip]
+    # With w_i = a_i x o_i: a_i . (o_i x p_j) = p_j . w_i, so M_ij = a_i . L_j - p_j . w_i.
+    moments = [ca.cross(a, o) for a, o in zip(axes, origins)]
     mass = [[None] * n for _ in range(n)]
     for j in range(n):
         m_j, h_j, inertia_j = composite[j]
         a_j, o_j = axes[j], origins[j]
         momentum = ca.cross(a_j, h_j - m_j * o_j)
-        angular = inertia_j @ a_j - ca.cross(h_j, ca.cross(a_j, o_j))
+        angular = inertia_j @ a_j - ca.cross(h_j, moments[j])
         for i in range(j + 1):
-            mass[i][j] = mass[j][i] = ca.dot(axes[i], angular - ca.cross(origins[i], momentum))
+            mass[i][j] = mass[j][i] = ca.dot(axes[i], angular) - ca.dot(momentum, moments[i])
     mass = ca.vertcat(*(ca.horzcat(*row) for row in mass))
 
     quat = ca.SX.sym("Q", 4)

@@ -14,7 +14,7 @@
 #define PLANT_UPPER {2.6, 2.0, 2.8, 3.1, 1.24, 1.6, 3.0}  /* rad */
 #define PLANT_EFFORT {82.1, 109.5, 65.2, 31.2, 12.4, 12.4, 2.2}  /* N m */
 #define PLANT_IW 1
-#define PLANT_W 393
+#define PLANT_W 399
 #define PLANT_MAX_SUB_STEPS 1e6  /* a longer communication step is refused */
 
 #define PLANT_TOKEN "{572c52ac-5d90-5e6c-810c-c79576457c33}"
