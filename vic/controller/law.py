@@ -34,31 +34,36 @@ STIFFEN_AT = 0.1
 
 
 def _cholesky(a):
-    """The lower Cholesky factor of a symmetric positive definite a, unrolled (list of rows)."""
+    """The lower Cholesky factor of a symmetric positive definite a, unrolled: its rows (a list)
+    and the reciprocals of its diagonal (one division a row; the rest multiply by them)."""
     n = a.shape[0]
-    low = [[None] * n for _ in range(n)]
-    for i in range(n):
-        for j in range(i + 1):
-            s = a[i, j] - sum(low[i][k] * low[j][k] for k in range(j))
-            low[i][j] = ca.sqrt(s) if i == j else s / low[j][j]
-    return low
+    low, inv = [[None] * n for _ in range(n)], [None] * n
+    for j in range(n):
+        pivot = a[j, j] - sum(low[j][k] * low[j][k] for k in range(j))
+        low[j][j] = ca.sqrt(pivot)
+        inv[j] = low[j][j] / pivot  # not 1 / L_jj, which CasADi folds back into x / L_jj
+        for i in range(j + 1, n):
+            low[i][j] = (a[i, j] - sum(low[i][k] * low[j][k] for k in range(j))) * inv[j]
+    return low, inv
 
 
-def _forward(low, b):
-    """L^-1 b for the lower triangular L of `low`."""
+def _forward(factor, b):
+    """L^-1 b for the factor (L's rows, the reciprocals of its diagonal) of `_cholesky`."""
+    low, inv = factor
     y = [None] * len(low)
     for i in range(len(low)):
-        y[i] = (b[i] - sum(low[i][k] * y[k] for k in range(i))) / low[i][i]
+        y[i] = (b[i] - sum(low[i][k] * y[k] for k in range(i))) * inv[i]
     return y
 
 
-def _solve(low, b):
-    """a^-1 b from a's Cholesky factor `low`."""
+def _solve(factor, b):
+    """a^-1 b from a's Cholesky factor (`_cholesky`)."""
+    low, inv = factor
     n = len(low)
-    y = _forward(low, b)
+    y = _forward(factor, b)
     x = [None] * n
     for i in reversed(range(n)):
-        x[i] = (y[i] - sum(low[k][i] * x[k] for k in range(i + 1, n))) / low[i][i]
+        x[i] = (y[i] - sum(low[k][i] * x[k] for k in range(i + 1, n))) * inv[i]
     return ca.vertcat(*x)
 
 
