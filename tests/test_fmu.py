@@ -376,6 +376,21 @@ def test_bad_schedule_parameter_fails_initialization(files, fmi, tmp_path):
 
 
 @pytest.mark.parametrize("fmi", FMI)
+def test_a_controller_that_fails_initialization_leaves_no_extracted_fmu(files, fmi, tmp_path,
+                                                                        monkeypatch):
+    import tempfile
+
+    from vic.cosim.fmu import ControllerError, FmuController
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    bad = tmp_path / "bad.vics"
+    bad.write_text("vic-schedule 2\nmeta {}\nomega 6 2 1 2\n")
+    with pytest.raises(ControllerError, match="bad.vics: line 3"):
+        FmuController(files[fmi], fmi, {"schedule": str(bad)})
+    assert [p.name for p in tmp_path.iterdir()] == ["bad.vics"]
+
+
+@pytest.mark.parametrize("fmi", FMI)
 def test_log_categories_are_honoured(files, fmi):
     fmu = Driver(files[fmi], fmi)
     fmu.fmu.setDebugLogging(True, ["logStatusError"])

@@ -168,6 +168,7 @@ class FmuController:
             self._set_parameters(vr, parameters)
             self.fmu.exitInitializationMode()
         except FMICallException:
+            self.close()  # the instance freed, the folder it was extracted into removed
             raise ControllerError("; ".join(self.messages) or "initialization failed") from None
         self._calls(names, vr)
 
