@@ -151,7 +151,8 @@ def test_a_changed_controller_gain_makes_compare_exit_1(tmp_path):
 def test_a_log_with_the_json_controller_reads_and_compares_as_todays(tmp_path):
     """/controller was JSON before 2026-12-17; tests/old_logs/ holds one_obstacle's first
     0.1 s written then. Today's run of it logs /controller as protobuf, and every field reads
-    back value for value, so older baselines compare as before."""
+    back as the same value (to round-off: the model's expressions were rewritten later that
+    day, which moved the torques by up to 9e-14 N m), so older baselines compare as before."""
     from mcap.reader import make_reader
 
     from vic.scenario import load
@@ -168,6 +169,10 @@ def test_a_log_with_the_json_controller_reads_and_compares_as_todays(tmp_path):
     old, new = read(old_path), read(new_path)
     assert list(old.controller) == list(new.controller) and len(new.t) == 100
     for key, values in old.controller.items():
-        np.testing.assert_array_equal(values, new.controller[key], err_msg=key)
+        if values.dtype.kind == "f":
+            np.testing.assert_allclose(values, new.controller[key], rtol=1e-9, atol=1e-12,
+                                       err_msg=key)
+        else:
+            np.testing.assert_array_equal(values, new.controller[key], err_msg=key)
     result = compare(old, new)
-    assert result.passed and all(v.max_error == 0 for v in result.verdicts)
+    assert result.passed and all(v.max_error < 1e-9 for v in result.verdicts)
