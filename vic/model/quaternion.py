@@ -72,22 +72,12 @@ def rotation_from_axis_angle(axis: np.ndarray, angle):
 
 def rotation_about(axis: np.ndarray, c, s):
     """(3, 3) rotation about the unit vector `axis` (3,) numbers by the angle whose cosine and
-    sine are c and s (Rodrigues, R = a a^T + c (I - a a^T) + s [a]x), written entry by entry
-    so that an entry with a zero coefficient has no term (an axis along x, y or z gives the
-    textbook matrix)."""
+    sine are c and s (Rodrigues, R = a a^T + c (I - a a^T) + s [a]x). CasADi drops the terms
+    with a zero coefficient, so an axis along x, y or z gives the textbook matrix, with no
+    `1 - (1 - cos)`."""
     a = np.array(exact(axis)).ravel()
-    outer, cross = np.outer(a, a), np.array(ca.skew(ca.DM(a)))
-    rows = []
-    for i in range(3):
-        row = []
-        for j in range(3):
-            entry = outer[i, j]
-            for coefficient, term in ((float(i == j) - outer[i, j], c), (cross[i, j], s)):
-                if coefficient != 0:
-                    entry = entry + (term if coefficient == 1 else coefficient * term)
-            row.append(entry)
-        rows.append(ca.horzcat(*row))
-    return ca.vertcat(*rows)
+    outer = np.outer(a, a)
+    return ca.DM(outer) + c * ca.DM(np.eye(3) - outer) + s * ca.skew(ca.DM(a))
 
 
 def joint_turn(axis: np.ndarray, angle):
@@ -96,9 +86,7 @@ def joint_turn(axis: np.ndarray, angle):
     (c - s)(c + s), sin angle = 2 s c: half the trigonometric calls of computing both)."""
     c, s = ca.cos(angle / 2), ca.sin(angle / 2)
     a = np.array(exact(axis)).ravel()
-    quat = ca.vertcat(c, *(a[i] * s if a[i] not in (0, 1) else (s if a[i] == 1 else 0)
-                           for i in range(3)))
-    return rotation_about(axis, (c - s) * (c + s), 2 * s * c), quat
+    return rotation_about(a, (c - s) * (c + s), 2 * s * c), ca.vertcat(c, *(x * s for x in a))
 
 
 def quat_rate_matrix(quat):
