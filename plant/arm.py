@@ -17,6 +17,7 @@ import ctypes
 import functools
 import math
 import os
+import struct
 import sys
 import tempfile
 from dataclasses import dataclass, field
@@ -183,6 +184,12 @@ class ArmPlant:
         self.saturation_count = 0  # steps in which at least one joint saturated
         self._glass = None
         self._state = None  # (q, dq) cached until the next step or set_state
+        # the calls of every step, bound once (the client id given by position: faster)
+        module, client = self._p.module, self._p.id
+        self._joint_states = functools.partial(module.getJointStates, self.robot, self._joints,
+                                               client)
+        self._step_simulation = functools.partial(module.stepSimulation, client)
+        self._pack_state = struct.Struct(f"{2 * self.n}d").pack_into
         self.set_state(q0)
 
     # -- state ---------------------------------------------------------------------------
@@ -211,10 +218,16 @@ class ArmPlant:
     def state_vector(self) -> np.ndarray:
         """(2N,) joint positions then velocities, read-only (one array: cheap to copy on)."""
         if self._state is None:
-            q, dq, _, _ = zip(*self._p.getJointStates(self.robot, self._joints))
-            self._state = np.array(q + dq)
+            self._state = np.empty(2 * self.n)
+            self.read_state(self._state)
             self._state.flags.writeable = False
         return self._state
+
+    def read_state(self, out: np.ndarray) -> None:
+        """The joint positions then velocities into `out` (2N,): the runner's read, into the
+        array its C step takes them from (vic.cosim.loop)."""
+        q, dq, _, _ = zip(*self._joint_states())
+        self._pack_state(out, 0, *q, *dq)
 
     def link_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:
         """Origin (3,) m and quaternion (4,) w,x,y,z of a link's URDF frame in the base frame."""
@@ -237,21 +250,27 @@ class ArmPlant:
         if len(command) != self.n or not math.isfinite(sum(command)):
             raise ValueError(f"tau must be {self.n} finite torques, got {tau!r}")
         applied = [p if t > p else (-p if t < -p else t) for t, p in zip(command, self._peak)]
-        if applied != command:
+        self.step_clipped(applied, applied != command)
+        return StepReport(command, applied, self)
+
+    def step_clipped(self, applied: list, saturated: bool) -> None:
+        """One time step on motor torques `applied` (N floats, Nm) already clipped at the
+        peak torques (by `step`, or by the runner's C step, vic/cosim/loop.c); `saturated`:
+        the clip changed the command. The joint damping is added here."""
+        if saturated:
             self.saturation_count += 1
-        total = applied
         if self._damped:
-            total = (np.array(applied) - self.joint_damping * self.state()[1]).tolist()
-        self._p.setJointMotorControlArray(self.robot, self._joints, self._p.TORQUE_CONTROL,
-                                          forces=total)
+            applied = (np.array(applied) - self.joint_damping * self.state()[1]).tolist()
+        p = self._p
+        p.module.setJointMotorControlArray(self.robot, self._joints, p.TORQUE_CONTROL,
+                                           forces=applied, physicsClientId=p.id)
         if self.pushes:
             self._apply_pushes()
-        self._p.stepSimulation()
+        self._step_simulation()
         self._steps += 1
         self._state = None
         if self._gui:  # seen as it moves; otherwise placed when a camera looks
             self._sync_glass()
-        return StepReport(command, applied, self)
 
     # -- disturbances --------------------------------------------------------------------
     def push(self, link: str, force=(0.0, 0.0, 0.0), torque=(0.0, 0.0, 0.0), *,

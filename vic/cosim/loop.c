@@ -9,12 +9,14 @@
  *
  * The entry points:
  *   loop_block       a block of steps, both units FMUs (the plant FMU): one call per block;
- *   loop_controller  the controller's part of one step, the plant stepped by Python
- *                    (PyBullet): the previous step's doStep, the inputs, the outputs and
- *                    the row's controller fields, in one call (Jacobi: the inputs, then
- *                    loop_exchange after the plant's step);
+ *   loop_pybullet    the controller's part of one step, the plant stepped by Python
+ *                    (PyBullet): the state into the row, the previous step's doStep, the
+ *                    inputs, the outputs, the row's controller fields and the clipped
+ *                    torque, in one call (Jacobi: the inputs, then loop_exchange after the
+ *                    plant's step), the inputs of a block set once by loop_inputs;
  *   loop_finish      the last step's doStep.
  */
+#include <math.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <string.h>
@@ -48,15 +50,20 @@ typedef struct {
     size_t n_joints;
     size_t state_at;  /* where q then dq start in the controller's real inputs */
     size_t tau_at;    /* where tau starts in the controller's real outputs */
-    const double *peak_torque; /* (N) N m: the plant FMU's clip, redone for the row */
+    const double *peak_torque; /* (N) N m: the plant's clip (the plant FMU's redone for the row) */
     int jacobi;       /* 1: the plant steps on the torque of the last exchange */
     int from_zero;    /* Jacobi: the first exchange gives 0 for every input (FMPy's masters) */
     const double *zeros; /* (2N) what the controller is given at step 0 from zero */
     double step;      /* s */
     double *held;     /* (N) Jacobi: the torque of the last exchange */
     double *applied;  /* (N) the torque the plant FMU applied in the last step */
-    long long pending; /* loop_controller: the step whose doStep is still to make, or -1 */
+    long long pending; /* loop_pybullet: the step whose doStep is still to make, or -1 */
     int failed;       /* 1 controller, 2 plant: which unit refused (worse than a warning) */
+    /* loop_pybullet: the joint state (2N) the caller read, the block's scripted inputs
+     * (loop_inputs), whether the last torque was clipped */
+    const double *state, *script;
+    const unsigned char *flags, *changed, *paused;
+    int clipped;
 } Loop;
 
 enum { OK = 0, FAILED = 1 };
@@ -152,6 +159,15 @@ static int initial_exchange(Loop *L) {
     return OK;
 }
 
+/* `tau` (N) clipped at the peak torques into `applied`: 1 if that changed it, else 0. */
+static int clip(Loop *L, const double *tau) {
+    for (size_t j = 0; j < L->n_joints; j++) {
+        double v = tau[j], limit = L->peak_torque[j];
+        L->applied[j] = v > limit ? limit : (v < -limit ? -limit : v);
+    }
+    return memcmp(L->applied, tau, L->n_joints * sizeof(double)) != 0;
+}
+
 /* One step of the plant FMU on torque `tau` (N) and `wrench` (6, or NULL: none) at time t;
  * `applied` gets the torque after the peak-torque clip. 1 if it clipped, -1 if refused. */
 static int step_plant(Loop *L, const double *tau, const double *wrench, double t) {
@@ -161,11 +177,7 @@ static int step_plant(Loop *L, const double *tau, const double *wrench, double t
     if (wrench != NULL) memcpy(p->real_in + n, wrench, 6 * sizeof(double));
     if (refused(set_real(p)) || refused(do_step(p, t, L->step)) || refused(get_real(p)))
         return -1;
-    for (size_t j = 0; j < n; j++) {
-        double v = tau[j], limit = L->peak_torque[j];
-        L->applied[j] = v > limit ? limit : (v < -limit ? -limit : v);
-    }
-    return memcmp(L->applied, tau, n * sizeof(double)) != 0;
+    return clip(L, tau);
 }
 
 /* The controller's fields of a row: its outputs, its saturation, the pause flag, no contact. */
@@ -221,34 +233,55 @@ size_t loop_block(Loop *L, long long first, size_t n, const double *script,
     return n;
 }
 
-/* The controller's part of step k, the plant stepped by the caller (PyBullet) on the torque
- * in `torque` (N) after this call. Gauss-Seidel: the doStep of the step before (still
- * pending), this step's inputs from `script`, `flags` and the joint state the caller wrote
- * into `row`, and its outputs into `row`; `torque` is the controller's tau. Jacobi: the
- * inputs only, and at step 0 the initial exchange into `held`; loop_exchange follows the
- * plant's step. From zero, step 0's controller is given q = dq = 0. 0, or 1 if the controller
- * refused. */
-int loop_controller(Loop *L, long long k, const double *script, const unsigned char *flags,
-                    int changed, int paused, double *row) {
+/* The block of scripted inputs loop_pybullet takes its steps' inputs from (as loop_block's). */
+void loop_inputs(Loop *L, const double *script, const unsigned char *flags,
+                 const unsigned char *changed, const unsigned char *paused) {
+    L->script = script;
+    L->flags = flags;
+    L->changed = changed;
+    L->paused = paused;
+}
+
+/* The controller's part of step k (row b of the block of loop_inputs), the PyBullet plant
+ * stepped by the caller after this call on `applied`: the joint state the caller read into
+ * `state` goes into `row`; Gauss-Seidel: the doStep of the step before (still pending), this
+ * step's inputs, its outputs into `row`, and the plant's torque is the controller's tau.
+ * Jacobi: the inputs only (at step 0 the initial exchange), the plant's torque is `held`,
+ * and loop_exchange follows the plant's step. From zero, step 0's controller is given
+ * q = dq = 0. The torque is clipped at the peak torques into `applied` and the row, as the
+ * plant clips it (vic.plant.arm.ArmPlant.step). Returns 1 if the clip changed it, 0 if not,
+ * -1 if the controller refused, -2 if the torque is not finite (the plant refuses it). */
+int loop_pybullet(Loop *L, long long k, size_t b, double *row) {
     Unit *c = &L->controller;
+    size_t nj = L->n_joints;
+    memcpy(row + L->row.state, L->state, 2 * nj * sizeof(double));
     if (L->pending >= 0) {
         double t = (double)L->pending * L->step;
         L->pending = -1;
         if (refused(do_step(c, t, L->step))) goto failed;
     }
-    const double *given = L->from_zero && k == 0 ? L->zeros : row + L->row.state;
-    if (send(L, script, given, flags, changed)) goto failed;
+    const double *given = L->from_zero && k == 0 ? L->zeros : L->state;
+    if (send(L, L->script + b * c->n_real_in, given, L->flags + b * c->n_bool_in,
+             L->changed[b]))
+        goto failed;
+    const double *tau = L->held;
     if (L->jacobi) {
         if (k == 0 && initial_exchange(L)) goto failed;
-        return OK;
+    } else {
+        if (receive(L)) goto failed;
+        write_controller(L, row, L->paused[b]);
+        L->pending = k;
+        tau = c->real_out + L->tau_at;
     }
-    if (receive(L)) goto failed;
-    write_controller(L, row, paused);
-    L->pending = k;
-    return OK;
+    for (size_t j = 0; j < nj; j++)
+        if (!isfinite(tau[j])) return -2;
+    L->clipped = clip(L, tau);
+    memcpy(row + L->row.applied, L->applied, nj * sizeof(double));
+    if (L->clipped) row[L->row.saturated] = 1.0;
+    return L->clipped;
 failed:
     L->failed = 1;
-    return FAILED;
+    return -1;
 }
 
 /* Jacobi, after the plant's step k: the controller's step, its outputs into `row` and its
@@ -261,10 +294,11 @@ int loop_exchange(Loop *L, long long k, int paused, double *row) {
     }
     memcpy(L->held, c->real_out + L->tau_at, L->n_joints * sizeof(double));
     write_controller(L, row, paused);
+    if (L->clipped) row[L->row.saturated] = 1.0;
     return OK;
 }
 
-/* The doStep still pending after loop_controller's last step. 0, or 1 if refused. */
+/* The doStep still pending after loop_pybullet's last step. 0, or 1 if refused. */
 int loop_finish(Loop *L) {
     if (L->pending < 0) return OK;
     double t = (double)L->pending * L->step;

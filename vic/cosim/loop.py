@@ -48,7 +48,9 @@ class _Loop(ctypes.Structure):
                 ("state_at", c_size_t), ("tau_at", c_size_t), ("peak_torque", c_void_p),
                 ("jacobi", c_int), ("from_zero", c_int), ("zeros", c_void_p),
                 ("step", c_double), ("held", c_void_p),
-                ("applied", c_void_p), ("pending", c_longlong), ("failed", c_int)]
+                ("applied", c_void_p), ("pending", c_longlong), ("failed", c_int),
+                *((f, c_void_p) for f in ("state", "script", "flags", "changed", "paused")),
+                ("clipped", c_int)]
 
 
 def unit(fmu, fmi: int, real: tuple, bools: tuple = (None, None, None, None)) -> Unit:
@@ -76,10 +78,12 @@ def library() -> ctypes.CDLL:
     pointer = c_void_p
     lib.loop_block.argtypes = [pointer, c_longlong, c_size_t, *[pointer] * 6]
     lib.loop_block.restype = c_size_t
-    lib.loop_controller.argtypes = [pointer, c_longlong, pointer, pointer, c_int, c_int, pointer]
+    lib.loop_inputs.argtypes = [pointer] * 5
+    lib.loop_inputs.restype = None
+    lib.loop_pybullet.argtypes = [pointer, c_longlong, c_size_t, pointer]
     lib.loop_exchange.argtypes = [pointer, c_longlong, c_int, pointer]
     lib.loop_finish.argtypes = [pointer]
-    for f in (lib.loop_controller, lib.loop_exchange, lib.loop_finish):
+    for f in (lib.loop_pybullet, lib.loop_exchange, lib.loop_finish):
         f.restype = c_int
     return lib
 
@@ -95,7 +99,9 @@ class Loop:
         n = row.n_joints
         self._peak = np.ascontiguousarray(peak_torque, float)
         self.held = np.zeros(n)  # Jacobi: the torque the plant steps on
-        self._applied, self._zeros = np.zeros(n), np.zeros(2 * n)
+        self.applied = np.zeros(n)  # the torque the plant applied (clipped) in the last step
+        self.state = np.zeros(2 * n)  # pybullet_step: the joint state the caller read
+        self._zeros = np.zeros(2 * n)
         fields = _Row(row.width, *(row[name].start for name in ("q", "applied")),
                       row.outputs.start, row["saturated"].start, row["paused"].start,
                       row["contact"].start, row["contact"].stop - row["contact"].start)
@@ -103,9 +109,16 @@ class Loop:
                         state_at, tau_at, self._peak.ctypes.data,
                         int(coupling.startswith("jacobi")), int(coupling == "jacobi-from-zero"),
                         self._zeros.ctypes.data, step,
-                        self.held.ctypes.data, self._applied.ctypes.data, -1, 0)
+                        self.held.ctypes.data, self.applied.ctypes.data, -1, 0,
+                        self.state.ctypes.data)
         self._lib = library()
         self._ref = ctypes.addressof(self._c)
+        self.pybullet_step = functools.partial(self._lib.loop_pybullet, self._ref)
+        """pybullet_step(k, b, row): the controller's part of step k, the row b of the block
+        of `inputs`, the plant stepped by the caller on `applied` after it, the joint state
+        it read in `state` and `row` the address of the step's row (loop.c's
+        loop_pybullet): 1 if the torque was clipped at the peak torques, 0 if not, -1 if
+        the controller refused, -2 if the torque is not finite."""
 
     @property
     def failed(self) -> str:
@@ -123,11 +136,12 @@ class Loop:
                                     None if wrench is None else wrench.ctypes.data,
                                     rows.ctypes.data)
 
-    def controller(self, k: int, script: int, flags: int, changed: bool, paused: bool,
-                   row: int) -> bool:
-        """The controller's part of step k (loop.c's loop_controller); script, flags and
-        row are addresses. False if the controller refused."""
-        return not self._lib.loop_controller(self._ref, k, script, flags, changed, paused, row)
+    def inputs(self, script: np.ndarray, flags: np.ndarray, changed: np.ndarray,
+               paused: np.ndarray) -> None:
+        """The scripted inputs pybullet_step takes its steps' from, as `block` takes them;
+        they must live until the last of those steps."""
+        self._lib.loop_inputs(self._ref, *(a.ctypes.data for a in (script, flags, changed,
+                                                                    paused)))
 
     def exchange(self, k: int, paused: bool, row: int) -> bool:
         """Jacobi, after the plant's step k (loop.c's loop_exchange). False if refused."""

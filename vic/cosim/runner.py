@@ -301,8 +301,7 @@ def _pybullet_steps(scenario: Scenario, wam, row_of, torque: np.ndarray):
     """The steps with the PyBullet plant: the controller's part of each in C (vic.cosim.loop),
     the plant's and the scene's in Python. A function of (loop, block, i, rows, stop) that
     returns (steps done, the exception that ended them early or None)."""
-    state, applied = row_of.span("q", "dq"), row_of["applied"]
-    saturated, contact = row_of["saturated"].start, row_of["contact"].start
+    contact = row_of["contact"].start
     solid = [j for j, ob in enumerate(scenario.obstacles) if ob.solid]
     ghosts = [j for j, ob in enumerate(scenario.obstacles) if not ob.solid]
     names = [ob.name for ob in scenario.obstacles]
@@ -313,36 +312,39 @@ def _pybullet_steps(scenario: Scenario, wam, row_of, torque: np.ndarray):
         placed = np.where(block.active[..., None], block.centres, AWAY)[:, solid]
         moves = np.ones(len(placed), bool)
         moves[1:] = np.any(placed[1:] != placed[:-1], axis=(1, 2))
-        moves, changed, paused = moves.tolist(), block.changed.tolist(), block.paused.tolist()
-        script_at, flags_at = block.script.ctypes.data, block.flags.ctypes.data
-        script_stride, flags_stride = block.script.strides[0], block.flags.strides[0]
+        moves, paused = moves.tolist(), block.paused.tolist()
+        c.inputs(block.script, block.flags, block.changed, block.paused)
         rows_at, row_stride = rows.ctypes.data, rows.strides[0]
-        tau = c.held if jacobi else torque  # the controller's output tau, a view
-        for j, row in enumerate(rows):
+        read_state, state, controller = wam.read_state, c.state, c.pybullet_step
+        step, applied = wam.step_clipped, c.applied
+        head = block.mouths is not None
+        for j in range(len(rows)):
             if j and stopping.signum:
                 return j, Stopped(stopping.signum)
-            b, k = i + j, block.first + i + j
-            row[state] = wam.state_vector()
-            if block.mouths is not None and k % OBSTACLES_EVERY == 0:
+            b = i + j
+            k = block.first + b
+            read_state(state)
+            if head and k % OBSTACLES_EVERY == 0:
                 wam.move_head(block.mouths[b])
             if solid and moves[b]:
                 for o, where in zip(solid, placed[b]):
                     wam.move_obstacle(names[o], where)
             address = rows_at + j * row_stride
-            if not c.controller(k, script_at + b * script_stride, flags_at + b * flags_stride,
-                                changed[b], paused[b], address):
-                return j, None
-            try:
-                report = wam.step(tau)
-            except ValueError as exc:
-                return j, exc
+            clipped = controller(k, b, address)
+            if clipped < 0:
+                if clipped == -1:  # the controller refused
+                    return j, None
+                try:  # a torque that is not finite: the plant's own refusal says so
+                    wam.step(c.held if jacobi else torque)
+                except ValueError as exc:
+                    return j, exc
+            step(applied.tolist(), clipped)
             if jacobi and not c.exchange(k, paused[b], address):
                 return j, None
-            row[applied] = report.applied
-            if report.any_saturated:
-                row[saturated] = 1.0
-            for o in solid:
-                row[contact + o] = wam.contact_force(names[o])
+            if solid:
+                row = rows[j]
+                for o in solid:
+                    row[contact + o] = wam.contact_force(names[o])
             if ghosts and k % OBSTACLES_EVERY == 0:
                 for o in ghosts:  # the ghost spheres, seen
                     wam.move_obstacle(names[o], block.centres[b, o])
