@@ -184,11 +184,15 @@ class ArmPlant:
         self.saturation_count = 0  # steps in which at least one joint saturated
         self._glass = None
         self._state = None  # (q, dq) cached until the next step or set_state
-        # the calls of every step, bound once (the client id given by position: faster)
+        # the calls of every step, bound once: a partial without keywords, the client id by
+        # position where it can be (each keyword merged or parsed costs a few tenths of a us)
         module, client = self._p.module, self._p.id
         self._joint_states = functools.partial(module.getJointStates, self.robot, self._joints,
                                                client)
         self._step_simulation = functools.partial(module.stepSimulation, client)
+        self._set_torques = functools.partial(module.setJointMotorControlArray, self.robot,
+                                              self._joints, module.TORQUE_CONTROL)
+        self._client = client
         self._pack_state = struct.Struct(f"{2 * self.n}d").pack_into
         self.set_state(q0)
 
@@ -261,9 +265,7 @@ class ArmPlant:
             self.saturation_count += 1
         if self._damped:
             applied = (np.array(applied) - self.joint_damping * self.state()[1]).tolist()
-        p = self._p
-        p.module.setJointMotorControlArray(self.robot, self._joints, p.TORQUE_CONTROL,
-                                           forces=applied, physicsClientId=p.id)
+        self._set_torques(forces=applied, physicsClientId=self._client)
         if self.pushes:
             self._apply_pushes()
         self._step_simulation()

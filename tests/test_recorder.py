@@ -80,3 +80,48 @@ def test_a_dead_writer_ends_the_run_with_a_message(tmp_path):
         _fill(recorder, 10 * R.CHUNK)
     with pytest.raises(R.LogWriteError, match="dead.mcap: the log writer died"):
         recorder.close({})
+
+
+def test_the_writer_tallies_the_summary_the_runner_would(tmp_path):
+    """With PyBullet the writer process adds every chunk to the summary's tally (off the
+    loop): its summary, returned and in the log's metadata, is the one a tally of the same
+    rows in this process gives."""
+    import dataclasses
+    from dataclasses import asdict
+
+    from vic.cosim import runner
+    from vic.cosim.script import Script
+    from vic.scenario import load
+    from vic.workflows.run import record
+
+    scenario = dataclasses.replace(load("one_obstacle"), duration=1.2)
+    setup = runner.prepare(scenario, 3, tmp_path / "run.mcap")
+    here = setup.tally(Script(scenario))
+    summary = record(setup, tmp_path / "run.mcap", on_chunk=here.add)
+    expected = asdict(here.summary(tmp_path / "run.mcap", "completed", summary.wall_time))
+    assert summary.steps == 1200 and summary.min_arm_clearance  # it measured the whole arm
+    assert asdict(summary) == expected
+    assert read(tmp_path / "run.mcap").metadata["summary"] == expected
+
+
+def test_a_failing_tally_is_reported_and_leaves_no_summary(tmp_path, monkeypatch):
+    from vic.cosim.summary import Tally
+
+    class Failing(Tally):
+        def __init__(self):
+            pass
+
+        def add(self, start, rows):
+            raise ValueError("cannot tally this")
+    links, link_frames = cached.link_frames()
+    recorder = R.Recorder(tmp_path / "tally.mcap", {
+        "urdf": description.URDF_PATH.read_text(), "joint_names": list(description.JOINT_NAMES),
+        "base_link": description.BASE_LINK, "step_ns": 1_000_000, "step": 1e-3, "mode": 1,
+        "links": links, "link_frames": link_frames, "ellipsoid_scale": 1e-4,
+        "obstacles": [], "script": None, "pushes": []}, {"step": "0.001"}, tally=Failing())
+    with pytest.raises(R.LogWriteError, match="cannot tally this"):
+        _fill(recorder, 3 * R.CHUNK)
+        recorder.close({"stop_reason": "completed"})
+    log = read(tmp_path / "tally.mcap")
+    assert "summary" not in log.metadata
+    assert log.counts[T.JOINT_STATES] == R.CHUNK  # the file keeps what was written

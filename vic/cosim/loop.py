@@ -72,20 +72,24 @@ def unit(fmu, fmi: int, real: tuple, bools: tuple = (None, None, None, None)) ->
 
 
 @functools.cache
-def library() -> ctypes.CDLL:
-    """The helper, built (or taken from vic's cache) and loaded once per process."""
-    lib = ctypes.CDLL(str(build_binary(3, resources.path("vic.cosim"), LOOP)))
+def library() -> tuple[ctypes.CDLL, ctypes.PyDLL]:
+    """The helper, built (or taken from vic's cache) and loaded once per process, twice: as
+    a CDLL, whose calls release the GIL (loop_block: a block of steps), and as a PyDLL,
+    whose calls keep it (the PyBullet loop's calls of every step, between PyBullet's own,
+    which keep it too: about 1 us a step less)."""
+    path = str(build_binary(3, resources.path("vic.cosim"), LOOP))
+    lib, per_step = ctypes.CDLL(path), ctypes.PyDLL(path)
     pointer = c_void_p
     lib.loop_block.argtypes = [pointer, c_longlong, c_size_t, *[pointer] * 6]
     lib.loop_block.restype = c_size_t
     lib.loop_inputs.argtypes = [pointer] * 5
     lib.loop_inputs.restype = None
-    lib.loop_pybullet.argtypes = [pointer, c_longlong, c_size_t, pointer]
-    lib.loop_exchange.argtypes = [pointer, c_longlong, c_int, pointer]
+    per_step.loop_pybullet.argtypes = [pointer, c_longlong, c_size_t, pointer]
+    per_step.loop_exchange.argtypes = [pointer, c_longlong, c_int, pointer]
     lib.loop_finish.argtypes = [pointer]
-    for f in (lib.loop_pybullet, lib.loop_exchange, lib.loop_finish):
+    for f in (per_step.loop_pybullet, per_step.loop_exchange, lib.loop_finish):
         f.restype = c_int
-    return lib
+    return lib, per_step
 
 
 class Loop:
@@ -111,9 +115,9 @@ class Loop:
                         self._zeros.ctypes.data, step,
                         self.held.ctypes.data, self.applied.ctypes.data, -1, 0,
                         self.state.ctypes.data)
-        self._lib = library()
+        self._lib, self._per_step = library()
         self._ref = ctypes.addressof(self._c)
-        self.pybullet_step = functools.partial(self._lib.loop_pybullet, self._ref)
+        self.pybullet_step = functools.partial(self._per_step.loop_pybullet, self._ref)
         """pybullet_step(k, b, row): the controller's part of step k, the row b of the block
         of `inputs`, the plant stepped by the caller on `applied` after it, the joint state
         it read in `state` and `row` the address of the step's row (loop.c's
@@ -145,7 +149,7 @@ class Loop:
 
     def exchange(self, k: int, paused: bool, row: int) -> bool:
         """Jacobi, after the plant's step k (loop.c's loop_exchange). False if refused."""
-        return not self._lib.loop_exchange(self._ref, k, paused, row)
+        return not self._per_step.loop_exchange(self._ref, k, paused, row)
 
     def finish(self) -> bool:
         """The controller's doStep still pending. False if refused."""

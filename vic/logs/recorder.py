@@ -37,11 +37,12 @@ class Recorder:
     needs besides the rows (vic/workflows/run.py), including `script(start, stop)`, the
     obstacles' centres and activity of those steps; `metadata` is what the log's metadata
     holds however the run ends. `on_chunk(start, rows)` sees every chunk of rows as it is
-    handed over."""
+    handed over. `tally` (vic.cosim.summary.Tally), if given, adds every chunk in the writer
+    process, off the loop, and close() returns its summary."""
 
-    def __init__(self, path: Path, init: dict, metadata: dict, on_chunk=None):
+    def __init__(self, path: Path, init: dict, metadata: dict, on_chunk=None, tally=None):
         self.width = layout(len(init["joint_names"])).width
-        self._init = dict(init, path=str(path), metadata=metadata)
+        self._init = dict(init, path=str(path), metadata=metadata, tally=tally)
         # Anonymous shared memory: the forked writer sees the same pages, and nothing is
         # left behind to clean up, whatever way the run ends.
         self._memory = mmap.mmap(-1, RING * CHUNK * self.width * 8)
@@ -123,22 +124,24 @@ class Recorder:
             self._failure = message[1]
         return message
 
-    def close(self, metadata: dict) -> None:
+    def close(self, metadata: dict, wall_time: float = 0.0):
         """Hand over the rest and the metadata and wait for the writer to finish the file.
-        LogWriteError if a write failed."""
+        With a tally: its summary of the run (metadata's stop_reason, the loop's `wall_time`
+        s), which the metadata holds too; else None. LogWriteError if a write failed."""
         try:
             self._hand_over()
         except LogWriteError:
             pass  # the writer's last reply says it again
-        error = ""
+        error, summary = "", None
         try:
-            self._send(("close", metadata))
+            self._send(("close", metadata, wall_time))
             while (message := self._receive()) == "encoded" or message[0] != "closed":
                 pass
-            _, error = message
+            _, error, summary = message
         except LogWriteError as exc:
             error = str(exc)
         self._process.join()
         self._conn.close()
         if error:
             raise LogWriteError(error)
+        return summary

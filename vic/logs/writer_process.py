@@ -1,5 +1,6 @@
 """The log's writer process: it encodes every chunk of rows it is handed into the MCAP file
-(vic.logs.writer), and acknowledges it (vic.logs.recorder is the runner's side).
+(vic.logs.writer), adds it to the run summary's tally if it was given one, and acknowledges
+it (vic.logs.recorder is the runner's side).
 
 It never outlives the runner. It ignores the signals that stop a run (they are the runner's
 to handle), does not hold the caller's stdin, stdout or stderr, and notices the runner's
@@ -19,6 +20,8 @@ import functools
 import os
 import signal
 import sys
+from dataclasses import asdict
+from pathlib import Path
 
 import numpy as np
 
@@ -50,7 +53,7 @@ def serve(conn, runner_end, init: dict, ring: np.ndarray) -> None:
         error = writer.failure if writer is not None and writer.failure else exc
         failure = f"{path}: writing the log failed: {_cause(error)}"
     push_state = [False] * len(init["pushes"])
-    metadata, steps = dict(init["metadata"]), 0
+    metadata, steps, tally, summary = dict(init["metadata"]), 0, init.get("tally"), None
     while True:
         if not conn.poll(0.5):
             if os.getppid() != runner:  # the runner is gone and nothing more is coming
@@ -64,6 +67,12 @@ def serve(conn, runner_end, init: dict, ring: np.ndarray) -> None:
             break
         if message[0] == "close":
             metadata.update(message[1])
+            if tally is not None and not failure:
+                try:
+                    summary = tally.summary(Path(path), metadata["stop_reason"], message[2])
+                    metadata["summary"] = asdict(summary)
+                except Exception as exc:  # a bug: the file is finished all the same
+                    failure = f"{path}: the run's summary failed: {exc!r}"
             break
         _, start, slot, n = message
         if not failure:
@@ -75,13 +84,19 @@ def serve(conn, runner_end, init: dict, ring: np.ndarray) -> None:
                 failure = f"{path}: writing the log failed: {_cause(writer.failure)}"
             elif not failure:
                 steps += n
+        if tally is not None:  # every chunk handed over, whatever became of the file
+            try:
+                tally.add(start, ring[slot, :n])
+            except Exception as exc:  # a bug: the summary would be wrong, so there is none
+                failure = failure or f"{path}: the summary's tally of step {start} failed: {exc!r}"
+                tally = None
         _reply(conn, ("failed", failure) if failure else "encoded")
     metadata["complete_steps"] = str(steps)
     if writer is not None:
         writer.close(metadata)
         if writer.failure is not None:
             failure = f"{path}: writing the log failed: {_cause(writer.failure)}; {_held(init)}"
-    _reply(conn, ("closed", failure))
+    _reply(conn, ("closed", failure, summary))
 
 
 def _detach() -> None:

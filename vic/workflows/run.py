@@ -103,9 +103,13 @@ def record(setup: runner.Setup, output: Path, *, gui: bool = False, progress=Non
     scenario, fmi = setup.scenario, setup.fmi
     script = Script(scenario)
     tally = setup.tally(script)
+    # The summary's tally runs in the process that waits for the other: PyBullet's loop is
+    # the slower, so the writer tallies; the plant FMU's loop waits for the writer, so it does.
+    in_writer = setup.plant_fmu is None
 
     def chunk(start, rows):
-        tally.add(start, rows)
+        if not in_writer:
+            tally.add(start, rows)
         if on_chunk is not None:
             on_chunk(start, rows)
     # The recorder forks its writer now, before the FMU and PyBullet are loaded.
@@ -122,7 +126,7 @@ def record(setup: runner.Setup, output: Path, *, gui: bool = False, progress=Non
         metadata["overrides"] = json.dumps(list(scenario.overrides))
     reference = load_schedule(setup.schedule).ref_pos
     recorder = Recorder(output, writer_init(scenario, script, reference), metadata,
-                        on_chunk=chunk)
+                        on_chunk=chunk, tally=tally if in_writer else None)
     if stop is not None:
         stop.deferred = True  # from now on a signal ends the loop, and the log is finished
     outcome = runner.Outcome("crashed", 0.0)  # what the log says if the loop itself fails
@@ -130,6 +134,10 @@ def record(setup: runner.Setup, output: Path, *, gui: bool = False, progress=Non
         outcome = runner.simulate(setup, recorder, gui=gui, progress=progress, stop=stop)
     finally:
         recorder.flush()  # the last steps reach the tally too
-        summary = tally.summary(output, outcome.stop_reason, outcome.wall_time)
-        recorder.close({"stop_reason": outcome.stop_reason, "summary": asdict(summary)})
+        ending = {"stop_reason": outcome.stop_reason}
+        if in_writer:
+            summary = recorder.close(ending, outcome.wall_time)
+        else:
+            summary = tally.summary(output, outcome.stop_reason, outcome.wall_time)
+            recorder.close({**ending, "summary": asdict(summary)})
     return summary
