@@ -47,6 +47,16 @@ def pybullet_module():
     return pybullet
 
 
+def _state_packer(n: int):
+    """pack(out, states): the positions then velocities of getJointStates' `states` (n
+    tuples, position and velocity first) into `out` (2n,) doubles. Written out index by
+    index for this n (struct.pack_into's arguments spelled out): three times cheaper a step
+    than unzipping the tuples."""
+    values = ", ".join(f"states[{j}][{i}]" for i in (0, 1) for j in range(n))
+    return eval(f"lambda out, states: pack(out, 0, {values})",  # noqa: S307 - our own text
+                {"pack": struct.Struct(f"{2 * n}d").pack_into})
+
+
 LIMIT_TOLERANCE = 1e-3  # rad: a joint this close to (or past) a limit counts as at the limit
 
 
@@ -193,7 +203,7 @@ class ArmPlant:
         self._set_torques = functools.partial(module.setJointMotorControlArray, self.robot,
                                               self._joints, module.TORQUE_CONTROL)
         self._client = client
-        self._pack_state = struct.Struct(f"{2 * self.n}d").pack_into
+        self._pack_state = _state_packer(self.n)
         self.set_state(q0)
 
     # -- state ---------------------------------------------------------------------------
@@ -230,8 +240,7 @@ class ArmPlant:
     def read_state(self, out: np.ndarray) -> None:
         """The joint positions then velocities into `out` (2N,): the runner's read, into the
         array its C step takes them from (vic.cosim.loop)."""
-        q, dq, _, _ = zip(*self._joint_states())
-        self._pack_state(out, 0, *q, *dq)
+        self._pack_state(out, self._joint_states())
 
     def link_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:
         """Origin (3,) m and quaternion (4,) w,x,y,z of a link's URDF frame in the base frame."""

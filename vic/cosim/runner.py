@@ -317,19 +317,18 @@ def _pybullet_steps(scenario: Scenario, wam, row_of, torque: np.ndarray):
         rows_at, row_stride = rows.ctypes.data, rows.strides[0]
         read_state, state, controller = wam.read_state, c.state, c.pybullet_step
         step, applied = wam.step_clipped, c.applied
-        head = block.mouths is not None
-        for j in range(len(rows)):
+        head, first = block.mouths is not None, block.first
+        for j, address in enumerate(range(rows_at, rows_at + len(rows) * row_stride, row_stride)):
             if j and stopping.signum:
                 return j, Stopped(stopping.signum)
             b = i + j
-            k = block.first + b
+            k = first + b
             read_state(state)
             if head and k % OBSTACLES_EVERY == 0:
                 wam.move_head(block.mouths[b])
             if solid and moves[b]:
                 for o, where in zip(solid, placed[b]):
                     wam.move_obstacle(names[o], where)
-            address = rows_at + j * row_stride
             clipped = controller(k, b, address)
             if clipped < 0:
                 if clipped == -1:  # the controller refused
