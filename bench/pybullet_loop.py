@@ -2,8 +2,12 @@
 plant, full logging) on give_water (mode 1) and one_obstacle (mode 2), against a bare
 PyBullet torque loop of as many steps on the same URDF that reads the joint states, computes
 gravity compensation with PyBullet's own calculateInverseDynamics and steps (no controller,
-no log). Alternated, ROUNDS rounds; the ratio is the median of the per-round ratios
-(issue 25's target: at most 1.4).
+no log; issue 25's target: at most 1.4), and against the run's own physics replayed bare: the
+scenario's world as the runner builds it, stepped on the run's logged torques by PyBullet's
+calls alone (the joint states and each solid obstacle's contacts read every step, as the
+runner reads them; the same motion, checked). The bare loop holds the arm still in an empty
+world; the replay pays what the run's physics costs (a moving arm, a solid ball near it).
+Alternated, ROUNDS rounds; a ratio is the median of the per-round ratios.
 
     python bench/pybullet_loop.py [ROUNDS] [--markdown]    (default 7 rounds)
 
@@ -23,6 +27,10 @@ from pathlib import Path
 import pybullet
 from report import Table, emit, arguments, ratios, spread
 
+import numpy as np
+
+from vic.cosim import runner
+from vic.logs.reader import read
 from vic.model.robot import GRAVITY
 from vic.model.robots import WAM
 from vic.scenario import load
@@ -58,17 +66,46 @@ def bare_loop(steps: int) -> float:
     return elapsed
 
 
+def replay(setup: runner.Setup, torques: list, q_end: np.ndarray) -> float:
+    """Seconds for the run's physics alone: its world (the runner's plant: the robot, the
+    obstacles, the head), stepped on `torques` (steps, N) lists, N m, by PyBullet's calls,
+    the joint states and every solid obstacle's contacts read each step. The motion must
+    end at the run's own last logged q, `q_end`."""
+    plant = runner._plant(setup, gui=False)
+    p, client, robot, joints = plant._p.module, plant._client, plant.robot, plant._joints
+    solid = [plant._obstacle(ob.name).body for ob in setup.scenario.obstacles if ob.solid]
+    start = time.perf_counter()
+    for tau in torques:
+        states = p.getJointStates(robot, joints, client)
+        q = [s[0] for s in states]
+        _ = [s[1] for s in states]
+        p.setJointMotorControlArray(robot, joints, p.TORQUE_CONTROL, forces=tau,
+                                    physicsClientId=client)
+        p.stepSimulation(client)
+        for body in solid:
+            p.getContactPoints(robot, body, physicsClientId=client)
+    elapsed = time.perf_counter() - start
+    if not np.array_equal(q, q_end):  # the last step's read: the run's last logged state
+        raise AssertionError("the replay left the run's path")
+    plant.close()
+    return elapsed
+
+
 def measure(name: str, folder: Path, rounds: int) -> dict[str, list[float]]:
     scenario = dataclasses.replace(load(name), output=folder / f"{name}.mcap")
     steps = round(scenario.duration / scenario.step)
     run(scenario)  # warm up: the caches (fitted schedule, compiled FMU)
-    times = {"loop": [], "run": [], "bare": [], "steps": [steps]}
-    for _ in range(rounds):  # alternately, so both see the same machine
+    log = read(scenario.output)
+    torques, q_end = log.tau.tolist(), log.q[-1]
+    setup = runner.prepare(scenario, 3, scenario.output)
+    times = {"loop": [], "run": [], "bare": [], "replay": [], "steps": [steps]}
+    for _ in range(rounds):  # alternately, so all see the same machine
         started = time.perf_counter()
         summary = run(scenario)
         times["run"].append(time.perf_counter() - started)
         times["loop"].append(summary.wall_time)
         times["bare"].append(bare_loop(steps))
+        times["replay"].append(replay(setup, torques, q_end))
     return times
 
 
@@ -76,14 +113,15 @@ def main(argv: list[str]) -> None:
     markdown, (rounds,) = arguments(argv, "7")
     rounds = int(rounds)
     table = Table("scenario", "runner loop, logging on", "bare loop", "runner / bare",
-                  "whole run")
+                  "the run's physics, replayed bare", "runner / replay", "whole run")
     with tempfile.TemporaryDirectory() as tmp:
         for name in SCENARIOS:
             t = measure(name, Path(tmp), rounds)
-            per_step = [1e6 * x / t["steps"][0] for x in t["loop"]]
-            bare_step = [1e6 * x / t["steps"][0] for x in t["bare"]]
-            table.add(f"{name} ({t['steps'][0]} steps)", spread(per_step, "us/step", 1),
-                      spread(bare_step, "us/step", 1), ratios(t["loop"], t["bare"]),
+            per_step = {key: [1e6 * x / t["steps"][0] for x in t[key]]
+                        for key in ("loop", "bare", "replay")}
+            table.add(f"{name} ({t['steps'][0]} steps)", spread(per_step["loop"], "us/step", 1),
+                      spread(per_step["bare"], "us/step", 1), ratios(t["loop"], t["bare"]),
+                      spread(per_step["replay"], "us/step", 1), ratios(t["loop"], t["replay"]),
                       spread(t["run"], "s"))
     emit(__file__, __doc__, [table], markdown)
 
