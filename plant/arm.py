@@ -53,7 +53,7 @@ def _state_packer(n: int):
     index for this n (struct.pack_into's arguments spelled out): three times cheaper a step
     than unzipping the tuples."""
     values = ", ".join(f"states[{j}][{i}]" for i in (0, 1) for j in range(n))
-    return eval(f"lambda out, states: pack(out, 0, {values})",  # noqa: S307 - our own text
+    return eval(f"lambda out, states: pack(out, 0, {values})",  # text made here, of n alone
                 {"pack": struct.Struct(f"{2 * n}d").pack_into})
 
 

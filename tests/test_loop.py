@@ -107,6 +107,28 @@ def test_a_controller_refusing_mid_run_ends_it_there(tmp_path, monkeypatch, plan
     assert summary.steps == read(scenario.output).q.shape[0] == 437
 
 
+def test_a_torque_that_is_not_finite_ends_the_pybullet_run_with_the_plants_refusal(
+        tmp_path, monkeypatch):
+    """loop.c's PyBullet step checks the torque the plant is to step on (with Jacobi coupling
+    the one held from the last exchange, poisoned here after step 300) before the plant
+    steps, and the run ends with the plant's own refusal, the steps before it logged."""
+    from vic.cosim.loop import Loop
+
+    scenario = _scenario(tmp_path, "pybullet", "give_water",
+                         overrides=['plant.coupling="jacobi"'])
+    real = Loop.exchange
+
+    def exchange(self, k, paused, row):
+        done = real(self, k, paused, row)
+        if k == 300:
+            self.held[2] = np.inf
+        return done
+    monkeypatch.setattr(Loop, "exchange", exchange)
+    summary = run(scenario)
+    assert summary.stop_reason.startswith("error: tau must be 7 finite torques")
+    assert summary.steps == read(scenario.output).q.shape[0] == 301
+
+
 def test_the_plant_fmu_refusing_mid_run_ends_it_there(tmp_path, monkeypatch):
     scenario = _scenario(tmp_path, "fmu", "give_water")
     real = Script.wrench

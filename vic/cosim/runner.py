@@ -333,7 +333,7 @@ def _pybullet_steps(scenario: Scenario, wam, row_of, torque: np.ndarray):
             if clipped < 0:
                 if clipped == -1:  # the controller refused
                     return j, None
-                try:  # a torque that is not finite: the plant's own refusal says so
+                try:  # a torque that is not finite: the plant's own check raises, and says so
                     wam.step(c.held if jacobi else torque)
                 except ValueError as exc:
                     return j, exc
