@@ -59,7 +59,7 @@ class Keep:
 def logged(setup, out: Path) -> tuple[float, float]:
     scenario = setup.scenario
     recorder = Recorder(out, writer_init(scenario, Script(scenario)), {"step": repr(scenario.step)},
-                        tally=Tally(scenario, Script(scenario)))  # in the writer, as vic-run's
+                        tally=Tally(scenario, Script(scenario)), tally_in_writer=True)  # as vic-run's
     start = time.perf_counter()
     outcome = runner.simulate(setup, recorder)
     recorder.close({"stop_reason": outcome.stop_reason})

@@ -13,13 +13,14 @@ from vic.logs.reader import read
 from vic.model import cached, robot as description
 
 
-def _recorder(path, on_chunk=None):
+def _recorder(path, on_chunk=None, **tally):
     links, link_frames = cached.link_frames()
     return R.Recorder(path, {
         "urdf": description.URDF_PATH.read_text(), "joint_names": list(description.JOINT_NAMES),
         "base_link": description.BASE_LINK, "step_ns": 1_000_000, "step": 1e-3, "mode": 1,
         "links": links, "link_frames": link_frames, "ellipsoid_scale": 1e-4,
-        "obstacles": [], "script": None, "pushes": []}, {"step": "0.001"}, on_chunk=on_chunk)
+        "obstacles": [], "script": None, "pushes": []}, {"step": "0.001"}, on_chunk=on_chunk,
+        **tally)
 
 
 def _fill(recorder, steps):
@@ -113,12 +114,7 @@ def test_a_failing_tally_is_reported_and_leaves_no_summary(tmp_path, monkeypatch
 
         def add(self, start, rows):
             raise ValueError("cannot tally this")
-    links, link_frames = cached.link_frames()
-    recorder = R.Recorder(tmp_path / "tally.mcap", {
-        "urdf": description.URDF_PATH.read_text(), "joint_names": list(description.JOINT_NAMES),
-        "base_link": description.BASE_LINK, "step_ns": 1_000_000, "step": 1e-3, "mode": 1,
-        "links": links, "link_frames": link_frames, "ellipsoid_scale": 1e-4,
-        "obstacles": [], "script": None, "pushes": []}, {"step": "0.001"}, tally=Failing())
+    recorder = _recorder(tmp_path / "tally.mcap", tally=Failing(), tally_in_writer=True)
     with pytest.raises(R.LogWriteError, match="cannot tally this"):
         _fill(recorder, 3 * R.CHUNK)
         recorder.close({"stop_reason": "completed"})

@@ -56,7 +56,7 @@ typedef struct {
     const double *zeros; /* (2N) what the controller is given at step 0 from zero */
     double step;      /* s */
     double *held;     /* (N) Jacobi: the torque of the last exchange */
-    double *applied;  /* (N) the torque the plant FMU applied in the last step */
+    double *applied;  /* (N) the torque the plant applied (clipped) in the last step */
     long long pending; /* loop_pybullet: the step whose doStep is still to make, or -1 */
     int failed;       /* 1 controller, 2 plant: which unit refused (worse than a warning) */
     /* loop_pybullet: the joint state (2N) the caller read, the block's scripted inputs

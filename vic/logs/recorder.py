@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import mmap
 import multiprocessing
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -37,12 +38,17 @@ class Recorder:
     needs besides the rows (vic/workflows/run.py), including `script(start, stop)`, the
     obstacles' centres and activity of those steps; `metadata` is what the log's metadata
     holds however the run ends. `on_chunk(start, rows)` sees every chunk of rows as it is
-    handed over. `tally` (vic.cosim.summary.Tally), if given, adds every chunk in the writer
-    process, off the loop, and close() returns its summary."""
+    handed over. `tally` (vic.cosim.summary.Tally), if given, adds every chunk, in the writer
+    process if `tally_in_writer` (off the loop) or else in this one, and close() returns its
+    summary."""
 
-    def __init__(self, path: Path, init: dict, metadata: dict, on_chunk=None, tally=None):
+    def __init__(self, path: Path, init: dict, metadata: dict, on_chunk=None, tally=None,
+                 tally_in_writer: bool = False):
         self.width = layout(len(init["joint_names"])).width
-        self._init = dict(init, path=str(path), metadata=metadata, tally=tally)
+        self._path = path
+        self._tally = None if tally_in_writer else tally  # this process's, or None
+        self._init = dict(init, path=str(path), metadata=metadata,
+                          tally=tally if tally_in_writer else None)
         # Anonymous shared memory: the forked writer sees the same pages, and nothing is
         # left behind to clean up, whatever way the run ends.
         self._memory = mmap.mmap(-1, RING * CHUNK * self.width * 8)
@@ -86,6 +92,8 @@ class Recorder:
         n = self._count
         if n:  # the counts move first: a chunk is never handed over twice
             message = ("chunk", self._start, self._chunks % RING, n)
+            if self._tally is not None:
+                self._tally.add(self._start, self._rows[:n])
             if self._on_chunk is not None:
                 self._on_chunk(self._start, self._rows[:n])
             self._chunks += 1
@@ -133,11 +141,15 @@ class Recorder:
         except LogWriteError:
             pass  # the writer's last reply says it again
         error, summary = "", None
+        if self._tally is not None:  # else the writer's, if it has one
+            summary = self._tally.summary(self._path, metadata["stop_reason"], wall_time)
+            metadata = dict(metadata, summary=asdict(summary))
         try:
             self._send(("close", metadata, wall_time))
             while (message := self._receive()) == "encoded" or message[0] != "closed":
                 pass
-            _, error, summary = message
+            _, error, written = message
+            summary = summary or written
         except LogWriteError as exc:
             error = str(exc)
         self._process.join()

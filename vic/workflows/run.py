@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -102,16 +101,6 @@ def record(setup: runner.Setup, output: Path, *, gui: bool = False, progress=Non
     chunk of rows, as the summary's tally does (vic.logs.recorder)."""
     scenario, fmi = setup.scenario, setup.fmi
     script = Script(scenario)
-    tally = setup.tally(script)
-    # The summary's tally runs in the process that waits for the other: PyBullet's loop is
-    # the slower, so the writer tallies; the plant FMU's loop waits for the writer, so it does.
-    in_writer = setup.plant_fmu is None
-
-    def chunk(start, rows):
-        if not in_writer:
-            tally.add(start, rows)
-        if on_chunk is not None:
-            on_chunk(start, rows)
     # The recorder forks its writer now, before the FMU and PyBullet are loaded.
     metadata = {
         "scenario": scenario.text, "scenario_path": str(scenario.path),
@@ -125,19 +114,16 @@ def record(setup: runner.Setup, output: Path, *, gui: bool = False, progress=Non
     if scenario.overrides:  # vic-run run --set: the scenario text above has them applied
         metadata["overrides"] = json.dumps(list(scenario.overrides))
     reference = load_schedule(setup.schedule).ref_pos
+    # The summary's tally runs in the process that waits for the other: PyBullet's loop is
+    # the slower, so the writer tallies; the plant FMU's loop waits for the writer, so it does.
     recorder = Recorder(output, writer_init(scenario, script, reference), metadata,
-                        on_chunk=chunk, tally=tally if in_writer else None)
+                        on_chunk=on_chunk, tally=setup.tally(script),
+                        tally_in_writer=setup.plant_fmu is None)
     if stop is not None:
         stop.deferred = True  # from now on a signal ends the loop, and the log is finished
     outcome = runner.Outcome("crashed", 0.0)  # what the log says if the loop itself fails
     try:
         outcome = runner.simulate(setup, recorder, gui=gui, progress=progress, stop=stop)
     finally:
-        recorder.flush()  # the last steps reach the tally too
-        ending = {"stop_reason": outcome.stop_reason}
-        if in_writer:
-            summary = recorder.close(ending, outcome.wall_time)
-        else:
-            summary = tally.summary(output, outcome.stop_reason, outcome.wall_time)
-            recorder.close({**ending, "summary": asdict(summary)})
+        summary = recorder.close({"stop_reason": outcome.stop_reason}, outcome.wall_time)
     return summary
