@@ -78,18 +78,26 @@ def test_the_arms_clearance_is_pybullets_on_the_shipped_robots(name, law):
     assert vic.min() < 0 if law == "paper" else vic.min() > 0.005
 
 
-def test_a_users_mesh_links_and_a_held_glass_are_measured_as_pybullet_does(tmp_path):
+READY = [0.1, -0.4, 0.3, 0.8, -0.2, 0.5, 0.1]
+
+
+def _mesh_arm(tmp_path):
+    """A user's URDF whose links are OBJ meshes, holding a tilted glass, and one ball."""
     (tmp_path / "meshes").mkdir()
     (tmp_path / "meshes" / "cube.obj").write_text(CUBE)
     (tmp_path / "arm.urdf").write_text(_with_meshes(arm_urdf(7, seed=7), "meshes/cube.obj"))
-    ready = [0.1, -0.4, 0.3, 0.8, -0.2, 0.5, 0.1]
     path = tmp_path / "s.toml"
     path.write_text(f'duration = 1.0\n[robot]\nurdf = "arm.urdf"\nbase_link = "base"\n'
-                    f'tool_link = "tool"\nready = {ready}\n[controller]\nmode = 0\n'
+                    f'tool_link = "tool"\nready = {READY}\n[controller]\nmode = 0\n'
                     '[scene]\nglass = true\nglass_radius = 0.03\nglass_height = 0.1\n'
                     'glass_axis = [0.6, 0.0, 0.8]\n'
                     '[[obstacles]]\nname = "ball"\nradius = 0.05\nposition = [0.0, 0.0, 0.0]\n')
-    scenario = load(path)
+    return load(path)
+
+
+def test_a_users_mesh_links_and_a_held_glass_are_measured_as_pybullet_does(tmp_path):
+    scenario = _mesh_arm(tmp_path)
+    ready = READY
     arm = ArmClearance(scenario)
     assert arm.names[-1] == geometry.GLASS and {s.kind for s in arm.shapes} == {"hull", "cylinder"}
     plant = ArmPlant(robot=scenario.robot, q0=ready)
@@ -101,6 +109,34 @@ def test_a_users_mesh_links_and_a_held_glass_are_measured_as_pybullet_does(tmp_p
     vic, part = arm.measure(q, centres)
     assert np.abs(vic - _pybullet(scenario, q, centres)).max() < 1e-3
     assert geometry.GLASS in {arm.names[p] for p in part.ravel()}
+
+
+@pytest.mark.parametrize("name", ["one_obstacle", "two_obstacles", "one_obstacle_panda",
+                                  "mesh arm"])
+def test_the_c_measure_is_the_numpy_geometrys(name, tmp_path):
+    """clearance.c against vic.model.geometry's numpy, written independently: every shape
+    kind (the WAM's spheres and cylinders and glass, the Panda's boxes, a user's hulls),
+    spheres around the hand, inside shapes and out."""
+    scenario = _mesh_arm(tmp_path) if name == "mesh arm" else load(name)
+    arm = ArmClearance(scenario)
+    rng = np.random.default_rng(3)
+    q = np.asarray(scenario.robot.ready) + rng.normal(0, 0.8, (400, arm.n_joints))
+    hand = geometry.link_poses(arm.links, q)[scenario.robot.tool_link][1]
+    k = len(scenario.obstacles)
+    centres = hand[:, None, :] + rng.uniform(-0.3, 0.3, (400, k, 3))
+    best, which = arm.measure(q, centres)
+    reference, _ = geometry.distances(arm.shapes, geometry.link_poses(arm.links, q), centres,
+                                      arm.radii)
+    assert (best < 0).any() and (best > 0).any()
+    np.testing.assert_allclose(best, reference, rtol=0, atol=1e-12)
+    # the part named is one whose own distance is the smallest (equal ones: either)
+    for s in set(which.ravel()):
+        at = which == s
+        own, _ = geometry.distances([arm.shapes[s]], geometry.link_poses(arm.links, q[at.any(1)]),
+                                    centres[at.any(1)], arm.radii)
+        np.testing.assert_allclose(own[at[at.any(1)]], best[at], rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="expected"):
+        arm.measure(q[:, :3], centres)
 
 
 def test_the_summary_the_log_and_a_sweep_report_the_arms_clearance(tmp_path):
