@@ -46,8 +46,7 @@ def _python_rows(setup, steps: int) -> np.ndarray:
     controller = FmuController(setup.fmu, setup.fmi, runner.fmu_parameters(scenario))
     plant = runner._plant(setup, gui=False)
     controller.input("obstacle.radius")[:] = script.radii
-    centres, active, pauses = script.steps(0, steps)
-    changed = script.flag_changes(0, steps)
+    centres, active, pauses, changed = script.steps_and_changes(0, steps)
     rows = np.zeros((steps, row_of.width))
     for k in range(steps):
         qdq = plant.state_vector()

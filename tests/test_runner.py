@@ -176,3 +176,24 @@ def test_the_tcp_trail_is_the_logged_tcp_path_after_the_ring_wraps(tmp_path):
         step = ns // round(scenario.step * 1e9)
         steps = np.arange(step, -1, -T.TRAIL_STEP)[:T.TRAIL_POINTS][::-1]
         assert np.array_equal(np.array(points), log.ee_pos[steps]), ns
+
+
+def test_the_scripts_flag_changes_are_the_same_block_by_block(tmp_path):
+    """A pause and an obstacle that appears and disappears: the steps whose Boolean inputs
+    change, found block by block as the runner asks for them, are the whole run's."""
+    from vic.cosim.script import Script
+
+    path = tmp_path / "s.toml"
+    path.write_text('duration = 2.0\n[controller]\nmode = 0\n'
+                    '[[pauses]]\nstart = 0.5\nduration = 0.25\n'
+                    '[[obstacles]]\nname = "ball"\nradius = 0.05\nposition = [0.5, 0.0, 0.5]\n'
+                    'appear = 0.3\ndisappear = 1.2\n')
+    script = Script(load(path))
+    _, active, paused = script.steps(0, 2000)
+    flags = np.column_stack([paused, active])
+    by_hand = np.r_[True, np.any(flags[1:] != flags[:-1], axis=1)]
+    assert np.flatnonzero(by_hand).tolist() == [0, 300, 500, 750, 1200]
+    blocks = [script.steps_and_changes(k, min(k + 300, 2000)) for k in range(0, 2000, 300)]
+    np.testing.assert_array_equal(np.concatenate([b[3] for b in blocks]), by_hand)
+    np.testing.assert_array_equal(np.concatenate([b[1] for b in blocks]), active)
+    np.testing.assert_array_equal(np.concatenate([b[2] for b in blocks]), paused)

@@ -213,7 +213,7 @@ def block_inputs(controller: FmuController, script: Script, first: int, stop: in
                  mouth_moves_input: bool) -> Block:
     """The controller's inputs at steps first <= k < stop: its present values (parameters of
     the run, radii, the mouth's start) with the script's obstacles, pauses and mouth."""
-    centres, active, pauses = script.steps(first, stop)
+    centres, active, pauses, changed = script.steps_and_changes(first, stop)
     mouths = script.mouth(first, stop)
     reals = np.tile(controller.inputs, (stop - first, 1))
     flags = np.tile(controller.bools.astype(np.uint8), (stop - first, 1))
@@ -225,7 +225,7 @@ def block_inputs(controller: FmuController, script: Script, first: int, stop: in
     if mouths is not None and mouth_moves_input:
         for axis, name in enumerate("xyz"):
             reals[:, controller.input_index[f"mouth.{name}"]] = mouths[:, axis:axis + 1]
-    return Block(first, reals, flags, script.flag_changes(first, stop).astype(np.uint8),
+    return Block(first, reals, flags, changed.astype(np.uint8),
                  pauses.astype(np.uint8), centres, active, mouths, script.wrench(first, stop))
 
 

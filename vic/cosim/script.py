@@ -58,10 +58,12 @@ class Script:
             paused |= (t >= p.start) & (t < p.start + p.duration)
         return centres, active, paused
 
-    def flag_changes(self, start: int, stop: int) -> np.ndarray:
-        """(n,) bool: at step k, a pause or activity flag differs from step k - 1 (or k = 0)."""
-        _, active, paused = self.steps(max(start - 1, 0), stop)
+    def steps_and_changes(self, start: int, stop: int):
+        """`steps`, and (n,) bool: at step k a pause or activity flag differs from step k - 1
+        (or k = 0), from one evaluation of the script."""
+        lead = 1 if start > 0 else 0
+        centres, active, paused = self.steps(start - lead, stop)
         flags = np.column_stack([paused, active])
         changed = np.ones(len(flags), bool)
         changed[1:] = np.any(flags[1:] != flags[:-1], axis=1)
-        return changed[1:] if start > 0 else changed
+        return centres[lead:], active[lead:], paused[lead:], changed[lead:]

@@ -83,11 +83,13 @@ class Summary:
 def orientation_error(quat: np.ndarray, ref: np.ndarray) -> np.ndarray:
     """(n, 3) the law's orientation error 2 s vec(Q_d Q^-1) (vic.model.quaternion.pose_error),
     s the sign of the product's scalar part, for (n, 4) unit quaternions w, x, y, z."""
-    w1, v1 = ref[:, :1], ref[:, 1:]
-    w2, v2 = quat[:, :1], -quat[:, 1:]  # the inverse of a unit quaternion
-    w = w1 * w2 - np.sum(v1 * v2, axis=1, keepdims=True)
-    v = w1 * v2 + w2 * v1 + np.cross(v1, v2)
-    return 2 * np.where(w < 0, -1.0, 1.0) * v
+    w1, x1, y1, z1 = ref.T
+    w2, x2, y2, z2 = quat[:, 0], -quat[:, 1], -quat[:, 2], -quat[:, 3]  # the inverse
+    w = w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2
+    v = np.column_stack([w1 * x2 + w2 * x1 + y1 * z2 - z1 * y2,  # w1 v2 + w2 v1 + v1 x v2
+                         w1 * y2 + w2 * y1 + z1 * x2 - x1 * z2,
+                         w1 * z2 + w2 * z1 + x1 * y2 - y1 * x2])
+    return np.where(w < 0, -2.0, 2.0)[:, None] * v
 
 
 # The middle of the demonstrations' drinking (phases 0.4 to 0.7 of the reference), past the
@@ -114,7 +116,8 @@ class Tally:
         self.arm_clearance: dict[str, tuple[float, str]] = {}  # obstacle -> (m, part)
         solid = [ob.name for ob in scenario.obstacles if ob.solid]
         self.contacts, self.peak = dict.fromkeys(solid, 0), dict.fromkeys(solid, 0.0)
-        self.energy, self.last_k = 0.0, None  # J; the last row's K_P blocks (2, 3, 3)
+        self.energy, self.last_k = 0.0, None  # J; the last row's K_P blocks (18,)
+        self.stiffness = np.r_[self.row["stiffness_pos"], self.row["stiffness_ori"]]
 
     def add(self, start: int, rows: np.ndarray) -> None:
         """Rows (n, width) of steps start .. start + n - 1."""
@@ -173,14 +176,13 @@ class Tally:
         """The sum over the rows of 1/2 e^T (K_k - K_k-1) e_k: the energy a changing stiffness
         puts into its spring at the pose error e_k (position and orientation blocks)."""
         row = self.row
-        k = np.stack([rows[:, row["stiffness_pos"]].reshape(-1, 3, 3),
-                      rows[:, row["stiffness_ori"]].reshape(-1, 3, 3)], axis=1)
-        before = np.concatenate([k[:1] if self.last_k is None else self.last_k[None], k[:-1]])
+        k = rows[:, self.stiffness]  # (n, 18): both 3 x 3 blocks
+        change = np.diff(k, axis=0, prepend=k[:1] if self.last_k is None else self.last_k[None])
         self.last_k = k[-1].copy()
-        e = np.stack([rows[:, row["ref_pos"]] - rows[:, row["ee_pos"]],
-                      orientation_error(rows[:, row["ee_quat"]], rows[:, row["ref_quat"]])],
-                     axis=1)
-        return float(0.5 * np.einsum("nbi,nbij,nbj->", e, k - before, e))
+        e = np.hstack([rows[:, row["ref_pos"]] - rows[:, row["ee_pos"]],
+                       orientation_error(rows[:, row["ee_quat"]], rows[:, row["ref_quat"]])])
+        e = e.reshape(-1, 2, 3)
+        return float(0.5 * np.einsum("nbi,nbij,nbj->", e, change.reshape(-1, 2, 3, 3), e))
 
     def summary(self, output: Path, reason: str, wall: float) -> Summary:
         scenario, n = self.scenario, max(self.steps, 1)
