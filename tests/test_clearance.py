@@ -216,3 +216,23 @@ def test_a_robot_without_collision_shapes_has_no_arm_clearance(tmp_path):
     assert ArmClearance.of(load(path)) is None  # the summary then gives the TCP's alone
     assert ArmClearance.of(load("give_water")) is None  # and so does a run without obstacles
     assert ArmClearance.of(load("one_obstacle")) is not None
+
+
+def test_contacts_are_read_every_step_unless_every_collision_shape_is_measured(tmp_path):
+    """The PyBullet loop skips contact reads by the measured clearance only when the measure
+    holds every collision shape of the URDF: a table on a link above the chain's base (which
+    PyBullet collides, vic does not measure) makes it read every step."""
+    from vic.cosim import runner
+
+    scenario = _mesh_arm(tmp_path)
+    assert ArmClearance(scenario).covers(scenario.robot.description)
+    clearance, radii, near = runner._solids(scenario)
+    assert clearance is not None and radii == [0.05] and near == runner.CONTACT_NEAR
+    table = ('<link name="world"><collision><geometry><box size="1 1 0.02"/></geometry>'
+             '</collision></link>')
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(urdf.read_text().replace('<link name="world"/>', table))
+    scenario = load(tmp_path / "s.toml")
+    assert not ArmClearance(scenario).covers(scenario.robot.description)
+    assert runner._solids(scenario)[0] is None  # not measured: every step's contacts read
+    assert runner._solids(load("give_water")) is None  # no solid obstacle: none read

@@ -166,3 +166,34 @@ def test_fmus_in_kept_folders_serve_the_next_run_the_same(tmp_path):
                   if key[0] in {str(f.resolve()) for f in folders}}
         assert spares == {"controller": 1, "plant": 1}  # one object each, back after the run
     assert runs[0].kept.tobytes() == runs[1].kept.tobytes()
+
+
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_contacts_read_only_near_a_solid_obstacle_are_those_read_every_step(
+        tmp_path, monkeypatch, coupling):
+    """The PyBullet loop reads a step's contacts only where the whole arm's clearance from a
+    solid obstacle (vic/cosim/clearance.c, after the step) is below runner.CONTACT_NEAR: the
+    rows are those of reading them at every step, bit for bit, through the arm's touching the
+    ball (one_obstacle_solid, from 1.23 s), with far fewer reads."""
+    from vic.plant.arm import ArmPlant
+
+    scenario = dataclasses.replace(_scenario(tmp_path, "pybullet", "one_obstacle_solid", 2.0),
+                                   coupling=coupling)
+    setup = runner.prepare(scenario, 3, scenario.output)
+    width = layout().width
+    reads = []
+    force = ArmPlant.contact_force
+    monkeypatch.setattr(ArmPlant, "contact_force",
+                        lambda plant, name: reads.append(name) or force(plant, name))
+    gated = Keep(2000, width)
+    assert runner.simulate(setup, gated).stop_reason == "completed"
+    gated_reads = len(reads)
+    solids = runner._solids
+    monkeypatch.setattr(runner, "_solids", lambda s: (None, *solids(s)[1:]))  # not measured
+    every = Keep(2000, width)
+    assert runner.simulate(setup, every).stop_reason == "completed"
+    assert len(reads) - gated_reads == 2000  # every step read
+    contact = layout()["contact"]
+    assert (every.kept[:, contact] > 0).any(axis=1).sum() > 300  # it touches
+    np.testing.assert_array_equal(gated.kept.view(np.uint64), every.kept.view(np.uint64))
+    assert gated_reads < 1200  # far from the ball until it nears it

@@ -19,8 +19,8 @@ import numpy as np
 
 from vic import resources
 from vic.controller.export import CSources, build_binary
-from vic.model.geometry import GLASS, HULL_MARGIN, Shape, Tree, collision_shapes, glass, \
-    transform, tree
+from vic.model.geometry import GLASS, HULL_MARGIN, Shape, Tree, collision_shapes, \
+    count_collisions, glass, transform, tree
 from vic.scenario import Scenario
 
 CLEARANCE = CSources("vic_clearance", ("clearance.c",), (), (), wrapped=False)
@@ -75,6 +75,16 @@ class ArmClearance:
         self._arm = _Arm(self.n_joints, len(names), *(a.ctypes.data for a in frames),
                          len(self.shapes), *(a.ctypes.data for a in shapes), HULL_MARGIN,
                          self._work.ctypes.data)
+
+    def c_measure(self) -> tuple[int, int]:
+        """The addresses of clearance.c's clearance_measure and of this arm's struct, for C
+        callers (vic/cosim/loop.c); valid while this object lives."""
+        return (ctypes.cast(_measure(), c_void_p).value, ctypes.addressof(self._arm))
+
+    def covers(self, description: str) -> bool:
+        """Whether the measured shapes are every collision shape of the URDF text
+        `description` (none hangs off a link outside the chain's tree)."""
+        return len([s for s in self.names if s != GLASS]) == count_collisions(description)
 
     def measure(self, q: np.ndarray, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """At joint angles q (n, N) with the obstacles' centres (n, k, 3): the arm's clearance

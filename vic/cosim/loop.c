@@ -14,15 +14,23 @@
  *                    inputs, the outputs, the row's controller fields and the clipped
  *                    torque, in one call (Jacobi: the inputs, then loop_exchange after the
  *                    plant's step), the inputs of a block set once by loop_inputs;
+ *   loop_near        after the PyBullet plant's step: whether the arm may touch a solid
+ *                    obstacle (the whole arm's clearance, so its contacts need reading);
  *   loop_finish      the last step's doStep.
  */
 #include <math.h>
 #include <stdbool.h>
 #include <stddef.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "fmi2FunctionTypes.h"
 #include "fmi3FunctionTypes.h"
+
+/* vic/cosim/clearance.c's clearance_measure: the whole arm's clearance from spheres. */
+typedef void (*Measure)(const void *arm, size_t n, const double *q, size_t k,
+                        const double *centres, const double *radii, double *best,
+                        int64_t *which);
 
 /* Any FMI function, cast to its own type where it is called. */
 typedef void (*Function)(void);
@@ -64,6 +72,14 @@ typedef struct {
     const double *state, *script;
     const unsigned char *flags, *changed, *paused;
     int clipped;
+    /* loop_near: the solid obstacles, measured from the joint state to tell the caller
+     * whether the arm can be touching one (measure NULL: not measured, always) */
+    Measure measure;
+    const void *arm;        /* measure's arm */
+    size_t n_solid;
+    const double *solid_centres; /* the block's (n, n_solid, 3) m (loop_inputs) */
+    const double *solid_radii;   /* (n_solid) m */
+    double near;            /* m: a clearance below it may be a touch */
 } Loop;
 
 enum { OK = 0, FAILED = 1 };
@@ -233,13 +249,31 @@ size_t loop_block(Loop *L, long long first, size_t n, const double *script,
     return n;
 }
 
-/* The block of scripted inputs loop_pybullet takes its steps' inputs from (as loop_block's). */
+/* The block of scripted inputs loop_pybullet takes its steps' inputs from (as loop_block's),
+ * and the solid obstacles' centres (n, n_solid, 3) m at its steps (NULL without any). */
 void loop_inputs(Loop *L, const double *script, const unsigned char *flags,
-                 const unsigned char *changed, const unsigned char *paused) {
+                 const unsigned char *changed, const unsigned char *paused,
+                 const double *solid_centres) {
     L->script = script;
     L->flags = flags;
     L->changed = changed;
     L->paused = paused;
+    L->solid_centres = solid_centres;
+}
+
+/* Whether the arm, at the joint state the caller read into `state` after the plant's step of
+ * row b of the block, may be touching a solid obstacle: its clearance from one (every
+ * collision shape, clearance.c) is below `near`, or it is not measured. 1 or 0. */
+int loop_near(const Loop *L, size_t b) {
+    if (L->n_solid == 0) return 0;
+    if (L->measure == NULL) return 1;
+    double best[L->n_solid];
+    int64_t which[L->n_solid];
+    L->measure(L->arm, 1, L->state, L->n_solid, L->solid_centres + 3 * L->n_solid * b,
+               L->solid_radii, best, which);
+    for (size_t o = 0; o < L->n_solid; o++)
+        if (!(best[o] >= L->near)) return 1;
+    return 0;
 }
 
 /* The controller's part of step k (row b of the block of loop_inputs), the PyBullet plant

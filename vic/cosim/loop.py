@@ -50,7 +50,9 @@ class _Loop(ctypes.Structure):
                 ("step", c_double), ("held", c_void_p),
                 ("applied", c_void_p), ("pending", c_longlong), ("failed", c_int),
                 *((f, c_void_p) for f in ("state", "script", "flags", "changed", "paused")),
-                ("clipped", c_int)]
+                ("clipped", c_int), ("measure", c_void_p), ("arm", c_void_p),
+                ("n_solid", c_size_t), ("solid_centres", c_void_p), ("solid_radii", c_void_p),
+                ("near", c_double)]
 
 
 def unit(fmu, fmi: int, real: tuple, bools: tuple = (None, None, None, None)) -> Unit:
@@ -82,12 +84,14 @@ def library() -> tuple[ctypes.CDLL, ctypes.PyDLL]:
     pointer = c_void_p
     lib.loop_block.argtypes = [pointer, c_longlong, c_size_t, *[pointer] * 6]
     lib.loop_block.restype = c_size_t
-    lib.loop_inputs.argtypes = [pointer] * 5
+    lib.loop_inputs.argtypes = [pointer] * 6
     lib.loop_inputs.restype = None
     per_step.loop_pybullet.argtypes = [pointer, c_longlong, c_size_t, pointer]
     per_step.loop_exchange.argtypes = [pointer, c_longlong, c_int, pointer]
+    per_step.loop_near.argtypes = [pointer, c_size_t]
     lib.loop_finish.argtypes = [pointer]
-    for f in (per_step.loop_pybullet, per_step.loop_exchange, lib.loop_finish):
+    for f in (per_step.loop_pybullet, per_step.loop_exchange, per_step.loop_near,
+              lib.loop_finish):
         f.restype = c_int
     return lib, per_step
 
@@ -96,10 +100,13 @@ class Loop:
     """The step of a run in C: the controller `controller` (its Unit) and, if not None, the
     plant FMU `plant` (its Unit, peak torques (N,) N m); rows of layout `row`; state_at and
     tau_at: where q, dq start in the controller's real inputs and tau in its outputs;
-    `coupling` one of vic.scenario.COUPLINGS."""
+    `coupling` one of vic.scenario.COUPLINGS. With the PyBullet plant and solid obstacles,
+    `solids` is (clearance, radii (k,) m, near m): `near` then measures the arm's clearance
+    from them (a vic.cosim.clearance.ArmClearance's, or None: not measured, every step may
+    touch) and says whether it is below `near`."""
 
     def __init__(self, controller: Unit, plant: Unit | None, peak_torque, row: RowLayout, *,
-                 state_at: int, tau_at: int, step: float, coupling: str):
+                 state_at: int, tau_at: int, step: float, coupling: str, solids=None):
         n = row.n_joints
         self._peak = np.ascontiguousarray(peak_torque, float)
         self.held = np.zeros(n)  # Jacobi: the torque the plant steps on
@@ -115,6 +122,14 @@ class Loop:
                         self._zeros.ctypes.data, step,
                         self.held.ctypes.data, self.applied.ctypes.data, -1, 0,
                         self.state.ctypes.data)
+        self._solids = solids  # the clearance's struct lives as long as the loop
+        if solids is not None:
+            clearance, radii, near = solids
+            self._solid_radii = np.ascontiguousarray(radii, float)
+            self._c.n_solid, self._c.near = len(radii), near
+            self._c.solid_radii = self._solid_radii.ctypes.data
+            if clearance is not None:
+                self._c.measure, self._c.arm = clearance.c_measure()
         self._lib, self._per_step = library()
         self._ref = ctypes.addressof(self._c)
         self.pybullet_step = functools.partial(self._per_step.loop_pybullet, self._ref)
@@ -123,6 +138,10 @@ class Loop:
         it read in `state` and `row` the address of the step's row (loop.c's
         loop_pybullet): 1 if the torque was clipped at the peak torques, 0 if not, -1 if
         the controller refused, -2 if the torque is not finite."""
+        self.near = functools.partial(self._per_step.loop_near, self._ref)
+        """near(b): after the plant's step of the block's row b, with its joint state read
+        into `state`: 1 if the arm may touch a solid obstacle (its clearance from one is
+        below `solids`' near, or not measured), else 0 (loop.c's loop_near)."""
 
     @property
     def failed(self) -> str:
@@ -141,11 +160,13 @@ class Loop:
                                     rows.ctypes.data)
 
     def inputs(self, script: np.ndarray, flags: np.ndarray, changed: np.ndarray,
-               paused: np.ndarray) -> None:
-        """The scripted inputs pybullet_step takes its steps' from, as `block` takes them;
-        they must live until the last of those steps."""
+               paused: np.ndarray, solid_centres: np.ndarray | None = None) -> None:
+        """The scripted inputs pybullet_step takes its steps' from, as `block` takes them,
+        and the solid obstacles' centres (n, k, 3) m, C-contiguous; they must live until
+        the last of those steps."""
         self._lib.loop_inputs(self._ref, *(a.ctypes.data for a in (script, flags, changed,
-                                                                    paused)))
+                                                                    paused)),
+                              None if solid_centres is None else solid_centres.ctypes.data)
 
     def exchange(self, k: int, paused: bool, row: int) -> bool:
         """Jacobi, after the plant's step k (loop.c's loop_exchange). False if refused."""

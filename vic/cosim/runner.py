@@ -31,6 +31,7 @@ import numpy as np
 from vic import cache, numbers, outputs
 from vic.controller.export import export
 from vic.cosim.fmu import FmuController
+from vic.cosim.clearance import ArmClearance
 from vic.cosim.loop import Loop
 from vic.cosim.row import layout
 from vic.cosim.script import Script
@@ -47,6 +48,10 @@ from vic.stop import Stopped, StopRequest
 CHUNK = 500  # steps the script is computed for at a time
 OBSTACLES_EVERY = 20  # steps between moves of the plant's ghost (visual) obstacle spheres
 AWAY = np.array([0.0, 0.0, -50.0])  # m: where a solid obstacle waits while it is not there
+# m: the arm's clearance from a solid obstacle, after a step, below which PyBullet's contacts
+# of the step are read (above it they are none): it touches at clearances of 0.03 mm and
+# less (one_obstacle_solid), vic's and PyBullet's distances agree to 0.4 mm
+CONTACT_NEAR = 0.01
 
 
 @dataclass(frozen=True)
@@ -252,7 +257,7 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
         c = Loop(controller.unit(), wam.unit() if fmu_plant else None,
                  wam.peak_torque, row_of, state_at=controller.state_at,
                  tau_at=controller.tau_at, step=scenario.step,
-                 coupling=scenario.coupling)
+                 coupling=scenario.coupling, solids=None if fmu_plant else _solids(scenario))
         steps = _fmu_plant_steps if fmu_plant else _pybullet_steps(scenario, wam, row_of,
                                                                     controller.out("tau"))
         conditioned = bool(mouth_inputs(scenario))  # the moving mouth goes into the FMU
@@ -297,6 +302,20 @@ def _fmu_plant_steps(c: Loop, block: Block, i: int, rows: np.ndarray, stopping):
                    block.paused[i:], wrench, rows), None
 
 
+def _solids(scenario: Scenario):
+    """vic.cosim.loop.Loop's `solids`: the whole arm's clearance from the solid obstacles,
+    which tells the PyBullet loop the steps whose contacts need reading (or None without a
+    solid obstacle; a clearance of None, every step, if some collision shape of the URDF is
+    not measured)."""
+    solid = [ob for ob in scenario.obstacles if ob.solid]
+    if not solid:
+        return None
+    clearance = ArmClearance.of(scenario)
+    if clearance is not None and not clearance.covers(scenario.robot.description):
+        clearance = None
+    return clearance, [ob.radius for ob in solid], CONTACT_NEAR
+
+
 def _pybullet_steps(scenario: Scenario, wam, row_of, torque: np.ndarray):
     """The steps with the PyBullet plant: the controller's part of each in C (vic.cosim.loop),
     the plant's and the scene's in Python. A function of (loop, block, i, rows, stop) that
@@ -313,17 +332,19 @@ def _pybullet_steps(scenario: Scenario, wam, row_of, torque: np.ndarray):
         moves = np.ones(len(placed), bool)
         moves[1:] = np.any(placed[1:] != placed[:-1], axis=(1, 2))
         moves, paused = moves.tolist(), block.paused.tolist()
-        c.inputs(block.script, block.flags, block.changed, block.paused)
+        solid_centres = np.ascontiguousarray(block.centres[:, solid]) if solid else None
+        c.inputs(block.script, block.flags, block.changed, block.paused, solid_centres)
         rows_at, row_stride = rows.ctypes.data, rows.strides[0]
         read_state, state, controller = wam.read_state, c.state, c.pybullet_step
-        step, applied = wam.step_clipped, c.applied
+        step, applied, near = wam.step_clipped, c.applied, c.near
         head, first = block.mouths is not None, block.first
+        if first + i == 0:
+            read_state(state)  # then after each step, for the next
         for j, address in enumerate(range(rows_at, rows_at + len(rows) * row_stride, row_stride)):
             if j and stopping.signum:
                 return j, Stopped(stopping.signum)
             b = i + j
             k = first + b
-            read_state(state)
             if head and k % OBSTACLES_EVERY == 0:
                 wam.move_head(block.mouths[b])
             if solid and moves[b]:
@@ -338,9 +359,10 @@ def _pybullet_steps(scenario: Scenario, wam, row_of, torque: np.ndarray):
                 except ValueError as exc:
                     return j, exc
             step(applied.tolist(), clipped)
+            read_state(state)
             if jacobi and not c.exchange(k, paused[b], address):
                 return j, None
-            if solid:
+            if solid and near(b):  # else the arm is clear of every solid obstacle: no contact
                 row = rows[j]
                 for o in solid:
                     row[contact + o] = wam.contact_force(names[o])

@@ -182,6 +182,13 @@ def collision_shapes(description: str, links: Tree, where: str = "URDF") -> list
     return out
 
 
+def count_collisions(description: str) -> int:
+    """How many <collision> shapes (with a geometry) the URDF text has, on any link."""
+    return sum(1 for link in ET.fromstring(description).iter("link")
+               for collision in link.findall("collision")
+               if collision.find("geometry") is not None and len(collision.find("geometry")))
+
+
 def glass(tool_link: str, radius: float, height: float, offset: float, axis=(0, 0, 1)) -> Shape:
     """A glass held at the TCP: a cylinder `radius` by `height` (m), its centre `offset` m
     along the tool's z axis, its own axis `axis` (a unit vector in the tool frame)."""
