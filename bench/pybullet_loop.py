@@ -4,8 +4,9 @@ PyBullet torque loop of as many steps on the same URDF that reads the joint stat
 gravity compensation with PyBullet's own calculateInverseDynamics and steps (no controller,
 no log; issue 25's target: at most 1.4), and against the run's own physics replayed bare: the
 scenario's world as the runner builds it, stepped on the run's logged torques by PyBullet's
-calls alone (the joint states and each solid obstacle's contacts read every step, as the
-runner reads them; the same motion, checked). The bare loop holds the arm still in an empty
+calls alone (the joint states read every step and each solid obstacle's contacts at the
+steps the runner reads them: where the arm ends the step near one; the same motion,
+checked). The bare loop holds the arm still in an empty
 world; the replay pays what the run's physics costs (a moving arm, a solid ball near it).
 Alternated, ROUNDS rounds; a ratio is the median of the per-round ratios.
 
@@ -30,6 +31,8 @@ from report import Table, emit, arguments, ratios, spread
 import numpy as np
 
 from vic.cosim import runner
+from vic.cosim.clearance import ArmClearance
+from vic.cosim.script import Script
 from vic.logs.reader import read
 from vic.model.robot import GRAVITY
 from vic.model.robots import WAM
@@ -66,24 +69,39 @@ def bare_loop(steps: int) -> float:
     return elapsed
 
 
-def replay(setup: runner.Setup, torques: list, q_end: np.ndarray) -> float:
+def contact_reads(scenario, q: np.ndarray) -> list[bool]:
+    """Per step of a run whose logged joint angles are q (steps, N): whether the runner read
+    its contacts (the whole arm within runner.CONTACT_NEAR of a solid obstacle after the
+    step; the last step's end is not logged: read)."""
+    solid = [k for k, ob in enumerate(scenario.obstacles) if ob.solid]
+    if not solid:
+        return [False] * len(q)
+    clearance = ArmClearance(scenario)
+    clearance.radii = clearance.radii[solid]
+    centres = Script(scenario).steps(0, len(q))[0][:, solid]
+    after, _ = clearance.measure(q[1:], centres[:-1])
+    return [*(after.min(axis=1) < runner.CONTACT_NEAR).tolist(), True]
+
+
+def replay(setup: runner.Setup, torques: list, q_end: np.ndarray, reads: list) -> float:
     """Seconds for the run's physics alone: its world (the runner's plant: the robot, the
     obstacles, the head), stepped on `torques` (steps, N) lists, N m, by PyBullet's calls,
-    the joint states and every solid obstacle's contacts read each step. The motion must
-    end at the run's own last logged q, `q_end`."""
+    the joint states read each step and every solid obstacle's contacts where `reads`. The
+    motion must end at the run's own last logged q, `q_end`."""
     plant = runner._plant(setup, gui=False)
     p, client, robot, joints = plant._p.module, plant._client, plant.robot, plant._joints
     solid = [plant._obstacle(ob.name).body for ob in setup.scenario.obstacles if ob.solid]
     start = time.perf_counter()
-    for tau in torques:
+    for tau, read_contacts in zip(torques, reads):
         states = p.getJointStates(robot, joints, client)
         q = [s[0] for s in states]
         _ = [s[1] for s in states]
         p.setJointMotorControlArray(robot, joints, p.TORQUE_CONTROL, forces=tau,
                                     physicsClientId=client)
         p.stepSimulation(client)
-        for body in solid:
-            p.getContactPoints(robot, body, physicsClientId=client)
+        if read_contacts:
+            for body in solid:
+                p.getContactPoints(robot, body, physicsClientId=client)
     elapsed = time.perf_counter() - start
     if not np.array_equal(q, q_end):  # the last step's read: the run's last logged state
         raise AssertionError("the replay left the run's path")
@@ -97,6 +115,7 @@ def measure(name: str, folder: Path, rounds: int) -> dict[str, list[float]]:
     run(scenario)  # warm up: the caches (fitted schedule, compiled FMU)
     log = read(scenario.output)
     torques, q_end = log.tau.tolist(), log.q[-1]
+    reads = contact_reads(scenario, log.q)
     setup = runner.prepare(scenario, 3, scenario.output)
     times = {"loop": [], "run": [], "bare": [], "replay": [], "steps": [steps]}
     for _ in range(rounds):  # alternately, so all see the same machine
@@ -105,7 +124,7 @@ def measure(name: str, folder: Path, rounds: int) -> dict[str, list[float]]:
         times["run"].append(time.perf_counter() - started)
         times["loop"].append(summary.wall_time)
         times["bare"].append(bare_loop(steps))
-        times["replay"].append(replay(setup, torques, q_end))
+        times["replay"].append(replay(setup, torques, q_end, reads))
     return times
 
 
