@@ -16,25 +16,27 @@
 enum { SPHERE, CAPSULE, CYLINDER, BOX, HULL };
 
 typedef struct {
-    size_t n_joints;        /* the width of q */
-    size_t n_frames;        /* frame 0 is the base (identity) */
-    const int64_t *parent;     /* (n_frames) the frame it hangs off (frame 0: unused) */
-    const int64_t *joint;      /* (n_frames) the column of q that turns it, or -1 */
-    const double *offset;   /* (n_frames, 12) from its parent, before the joint's rotation */
-    const double *axis;     /* (n_frames, 3) the joint's unit axis in the frame */
+    size_t n_joints;         /* the width of q */
+    size_t n_frames;         /* frame 0 is the base (identity) */
+    const int64_t *parent;   /* (n_frames) the frame it hangs off (frame 0: unused) */
+    const int64_t *joint;    /* (n_frames) the column of q that turns it, or -1 */
+    const double *offset;    /* (n_frames, 12) from its parent, before the joint's rotation */
+    const double *axis;      /* (n_frames, 3) the joint's unit axis in the frame */
     size_t n_shapes;
-    const int64_t *frame;      /* (n_shapes) the frame it is fixed in */
-    const int64_t *kind;       /* (n_shapes) SPHERE .. HULL */
-    const double *pose;     /* (n_shapes, 12) in its frame */
-    const double *size;     /* (n_shapes, 3) radius [, half length]; a box's half extents */
-    const int64_t *hull;       /* (n_shapes, 4) first plane, planes, first triangle, triangles */
-    const double *planes;   /* (P, 4) outward unit normal, offset: n . x + d */
+    const int64_t *frame;    /* (n_shapes) the frame it is fixed in */
+    const int64_t *kind;     /* (n_shapes) SPHERE .. HULL */
+    const double *pose;      /* (n_shapes, 12) in its frame */
+    const double *size;      /* (n_shapes, 3) radius [, half length]; a box's half extents */
+    const int64_t *hull;     /* (n_shapes, 4) first plane, planes, first triangle, triangles */
+    const double *planes;    /* (P, 4) outward unit normal, offset: n . x + d */
     const double *triangles; /* (T, 12) corners a, b, c and the unit normal */
-    double hull_margin;     /* m: PyBullet's collision margin around a hull */
-    double *frames;         /* (n_frames, 12) work space */
+    double hull_margin;      /* m: PyBullet's collision margin around a hull */
+    double *frames;          /* (n_frames, 12) work space */
 } Arm;
 
-static double dot(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+static double dot(const double *a, const double *b) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 
 /* out = a composed with b (both transforms). */
 static void compose(const double *a, const double *b, double *out) {
@@ -53,7 +55,8 @@ static void turn(const double *fixed, const double *axis, double angle, double *
                    -s * y + c * x * z, s * x + c * y * z, 1 - c * (x * x + y * y)};
     for (int i = 0; i < 3; i++) {
         for (int j = 0; j < 3; j++)
-            out[3 * i + j] = fixed[3 * i] * r[j] + fixed[3 * i + 1] * r[3 + j] + fixed[3 * i + 2] * r[6 + j];
+            out[3 * i + j] = fixed[3 * i] * r[j] + fixed[3 * i + 1] * r[3 + j] +
+                             fixed[3 * i + 2] * r[6 + j];
         out[9 + i] = fixed[9 + i];
     }
 }
@@ -83,7 +86,8 @@ static void pose_frames(const Arm *arm, const double *q) {
 
 /* The distance of p from the segment a -> b. */
 static double segment(const double *p, const double *a, const double *b) {
-    double ab[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, ap[3] = {p[0] - a[0], p[1] - a[1], p[2] - a[2]};
+    double ab[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+    double ap[3] = {p[0] - a[0], p[1] - a[1], p[2] - a[2]};
     double t = dot(ap, ab) / fmax(dot(ab, ab), 1e-30);
     t = fmin(fmax(t, 0), 1);
     double d[3] = {ap[0] - t * ab[0], ap[1] - t * ab[1], ap[2] - t * ab[2]};

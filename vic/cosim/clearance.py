@@ -5,8 +5,8 @@ posed by forward kinematics and measured exactly against each obstacle sphere
 gets it: it needs q, not the plant.
 
 The summary's tally measures every step of a run, so the measuring is in C (clearance.c,
-built once per machine into vic's cache as vic.cosim.loop's helper is): about 40 times
-faster than vic.model.geometry's numpy, which stays the reference it is tested against.
+built once per machine into vic's cache as vic.cosim.loop's helper is): 5 to 7 times as
+fast as vic.model.geometry's numpy, which stays the reference it is tested against.
 """
 
 from __future__ import annotations
@@ -63,16 +63,17 @@ class ArmClearance:
         self.links = tree(robot.description, robot.chain)
         self.shapes = collision_shapes(robot.description, self.links, str(robot.urdf))
         self.names = [s.link for s in self.shapes]  # the part each shape is of
+        self._from_urdf = len(self.shapes)
         if scenario.glass is not None:
             self.shapes.append(glass(robot.tool_link, *scenario.glass))
             self.names.append(GLASS)
         self.radii = np.array([ob.radius for ob in scenario.obstacles])
         self.n_joints = len(robot.chain.revolute)
-        names, *frames = _frames(self.links)
-        shapes = _shapes(self.shapes, {name: f for f, name in enumerate(names)})
-        self._work = np.empty((len(names), 12))
+        links, *frames = _frames(self.links)
+        shapes = _shapes(self.shapes, {name: f for f, name in enumerate(links)})
+        self._work = np.empty((len(links), 12))
         self._arrays = (*frames, *shapes)  # kept alive: the C struct points into them
-        self._arm = _Arm(self.n_joints, len(names), *(a.ctypes.data for a in frames),
+        self._arm = _Arm(self.n_joints, len(links), *(a.ctypes.data for a in frames),
                          len(self.shapes), *(a.ctypes.data for a in shapes), HULL_MARGIN,
                          self._work.ctypes.data)
 
@@ -84,7 +85,7 @@ class ArmClearance:
     def covers(self, description: str) -> bool:
         """Whether the measured shapes are every collision shape of the URDF text
         `description` (none hangs off a link outside the chain's tree)."""
-        return len([s for s in self.names if s != GLASS]) == count_collisions(description)
+        return self._from_urdf == count_collisions(description)
 
     def measure(self, q: np.ndarray, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """At joint angles q (n, N) with the obstacles' centres (n, k, 3): the arm's clearance

@@ -80,6 +80,8 @@ typedef struct {
     const double *solid_centres; /* the block's (n, n_solid, 3) m (loop_inputs) */
     const double *solid_radii;   /* (n_solid) m */
     double near;            /* m: a clearance below it may be a touch */
+    double *solid_clearance; /* (n_solid) m: work space */
+    int64_t *solid_part;    /* (n_solid) work space */
 } Loop;
 
 enum { OK = 0, FAILED = 1 };
@@ -267,12 +269,10 @@ void loop_inputs(Loop *L, const double *script, const unsigned char *flags,
 int loop_near(const Loop *L, size_t b) {
     if (L->n_solid == 0) return 0;
     if (L->measure == NULL) return 1;
-    double best[L->n_solid];
-    int64_t which[L->n_solid];
     L->measure(L->arm, 1, L->state, L->n_solid, L->solid_centres + 3 * L->n_solid * b,
-               L->solid_radii, best, which);
+               L->solid_radii, L->solid_clearance, L->solid_part);
     for (size_t o = 0; o < L->n_solid; o++)
-        if (!(best[o] >= L->near)) return 1;
+        if (!(L->solid_clearance[o] >= L->near)) return 1;
     return 0;
 }
 

@@ -52,7 +52,7 @@ class _Loop(ctypes.Structure):
                 *((f, c_void_p) for f in ("state", "script", "flags", "changed", "paused")),
                 ("clipped", c_int), ("measure", c_void_p), ("arm", c_void_p),
                 ("n_solid", c_size_t), ("solid_centres", c_void_p), ("solid_radii", c_void_p),
-                ("near", c_double)]
+                ("near", c_double), ("solid_clearance", c_void_p), ("solid_part", c_void_p)]
 
 
 def unit(fmu, fmi: int, real: tuple, bools: tuple = (None, None, None, None)) -> Unit:
@@ -126,8 +126,11 @@ class Loop:
         if solids is not None:
             clearance, radii, near = solids
             self._solid_radii = np.ascontiguousarray(radii, float)
+            self._solid_work = np.empty(len(radii)), np.empty(len(radii), np.int64)
             self._c.n_solid, self._c.near = len(radii), near
             self._c.solid_radii = self._solid_radii.ctypes.data
+            self._c.solid_clearance, self._c.solid_part = (a.ctypes.data
+                                                           for a in self._solid_work)
             if clearance is not None:
                 self._c.measure, self._c.arm = clearance.c_measure()
         self._lib, self._per_step = library()
