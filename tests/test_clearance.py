@@ -116,7 +116,8 @@ def test_a_users_mesh_links_and_a_held_glass_are_measured_as_pybullet_does(tmp_p
 def test_the_c_measure_is_the_numpy_geometrys(name, tmp_path):
     """clearance.c against vic.model.geometry's numpy, written independently: every shape
     kind (the WAM's spheres and cylinders and glass, the Panda's boxes, a user's hulls),
-    spheres around the hand, inside shapes and out."""
+    spheres around the hand, inside shapes and out (the shapes C skips by their bounding
+    balls and planes change nothing)."""
     scenario = _mesh_arm(tmp_path) if name == "mesh arm" else load(name)
     arm = ArmClearance(scenario)
     rng = np.random.default_rng(3)
@@ -135,6 +136,9 @@ def test_the_c_measure_is_the_numpy_geometrys(name, tmp_path):
         own, _ = geometry.distances([arm.shapes[s]], geometry.link_poses(arm.links, q[at.any(1)]),
                                     centres[at.any(1)], arm.radii)
         np.testing.assert_allclose(own[at[at.any(1)]], best[at], rtol=0, atol=1e-12)
+    # with a ceiling (the PyBullet loop's contact test): exact below it, the ceiling above
+    capped, _ = arm.measure(q, centres, ceiling=0.02)
+    np.testing.assert_array_equal(capped, np.minimum(best, 0.02))
     with pytest.raises(ValueError, match="expected"):
         arm.measure(q[:, :3], centres)
 

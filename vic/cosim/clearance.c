@@ -30,6 +30,7 @@ typedef struct {
     const int64_t *hull;     /* (n_shapes, 4) first plane, planes, first triangle, triangles */
     const double *planes;    /* (P, 4) outward unit normal, offset: n . x + d */
     const double *triangles; /* (T, 12) corners a, b, c and the unit normal */
+    const double *bound;     /* (n_shapes, 4) a ball holding the shape: centre, radius */
     double hull_margin;      /* m: PyBullet's collision margin around a hull */
     double *frames;          /* (n_frames, 12) work space */
 } Arm;
@@ -117,12 +118,13 @@ static double triangle(const double *p, const double *t) {
 }
 
 /* A convex hull's signed distance: outside, from its nearest triangle; inside, the largest
- * face-plane distance (minus the depth to the nearest face). */
-static double hull(const Arm *arm, const int64_t *h, const double *p) {
+ * face-plane distance (minus the depth to the nearest face). That plane distance is a lower
+ * bound outside too: above `enough` it is returned as it is (not nearer than needed). */
+static double hull(const Arm *arm, const int64_t *h, const double *p, double enough) {
     double inside = -INFINITY;
     for (int64_t i = h[0]; i < h[0] + h[1]; i++)
         inside = fmax(inside, dot(arm->planes + 4 * i, p) + arm->planes[4 * i + 3]);
-    if (!(inside > 0))
+    if (!(inside > 0) || inside > enough)
         return inside;
     double out = INFINITY;
     for (int64_t i = h[2]; i < h[2] + h[3]; i++)
@@ -130,8 +132,9 @@ static double hull(const Arm *arm, const int64_t *h, const double *p) {
     return out;
 }
 
-/* The signed distance of p (in the shape's frame) from the shape's surface. */
-static double signed_distance(const Arm *arm, size_t s, const double *p) {
+/* The signed distance of p (in the shape's frame) from the shape's surface; a hull's only
+ * down to `enough` (above it, a lower bound). */
+static double signed_distance(const Arm *arm, size_t s, const double *p, double enough) {
     const double *size = arm->size + 3 * s;
     double ex[3];
     switch (arm->kind[s]) {
@@ -155,29 +158,40 @@ static double signed_distance(const Arm *arm, size_t s, const double *p) {
             return sqrt(dot(out, out)) + fmin(fmax(fmax(ex[0], ex[1]), ex[2]), 0);
         }
     default:
-        return hull(arm, arm->hull + 4 * s, p) - arm->hull_margin;
+        return hull(arm, arm->hull + 4 * s, p, enough + arm->hull_margin) - arm->hull_margin;
     }
 }
 
+/* A shape whose ball's distance exceeds the best so far by this (m) cannot be closer: the
+ * slack covers rounding, so skipping it never changes the answer. */
+#define SLACK 1e-9
+
 /* At n steps of joint angles q (n, n_joints) and k spheres' centres (n, k, 3) m, radii (k)
  * m: the arm's clearance best (n, k) m (negative: inside) and the index of the shape
- * closest to each sphere, which (n, k) (the first of equals; 0 and infinity where no
- * distance is a number, as numpy's). */
+ * closest to each sphere, which (n, k) (the first of equals). A clearance of `ceiling` or
+ * more is given as `ceiling` with index 0 (INFINITY: every clearance exact). A shape is
+ * measured exactly only where its bounding ball comes nearer than the best so far, its
+ * distance a lower bound of the shape's. */
 void clearance_measure(const Arm *arm, size_t n, const double *q, size_t k,
-                       const double *centres, const double *radii, double *best, int64_t *which) {
+                       const double *centres, const double *radii, double ceiling,
+                       double *best, int64_t *which) {
     for (size_t t = 0; t < n; t++) {
         pose_frames(arm, q + t * arm->n_joints);
         for (size_t o = 0; o < k; o++) {
-            best[t * k + o] = INFINITY;
+            best[t * k + o] = ceiling;
             which[t * k + o] = 0;
         }
         for (size_t s = 0; s < arm->n_shapes; s++) {
-            const double *frame = arm->frames + 12 * arm->frame[s];
+            const double *frame = arm->frames + 12 * arm->frame[s], *ball = arm->bound + 4 * s;
             for (size_t o = 0; o < k; o++) {
                 double in_frame[3], local[3];
                 into(frame, centres + 3 * (t * k + o), in_frame);
                 into(arm->pose + 12 * s, in_frame, local);
-                double d = signed_distance(arm, s, local) - radii[o];
+                double off[3] = {local[0] - ball[0], local[1] - ball[1], local[2] - ball[2]};
+                if (sqrt(dot(off, off)) - ball[3] - radii[o] > best[t * k + o] + SLACK)
+                    continue;
+                double d = signed_distance(arm, s, local, best[t * k + o] + radii[o] + SLACK) -
+                           radii[o];
                 if (d < best[t * k + o]) {
                     best[t * k + o] = d;
                     which[t * k + o] = (int64_t)s;

@@ -32,7 +32,7 @@ class _Arm(ctypes.Structure):
                 *((f, c_void_p) for f in ("parent", "joint", "offset", "axis")),
                 ("n_shapes", c_size_t),
                 *((f, c_void_p) for f in ("frame", "kind", "pose", "size", "hull", "planes",
-                                          "triangles")),
+                                          "triangles", "bound")),
                 ("hull_margin", c_double), ("frames", c_void_p)]
 
 
@@ -40,7 +40,7 @@ class _Arm(ctypes.Structure):
 def _measure():
     lib = ctypes.CDLL(str(build_binary(3, resources.path("vic.cosim"), CLEARANCE)))
     lib.clearance_measure.argtypes = [c_void_p, c_size_t, c_void_p, c_size_t, c_void_p,
-                                      c_void_p, c_void_p, c_void_p]
+                                      c_void_p, c_double, c_void_p, c_void_p]
     lib.clearance_measure.restype = None
     return lib.clearance_measure
 
@@ -87,9 +87,11 @@ class ArmClearance:
         `description` (none hangs off a link outside the chain's tree)."""
         return self._from_urdf == count_collisions(description)
 
-    def measure(self, q: np.ndarray, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def measure(self, q: np.ndarray, centres: np.ndarray,
+                ceiling: float = np.inf) -> tuple[np.ndarray, np.ndarray]:
         """At joint angles q (n, N) with the obstacles' centres (n, k, 3): the arm's clearance
-        (n, k) m (negative: inside) and the index into `names` of the closest part (n, k)."""
+        (n, k) m (negative: inside) and the index into `names` of the closest part (n, k);
+        a clearance of `ceiling` m or more is given as `ceiling` (part 0)."""
         q = np.ascontiguousarray(np.atleast_2d(q), float)
         centres = np.ascontiguousarray(centres, float)
         n, k = centres.shape[:2]
@@ -99,7 +101,7 @@ class ArmClearance:
         radii = np.ascontiguousarray(self.radii[:k])
         best, which = np.empty((n, k)), np.empty((n, k), np.int64)
         _measure()(ctypes.byref(self._arm), n, q.ctypes.data, k, centres.ctypes.data,
-                   radii.ctypes.data, best.ctypes.data, which.ctypes.data)
+                   radii.ctypes.data, ceiling, best.ctypes.data, which.ctypes.data)
         return best, which
 
 
@@ -127,8 +129,8 @@ def _frames(links: Tree) -> tuple:
 
 
 def _shapes(shapes: list[Shape], frame_of: dict[str, int]) -> tuple:
-    """clearance.c's shape arrays: frame, kind, pose, size, hull, planes, triangles."""
-    frame, kind, pose, size, hull = [], [], [], [], []
+    """clearance.c's shape arrays: frame, kind, pose, size, hull, planes, triangles, bound."""
+    frame, kind, pose, size, hull, bound = [], [], [], [], [], []
     planes, triangles = [np.zeros((0, 4))], [np.zeros((0, 12))]
     n_planes = n_triangles = 0
     for shape in shapes:
@@ -136,6 +138,7 @@ def _shapes(shapes: list[Shape], frame_of: dict[str, int]) -> tuple:
         kind.append(KINDS.index(shape.kind))
         pose.append(_transform(shape.pose))
         size.append(np.pad(np.asarray(shape.size, float), (0, 3 - len(shape.size))))
+        bound.append(_ball(shape))
         if shape.kind == "hull":
             vertices, simplices, equations = shape.hull
             a, b, c = (vertices[simplices[:, i]] for i in range(3))
@@ -150,4 +153,22 @@ def _shapes(shapes: list[Shape], frame_of: dict[str, int]) -> tuple:
             hull.append((0, 0, 0, 0))
     return (np.array(frame, np.int64), np.array(kind, np.int64), np.array(pose).reshape(-1, 12),
             np.array(size).reshape(-1, 3), np.array(hull, np.int64).reshape(-1, 4),
-            np.ascontiguousarray(np.vstack(planes)), np.ascontiguousarray(np.vstack(triangles)))
+            np.ascontiguousarray(np.vstack(planes)), np.ascontiguousarray(np.vstack(triangles)),
+            np.array(bound).reshape(-1, 4))
+
+
+def _ball(shape: Shape) -> np.ndarray:
+    """(4,) a ball holding the shape, in its frame: centre, radius (m). Its surface's distance
+    from a point is at most the shape's signed distance (inside or out)."""
+    if shape.kind == "sphere":
+        return np.array([0.0, 0.0, 0.0, shape.size[0]])
+    if shape.kind in ("capsule", "cylinder"):
+        radius, half = shape.size
+        return np.array([0.0, 0.0, 0.0, half + radius if shape.kind == "capsule"
+                         else float(np.hypot(radius, half))])
+    if shape.kind == "box":
+        return np.array([0.0, 0.0, 0.0, float(np.linalg.norm(shape.size))])
+    vertices = shape.hull[0]  # a hull: around its box's centre, grown by the margin
+    centre = (vertices.min(axis=0) + vertices.max(axis=0)) / 2
+    return np.array([*centre, float(np.linalg.norm(vertices - centre, axis=1).max())
+                     + HULL_MARGIN])

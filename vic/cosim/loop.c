@@ -29,8 +29,8 @@
 
 /* vic/cosim/clearance.c's clearance_measure: the whole arm's clearance from spheres. */
 typedef void (*Measure)(const void *arm, size_t n, const double *q, size_t k,
-                        const double *centres, const double *radii, double *best,
-                        int64_t *which);
+                        const double *centres, const double *radii, double ceiling,
+                        double *best, int64_t *which);
 
 /* Any FMI function, cast to its own type where it is called. */
 typedef void (*Function)(void);
@@ -269,8 +269,10 @@ void loop_inputs(Loop *L, const double *script, const unsigned char *flags,
 int loop_near(const Loop *L, size_t b) {
     if (L->n_solid == 0) return 0;
     if (L->measure == NULL) return 1;
+    for (size_t j = 0; j < L->n_joints; j++)
+        if (!isfinite(L->state[j])) return 1; /* not known to be clear */
     L->measure(L->arm, 1, L->state, L->n_solid, L->solid_centres + 3 * L->n_solid * b,
-               L->solid_radii, L->solid_clearance, L->solid_part);
+               L->solid_radii, L->near, L->solid_clearance, L->solid_part);
     for (size_t o = 0; o < L->n_solid; o++)
         if (!(L->solid_clearance[o] >= L->near)) return 1;
     return 0;
