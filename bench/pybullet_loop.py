@@ -14,9 +14,10 @@ Alternated, ROUNDS rounds; a ratio is the median of the per-round ratios.
 
 The runner loop's time is the run's own loop (summary.wall_time: the steps, from the first
 to the handing over of the last chunk to the log's writer); the whole run adds the FMU's
-load, the plant's creation and the log's finishing. What separates the loop from bare
-physics is the controller's step (one ctypes call into vic/cosim/loop.c), the plant's Python
-(ArmPlant's torque checks and saturation) and the row's bookkeeping.
+load, the plant's creation and the log's finishing. The runner's steps run in C (vic/cosim/
+pybullet_steps.c and loop.c, PyBullet called through Python's C API), the scene's events in
+Python: what separates the loop from bare physics is the controller's step, the whole arm's
+clearance from a solid obstacle, the row, and handing chunks to the log's writer.
 """
 
 import dataclasses

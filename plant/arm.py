@@ -17,7 +17,6 @@ import ctypes
 import functools
 import math
 import os
-import struct
 import sys
 import tempfile
 from dataclasses import dataclass, field
@@ -45,16 +44,6 @@ def pybullet_module():
         os.dup2(saved, 2)
         os.close(saved)
     return pybullet
-
-
-def _state_packer(n: int):
-    """pack(out, states): the positions then velocities of getJointStates' `states` (n
-    tuples, position and velocity first) into `out` (2n,) doubles. Written out index by
-    index for this n (struct.pack_into's arguments spelled out): three times cheaper a step
-    than unzipping the tuples."""
-    values = ", ".join(f"states[{j}][{i}]" for i in (0, 1) for j in range(n))
-    return eval(f"lambda out, states: pack(out, 0, {values})",  # text made here, of n alone
-                {"pack": struct.Struct(f"{2 * n}d").pack_into})
 
 
 LIMIT_TOLERANCE = 1e-3  # rad: a joint this close to (or past) a limit counts as at the limit
@@ -203,7 +192,6 @@ class ArmPlant:
         self._set_torques = functools.partial(module.setJointMotorControlArray, self.robot,
                                               self._joints, module.TORQUE_CONTROL)
         self._client = client
-        self._pack_state = _state_packer(self.n)
         self.set_state(q0)
 
     # -- state ---------------------------------------------------------------------------
@@ -232,15 +220,10 @@ class ArmPlant:
     def state_vector(self) -> np.ndarray:
         """(2N,) joint positions then velocities, read-only (one array: cheap to copy on)."""
         if self._state is None:
-            self._state = np.empty(2 * self.n)
-            self.read_state(self._state)
+            states = self._joint_states()
+            self._state = np.array([s[0] for s in states] + [s[1] for s in states])
             self._state.flags.writeable = False
         return self._state
-
-    def read_state(self, out: np.ndarray) -> None:
-        """The joint positions then velocities into `out` (2N,): the runner's read, into the
-        array its C step takes them from (vic.cosim.loop)."""
-        self._pack_state(out, self._joint_states())
 
     def link_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:
         """Origin (3,) m and quaternion (4,) w,x,y,z of a link's URDF frame in the base frame."""
@@ -263,25 +246,39 @@ class ArmPlant:
         if len(command) != self.n or not math.isfinite(sum(command)):
             raise ValueError(f"tau must be {self.n} finite torques, got {tau!r}")
         applied = [p if t > p else (-p if t < -p else t) for t, p in zip(command, self._peak)]
-        self.step_clipped(applied, applied != command)
+        motors = applied
+        if self._damped:
+            motors = (np.array(applied) - self.joint_damping * self.state()[1]).tolist()
+        self._set_torques(forces=motors, physicsClientId=self._client)
+        if self.pushes:
+            self._apply_pushes(self.time)
+        self._step_simulation()
+        if self._gui:
+            self._sync_glass()
+        self.advanced(1, int(applied != command))
         return StepReport(command, applied, self)
 
-    def step_clipped(self, applied: list, saturated: bool) -> None:
-        """One time step on motor torques `applied` (N floats, Nm) already clipped at the
-        peak torques (by `step`, or by the runner's C step, vic/cosim/loop.c); `saturated`:
-        the clip changed the command. The joint damping is added here."""
-        if saturated:
-            self.saturation_count += 1
-        if self._damped:
-            applied = (np.array(applied) - self.joint_damping * self.state()[1]).tolist()
-        self._set_torques(forces=applied, physicsClientId=self._client)
-        if self.pushes:
-            self._apply_pushes()
-        self._step_simulation()
-        self._steps += 1
+    def stepping_calls(self, contacts: list) -> tuple:
+        """What the runner's steps in C call (vic/cosim/pybullet_steps.c), as `step` calls it:
+        setJointMotorControlArray bound to the robot's joints and its keywords (the torques
+        clipped, less the joint damping (`joint_damping`), go in as "forces"), stepSimulation,
+        getJointStates bound to the joints; for each name of `contacts` the obstacle's
+        getContactPoints with the robot (None for None); the per-step Python of the plant
+        or None: before the step (k) the pushes, after it the glass drawn (gui). Then the
+        caller says how far it went (`advanced`)."""
+        reads = tuple(None if name is None else functools.partial(
+            self._p.module.getContactPoints, self.robot, self._obstacle(name).body,
+            physicsClientId=self._client) for name in contacts)
+        before = (lambda k: self._apply_pushes(k * self.time_step)) if self.pushes else None
+        return (self._set_torques, {"physicsClientId": self._client}, self._step_simulation,
+                self._joint_states, reads, before, self._sync_glass if self._gui else None)
+
+    def advanced(self, steps: int, saturated: int) -> None:
+        """`steps` steps were made, `saturated` of them with a torque clipped at the peak
+        torques (by `step`, or by the runner through stepping_calls)."""
+        self._steps += steps
+        self.saturation_count += saturated
         self._state = None
-        if self._gui:  # seen as it moves; otherwise placed when a camera looks
-            self._sync_glass()
 
     # -- disturbances --------------------------------------------------------------------
     def push(self, link: str, force=(0.0, 0.0, 0.0), torque=(0.0, 0.0, 0.0), *,
@@ -297,14 +294,15 @@ class ArmPlant:
         self.pushes.append(push)
         return push
 
-    def active_pushes(self) -> list[Push]:
-        """The pushes acting during the next step (window start <= t < stop)."""
-        t = self.time
+    def active_pushes(self, t: float | None = None) -> list[Push]:
+        """The pushes acting during the step from time t (s; default: the next step), whose
+        window holds it (start <= t < stop)."""
+        t = self.time if t is None else t
         return [p for p in self.pushes if p.start <= t < p.stop]
 
-    def _apply_pushes(self) -> None:
+    def _apply_pushes(self, t: float) -> None:
         # Bullet clears external forces after every step, so they are re-applied each step.
-        for push in self.active_pushes():
+        for push in self.active_pushes(t):
             index = self._link(push.link)
             origin, _ = self.link_pose(push.link)
             self._p.applyExternalForce(self.robot, index, push.force.tolist(), origin.tolist(),

@@ -115,14 +115,15 @@ def test_a_torque_that_is_not_finite_ends_the_pybullet_run_with_the_plants_refus
 
     scenario = _scenario(tmp_path, "pybullet", "give_water",
                          overrides=['plant.coupling="jacobi"'])
-    real = Loop.exchange
+    real = Loop.pybullet_steps
 
-    def exchange(self, k, paused, row):
-        done = real(self, k, paused, row)
-        if k == 300:
+    def steps(self, calls, first, b, rows):  # a call over step 300 ends there, poisoned
+        k = first + b
+        done = real(self, calls, first, b, rows[:301 - k] if k <= 300 < k + len(rows) else rows)
+        if k + done == 301:
             self.held[2] = np.inf
         return done
-    monkeypatch.setattr(Loop, "exchange", exchange)
+    monkeypatch.setattr(Loop, "pybullet_steps", steps)
     summary = run(scenario)
     assert summary.stop_reason.startswith("error: tau must be 7 finite torques")
     assert summary.steps == read(scenario.output).q.shape[0] == 301
@@ -175,24 +176,28 @@ def test_contacts_read_only_near_a_solid_obstacle_are_those_read_every_step(
     solid obstacle (vic/cosim/clearance.c, after the step) is below runner.CONTACT_NEAR: the
     rows are those of reading them at every step, bit for bit, through the arm's touching the
     ball (one_obstacle_solid, from 1.23 s), with far fewer reads."""
-    from vic.plant.arm import ArmPlant
+    from vic.cosim.loop import Loop
 
     scenario = dataclasses.replace(_scenario(tmp_path, "pybullet", "one_obstacle_solid", 2.0),
                                    coupling=coupling)
     setup = runner.prepare(scenario, 3, scenario.output)
     width = layout().width
-    reads = []
-    force = ArmPlant.contact_force
-    monkeypatch.setattr(ArmPlant, "contact_force",
-                        lambda plant, name: reads.append(name) or force(plant, name))
+    reads = {}  # loop -> its contact reads
+    real = Loop.pybullet_steps
+
+    def steps(self, *args):
+        done = real(self, *args)
+        reads[self] = self.contact_reads
+        return done
+    monkeypatch.setattr(Loop, "pybullet_steps", steps)
     gated = Keep(2000, width)
     assert runner.simulate(setup, gated).stop_reason == "completed"
-    gated_reads = len(reads)
+    gated_reads = sum(reads.values())
     solids = runner._solids
     monkeypatch.setattr(runner, "_solids", lambda s: (None, *solids(s)[1:]))  # not measured
     every = Keep(2000, width)
     assert runner.simulate(setup, every).stop_reason == "completed"
-    assert len(reads) - gated_reads == 2000  # every step read
+    assert sum(reads.values()) - gated_reads == 2000  # every step read
     contact = layout()["contact"]
     assert (every.kept[:, contact] > 0).any(axis=1).sum() > 300  # it touches
     np.testing.assert_array_equal(gated.kept.view(np.uint64), every.kept.view(np.uint64))

@@ -16,6 +16,8 @@ import hashlib
 import os
 import shutil
 import subprocess
+import sys
+import sysconfig
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
@@ -53,6 +55,7 @@ class CSources:
     generated: tuple[str, ...]  # generated C (compiled with GENERATED_CFLAGS)
     headers: tuple[str, ...]
     wrapped: bool = True  # False: not an FMU (vic.cosim.loop's helper), no FMI wrappers
+    python: bool = False  # True: it calls Python's C API (loaded by ctypes.PyDLL, this Python)
 
     def sources(self, fmi: int) -> list[str]:
         """The C files of the FMU for FMI version `fmi` (3 or 2)."""
@@ -112,7 +115,9 @@ def build_binary(fmi: int, src: Path | None = None, spec: CSources = CONTROLLER)
     if not cc:
         raise ExportError(f"no C compiler found ({f'CC={given}' if given else 'cc or gcc'}; "
                           "install one or set CC)")
-    headers = _digest(src, spec.headers, f"{cc} {CFLAGS} {GENERATED_CFLAGS}")
+    python = _python_flags() if spec.python else ([], [])
+    tag = [sys.implementation.cache_tag, *python[0]] if spec.python else []
+    headers = _digest(src, spec.headers, " ".join([cc, *CFLAGS, *GENERATED_CFLAGS, *tag]))
     digest = _digest(src, spec.sources(fmi), f"{fmi} {headers}")
     suffix = fmpy.sharedLibraryExtension
     out = cache.folder("fmu") / f"{spec.identifier}-fmi{fmi}-{digest[:16]}{suffix}"
@@ -120,11 +125,22 @@ def build_binary(fmi: int, src: Path | None = None, spec: CSources = CONTROLLER)
         return out
     with concurrent.futures.ThreadPoolExecutor(os.cpu_count() or 1) as pool:
         objects = list(pool.map(lambda name: _compile(cc, src, name, headers,
-                                                      name in spec.generated),
+                                                      name in spec.generated, python[0]),
                                 spec.sources(fmi)))
     with _partial(out) as partial:
-        _run([cc, "-shared", "-o", str(partial), *map(str, objects), "-lm"])
+        _run([cc, "-shared", "-o", str(partial), *map(str, objects), "-lm", *python[1]])
     return out
+
+
+def _python_flags() -> tuple[list[str], list[str]]:
+    """The compiler's and the linker's flags of a library that calls this Python's C API:
+    its headers, its symbols found when it is loaded."""
+    include = sysconfig.get_paths()["include"]
+    if not (Path(include) / "Python.h").is_file():
+        raise ExportError(f"Python's C headers are not in {include} (vic's PyBullet loop is "
+                          f"compiled against them): install them (Debian, Ubuntu: python3-dev)")
+    return ([f"-I{include}"],
+            ["-undefined", "dynamic_lookup"] if sys.platform == "darwin" else [])
 
 
 @contextlib.contextmanager
@@ -140,14 +156,15 @@ def _partial(out: Path):
         Path(name).unlink(missing_ok=True)
 
 
-def _compile(cc: str, src: Path, name: str, headers: str, generated: bool) -> Path:
+def _compile(cc: str, src: Path, name: str, headers: str, generated: bool,
+             extra: list[str]) -> Path:
     """The object file of source `name`, compiled or from the cache."""
     out = cache.folder("fmu") / f"{Path(name).stem}-{_digest(src, [name], headers)[:16]}.o"
     if out.exists():
         return out
     flags = GENERATED_CFLAGS if generated else CFLAGS
     with _partial(out) as partial:
-        _run([cc, *flags, f"-I{src}", f"-I{FMI_HEADERS}", "-c", str(src / name), "-o",
+        _run([cc, *flags, f"-I{src}", f"-I{FMI_HEADERS}", *extra, "-c", str(src / name), "-o",
               str(partial)])
     return out
 

@@ -7,13 +7,13 @@
  * same calls with the same values in the same order as the Python loop it replaces, so a
  * run gives the same rows bit for bit.
  *
- * The entry points:
+ * The entry points (loop.h):
  *   loop_block       a block of steps, both units FMUs (the plant FMU): one call per block;
- *   loop_pybullet    the controller's part of one step, the plant stepped by Python
- *                    (PyBullet): the state into the row, the previous step's doStep, the
- *                    inputs, the outputs, the row's controller fields and the clipped
- *                    torque, in one call (Jacobi: the inputs, then loop_exchange after the
- *                    plant's step), the inputs of a block set once by loop_inputs;
+ *   loop_pybullet    the controller's part of one step with the PyBullet plant (stepped by
+ *                    pybullet_steps.c): the state into the row, the previous step's doStep,
+ *                    the inputs, the outputs, the row's controller fields and the clipped
+ *                    torque (Jacobi: the inputs, then loop_exchange after the plant's step),
+ *                    the inputs of a block set once by loop_inputs;
  *   loop_near        after the PyBullet plant's step: whether the arm may touch a solid
  *                    obstacle (the whole arm's clearance, so its contacts need reading);
  *   loop_finish      the last step's doStep.
@@ -26,63 +26,7 @@
 
 #include "fmi2FunctionTypes.h"
 #include "fmi3FunctionTypes.h"
-
-/* vic/cosim/clearance.c's clearance_measure: the whole arm's clearance from spheres. */
-typedef void (*Measure)(const void *arm, size_t n, const double *q, size_t k,
-                        const double *centres, const double *radii, double ceiling,
-                        double *best, int64_t *which);
-
-/* Any FMI function, cast to its own type where it is called. */
-typedef void (*Function)(void);
-
-/* One FMU instance: its FMI version, functions and the value arrays it is driven with. */
-typedef struct {
-    int fmi; /* 3 or 2 */
-    void *instance;
-    Function set_real, get_real, set_bool, get_bool, do_step;
-    const unsigned *real_in_vr, *real_out_vr, *bool_in_vr, *bool_out_vr;
-    size_t n_real_in_vr, n_real_out_vr, n_bool_in_vr, n_bool_out_vr; /* references */
-    double *real_in, *real_out; /* values */
-    void *bool_in, *bool_out;   /* FMI 3: bool, FMI 2: int */
-    size_t n_real_in, n_real_out, n_bool_in, n_bool_out;
-} Unit;
-
-/* Where a step's numbers go in the row (vic/cosim/row.py). */
-typedef struct {
-    size_t width, state, applied, outputs, saturated, paused, contact, n_contact;
-} Row;
-
-typedef struct {
-    Unit controller, plant; /* plant.instance NULL: the plant is stepped by the caller */
-    Row row;
-    size_t n_joints;
-    size_t state_at;  /* where q then dq start in the controller's real inputs */
-    size_t tau_at;    /* where tau starts in the controller's real outputs */
-    const double *peak_torque; /* (N) N m: the plant's clip (the plant FMU's redone for the row) */
-    int jacobi;       /* 1: the plant steps on the torque of the last exchange */
-    int from_zero;    /* Jacobi: the first exchange gives 0 for every input (FMPy's masters) */
-    const double *zeros; /* (2N) what the controller is given at step 0 from zero */
-    double step;      /* s */
-    double *held;     /* (N) Jacobi: the torque of the last exchange */
-    double *applied;  /* (N) the torque the plant applied (clipped) in the last step */
-    long long pending; /* loop_pybullet: the step whose doStep is still to make, or -1 */
-    int failed;       /* 1 controller, 2 plant: which unit refused (worse than a warning) */
-    /* loop_pybullet: the joint state (2N) the caller read, the block's scripted inputs
-     * (loop_inputs), whether the last torque was clipped */
-    const double *state, *script;
-    const unsigned char *flags, *changed, *paused;
-    int clipped;
-    /* loop_near: the solid obstacles, measured from the joint state to tell the caller
-     * whether the arm can be touching one (measure NULL: not measured, always) */
-    Measure measure;
-    const void *arm;        /* measure's arm */
-    size_t n_solid;
-    const double *solid_centres; /* the block's (n, n_solid, 3) m (loop_inputs) */
-    const double *solid_radii;   /* (n_solid) m */
-    double near;            /* m: a clearance below it may be a touch */
-    double *solid_clearance; /* (n_solid) m: work space */
-    int64_t *solid_part;    /* (n_solid) work space */
-} Loop;
+#include "loop.h"
 
 enum { OK = 0, FAILED = 1 };
 
@@ -252,15 +196,17 @@ size_t loop_block(Loop *L, long long first, size_t n, const double *script,
 }
 
 /* The block of scripted inputs loop_pybullet takes its steps' inputs from (as loop_block's),
- * and the solid obstacles' centres (n, n_solid, 3) m at its steps (NULL without any). */
+ * the solid obstacles' centres (n, n_solid, 3) m at its steps (NULL without any) and its
+ * steps' events for loop_pybullet_steps (n, EVENT_ bits). */
 void loop_inputs(Loop *L, const double *script, const unsigned char *flags,
                  const unsigned char *changed, const unsigned char *paused,
-                 const double *solid_centres) {
+                 const double *solid_centres, const unsigned char *events) {
     L->script = script;
     L->flags = flags;
     L->changed = changed;
     L->paused = paused;
     L->solid_centres = solid_centres;
+    L->events = events;
 }
 
 /* Whether the arm, at the joint state the caller read into `state` after the plant's step of

@@ -1,5 +1,7 @@
-"""The runner's step in C (vic/cosim/loop.c): the FMI calls of a step and its row in one
-ctypes call, or a whole block of steps in one when the plant is the plant FMU.
+"""The runner's step in C (vic/cosim/loop.c): the FMI calls of a step and its row, a whole
+block of steps in one ctypes call when the plant is the plant FMU, and with PyBullet the
+steps between two of the scene's events in one call (vic/cosim/pybullet_steps.c), which
+makes PyBullet's calls through Python's C API.
 
 From Python each FMI call costs about 0.5 us of ctypes, and a step makes four to seven of
 them besides copying its numbers into the row; in C the same calls cost nothing beyond the
@@ -23,7 +25,8 @@ from vic import resources
 from vic.controller.export import CSources, build_binary
 from vic.cosim.row import RowLayout
 
-LOOP = CSources("vic_loop", ("loop.c",), (), (), wrapped=False)
+LOOP = CSources("vic_loop", ("loop.c", "pybullet_steps.c"), (), ("loop.h",), wrapped=False,
+                python=True)
 
 
 class Unit(ctypes.Structure):
@@ -52,7 +55,14 @@ class _Loop(ctypes.Structure):
                 *((f, c_void_p) for f in ("state", "script", "flags", "changed", "paused")),
                 ("clipped", c_int), ("measure", c_void_p), ("arm", c_void_p),
                 ("n_solid", c_size_t), ("solid_centres", c_void_p), ("solid_radii", c_void_p),
-                ("near", c_double), ("solid_clearance", c_void_p), ("solid_part", c_void_p)]
+                ("near", c_double), ("solid_clearance", c_void_p), ("solid_part", c_void_p),
+                ("events", c_void_p), ("damping", c_void_p), ("clipped_steps", c_longlong),
+                ("contact_reads", c_longlong), ("ended", c_int)]
+
+# Why pybullet_steps ended (loop.h): the block or an event, the controller's refusal, a
+# torque that is not finite, a stopping signal.
+EVENT, FAILED, NOT_FINITE, STOP = range(4)
+BEFORE, AFTER = 1, 2  # a step's events (loop.h): Python acts before it, after it
 
 
 def unit(fmu, fmi: int, real: tuple, bools: tuple = (None, None, None, None)) -> Unit:
@@ -77,22 +87,19 @@ def unit(fmu, fmi: int, real: tuple, bools: tuple = (None, None, None, None)) ->
 def library() -> tuple[ctypes.CDLL, ctypes.PyDLL]:
     """The helper, built (or taken from vic's cache) and loaded once per process, twice: as
     a CDLL, whose calls release the GIL (loop_block: a block of steps), and as a PyDLL,
-    whose calls keep it (the PyBullet loop's calls of every step, between PyBullet's own,
-    which keep it too: about 1 us a step less)."""
+    whose calls keep it (the PyBullet loop's, which calls PyBullet)."""
     path = str(build_binary(3, resources.path("vic.cosim"), LOOP))
     lib, per_step = ctypes.CDLL(path), ctypes.PyDLL(path)
     pointer = c_void_p
     lib.loop_block.argtypes = [pointer, c_longlong, c_size_t, *[pointer] * 6]
     lib.loop_block.restype = c_size_t
-    lib.loop_inputs.argtypes = [pointer] * 6
+    lib.loop_inputs.argtypes = [pointer] * 7
     lib.loop_inputs.restype = None
-    per_step.loop_pybullet.argtypes = [pointer, c_longlong, c_size_t, pointer]
-    per_step.loop_exchange.argtypes = [pointer, c_longlong, c_int, pointer]
-    per_step.loop_near.argtypes = [pointer, c_size_t]
+    per_step.loop_pybullet_steps.argtypes = [pointer, ctypes.py_object, c_longlong, c_size_t,
+                                             c_size_t, pointer]
+    per_step.loop_pybullet_steps.restype = c_longlong
     lib.loop_finish.argtypes = [pointer]
-    for f in (per_step.loop_pybullet, per_step.loop_exchange, per_step.loop_near,
-              lib.loop_finish):
-        f.restype = c_int
+    lib.loop_finish.restype = c_int
     return lib, per_step
 
 
@@ -100,18 +107,20 @@ class Loop:
     """The step of a run in C: the controller `controller` (its Unit) and, if not None, the
     plant FMU `plant` (its Unit, peak torques (N,) N m); rows of layout `row`; state_at and
     tau_at: where q, dq start in the controller's real inputs and tau in its outputs;
-    `coupling` one of vic.scenario.COUPLINGS. With the PyBullet plant and solid obstacles,
-    `solids` is (clearance, radii (k,) m, near m): `near` then measures the arm's clearance
-    from them (a vic.cosim.clearance.ArmClearance's, or None: not measured, every step may
-    touch) and says whether it is below `near`."""
+    `coupling` one of vic.scenario.COUPLINGS. With the PyBullet plant, `damping` (N,)
+    N m s/rad is its joint damping (or None), and with solid obstacles `solids` is
+    (clearance, radii (k,) m, near m): a step's contacts are read only where the arm's
+    clearance from them (a vic.cosim.clearance.ArmClearance's, or None: not measured, every
+    step may touch) is below `near` after it."""
 
     def __init__(self, controller: Unit, plant: Unit | None, peak_torque, row: RowLayout, *,
-                 state_at: int, tau_at: int, step: float, coupling: str, solids=None):
+                 state_at: int, tau_at: int, step: float, coupling: str, damping=None,
+                 solids=None):
         n = row.n_joints
         self._peak = np.ascontiguousarray(peak_torque, float)
         self.held = np.zeros(n)  # Jacobi: the torque the plant steps on
         self.applied = np.zeros(n)  # the torque the plant applied (clipped) in the last step
-        self.state = np.zeros(2 * n)  # pybullet_step: the joint state the caller read
+        self.state = np.zeros(2 * n)  # PyBullet: the joint state read after the last step
         self._zeros = np.zeros(2 * n)
         fields = _Row(row.width, *(row[name].start for name in ("q", "applied")),
                       row.outputs.start, row["saturated"].start, row["paused"].start,
@@ -122,6 +131,9 @@ class Loop:
                         self._zeros.ctypes.data, step,
                         self.held.ctypes.data, self.applied.ctypes.data, -1, 0,
                         self.state.ctypes.data)
+        if damping is not None:
+            self._damping = np.ascontiguousarray(damping, float)
+            self._c.damping = self._damping.ctypes.data
         self._solids = solids  # the clearance's struct lives as long as the loop
         if solids is not None:
             clearance, radii, near = solids
@@ -135,16 +147,30 @@ class Loop:
                 self._c.measure, self._c.arm = clearance.c_measure()
         self._lib, self._per_step = library()
         self._ref = ctypes.addressof(self._c)
-        self.pybullet_step = functools.partial(self._per_step.loop_pybullet, self._ref)
-        """pybullet_step(k, b, row): the controller's part of step k, the row b of the block
-        of `inputs`, the plant stepped by the caller on `applied` after it, the joint state
-        it read in `state` and `row` the address of the step's row (loop.c's
-        loop_pybullet): 1 if the torque was clipped at the peak torques, 0 if not, -1 if
-        the controller refused, -2 if the torque is not finite."""
-        self.near = functools.partial(self._per_step.loop_near, self._ref)
-        """near(b): after the plant's step of the block's row b, with its joint state read
-        into `state`: 1 if the arm may touch a solid obstacle (its clearance from one is
-        below `solids`' near, or not measured), else 0 (loop.c's loop_near)."""
+
+    def pybullet_steps(self, calls: tuple, first: int, b: int, rows: np.ndarray) -> int:
+        """Steps first + b onward with the PyBullet plant (rows b.. of the block of `inputs`),
+        a row each into `rows` (n, width, C-contiguous), until the block's end, an event
+        (BEFORE the next step, AFTER this one), a refusal or a signal in the run's
+        StopRequest (`ended` says which). `calls`: vic.plant.arm.ArmPlant.stepping_calls
+        and the StopRequest. The steps done (PyBullet's errors and signal handlers' raise)."""
+        return self._per_step.loop_pybullet_steps(self._ref, calls, first, b, len(rows),
+                                                  rows.ctypes.data)
+
+    @property
+    def ended(self) -> int:
+        """Why the last pybullet_steps ended: EVENT, FAILED, NOT_FINITE or STOP."""
+        return self._c.ended
+
+    @property
+    def clipped_steps(self) -> int:
+        """PyBullet: the steps whose torque was clipped at the peak torques, so far."""
+        return self._c.clipped_steps
+
+    @property
+    def contact_reads(self) -> int:
+        """PyBullet: the solid obstacles' contacts read so far (one per obstacle and step)."""
+        return self._c.contact_reads
 
     @property
     def failed(self) -> str:
@@ -163,17 +189,15 @@ class Loop:
                                     rows.ctypes.data)
 
     def inputs(self, script: np.ndarray, flags: np.ndarray, changed: np.ndarray,
-               paused: np.ndarray, solid_centres: np.ndarray | None = None) -> None:
-        """The scripted inputs pybullet_step takes its steps' from, as `block` takes them,
-        and the solid obstacles' centres (n, k, 3) m, C-contiguous; they must live until
-        the last of those steps."""
+               paused: np.ndarray, solid_centres: np.ndarray | None = None,
+               events: np.ndarray | None = None) -> None:
+        """The scripted inputs pybullet_steps takes its steps' from, as `block` takes them,
+        the solid obstacles' centres (n, k, 3) m and the steps' events (n,) uint8 (BEFORE,
+        AFTER bits), C-contiguous; they must live until the last of those steps."""
         self._lib.loop_inputs(self._ref, *(a.ctypes.data for a in (script, flags, changed,
                                                                     paused)),
-                              None if solid_centres is None else solid_centres.ctypes.data)
-
-    def exchange(self, k: int, paused: bool, row: int) -> bool:
-        """Jacobi, after the plant's step k (loop.c's loop_exchange). False if refused."""
-        return not self._per_step.loop_exchange(self._ref, k, paused, row)
+                              *(None if a is None else a.ctypes.data
+                                for a in (solid_centres, events)))
 
     def finish(self) -> bool:
         """The controller's doStep still pending. False if refused."""

@@ -32,7 +32,7 @@ from vic import cache, numbers, outputs
 from vic.controller.export import export
 from vic.cosim.fmu import FmuController
 from vic.cosim.clearance import ArmClearance
-from vic.cosim.loop import Loop
+from vic.cosim.loop import AFTER, BEFORE, FAILED, NOT_FINITE, Loop
 from vic.cosim.row import layout
 from vic.cosim.script import Script
 from vic.cosim.summary import Tally
@@ -257,8 +257,10 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
         c = Loop(controller.unit(), wam.unit() if fmu_plant else None,
                  wam.peak_torque, row_of, state_at=controller.state_at,
                  tau_at=controller.tau_at, step=scenario.step,
-                 coupling=scenario.coupling, solids=None if fmu_plant else _solids(scenario))
-        steps = _fmu_plant_steps if fmu_plant else _pybullet_steps(scenario, wam, row_of,
+                 coupling=scenario.coupling,
+                 damping=None if fmu_plant or not wam.joint_damping.any() else wam.joint_damping,
+                 solids=None if fmu_plant else _solids(scenario))
+        steps = _fmu_plant_steps if fmu_plant else _pybullet_steps(scenario, wam, stopping,
                                                                     controller.out("tau"))
         conditioned = bool(mouth_inputs(scenario))  # the moving mouth goes into the FMU
         started = clock.perf_counter()
@@ -269,7 +271,7 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
                 if stopping.signum:  # at a step boundary: every logged step is whole
                     raise Stopped(stopping.signum)
                 rows = sink.rows()[:len(block.paused) - i]
-                done, error = steps(c, block, i, rows, stopping)
+                done, error = steps(c, block, i, rows)
                 sink.commit(done)
                 i += done
                 if c.failed:
@@ -295,7 +297,7 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
     return Outcome(reason, wall)
 
 
-def _fmu_plant_steps(c: Loop, block: Block, i: int, rows: np.ndarray, stopping):
+def _fmu_plant_steps(c: Loop, block: Block, i: int, rows: np.ndarray):
     """Steps block.first + i onward with the plant FMU, in C: (steps done, None)."""
     wrench = None if block.wrench is None else block.wrench[i:]
     return c.block(block.first + i, block.script[i:], block.flags[i:], block.changed[i:],
@@ -316,58 +318,53 @@ def _solids(scenario: Scenario):
     return clearance, [ob.radius for ob in solid], CONTACT_NEAR
 
 
-def _pybullet_steps(scenario: Scenario, wam, row_of, torque: np.ndarray):
-    """The steps with the PyBullet plant: the controller's part of each in C (vic.cosim.loop),
-    the plant's and the scene's in Python. A function of (loop, block, i, rows, stop) that
+def _pybullet_steps(scenario: Scenario, wam, stopping: StopRequest, torque: np.ndarray):
+    """The steps with the PyBullet plant, in C (vic/cosim/loop.c, pybullet_steps.c) between
+    the scene's events, which Python makes: a function of (loop, block, i, rows) that
     returns (steps done, the exception that ended them early or None)."""
-    contact = row_of["contact"].start
     solid = [j for j, ob in enumerate(scenario.obstacles) if ob.solid]
     ghosts = [j for j, ob in enumerate(scenario.obstacles) if not ob.solid]
     names = [ob.name for ob in scenario.obstacles]
+    calls = (*wam.stepping_calls([ob.name if ob.solid else None for ob in scenario.obstacles]),
+             stopping)
     jacobi = scenario.coupling.startswith("jacobi")
 
-    def steps(c: Loop, block: Block, i: int, rows: np.ndarray, stopping):
-        # a solid obstacle moves in the plant at the steps it moves or (dis)appears
+    def steps(c: Loop, block: Block, i: int, rows: np.ndarray):
+        # a solid obstacle moves in the plant at the steps it moves or (dis)appears, the head
+        # and the ghost spheres (seen) every OBSTACLES_EVERY steps
         placed = np.where(block.active[..., None], block.centres, AWAY)[:, solid]
         moves = np.ones(len(placed), bool)
         moves[1:] = np.any(placed[1:] != placed[:-1], axis=(1, 2))
-        moves, paused = moves.tolist(), block.paused.tolist()
+        every = (block.first + np.arange(len(placed))) % OBSTACLES_EVERY == 0
+        events = np.zeros(len(placed), np.uint8)
+        events[moves & bool(solid) | every & (block.mouths is not None)] |= BEFORE
+        events[every & bool(ghosts)] |= AFTER
         solid_centres = np.ascontiguousarray(block.centres[:, solid]) if solid else None
-        c.inputs(block.script, block.flags, block.changed, block.paused, solid_centres)
-        rows_at, row_stride = rows.ctypes.data, rows.strides[0]
-        read_state, state, controller = wam.read_state, c.state, c.pybullet_step
-        step, applied, near = wam.step_clipped, c.applied, c.near
-        head, first = block.mouths is not None, block.first
-        if first + i == 0:
-            read_state(state)  # then after each step, for the next
-        for j, address in enumerate(range(rows_at, rows_at + len(rows) * row_stride, row_stride)):
+        c.inputs(block.script, block.flags, block.changed, block.paused, solid_centres, events)
+        j = 0
+        while j < len(rows):
             if j and stopping.signum:
                 return j, Stopped(stopping.signum)
             b = i + j
-            k = first + b
-            if head and k % OBSTACLES_EVERY == 0:
-                wam.move_head(block.mouths[b])
-            if solid and moves[b]:
-                for o, where in zip(solid, placed[b]):
-                    wam.move_obstacle(names[o], where)
-            clipped = controller(k, b, address)
-            if clipped < 0:
-                if clipped == -1:  # the controller refused
-                    return j, None
-                try:  # a torque that is not finite: the plant's own check raises, and says so
+            if events[b] & BEFORE:
+                if block.mouths is not None and every[b]:
+                    wam.move_head(block.mouths[b])
+                if solid and moves[b]:
+                    for o, where in zip(solid, placed[b]):
+                        wam.move_obstacle(names[o], where)
+            clipped = c.clipped_steps
+            done = c.pybullet_steps(calls, block.first, b, rows[j:])
+            wam.advanced(done, c.clipped_steps - clipped)
+            j += done
+            if done and events[i + j - 1] & AFTER:
+                for o in ghosts:
+                    wam.move_obstacle(names[o], block.centres[i + j - 1, o])
+            if c.ended == FAILED:
+                return j, None
+            if c.ended == NOT_FINITE:  # the plant's own check raises, and says so
+                try:
                     wam.step(c.held if jacobi else torque)
                 except ValueError as exc:
                     return j, exc
-            step(applied.tolist(), clipped)
-            read_state(state)
-            if jacobi and not c.exchange(k, paused[b], address):
-                return j, None
-            if solid and near(b):  # else the arm is clear of every solid obstacle: no contact
-                row = rows[j]
-                for o in solid:
-                    row[contact + o] = wam.contact_force(names[o])
-            if ghosts and k % OBSTACLES_EVERY == 0:
-                for o in ghosts:  # the ghost spheres, seen
-                    wam.move_obstacle(names[o], block.centres[b, o])
         return len(rows), None
     return steps

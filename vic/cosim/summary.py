@@ -133,8 +133,9 @@ class Tally:
             obstacles = self.scenario.obstacles
             centres, active, _ = self.script.steps(start, start + len(rows))
             centres, active = centres[:, :len(obstacles)], active[:, :len(obstacles)]
-            if self.arm is not None:
-                arm, part = self.arm.measure(rows[:, row["q"]], centres)
+            if self.arm is not None:  # exact below the farthest minimum so far: all it needs
+                ceiling = max(self.arm_clearance.get(ob.name, (np.inf,))[0] for ob in obstacles)
+                arm, part = self.arm.measure(rows[:, row["q"]], centres, ceiling)
             force = rows[:, row["contact"]]
             for i, ob in enumerate(obstacles):
                 if ob.solid:
