@@ -85,6 +85,31 @@ def test_its_rows_are_the_python_loops_bit_for_bit(tmp_path, plant):
     assert sink.kept.tobytes() == reference.tobytes()
 
 
+def test_with_joint_damping_and_a_push_its_pybullet_rows_are_the_plants_own_steps(tmp_path):
+    """The C loop's torque less the joint damping and the plant's push before each step
+    (vic/cosim/pybullet_steps.c) are ArmPlant.step's, bit for bit."""
+    scenario = _scenario(tmp_path, "pybullet", duration=0.4, overrides=[
+        "obstacles[0].solid=false", "robot.joint_damping=0.8",
+        'pushes=[{link="wam_link4", force=[0, 25, 0], torque=[0, 0, 2], start=0.1, '
+        'duration=0.15}]'])
+    setup = runner.prepare(scenario, 3, scenario.output)
+    sink = Keep(400, layout(7).width)
+    assert runner.simulate(setup, sink).stop_reason == "completed"
+    reference = _python_rows(setup, 400)
+    pushed = reference[:, layout(7)["q"]]
+    assert not np.allclose(pushed[250], _python_rows(dataclasses.replace(
+        setup, scenario=dataclasses.replace(scenario, pushes=())), 400)[250, layout(7)["q"]])
+    assert sink.kept.tobytes() == reference.tobytes()
+
+
+def test_without_pythons_headers_the_loop_says_what_to_install(monkeypatch, tmp_path):
+    from vic.controller import export
+
+    monkeypatch.setattr(export.sysconfig, "get_paths", lambda: {"include": str(tmp_path)})
+    with pytest.raises(export.ExportError, match="Python's C headers .* python3-dev"):
+        export._python_flags()
+
+
 def _poisoned_steps(at: int):
     real = Script.steps
 
