@@ -379,3 +379,37 @@ def test_a_real_scheduler_and_worker(small, tmp_path, monkeypatch):
             except subprocess.TimeoutExpired:
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
+
+
+@pytest.mark.parametrize("beside", [False, True])
+def test_the_row_sink_adds_chunks_in_order_and_raises_what_adding_raised(beside):
+    """A plant-FMU run's chunks are added by a helper thread while the loop fills the other
+    buffer (RowSink beside): the same chunks, in order, none overwritten before it is added."""
+    import threading
+
+    from vic.sweeps.point import CHUNK, RowSink
+
+    seen = []
+
+    def add(start, rows):
+        time.sleep(0.01)  # slower than the loop: a buffer reused too early would show
+        seen.append((start, rows.copy(), threading.get_ident()))
+    sink = RowSink(3, add, beside=beside)
+    total = 3 * CHUNK + 123
+    for k in range(total):
+        sink.rows()[0] = k
+        sink.commit()
+    sink.close()
+    assert [start for start, _, _ in seen] == [0, CHUNK, 2 * CHUNK, 3 * CHUNK]
+    np.testing.assert_array_equal(np.concatenate([rows[:, 0] for _, rows, _ in seen]),
+                                  np.arange(total))
+    assert all((thread != threading.get_ident()) == beside for _, _, thread in seen)
+
+    def fail(start, rows):
+        raise ValueError(f"chunk at {start}")
+    sink = RowSink(3, fail, beside=beside)
+    with pytest.raises(ValueError, match="chunk at 0"):
+        for _ in range(CHUNK + 1):
+            sink.rows()[0] = 0.0
+            sink.commit()
+        sink.close()

@@ -8,6 +8,7 @@ beyond the run itself. The PyBullet client is made here, in the process that run
 
 from __future__ import annotations
 
+import concurrent.futures
 import math
 import os
 import shutil
@@ -50,14 +51,21 @@ class Task:
 
 class RowSink:
     """The runner's sink (vic.cosim.runner.simulate) when no log is kept: chunks of CHUNK rows,
-    as the log's recorder hands them over, so the numbers add up in the same order."""
+    as the log's recorder hands them over, so the numbers add up in the same order. With
+    `beside`, each full chunk is added by one helper thread while the loop fills the other
+    of two buffers: the plant FMU's blocks run in C without the GIL, so the summary's tally
+    takes the machine's other core (PyBullet's calls keep the GIL: there it would only
+    wait). The chunks are added in order, one at a time, either way; `close` waits for the
+    last and raises what adding one raised."""
 
-    def __init__(self, width: int, on_chunk):
-        self._rows = np.zeros((CHUNK, width))
-        self._on_chunk, self._start, self._count = on_chunk, 0, 0
+    def __init__(self, width: int, on_chunk, beside: bool = False):
+        self._buffers = [np.zeros((CHUNK, width)) for _ in range(2 if beside else 1)]
+        self._adding = [None] * len(self._buffers)  # the helper's future per buffer
+        self._helper = concurrent.futures.ThreadPoolExecutor(1) if beside else None
+        self._on_chunk, self._start, self._count, self._at = on_chunk, 0, 0, 0
 
     def rows(self) -> np.ndarray:
-        return self._rows[self._count:]
+        return self._buffers[self._at][self._count:]
 
     def commit(self, n: int = 1) -> None:
         self._count += n
@@ -65,9 +73,31 @@ class RowSink:
             self.flush()
 
     def flush(self) -> None:
-        if self._count:
-            self._on_chunk(self._start, self._rows[:self._count])
-            self._start, self._count = self._start + self._count, 0
+        if not self._count:
+            return
+        rows = self._buffers[self._at][:self._count]
+        if self._helper is None:
+            self._on_chunk(self._start, rows)
+        else:
+            self._adding[self._at] = self._helper.submit(self._on_chunk, self._start, rows)
+            self._at = (self._at + 1) % len(self._buffers)
+            self._wait(self._at)  # the buffer handed out next is added already
+        self._start, self._count = self._start + self._count, 0
+
+    def close(self) -> None:
+        """Flush, and wait until every chunk is added."""
+        try:
+            self.flush()
+            for at in range(len(self._buffers)):
+                self._wait(at)
+        finally:
+            if self._helper is not None:
+                self._helper.shutdown(cancel_futures=True)
+
+    def _wait(self, at: int) -> None:
+        adding, self._adding[at] = self._adding[at], None
+        if adding is not None:
+            adding.result()
 
 
 def local_file(digest: str) -> Path:
@@ -156,9 +186,11 @@ def run_task(task: Task, stop: StopRequest | None = None) -> dict:
             def chunk(start, rows):
                 tally.add(start, rows)
                 signals.add(start, rows)
-            sink = RowSink(row_layout.width, chunk)
-            outcome = runner.simulate(setup, sink, progress=_kill_hook(), stop=stop)
-            sink.flush()
+            sink = RowSink(row_layout.width, chunk, beside=plant is not None)
+            try:
+                outcome = runner.simulate(setup, sink, progress=_kill_hook(), stop=stop)
+            finally:
+                sink.close()
             summary = tally.summary(Path(f"{task.id}.mcap"), outcome.stop_reason,
                                     outcome.wall_time)
         row["metrics"] = measure(task.metrics, summary, signals)
