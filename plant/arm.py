@@ -264,11 +264,11 @@ class ArmPlant:
         clipped, less the joint damping (`joint_damping`), go in as "forces"), stepSimulation,
         getJointStates bound to the joints; for each name of `contacts` the obstacle's
         getContactPoints with the robot (None for None); the per-step Python of the plant
-        or None: before the step (k) the pushes, after it the glass drawn (gui). Then the
-        caller says how far it went (`advanced`)."""
+        or None: before the step (k) the pushes, after it the glass drawn (gui). Their sum of
+        the contact points' normal forces (item 9) is the contact force, N. Then the caller
+        says how far it went (`advanced`)."""
         reads = tuple(None if name is None else functools.partial(
-            self._p.module.getContactPoints, self.robot, self._obstacle(name).body,
-            physicsClientId=self._client) for name in contacts)
+            self._p.getContactPoints, self.robot, self._obstacle(name).body) for name in contacts)
         before = (lambda k: self._apply_pushes(k * self.time_step)) if self.pushes else None
         return (self._set_torques, {"physicsClientId": self._client}, self._step_simulation,
                 self._joint_states, reads, before, self._sync_glass if self._gui else None)
@@ -339,11 +339,6 @@ class ArmPlant:
         sphere = self._obstacle(name)
         sphere.centre = np.asarray(centre, float)
         self._p.resetBasePositionAndOrientation(sphere.body, sphere.centre.tolist(), [0, 0, 0, 1])
-
-    def contact_force(self, name: str) -> float:
-        """N: the total normal force between the robot and obstacle `name` in the last step."""
-        points = self._p.getContactPoints(self.robot, self._obstacle(name).body)
-        return float(sum(p[9] for p in points))
 
     def remove_obstacle(self, name: str) -> None:
         self._p.removeBody(self._obstacle(name).body)

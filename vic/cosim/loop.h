@@ -63,8 +63,8 @@ typedef struct {
     double *solid_clearance; /* (n_solid) m: work space */
     int64_t *solid_part;    /* (n_solid) work space */
     /* loop_pybullet_steps (pybullet_steps.c): the block's events (loop_inputs), the joint
-     * damping (N) N m s/rad or NULL, the steps whose torque was clipped and the contact
-     * reads so far, and why its last call ended */
+     * damping (N) N m s/rad or NULL, the steps of its last call whose torque was clipped,
+     * the contact reads so far, and why its last call ended */
     const unsigned char *events;
     const double *damping;
     long long clipped_steps, contact_reads;

@@ -164,7 +164,8 @@ class Loop:
 
     @property
     def clipped_steps(self) -> int:
-        """PyBullet: the steps whose torque was clipped at the peak torques, so far."""
+        """PyBullet: the steps of the last pybullet_steps whose torque was clipped at the
+        peak torques."""
         return self._c.clipped_steps
 
     @property

@@ -155,6 +155,7 @@ long long loop_pybullet_steps(Loop *L, PyObject *calls, long long first, size_t 
     if (c.no_arguments == NULL || c.forces == NULL || c.signum == NULL) goto out;
     if (first + (long long)b == 0 && read_state(L, &c)) goto out;
     L->ended = ENDED_EVENT;
+    L->clipped_steps = 0;
     for (done = 0; done < (long long)n; done++, b++) {
         if (done > 0) {
             int stop = L->events[b] & EVENT_BEFORE ? 0 : stop_requested(&c);

@@ -352,9 +352,8 @@ def _pybullet_steps(scenario: Scenario, wam, stopping: StopRequest, torque: np.n
                 if solid and moves[b]:
                     for o, where in zip(solid, placed[b]):
                         wam.move_obstacle(names[o], where)
-            clipped = c.clipped_steps
             done = c.pybullet_steps(calls, block.first, b, rows[j:])
-            wam.advanced(done, c.clipped_steps - clipped)
+            wam.advanced(done, c.clipped_steps)
             j += done
             if done and events[i + j - 1] & AFTER:
                 for o in ghosts:
