@@ -332,6 +332,8 @@ def test_a_signal_stops_the_sweep_and_keeps_finished_rows(tmp_path, signum, wher
 
 def test_a_real_scheduler_and_worker(small, tmp_path, monkeypatch):
     """`dask scheduler` and `dask worker` as separate processes on 127.0.0.1."""
+    from distributed import Client
+
     bin_dir = Path(sys.executable).parent
     address_file = tmp_path / "scheduler.json"
     procs = [subprocess.Popen([bin_dir / "dask", "scheduler", "--host", "127.0.0.1",
@@ -357,6 +359,8 @@ def test_a_real_scheduler_and_worker(small, tmp_path, monkeypatch):
         assert here.executed == 4
         _same(_table(tmp_path / "here"), _table(tmp_path / "out"))
         assert all(r["worker"].startswith("tcp://127.0.0.1:") for r in _table(tmp_path / "out"))
+        with Client(address) as dask:  # the sweep's end resumed the worker's profiler
+            assert list(dask.run(_profiling).values()) == [[True, True]]
         result = subprocess.run([bin_dir / "vic-run", "sweep", str(small), "-o",
                                  str(tmp_path / "by-env")], capture_output=True, text=True,
                                 timeout=300, env={**os.environ, "DASK_SCHEDULER_ADDRESS": address})
@@ -379,6 +383,24 @@ def test_a_real_scheduler_and_worker(small, tmp_path, monkeypatch):
             except subprocess.TimeoutExpired:
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
+
+
+# a worker's profiler on or off (a lambda, so that Dask sends it by value: a worker started
+# apart cannot import this module)
+_profiling = lambda dask_worker: [dask_worker.periodic_callbacks[name].is_running()  # noqa: E731
+                                  for name in ("profile", "profile-cycle")]
+
+
+def test_the_workers_profiler_pauses_while_a_sweep_is_registered():
+    from vic.sweeps import engine
+    from vic.sweeps.plugin import PauseProfiler
+
+    with engine.client(None, 1) as dask:
+        assert list(dask.run(_profiling).values()) == [[True, True]]
+        dask.register_plugin(PauseProfiler())
+        assert list(dask.run(_profiling).values()) == [[False, False]]
+        dask.unregister_worker_plugin(PauseProfiler.name)
+        assert list(dask.run(_profiling).values()) == [[True, True]]
 
 
 @pytest.mark.parametrize("beside", [False, True])

@@ -260,11 +260,13 @@ def run_dask(plan: Plan, store: Store, on_row, dask_client) -> None:
     died is run again by Dask elsewhere (its row appears once)."""
     from distributed import as_completed
 
-    from vic.sweeps.plugin import Files
+    from vic.sweeps.plugin import Files, PauseProfiler
 
     digest = hashlib.sha256("".join(sorted(plan.files)).encode()).hexdigest()[:16]
     files = Files(plan.files, f"vic-files-{digest}")
-    dask_client.register_plugin(files)
+    plugins = (files, PauseProfiler())
+    for plugin in plugins:
+        dask_client.register_plugin(plugin)
     futures = [dask_client.submit(run_task, task, key=f"vic-run-{task.id}", pure=False,
                                   retries=RETRIES)
                for task in plan.tasks]
@@ -284,5 +286,6 @@ def run_dask(plan: Plan, store: Store, on_row, dask_client) -> None:
             on_row(row)
     finally:  # stopped or done: nothing is left queued on the cluster, nor kept by it
         dask_client.cancel(futures)
-        with contextlib.suppress(Exception):  # a cluster going away keeps nothing anyway
-            dask_client.unregister_worker_plugin(files.name)
+        for plugin in plugins:
+            with contextlib.suppress(Exception):  # a cluster going away keeps nothing anyway
+                dask_client.unregister_worker_plugin(plugin.name)

@@ -30,3 +30,24 @@ class Files(WorkerPlugin):
 
     def setup(self, worker) -> None:
         install(self.files)
+
+
+class PauseProfiler(WorkerPlugin):
+    """Dask's statistical profiler samples every thread's stack every 10 ms, and each
+    sample waits for the GIL that a run's loop holds: it slowed a sweep's runs by about 10 %
+    (bench/sweep.py). The profiler pauses while the sweep's plugins are registered and
+    resumes when they are unregistered at the sweep's end (on a cluster by address too)."""
+
+    name = "vic-pause-profiler"
+    CALLBACKS = ("profile", "profile-cycle")  # distributed.Worker.periodic_callbacks
+
+    def setup(self, worker) -> None:
+        self.paused = [c for name in self.CALLBACKS
+                       if (c := worker.periodic_callbacks.get(name)) is not None
+                       and c.is_running()]
+        for callback in self.paused:
+            callback.stop()
+
+    def teardown(self, worker) -> None:
+        for callback in self.paused:
+            callback.start()
