@@ -227,3 +227,12 @@ def test_contacts_read_only_near_a_solid_obstacle_are_those_read_every_step(
     assert (every.kept[:, contact] > 0).any(axis=1).sum() > 300  # it touches
     np.testing.assert_array_equal(gated.kept.view(np.uint64), every.kept.view(np.uint64))
     assert gated_reads < 1200  # far from the ball until it nears it
+
+
+def test_a_sink_that_gives_no_row_to_fill_is_a_bug_said_at_once(tmp_path):
+    scenario = _scenario(tmp_path, "fmu", overrides=["obstacles[0].solid=false"])
+    setup = runner.prepare(scenario, 3, scenario.output)
+    full = Keep(10, layout().width)  # ten rows, then none: the loop must not spin
+    with pytest.raises(RuntimeError, match=r"Keep.rows\(\) gave no row to fill"):
+        runner.simulate(setup, full)
+    assert full.count == 10

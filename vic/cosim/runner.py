@@ -271,6 +271,8 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
                 if stopping.signum:  # at a step boundary: every logged step is whole
                     raise Stopped(stopping.signum)
                 rows = sink.rows()[:len(block.paused) - i]
+                if not len(rows):  # a sink's bug, not the run's: it would never end
+                    raise RuntimeError(f"{type(sink).__name__}.rows() gave no row to fill")
                 done, error = steps(c, block, i, rows)
                 sink.commit(done)
                 i += done
