@@ -79,14 +79,24 @@ def _controller_error(tmp, mp):
 
 
 def _log_write_error(tmp, mp):
-    from vic.logs import writer
+    from vic.logs import mcap_file
 
-    def no_space(data):
-        raise OSError(28, "No space left on device")
+    class Full:  # the log's file on a full disk: every write fails
+        def __init__(self, file):
+            self.file = file
 
-    def full(self, data):  # every write the SDK makes fails, as on a full disk
-        return self._guard(no_space, data)
-    mp.setattr(writer.File, "write", full)  # in the forked writer process too
+        def write(self, data):
+            raise OSError(28, "No space left on device")
+
+        def __getattr__(self, name):
+            return getattr(self.file, name)
+    write = mcap_file.McapFile._write
+
+    def on_a_full_disk(self, data):  # in the forked writer process too
+        if not isinstance(self._file, Full):
+            self._file = Full(self._file)
+        write(self, data)
+    mp.setattr(mcap_file.McapFile, "_write", on_a_full_disk)
     return ["run", "give_water", "-o", str(tmp / "r.mcap")], 1, \
         "r.mcap: writing the log failed: no space left on device"
 

@@ -69,6 +69,39 @@ def timestamp_field(ns: int) -> bytes:
     return b"\x0a" + bytes((len(body),)) + body  # a body is never 128 bytes long
 
 
+_VARINT_STARTS = np.array([1 << (7 * k) for k in range(10)], np.uint64)  # 1, 128, 16384, ...
+
+
+def _varint_lengths(values: np.ndarray) -> np.ndarray:
+    """Bytes of each value's varint (n,), 0 for a zero (a field the SDK leaves out)."""
+    return np.searchsorted(_VARINT_STARTS, values, side="right")
+
+
+def _varints(values: np.ndarray, length: int) -> np.ndarray:
+    """The varints (n, length) uint8 of values that take `length` bytes each."""
+    shifts = np.arange(length, dtype=np.uint64) * np.uint64(7)
+    out = ((values[:, None] >> shifts) & np.uint64(0x7F)).astype(np.uint8)
+    out[:, :-1] |= 0x80
+    return out
+
+
+def timestamp_runs(ns: np.ndarray):
+    """timestamp_field of each of ns (n,) ascending, in runs of one length: (start, stop,
+    fields (stop - start, length) uint8) for ns[start:stop]."""
+    seconds, nanos = np.divmod(ns.astype(np.uint64), np.uint64(1_000_000_000))
+    lengths = np.column_stack([_varint_lengths(seconds), _varint_lengths(nanos)])
+    cuts = np.flatnonzero(np.any(lengths[1:] != lengths[:-1], axis=1)) + 1
+    for start, stop in zip([0, *cuts], [*cuts, len(ns)]):
+        parts = []
+        for (tag, values), length in zip(((0x08, seconds), (0x10, nanos)), lengths[start]):
+            if length:
+                parts += [np.full((stop - start, 1), tag, np.uint8),
+                          _varints(values[start:stop], int(length))]
+        body = sum(p.shape[1] for p in parts)
+        head = np.tile(np.array([0x0A, body], np.uint8), (stop - start, 1))
+        yield start, stop, np.concatenate([head, *parts], axis=1)
+
+
 class Layout:
     """A message's constant bytes with fixed-size fields between them: `parts` alternate a
     constant (bytes) and a column: the name of a double, or (name, numpy dtype) for any
@@ -96,6 +129,10 @@ class Layout:
         for name in self.columns:
             table[name] = values[name]
         return table.tobytes()
+
+    def table(self, values: dict) -> np.ndarray:
+        """The messages of `blob` as rows (n, size) of bytes (uint8)."""
+        return np.frombuffer(self.blob(values), np.uint8).reshape(-1, self.dtype.itemsize)
 
     def rows(self, values: dict) -> list[bytes]:
         """One message body per row of the columns in `values` (as `blob` takes them)."""

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import collections
 import ctypes
-import functools
 import os
 import signal
 import sys
@@ -49,7 +48,7 @@ def serve(conn, runner_end, init: dict, ring: np.ndarray) -> None:
             writer.polyline(0, T.REFERENCE_PATH, init["reference_path"], REFERENCE_COLOR)
         # at the start too: a log cut short by a crash still says what ran
         writer.metadata(dict(init["metadata"], stop_reason=T.UNFINISHED))
-    except (OSError, RuntimeError) as exc:  # the SDK reports a failed first write as either
+    except OSError as exc:  # the first writes failed
         error = writer.failure if writer is not None and writer.failure else exc
         failure = f"{path}: writing the log failed: {_cause(error)}"
     push_state = [False] * len(init["pushes"])
@@ -138,30 +137,31 @@ def _reply(conn, message) -> None:
 
 
 def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -> None:
-    """Encode rows (n, width) of steps start .. start + n - 1."""
+    """Encode rows (n, width) of steps start .. start + n - 1: one chunk of the file."""
     n = len(rows)
     sl = layout(len(init["joint_names"]))
     steps = np.arange(start, start + n)
-    ns, times = (steps * init["step_ns"]).tolist(), (steps * init["step"]).tolist()
-    after = collections.defaultdict(list)  # row -> its other topics' messages, in order
-    _stiffness(writer, start, rows, sl, ns, times, after)
+    ns_array = steps * init["step_ns"]
+    ns, times = ns_array.tolist(), (steps * init["step"]).tolist()
+    joints, ee_poses, references = writer.encode(
+        rows[:, sl["q"]], rows[:, sl["dq"]], rows[:, sl["applied"]],
+        rows[:, sl.span("ee_pos", "ee_quat")], rows[:, sl.span("ref_pos", "ref_quat")])
+    controller = writer.encode_controller(init["mode"], _controller_columns(rows, sl, times))
+    writer.steps(ns_array, joints, ee_poses, references, controller)
+    _stiffness(writer, start, rows, sl, ns, times)
     # /tf as robot_state_publisher makes it: the URDF's forward kinematics of the logged q
     tf_rows = _every(start, n, T.TF_EVERY)
     if tf_rows:
         frames = writer.encode_frames(init["links"], _link_frames(init, rows[tf_rows, sl["q"]]))
         for i, bodies in zip(tf_rows, frames):
-            after[i].append(functools.partial(writer.frames, ns[i], bodies))
+            writer.frames(ns[i], bodies)
     for i, points in _trail(init, start, rows, sl).items():
-        after[i].append(functools.partial(writer.polyline, ns[i], T.TRAIL, points, TRAIL_COLOR))
-    _ellipsoids(writer, init, start, rows, sl, ns, after)
+        writer.polyline(ns[i], T.TRAIL, points, TRAIL_COLOR)
+    _ellipsoids(writer, init, start, rows, sl, ns)
     if init["obstacles"]:
-        _obstacle_topics(writer, init, start, rows, sl, ns, times, after)
-    _push_topics(writer, init, ns, times, push_state, after)
-    joints, ee_poses, references = writer.encode(
-        rows[:, sl["q"]], rows[:, sl["dq"]], rows[:, sl["applied"]],
-        rows[:, sl.span("ee_pos", "ee_quat")], rows[:, sl.span("ref_pos", "ref_quat")])
-    controller = writer.encode_controller(init["mode"], _controller_columns(rows, sl, times))
-    writer.steps(ns, joints, ee_poses, references, controller, after)
+        _obstacle_topics(writer, init, start, rows, sl, ns, times)
+    _push_topics(writer, init, ns, times, push_state)
+    writer.end_chunk()
 
 
 def _every(start: int, n: int, period: int) -> list[int]:
@@ -169,38 +169,35 @@ def _every(start: int, n: int, period: int) -> list[int]:
     return list(range((-start) % period, n, period))
 
 
-def _stiffness(writer, start, rows, sl, ns, times, after) -> None:
-    """/stiffness of a chunk's rows (the K_P blocks and their column norms), into `after`."""
+def _stiffness(writer, start, rows, sl, ns, times) -> None:
+    """/stiffness of a chunk's rows (the K_P blocks and their column norms)."""
     k_rows = _every(start, len(rows), T.STIFFNESS_EVERY)
     if k_rows:
         blocks = [rows[k_rows, sl[b]] for b in ("stiffness_pos", "stiffness_ori")]
         norms = [np.linalg.norm(b.reshape(-1, 3, 3), axis=1).tolist() for b in blocks]
         for k, i in enumerate(k_rows):
-            after[i].append(functools.partial(
-                writer.stiffness, ns[i], times[i], blocks[0][k].tolist(), blocks[1][k].tolist(),
-                norms[0][k], norms[1][k]))
+            writer.stiffness(ns[i], times[i], blocks[0][k].tolist(), blocks[1][k].tolist(),
+                             norms[0][k], norms[1][k])
 
 
-def _ellipsoids(writer, init, start, rows, sl, ns, after) -> None:
-    """/stiffness/ellipsoid of a chunk's rows, into `after`."""
+def _ellipsoids(writer, init, start, rows, sl, ns) -> None:
+    """/stiffness/ellipsoid of a chunk's rows."""
     e_rows = _every(start, len(rows), T.ELLIPSOID_EVERY)
     if e_rows:
         shapes = stiffness_ellipsoids(rows[e_rows, sl["stiffness_pos"]].reshape(-1, 3, 3),
                                       init["ellipsoid_scale"])
         for i, quat, size in zip(e_rows, *shapes):
-            after[i].append(functools.partial(writer.ellipsoid, ns[i], rows[i, sl["ee_pos"]],
-                                              quat, size))
+            writer.ellipsoid(ns[i], rows[i, sl["ee_pos"]], quat, size)
 
 
-def _push_topics(writer, init, ns, times, push_state, after) -> None:
+def _push_topics(writer, init, ns, times, push_state) -> None:
     """/pushes: a message where a push starts or ends (push_state: each push's on or off at
     the chunk's start, updated)."""
     for j, p in enumerate(init["pushes"]):
         for i, t in enumerate(times):
             now = p["start"] <= t < p["start"] + p["duration"]
             if now != push_state[j]:
-                after[i].append(functools.partial(writer.push, ns[i], t, p["link"],
-                                                  p["force"], p["torque"], now))
+                writer.push(ns[i], t, p["link"], p["force"], p["torque"], now)
                 push_state[j] = now
 
 
@@ -215,8 +212,8 @@ def _controller_columns(rows: np.ndarray, sl, times: list) -> dict:
     return columns
 
 
-def _obstacle_topics(writer, init, start, rows, sl, ns, times, after) -> None:
-    """/arm_clearance, /contacts and /obstacles of a chunk's rows, into `after`."""
+def _obstacle_topics(writer, init, start, rows, sl, ns, times) -> None:
+    """/arm_clearance, /contacts and /obstacles of a chunk's rows."""
     names = init["obstacles"]
     centres, active, _ = init["script"](start, start + len(rows))
     obstacle_names = [name for name, _ in names]
@@ -226,21 +223,18 @@ def _obstacle_topics(writer, init, start, rows, sl, ns, times, after) -> None:
     if init.get("clearance") is not None and c_rows:
         distance, part = init["clearance"].measure(rows[c_rows, sl["q"]], centres[c_rows, :k])
         for j, i in enumerate(c_rows):
-            after[i].append(functools.partial(
-                writer.arm_clearance, ns[i], times[i], obstacle_names, distance[j],
-                [init["clearance"].names[p] for p in part[j]], active[i, :k]))
+            writer.arm_clearance(ns[i], times[i], obstacle_names, distance[j],
+                                 [init["clearance"].names[p] for p in part[j]], active[i, :k])
     # /contacts: the steps with a contact force, and the one after each (its end)
     contact = slice(sl["contact"].start, sl["contact"].start + k)
     touching = np.any(rows[:, contact] > 0, axis=1)
     touching_before = np.concatenate([[init.get("touching", False)], touching[:-1]])
     init["touching"] = bool(touching[-1])  # for the next chunk
     for i in np.flatnonzero(touching | touching_before).tolist():
-        after[i].append(functools.partial(writer.contacts, ns[i], times[i], obstacle_names,
-                                          rows[i, contact]))
+        writer.contacts(ns[i], times[i], obstacle_names, rows[i, contact])
     for i in _every(start, len(rows), T.OBSTACLES_EVERY):
-        after[i].append(functools.partial(writer.obstacles, ns[i], [
-            (name, centres[i, j], radius, bool(active[i, j]))
-            for j, (name, radius) in enumerate(names)]))
+        writer.obstacles(ns[i], [(name, centres[i, j], radius, bool(active[i, j]))
+                                 for j, (name, radius) in enumerate(names)])
 
 
 def _trail(init: dict, start: int, rows: np.ndarray, sl) -> dict:
