@@ -3,9 +3,10 @@ run whose log cannot fit on its disk is refused before it starts (docs/log.md).
 
 The bytes of each topic's messages with their MCAP record headers were measured on the
 shipped baselines (about 1330 bytes a step since /controller is protobuf; 1560 with its
-JSON); zstd makes them 0.41-0.43 of that on the baselines' 1.5-2.4 s runs (0.49 with the
-JSON, 0.23 on a 9000 s run), so the estimate takes 0.55: it errs on the large side
-(tests/test_outputs.py checks it stays above every baseline, within 1.5 times).
+JSON); zstd made them 0.41-0.43 of that on the baselines' 1.5-2.4 s runs in the Foxglove
+SDK's chunks (0.49 with the JSON, 0.23 on a 9000 s run) and makes them 0.43-0.46 in vic's own
+of 500 steps (11 s of give_water and one_obstacle), so the estimate takes 0.55: it errs on
+the large side (tests/test_outputs.py checks it stays above every baseline, within 1.5 times).
 """
 
 from __future__ import annotations
