@@ -50,6 +50,14 @@ def _transform(m: np.ndarray) -> np.ndarray:
     return np.concatenate([m[:3, :3].ravel(), m[:3, 3]])
 
 
+@functools.lru_cache(maxsize=16)
+def _geometry(robot, description: str) -> tuple[Tree, tuple[Shape, ...]]:
+    """The robot's link tree and collision shapes, read once per URDF text (a sweep's runs
+    would read them for each run: 2 ms)."""
+    links = tree(description, robot.chain)
+    return links, tuple(collision_shapes(description, links, str(robot.urdf)))
+
+
 class ArmClearance:
     @classmethod
     def of(cls, scenario: Scenario) -> ArmClearance | None:
@@ -60,8 +68,8 @@ class ArmClearance:
 
     def __init__(self, scenario: Scenario):
         robot = scenario.robot
-        self.links = tree(robot.description, robot.chain)
-        self.shapes = collision_shapes(robot.description, self.links, str(robot.urdf))
+        self.links, shapes = _geometry(robot, robot.description)
+        self.shapes = list(shapes)
         self.names = [s.link for s in self.shapes]  # the part each shape is of
         self._from_urdf = len(self.shapes)
         if scenario.glass is not None:
