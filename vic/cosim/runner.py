@@ -263,10 +263,12 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
         steps = _fmu_plant_steps if fmu_plant else _pybullet_steps(scenario, wam, stopping,
                                                                     controller.out("tau"))
         conditioned = bool(mouth_inputs(scenario))  # the moving mouth goes into the FMU
+        def inputs(first: int) -> Block:  # the script a block of steps at a time
+            return block_inputs(controller, script, first, min(n, first + CHUNK), conditioned)
         started = clock.perf_counter()
-        for first in range(0, n, CHUNK):  # the script a block of steps at a time
-            block = block_inputs(controller, script, first, min(n, first + CHUNK), conditioned)
-            i = 0
+        block = inputs(0)
+        while block is not None:
+            i, upcoming, end = 0, None, block.first + len(block.paused)
             while i < len(block.paused):
                 if stopping.signum:  # at a step boundary: every logged step is whole
                     raise Stopped(stopping.signum)
@@ -274,14 +276,20 @@ def simulate(setup: Setup, sink, *, gui: bool = False, progress=None,
                 if not len(rows):  # a sink's bug, not the run's: it would never end
                     raise RuntimeError(f"{type(sink).__name__}.rows() gave no row to fill")
                 done, error = steps(c, block, i, rows)
-                sink.commit(done)
                 i += done
+                if i == len(block.paused) and end < n and not c.failed and error is None:
+                    # the next block now: once the chunk is committed, a sink may add it up
+                    # on a helper thread (vic.sweeps.point.RowSink), which would want the GIL
+                    # that this Python wants too
+                    upcoming = inputs(end)
+                sink.commit(done)
                 if c.failed:
                     raise (controller if c.failed == "controller" else wam).refused("a step")
                 if error is not None:
                     raise error
             if progress is not None:
-                progress(first + len(block.paused))
+                progress(end)
+            block = upcoming
         if not c.finish():
             raise controller.refused("doStep")
     except Stopped as exc:
