@@ -126,3 +126,18 @@ def test_a_line_strip_decodes_as_the_sdks(n):
             points=[fm.Point3(x=x, y=y, z=z) for x, y, z in points.tolist()],
             color=fm.Color(r=1.0, g=0.55, b=0.0, a=1.0))])]).encode()
     assert decode(mine) == decode(sdk)
+
+
+def test_timestamp_runs_are_the_sdks_timestamps():
+    """A chunk's timestamp fields at once (the log's every-step messages), against the SDK's
+    field of each time: a JointStates with no joints is its timestamp alone."""
+    ns = np.array(sorted({*TIMES, *range(998_000_000, 1_003_000_000, 1_000_000),
+                          *range(0, 2**28 + 10**6, 2**20)}), np.int64)
+    fields, starts = {}, []
+    for start, stop, run in protobuf.timestamp_runs(ns):
+        starts.append(start)
+        assert len({len(r) for r in run}) == 1 and stop > start
+        fields.update({start + k: row.tobytes() for k, row in enumerate(run)})
+    assert starts[0] == 0 and sorted(fields) == list(range(len(ns)))
+    for i, t in enumerate(ns.tolist()):
+        assert fields[i] == fm.JointStates(timestamp=_stamp(t), joints=[]).encode()
