@@ -23,14 +23,14 @@ def test_joint_states_are_the_sdks_bytes(seed):
     q, dq, tau = rng.normal(size=(3, len(TIMES), 7)) * 10.0 ** rng.integers(-5, 5, (3, 1, 7))
     q[0] = 0.0  # zeros are written, as the SDK writes them
     dq[1, 3] = -0.0
-    rows = protobuf.joint_states(NAMES).rows(
+    rows = protobuf.joint_states(NAMES).table(
         {f"{name}{j}": values[:, j] for name, values in (("q", q), ("dq", dq), ("tau", tau))
          for j in range(7)})
     for i, ns in enumerate(TIMES):
         sdk = fm.JointStates(timestamp=_stamp(ns), joints=[
             fm.JointState(name=n, position=a, velocity=b, effort=c)
             for n, a, b, c in zip(NAMES, q[i], dq[i], tau[i])]).encode()
-        assert protobuf.timestamp_field(ns) + rows[i] == sdk
+        assert protobuf.timestamp_field(ns) + rows[i].tobytes() == sdk
 
 
 def _message_class(schema):
@@ -49,14 +49,14 @@ def test_poses_are_the_sdks_bytes_or_decode_equal():
     rng = np.random.default_rng(5)
     values = rng.normal(size=(len(TIMES), 7))
     values[2] = 0.0
-    rows = protobuf.pose_in_frame("wam_base").rows(
+    rows = protobuf.pose_in_frame("wam_base").table(
         dict(zip(("x", "y", "z", "qw", "qx", "qy", "qz"), values.T)))
     for i, ns in enumerate(TIMES):
         x, y, z, qw, qx, qy, qz = values[i]
         sdk = fm.PoseInFrame(timestamp=_stamp(ns), frame_id="wam_base", pose=fm.Pose(
             position=fm.Vector3(x=x, y=y, z=z),
             orientation=fm.Quaternion(w=qw, x=qx, y=qy, z=qz))).encode()
-        mine = protobuf.timestamp_field(ns) + rows[i]
+        mine = protobuf.timestamp_field(ns) + rows[i].tobytes()
         assert decode(mine) == decode(sdk)
         assert (mine == sdk) == bool(np.all(values[i] != 0))
 
@@ -67,11 +67,15 @@ def test_frame_transforms_decode_as_the_sdks():
     links = ["wam_link1", "wam_link2", "wam_tool"]
     frames = rng.normal(size=(len(TIMES), len(links), 7))
     frames[1, 0, :3] = 0.0  # a frame at the origin: the SDK leaves its zeros out
-    bodies = [protobuf.frame_transform("wam_base", link).rows(dict(zip(
+    bodies = [protobuf.frame_transform("wam_base", link).table(dict(zip(
         ("x", "y", "z", "qw", "qx", "qy", "qz"), frames[:, j, :].T))) for j, link in
         enumerate(links)]
+    messages = {}
+    for start, stop, stamps in protobuf.timestamp_runs(np.array(TIMES)):
+        table = protobuf.frame_transforms(stamps, [b[start:stop] for b in bodies])
+        messages.update({start + k: row.tobytes() for k, row in enumerate(table)})
     for i, ns in enumerate(TIMES):
-        mine = protobuf.frame_transforms(protobuf.timestamp_field(ns), [b[i] for b in bodies])
+        mine = messages[i]
         sdk = fm.FrameTransforms(transforms=[fm.FrameTransform(
             timestamp=_stamp(ns), parent_frame_id="wam_base", child_frame_id=link,
             translation=fm.Vector3(x=f[0], y=f[1], z=f[2]),
@@ -100,7 +104,7 @@ def test_controller_is_googles_encoding_of_its_schema():
     columns["saturated"][:3] = columns["paused"][:3] = 1
     columns["time"][3], columns["tau"][3, 2] = 0.0, 0.0
     for mode in (2, 0):
-        rows = protobuf.controller(fields, mode).rows(columns)
+        rows = [r.tobytes() for r in protobuf.controller(fields, mode).table(columns)]
         for i, body in enumerate(rows):
             google = cls(time=columns["time"][i], mode=mode, **{
                 name: (columns[name][i].tolist() if kind == "doubles" else

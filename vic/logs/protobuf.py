@@ -134,11 +134,6 @@ class Layout:
         """The messages of `blob` as rows (n, size) of bytes (uint8)."""
         return np.frombuffer(self.blob(values), np.uint8).reshape(-1, self.dtype.itemsize)
 
-    def rows(self, values: dict) -> list[bytes]:
-        """One message body per row of the columns in `values` (as `blob` takes them)."""
-        blob, size = self.blob(values), self.dtype.itemsize
-        return [blob[k:k + size] for k in range(0, len(blob), size)]
-
 
 def _double(number: int, column: str) -> list:
     return [_tag(number, DOUBLE), column]
@@ -176,9 +171,14 @@ def frame_transform(parent: str, child: str) -> Layout:
                           *translation, _length(5, 4 * 9), *rotation]))
 
 
-def frame_transforms(stamp: bytes, bodies: list[bytes]) -> bytes:
-    """foxglove.FrameTransforms: one transform (field 1) per body, each behind `stamp`."""
-    return b"".join(_length(1, len(stamp) + len(body)) + stamp + body for body in bodies)
+def frame_transforms(stamps: np.ndarray, bodies: list[np.ndarray]) -> np.ndarray:
+    """foxglove.FrameTransforms (n, size) bytes: one transform (field 1) per body (each
+    (n, its size)), each behind its row's timestamp field (stamps (n, length), one length)."""
+    parts = []
+    for body in bodies:
+        head = np.frombuffer(_length(1, stamps.shape[1] + body.shape[1]), np.uint8)
+        parts += [np.broadcast_to(head, (len(body), len(head))), stamps, body]
+    return np.concatenate(parts, axis=1)
 
 
 def pose_in_frame(frame: str) -> Layout:

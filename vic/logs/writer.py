@@ -114,20 +114,18 @@ class LogWriter:
             "time": time, "position": k_pos, "orientation": k_ori,
             "position_column_norms": pos_norms, "orientation_column_norms": ori_norms}))
 
-    def encode_frames(self, links: list[str], frames: np.ndarray) -> list[list[bytes]]:
-        """Per row of frames (n, L, 7: per link its origin, then w, x, y, z in the base frame)
-        the bodies of its /tf transforms (vic.logs.protobuf)."""
+    def frames(self, ns: np.ndarray, links: list[str], frames: np.ndarray) -> None:
+        """/tf at ns (n,): frames (n, L, 7) holds per link its origin, then w, x, y, z, in
+        the base frame (vic.logs.protobuf)."""
         bodies = []
         for j, link in enumerate(links):
             if link not in self._tf_layouts:
                 self._tf_layouts[link] = protobuf.frame_transform(self.frame, link)
-            bodies.append(self._tf_layouts[link].rows(dict(zip(
+            bodies.append(self._tf_layouts[link].table(dict(zip(
                 ("x", "y", "z", "qw", "qx", "qy", "qz"), frames[:, j, :].T))))
-        return [list(row) for row in zip(*bodies)]
-
-    def frames(self, ns: int, bodies: list[bytes]) -> None:
-        """/tf: the links' frames, from the bodies `encode_frames` made."""
-        self._message(T.TF, ns, protobuf.frame_transforms(protobuf.timestamp_field(ns), bodies))
+        for start, stop, stamps in protobuf.timestamp_runs(ns):
+            self._file.messages(self._channel(T.TF), ns[start:stop], protobuf.frame_transforms(
+                stamps, [body[start:stop] for body in bodies]))
 
     def obstacles(self, ns: int, spheres: list[tuple[str, np.ndarray, float, bool]]) -> None:
         """Obstacles as spheres (diameter = 2 radius); inactive ones as deletions."""

@@ -152,9 +152,7 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
     # /tf as robot_state_publisher makes it: the URDF's forward kinematics of the logged q
     tf_rows = _every(start, n, T.TF_EVERY)
     if tf_rows:
-        frames = writer.encode_frames(init["links"], _link_frames(init, rows[tf_rows, sl["q"]]))
-        for i, bodies in zip(tf_rows, frames):
-            writer.frames(ns[i], bodies)
+        writer.frames(ns_array[tf_rows], init["links"], _link_frames(init, rows[tf_rows, sl["q"]]))
     for i, points in _trail(init, start, rows, sl).items():
         writer.polyline(ns[i], T.TRAIL, points, TRAIL_COLOR)
     _ellipsoids(writer, init, start, rows, sl, ns)
