@@ -1,9 +1,9 @@
 """An MCAP file written a chunk at a time: the container of a run's log (vic.logs.writer).
 
 The Foxglove SDK's MCAP writer takes one message per call: 5.4 us a step for a log's four
-every-step messages, of which compressing them is about 3 (timed on a give_water log). Here a chunk's every-step messages of one channel are
-one numpy array of fixed-size records, filled column by column, and the few others are
-packed one by one. The records themselves are the `mcap` library's (mcap.records) but for
+every-step messages, of which compressing them is about 3 (timed by hand on a give_water
+log). Here a chunk's every-step messages of one channel are one numpy array of fixed-size
+records, filled column by column, and the few others are packed one by one. The records themselves are the `mcap` library's (mcap.records) but for
 the Message records of a chunk, which are laid out as the MCAP spec has them: opcode (1
 byte), record length (uint64), channel id (uint16), sequence (uint32), log time and
 publish time (uint64 ns), then the message's bytes; all little-endian.
@@ -35,6 +35,7 @@ MESSAGE = 0x05  # the Message record's opcode
 MESSAGE_INDEX = 0x07
 HEAD = "<BQHIQQ"  # a Message record up to its data: opcode, length, channel, sequence, times
 HEAD_SIZE = struct.calcsize(HEAD)  # 31 bytes
+HEAD_LENGTH = HEAD_SIZE - 9  # a Message record's length field counts from the channel on
 INDEX_HEAD = "<BQHI"  # a Message Index record up to its entries
 
 
@@ -59,7 +60,6 @@ class McapFile:
         self._chunk_indexes: list[ChunkIndex] = []
         self._attachment_indexes: list[AttachmentIndex] = []
         self._metadata_indexes: list[MetadataIndex] = []
-        self._start_time, self._end_time = None, 0
         self._new_chunk()
         self._write(MAGIC)
         self._record(Header(profile="", library=library))
@@ -84,7 +84,7 @@ class McapFile:
     def message(self, channel: int, log_time: int, data: bytes) -> None:
         """One message into the chunk being built (its publish time is its log time)."""
         sequence = self._counts[channel]
-        self._parts.append(struct.pack(HEAD, MESSAGE, HEAD_SIZE - 9 + len(data), channel,
+        self._parts.append(struct.pack(HEAD, MESSAGE, HEAD_LENGTH + len(data), channel,
                                        sequence, log_time, log_time) + data)
         self._singles.setdefault(channel, []).append((log_time, self._size))
         self._size += HEAD_SIZE + len(data)
@@ -100,7 +100,7 @@ class McapFile:
         sequence = self._counts[channel]
         records = np.empty(n, record_dtype(size))
         records["opcode"] = MESSAGE
-        records["length"] = HEAD_SIZE - 9 + size
+        records["length"] = HEAD_LENGTH + size
         records["channel"] = channel
         records["sequence"] = np.arange(sequence, sequence + n)
         records["log_time"] = records["publish_time"] = log_times
@@ -149,14 +149,12 @@ class McapFile:
                                        len(entries)) + entries)
             at += len(indexes[-1])
         self._write(b"".join(indexes))
-        self._flush()  # on disk: a writer killed now loses no step handed to it
+        self._io(self._file.flush)  # on disk: a writer killed now loses no step handed to it
         self._chunk_indexes.append(ChunkIndex(
             message_start_time=first, message_end_time=last, chunk_start_offset=start,
             chunk_length=length, message_index_offsets=offsets,
             message_index_length=at - start - length, compression="zstd",
             compressed_size=len(chunk.data), uncompressed_size=len(records)))
-        self._start_time = first if self._start_time is None else min(first, self._start_time)
-        self._end_time = max(last, self._end_time)
         self._new_chunk()
 
     def _new_chunk(self) -> None:
@@ -189,11 +187,7 @@ class McapFile:
                 self._record(DataEnd(data_section_crc=0))
                 self._summary()
         finally:
-            try:
-                self._file.close()
-            except OSError as exc:
-                self.error = self.error or exc
-                raise
+            self._io(self._file.close)
 
     def _summary(self) -> None:
         start = self._file.tell()
@@ -205,8 +199,11 @@ class McapFile:
                       channel_message_counts=dict(self._counts),
                       chunk_count=len(self._chunk_indexes),
                       message_count=sum(self._counts.values()),
-                      message_start_time=self._start_time or 0,
-                      message_end_time=self._end_time, metadata_count=len(self._metadata_indexes),
+                      message_start_time=min((c.message_start_time for c in self._chunk_indexes),
+                                             default=0),
+                      message_end_time=max((c.message_end_time for c in self._chunk_indexes),
+                                           default=0),
+                      metadata_count=len(self._metadata_indexes),
                       schema_count=len(self._schemas))]),
                   (0x08, self._chunk_indexes), (0x0A, self._attachment_indexes),
                   (0x0D, self._metadata_indexes)]
@@ -234,18 +231,15 @@ class McapFile:
         self._write(data)
         return len(data)
 
-    def _flush(self) -> None:
-        try:
-            self._file.flush()
-        except OSError as exc:
-            self.error = exc
-            raise
-
     def _write(self, data: bytes) -> None:
         if self.error is not None:
             raise self.error
+        self._io(self._file.write, data)
+
+    def _io(self, call, *args) -> None:
+        """A call on the file; its OSError kept in `error` (the first one) and raised."""
         try:
-            self._file.write(data)
+            call(*args)
         except OSError as exc:
-            self.error = exc
+            self.error = self.error or exc
             raise

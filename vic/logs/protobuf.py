@@ -49,26 +49,6 @@ def _string(number: int, text: str) -> bytes:
     return _length(number, len(data)) + data
 
 
-_PARTS: dict[int, bytes] = {}  # seconds (negative) or nanos -> its field: a run repeats them
-
-
-def _part(key: int, tag: bytes, value: int) -> bytes:
-    part = _PARTS.get(key)
-    if part is None:
-        if len(_PARTS) > 100_000:
-            _PARTS.clear()
-        part = _PARTS[key] = tag + _varint(value) if value else b""
-    return part
-
-
-def timestamp_field(ns: int) -> bytes:
-    """Field 1: a google.protobuf.Timestamp of `ns` nanoseconds (seconds, nanos; a zero one
-    left out, as the SDK does)."""
-    seconds, nanos = divmod(ns, 1_000_000_000)
-    body = _part(-seconds - 1, b"\x08", seconds) + _part(nanos, b"\x10", nanos)
-    return b"\x0a" + bytes((len(body),)) + body  # a body is never 128 bytes long
-
-
 _VARINT_STARTS = np.array([1 << (7 * k) for k in range(10)], np.uint64)  # 1, 128, 16384, ...
 
 
@@ -100,6 +80,12 @@ def timestamp_runs(ns: np.ndarray):
         body = sum(p.shape[1] for p in parts)
         head = np.tile(np.array([0x0A, body], np.uint8), (stop - start, 1))
         yield start, stop, np.concatenate([head, *parts], axis=1)
+
+
+def timestamp_field(ns: int) -> bytes:
+    """Field 1: a google.protobuf.Timestamp of `ns` nanoseconds (seconds, nanos; a zero one
+    left out, as the SDK does): timestamp_runs of one time."""
+    return next(timestamp_runs(np.array([ns], np.int64)))[2].tobytes()
 
 
 class Layout:

@@ -3,6 +3,7 @@ where none does, into an MCAP file written a chunk at a time (vic.logs.mcap_file
 
 from __future__ import annotations
 
+import contextlib
 import json
 from pathlib import Path
 
@@ -194,10 +195,8 @@ class LogWriter:
     def close(self, metadata: dict) -> None:
         """Record the metadata (strings, or JSON for anything else) and finish the file. After
         a failed write only the file is closed: what it holds stays recoverable."""
-        for finish in ((lambda: self.metadata(metadata)) if self.failure is None else None,
-                       self._file.close):
-            try:
-                if finish is not None:
-                    finish()
-            except OSError:
-                pass  # kept in `failure`
+        with contextlib.suppress(OSError):  # kept in `failure`
+            if self.failure is None:
+                self.metadata(metadata)
+        with contextlib.suppress(OSError):
+            self._file.close()
