@@ -144,4 +144,6 @@ def test_timestamp_runs_are_the_sdks_timestamps():
         fields.update({start + k: row.tobytes() for k, row in enumerate(run)})
     assert starts[0] == 0 and sorted(fields) == list(range(len(ns)))
     for i, t in enumerate(ns.tolist()):
-        assert fields[i] == fm.JointStates(timestamp=_stamp(t), joints=[]).encode()
+        sdk = fm.JointStates(timestamp=_stamp(t), joints=[]).encode()
+        assert fields[i] == sdk
+        assert protobuf.timestamp_field(t) == sdk  # one time, in Python

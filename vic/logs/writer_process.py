@@ -248,9 +248,10 @@ def _trail(init: dict, start: int, rows: np.ndarray, sl) -> dict:
 
 
 def _link_frames(init: dict, q: np.ndarray) -> np.ndarray:
-    """Per row of q (n, N): the links' frames (n, L, 7: position, quaternion), in one call of the model's
-    link_frames (given serialized: the runner need not import CasADi), mapped over n rows
-    (the map built once per n: building it costs more than calling it)."""
+    """Per row of q (n, N): the links' frames (n, L, 7: position, quaternion), in one call of
+    the model's link_frames (given serialized: the runner need not import CasADi) mapped over
+    n rows, through CasADi's buffers (a DM result would cost 10 times the call). The map and
+    its buffers are built once per n."""
     if "frames_function" not in init:
         import casadi
 
@@ -259,6 +260,12 @@ def _link_frames(init: dict, q: np.ndarray) -> np.ndarray:
     n, links = len(q), len(init["links"])
     maps = init["frames_maps"]
     if n not in maps:
-        maps[n] = init["frames_function"].map(n)
-    frames = np.array(maps[n](q.T))  # (7, n L)
-    return frames.T.reshape(n, links, 7)
+        buffer, call = init["frames_function"].map(n).buffer()
+        arg, res = np.empty((n, q.shape[1])), np.empty((n, links, 7))
+        buffer.set_arg(0, memoryview(arg))  # column-major (N, n): row-major (n, N)
+        buffer.set_res(0, memoryview(res))  # column-major (7, n L): row-major (n, L, 7)
+        maps[n] = (buffer, call, arg, res)
+    _, call, arg, res = maps[n]
+    arg[:] = q
+    call()
+    return res.copy()
