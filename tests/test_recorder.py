@@ -2,7 +2,10 @@
 
 import os
 import signal
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -121,3 +124,17 @@ def test_a_failing_tally_is_reported_and_leaves_no_summary(tmp_path, monkeypatch
     log = read(tmp_path / "tally.mcap")
     assert "summary" not in log.metadata
     assert log.counts[T.JOINT_STATES] == R.CHUNK  # the file keeps what was written
+
+
+def test_a_recorder_never_closed_lets_the_interpreter_exit(tmp_path):
+    """A caller that drops its recorder unclosed (here: exits with it open) neither hangs nor
+    loses what it handed over: the writer finishes the file with every full chunk."""
+    path = tmp_path / "unclosed.mcap"
+    script = (f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
+              "from test_recorder import _recorder, _fill\n"
+              f"_fill(_recorder({str(path)!r}), {2 * R.CHUNK + 200})\n")
+    done = subprocess.run([sys.executable, "-c", script], timeout=60)
+    assert done.returncode == 0
+    log = read(path)
+    assert log.counts[T.JOINT_STATES] == 2 * R.CHUNK  # the partial chunk was never handed over
+    assert log.metadata["stop_reason"] == W.RUNNER_DIED

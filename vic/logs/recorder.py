@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import mmap
 import multiprocessing
+import multiprocessing.util
 from dataclasses import asdict
 from pathlib import Path
 
@@ -62,6 +63,10 @@ class Recorder:
                                                          self._ring), daemon=True)
         self._process.start()
         child.close()  # the writer's end: the writer alone holds it, so it sees our death
+        # A recorder never closed (dropped, or the interpreter exits): our end closed, so the
+        # writer finishes the file and exits, before multiprocessing's exit joins it (it
+        # ignores the terminate() that would precede the join: the interpreter would hang).
+        self._release = multiprocessing.util.Finalize(self, self._conn.close, exitpriority=10)
         self._on_chunk = on_chunk
         self._chunks = self._acked = 0  # chunks handed over / encoded by the writer
         self._start = self._count = 0
@@ -153,7 +158,7 @@ class Recorder:
         except LogWriteError as exc:
             error = str(exc)
         self._process.join()
-        self._conn.close()
+        self._release()  # our end of the pipe closed
         if error:
             raise LogWriteError(error)
         return summary
