@@ -121,8 +121,9 @@ def test_a_failed_write_is_kept_and_nothing_follows(tmp_path):
         def __getattr__(self, name):
             return getattr(real, name)
     real, f._file = f._file, Full()
+    f.end_chunk()  # the chunk's write fails in the file's thread ...
     with pytest.raises(OSError, match="No space"):
-        f.end_chunk()
+        f.metadata("vic", {})  # ... and is raised by the next call that writes
     assert f.error.errno == 28
     with pytest.raises(OSError):
         f.metadata("vic", {})

@@ -3,22 +3,26 @@
 The Foxglove SDK's MCAP writer takes one message per call: 5.4 us a step for a log's four
 every-step messages, of which compressing them is about 3 (timed by hand on a give_water
 log). Here a chunk's every-step messages of one channel are one numpy array of fixed-size
-records, filled column by column, and the few others are packed one by one. The records themselves are the `mcap` library's (mcap.records) but for
-the Message records of a chunk, which are laid out as the MCAP spec has them: opcode (1
-byte), record length (uint64), channel id (uint16), sequence (uint32), log time and
-publish time (uint64 ns), then the message's bytes; all little-endian.
+records, filled column by column, and the few others are packed one by one. The records
+themselves are the `mcap` library's (mcap.records) but for the Message records of a chunk,
+which are laid out as the MCAP spec has them: opcode (1 byte), record length (uint64),
+channel id (uint16), sequence (uint32), log time and publish time (uint64 ns), then the
+message's bytes; all little-endian. A finished chunk is compressed and written by the
+file's own thread while the caller builds the next one (zstd, the CRC and the writes
+release the GIL); every call that writes to the file waits for it first.
 
 A file holds, in order: the magic, the Header, Schema and Channel records as they are
 registered, Attachments and Metadata as they come, and each chunk (zstd, level 1) with its
 Message Index records right after it; closing adds Data End, the summary (schemas,
 channels, statistics, chunk, attachment and metadata indexes, and their Summary Offsets),
 the Footer and the magic. A file cut short holds every chunk written before the cut
-(vic.logs.recover finishes it). The first OSError is kept in `error` and raised; nothing is
-written after it.
+(vic.logs.recover finishes it). The first OSError is kept in `error` and raised (a chunk's
+by the next call that writes, or by close); nothing is written after it.
 """
 
 from __future__ import annotations
 
+import concurrent.futures
 import struct
 import zlib
 from pathlib import Path
@@ -54,6 +58,10 @@ class McapFile:
         self.error: OSError | None = None
         self._file = self.path.open("wb", buffering=1 << 20)
         self._compress = zstandard.ZstdCompressor(level=1).compress
+        # chunks are compressed and written in a thread of their own (zstd and the writes
+        # release the GIL): the next chunk's encoding goes on meanwhile, on another core
+        self._thread = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="mcap")
+        self._pending: concurrent.futures.Future | None = None
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
         self._counts: dict[int, int] = {}  # channel id -> messages
@@ -69,6 +77,7 @@ class McapFile:
         """Register a schema; its id."""
         schema = Schema(id=len(self._schemas) + 1, name=name, encoding=encoding, data=data)
         self._schemas.append(schema)
+        self._wait()
         self._record(schema)
         return schema.id
 
@@ -78,6 +87,7 @@ class McapFile:
                           message_encoding=message_encoding, metadata={})
         self._channels.append(channel)
         self._counts[channel.id] = 0
+        self._wait()
         self._record(channel)
         return channel.id
 
@@ -132,18 +142,25 @@ class McapFile:
         return entries
 
     def end_chunk(self) -> None:
-        """Compress the chunk being built, and write it and its Message Index records."""
+        """Hand the chunk being built to the file's thread, which compresses it and writes
+        it and its Message Index records once the chunk before is written."""
         if not self._parts:
             return
-        records = b"".join(self._parts)
-        first, last = self._first, self._last
+        job = (self._parts, self._first, self._last, self._message_index())
+        self._wait()
+        self._pending = self._thread.submit(self._write_chunk, *job)
+        self._new_chunk()
+
+    def _write_chunk(self, parts: list, first: int, last: int, index: dict) -> None:
+        """In the file's thread: a chunk of `parts` (records) and its Message Index records."""
+        records = b"".join(parts)
         chunk = Chunk(compression="zstd", data=self._compress(records),
                       message_start_time=first, message_end_time=last,
                       uncompressed_crc=zlib.crc32(records), uncompressed_size=len(records))
         start = self._file.tell()
         length = self._record(chunk)
         at, offsets, indexes = start + length, {}, []
-        for channel, entries in self._message_index().items():
+        for channel, entries in index.items():
             offsets[channel] = at
             indexes.append(struct.pack(INDEX_HEAD, MESSAGE_INDEX, 6 + len(entries), channel,
                                        len(entries)) + entries)
@@ -155,7 +172,13 @@ class McapFile:
             chunk_length=length, message_index_offsets=offsets,
             message_index_length=at - start - length, compression="zstd",
             compressed_size=len(chunk.data), uncompressed_size=len(records)))
-        self._new_chunk()
+
+    def _wait(self) -> None:
+        """The chunk the file's thread is writing, written; its OSError raised here. Every
+        call that writes to the file waits first, so records go into it in order."""
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            pending.result()
 
     def _new_chunk(self) -> None:
         self._parts: list[bytes] = []  # the chunk's records, in order
@@ -165,6 +188,7 @@ class McapFile:
         self._first = self._last = None  # the chunk's first and last log time
 
     def attachment(self, name: str, media_type: str, data: bytes, log_time: int = 0) -> None:
+        self._wait()
         start = self._file.tell()
         length = self._record(Attachment(create_time=0, log_time=log_time, name=name,
                                          media_type=media_type, data=data))
@@ -173,6 +197,7 @@ class McapFile:
             data_size=len(data), name=name, media_type=media_type))
 
     def metadata(self, name: str, values: dict[str, str]) -> None:
+        self._wait()
         start = self._file.tell()
         length = self._record(Metadata(name=name, metadata=values))
         self._metadata_indexes.append(MetadataIndex(offset=start, length=length, name=name))
@@ -184,9 +209,11 @@ class McapFile:
         try:
             if self.error is None:
                 self.end_chunk()
+                self._wait()
                 self._record(DataEnd(data_section_crc=0))
                 self._summary()
         finally:
+            self._thread.shutdown()  # after the chunk it may still be writing
             self._io(self._file.close)
 
     def _summary(self) -> None:
