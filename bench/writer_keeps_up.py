@@ -3,7 +3,8 @@ REPEATS interleaved pairs: the loop writing every step to the log (until the log
 finished) against the same loop writing its rows nowhere; the ratio is logged / bare per
 pair (1.0: logging costs the run nothing; the target is at most 1.1 at 120 s). Then what
 the writer process spends encoding a step (vic.logs.writer_process.encode on the rows of the
-10 s run, in this process) beside the bare loop's step.
+10 s run, in this process, to the file closed; its chunks compressed and written by the
+file's thread, on the other core) beside the bare loop's step.
 
     python bench/writer_keeps_up.py [REPEATS] [--markdown]      (default 3)
 
@@ -97,9 +98,8 @@ def _encoding(setup, rows: np.ndarray, folder: Path) -> float:
     start = time.perf_counter()
     for k in range(0, len(rows), CHUNK):
         encode(writer, init, k, rows[k:k + CHUNK], [])
-    seconds = time.perf_counter() - start
-    writer.close({})
-    return seconds / len(rows) * 1e6
+    writer.close({})  # its thread's last chunk too
+    return (time.perf_counter() - start) / len(rows) * 1e6
 
 
 if __name__ == "__main__":

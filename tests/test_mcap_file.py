@@ -15,7 +15,8 @@ from vic.logs.recover import salvage
 
 def _write(path, chunks: int = 3) -> dict:
     """A file of `chunks` chunks, each with 50 messages of two channels in bulk (data of 12
-    and 7 bytes) and a few single ones, an attachment and metadata; what it holds."""
+    and 7 bytes) and a few single ones, an attachment and metadata, every other chunk
+    written in the file's thread; what it holds."""
     f = McapFile(path, "test")
     bulk = f.channel("/bulk", "protobuf", f.schema("Bulk", "protobuf", b"\x01\x02"))
     side = f.channel("/side", "json", f.schema("Side", "jsonschema", b"{}"))
@@ -34,7 +35,9 @@ def _write(path, chunks: int = 3) -> dict:
             body = f'{{"t": {t}}}'.encode()
             f.message(side, t, body)
             held["/side"].append((t, body))
-        f.end_chunk()
+        f.end_chunk(background=c % 2 == 1)  # the odd ones in the file's thread
+        if c == 1:
+            f.metadata("late", {"after": "chunk 1"})  # written once chunk 1 is
     f.close()
     return held
 
@@ -109,7 +112,8 @@ def test_a_file_cut_short_keeps_its_whole_chunks(tmp_path, cut):
     assert got and set(got) <= set(whole) and len(got) % 105 == 0  # whole chunks only
 
 
-def test_a_failed_write_is_kept_and_nothing_follows(tmp_path):
+@pytest.mark.parametrize("background", [False, True])
+def test_a_failed_write_is_kept_and_nothing_follows(tmp_path, background):
     f = McapFile(tmp_path / "a.mcap", "test")
     channel = f.channel("/x", "json", 0)
     f.message(channel, 0, b"{}")
@@ -121,9 +125,13 @@ def test_a_failed_write_is_kept_and_nothing_follows(tmp_path):
         def __getattr__(self, name):
             return getattr(real, name)
     real, f._file = f._file, Full()
-    f.end_chunk()  # the chunk's write fails in the file's thread ...
-    with pytest.raises(OSError, match="No space"):
-        f.metadata("vic", {})  # ... and is raised by the next call that writes
+    if background:
+        f.end_chunk(background=True)  # the chunk's write fails in the file's thread ...
+        with pytest.raises(OSError, match="No space"):
+            f.metadata("vic", {})  # ... and is raised by the next call that writes
+    else:
+        with pytest.raises(OSError, match="No space"):
+            f.end_chunk()
     assert f.error.errno == 28
     with pytest.raises(OSError):
         f.metadata("vic", {})

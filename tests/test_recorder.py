@@ -38,9 +38,9 @@ def _fill(recorder, steps):
 def test_a_slow_writer_holds_the_loop_back_but_loses_nothing(tmp_path, monkeypatch):
     encode = W.encode
 
-    def slow(*args):  # a writer far slower than the loop: the ring fills and the loop waits
+    def slow(*args, **options):  # a writer far slower than the loop: the ring fills, the loop waits
         time.sleep(0.05)
-        encode(*args)
+        encode(*args, **options)
     monkeypatch.setattr(W, "encode", slow)
     steps = (R.RING + 3) * R.CHUNK + 123  # round the ring more than once, and a partial chunk
     seen = []
@@ -58,10 +58,10 @@ def test_a_slow_writer_holds_the_loop_back_but_loses_nothing(tmp_path, monkeypat
 def test_an_encoding_error_is_raised_at_close_and_the_file_is_finished(tmp_path, monkeypatch):
     encode = W.encode
 
-    def failing(writer, init, start, rows, push_state):
+    def failing(writer, init, start, rows, push_state, **options):
         if start >= R.CHUNK:
             raise ValueError("cannot encode this")
-        encode(writer, init, start, rows, push_state)
+        encode(writer, init, start, rows, push_state, **options)
     monkeypatch.setattr(W, "encode", failing)
     recorder = _recorder(tmp_path / "bad.mcap")
     with pytest.raises(R.LogWriteError, match="cannot encode this"):

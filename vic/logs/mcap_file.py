@@ -7,7 +7,7 @@ records, filled column by column, and the few others are packed one by one. The 
 themselves are the `mcap` library's (mcap.records) but for the Message records of a chunk,
 which are laid out as the MCAP spec has them: opcode (1 byte), record length (uint64),
 channel id (uint16), sequence (uint32), log time and publish time (uint64 ns), then the
-message's bytes; all little-endian. A finished chunk is compressed and written by the
+message's bytes; all little-endian. A finished chunk may be compressed and written by the
 file's own thread while the caller builds the next one (zstd, the CRC and the writes
 release the GIL); every call that writes to the file waits for it first.
 
@@ -58,8 +58,8 @@ class McapFile:
         self.error: OSError | None = None
         self._file = self.path.open("wb", buffering=1 << 20)
         self._compress = zstandard.ZstdCompressor(level=1).compress
-        # chunks are compressed and written in a thread of their own (zstd and the writes
-        # release the GIL): the next chunk's encoding goes on meanwhile, on another core
+        # end_chunk(background=True): the chunk compressed and written in this thread (zstd
+        # and the writes release the GIL) while the next one is built, on another core
         self._thread = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="mcap")
         self._pending: concurrent.futures.Future | None = None
         self._schemas: list[Schema] = []
@@ -141,15 +141,18 @@ class McapFile:
             entries[channel] = index.astype("<u8").tobytes()
         return entries
 
-    def end_chunk(self) -> None:
-        """Hand the chunk being built to the file's thread, which compresses it and writes
-        it and its Message Index records once the chunk before is written."""
+    def end_chunk(self, background: bool = False) -> None:
+        """Compress the chunk being built and write it and its Message Index records, after
+        the chunk before; `background`: in the file's thread, returning at once."""
         if not self._parts:
             return
         job = (self._parts, self._first, self._last, self._message_index())
         self._wait()
-        self._pending = self._thread.submit(self._write_chunk, *job)
         self._new_chunk()
+        if background:
+            self._pending = self._thread.submit(self._write_chunk, *job)
+        else:
+            self._write_chunk(*job)
 
     def _write_chunk(self, parts: list, first: int, last: int, index: dict) -> None:
         """In the file's thread: a chunk of `parts` (records) and its Message Index records."""

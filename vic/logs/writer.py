@@ -104,9 +104,10 @@ class LogWriter:
                                     np.concatenate([stamps, bodies[start:stop]], axis=1))
         self._file.messages(self._channel(T.CONTROLLER), ns, controller)
 
-    def end_chunk(self) -> None:
-        """The messages so far into the file, as one chunk."""
-        self._file.end_chunk()
+    def end_chunk(self, background: bool = False) -> None:
+        """The messages so far into the file, as one chunk; `background`: compressed and
+        written in the file's thread while the caller goes on (vic.logs.mcap_file)."""
+        self._file.end_chunk(background)
 
     def stiffness(self, ns: int, time: float, k_pos: list, k_ori: list, pos_norms: list,
                   ori_norms: list) -> None:

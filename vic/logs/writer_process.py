@@ -76,7 +76,7 @@ def serve(conn, runner_end, init: dict, ring: np.ndarray) -> None:
         _, start, slot, n = message
         if not failure:
             try:
-                encode(writer, init, start, ring[slot, :n], push_state)
+                encode(writer, init, start, ring[slot, :n], push_state, behind=conn.poll())
             except Exception as exc:  # a bug: the steps before it still make a finished log
                 failure = f"{path}: encoding step {start} and on failed: {exc!r}"
             if writer.failure is not None:
@@ -136,8 +136,12 @@ def _reply(conn, message) -> None:
         pass  # the runner is gone: the file is finished all the same
 
 
-def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -> None:
-    """Encode rows (n, width) of steps start .. start + n - 1: one chunk of the file."""
+def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list,
+           behind: bool = False) -> None:
+    """Encode rows (n, width) of steps start .. start + n - 1: one chunk of the file.
+    `behind`: the next chunk is waiting already, so the chunk is compressed and written in
+    the file's thread while the next is encoded. Not otherwise: a loop busy on the other
+    core (PyBullet's) would lose that core's share to the thread."""
     n = len(rows)
     sl = layout(len(init["joint_names"]))
     steps = np.arange(start, start + n)
@@ -159,7 +163,7 @@ def encode(writer, init: dict, start: int, rows: np.ndarray, push_state: list) -
     if init["obstacles"]:
         _obstacle_topics(writer, init, start, rows, sl, ns, times)
     _push_topics(writer, init, ns, times, push_state)
-    writer.end_chunk()
+    writer.end_chunk(background=behind)
 
 
 def _every(start: int, n: int, period: int) -> list[int]:
