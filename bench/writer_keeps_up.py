@@ -3,8 +3,9 @@ REPEATS interleaved pairs: the loop writing every step to the log (until the log
 finished) against the same loop writing its rows nowhere; the ratio is logged / bare per
 pair (1.0: logging costs the run nothing; the target is at most 1.1 at 120 s). Then what
 the writer process spends encoding a step (vic.logs.writer_process.encode on the rows of the
-10 s run, in this process, to the file closed; its chunks compressed and written by the
-file's thread, on the other core) beside the bare loop's step.
+10 s run, in this process, to the file closed), also as when it is behind the loop (each
+chunk compressed and written by the file's thread, on the other core, while it encodes the
+next), beside the bare loop's step.
 
     python bench/writer_keeps_up.py [REPEATS] [--markdown]      (default 3)
 
@@ -84,20 +85,24 @@ def main(argv: list[str]) -> None:
             if duration == 10.0:
                 rows, loop_us = Keep(10_000), [b / 10_000 * 1e6 for b in bare]
                 runner.simulate(setup, rows)
-                encode_us = [_encoding(setup, rows.kept, Path(tmp)) for _ in range(repeats)]
+                encode_us = {behind: [_encoding(setup, rows.kept, Path(tmp), behind)
+                                      for _ in range(repeats)] for behind in (False, True)}
     steps = Table("per step", "us")
-    steps.add("the writer encoding a step (10 s run)", spread(encode_us, "", 1))
+    steps.add("the writer encoding a step (10 s run)", spread(encode_us[False], "", 1))
+    steps.add("the same, behind: chunks compressed and written in its file's thread",
+              spread(encode_us[True], "", 1))
     steps.add("the bare loop's step (10 s run)", spread(loop_us, "", 1))
     emit(__file__, __doc__, [table, steps], markdown)
 
 
-def _encoding(setup, rows: np.ndarray, folder: Path) -> float:
-    """us a step that vic.logs.writer_process.encode takes on `rows`, chunk by chunk."""
+def _encoding(setup, rows: np.ndarray, folder: Path, behind: bool) -> float:
+    """us a step that vic.logs.writer_process.encode takes on `rows`, chunk by chunk, to the
+    file closed; `behind` as when the loop waits for the writer."""
     writer = LogWriter(folder / "encode.mcap")
     init = writer_init(setup.scenario, Script(setup.scenario))
     start = time.perf_counter()
     for k in range(0, len(rows), CHUNK):
-        encode(writer, init, k, rows[k:k + CHUNK], [])
+        encode(writer, init, k, rows[k:k + CHUNK], [], behind=behind)
     writer.close({})  # its thread's last chunk too
     return (time.perf_counter() - start) / len(rows) * 1e6
 
