@@ -155,7 +155,8 @@ class McapFile:
             self._write_chunk(*job)
 
     def _write_chunk(self, parts: list, first: int, last: int, index: dict) -> None:
-        """In the file's thread: a chunk of `parts` (records) and its Message Index records."""
+        """A chunk of `parts` (records) and its Message Index records (in line, or in the
+        file's thread)."""
         records = b"".join(parts)
         chunk = Chunk(compression="zstd", data=self._compress(records),
                       message_start_time=first, message_end_time=last,
