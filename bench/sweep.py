@@ -8,12 +8,14 @@ Each round times, each into a fresh folder: the whole sweep serial (--in-process
 2-worker LocalCluster started for it (what `vic-run sweep` costs, start and close included),
 then the runs alone (no planning, tables or figures) serial and on a warm 2-worker cluster
 (up already, as a real cluster is: `dask scheduler` and `dask worker` in processes of their
-own). The speed-ups are medians of the per-round ratios. Each round also runs the 12 points as today without a
-sweep: a `vic-run run` process per point's scenario file, one after another. The per-run overhead is each run's wall time on a warm
-worker (its second and later runs) less its co-simulation loop: the task's unpickling, the FMU
-load and instantiation, the plant's creation, the summary and the row. SWEEP (a file or a
-shipped sweep's name, e.g. obstacle_offset) replaces the 12-run sweep and times only the runs
-alone, serial and on the warm cluster (a large sweep's whole-sweep rounds would take long).
+own), and the 12 points as today without a sweep: a `vic-run run` process per point's
+scenario file, one after another. A first round, not counted, warms the workers up (their
+first runs import vic and PyBullet and unpack the FMUs). The speed-ups are medians of the
+per-round ratios. The per-run overhead is each run's wall time on a warm worker less its
+co-simulation loop: the task's unpickling, the FMU load and instantiation, the plant's
+creation, the summary and the row. SWEEP (a file or a shipped sweep's name, e.g.
+obstacle_offset) replaces the 12-run sweep and times only the runs alone, serial and on the
+warm cluster (a large sweep's whole-sweep rounds would take long).
 
 Two simulations at once on a 2-core machine run slower each than one alone, so a 2-worker
 cluster gains less than 2 there, varying with the machine's load.
@@ -105,7 +107,7 @@ def main(argv: list[str]) -> None:
         sweep(loaded, tmp / "warm-up", in_process=True, progress=False)  # fit and build once
         serial, cold, here, warm, overhead, loops, apart = [], [], [], [], [], [], []
         with warm_cluster(tmp) as address:
-            for k in range(rounds):
+            for k in range(rounds + 1):  # round 0 warms the workers up: not counted
                 if not name:
                     started = time.perf_counter()
                     sweep(loaded, tmp / f"serial{k}", in_process=True, progress=False)
@@ -119,10 +121,11 @@ def main(argv: list[str]) -> None:
                     dask.wait_for_workers(2)
                     elapsed, rows = runs_only(loaded, tmp / f"warm{k}", dask)
                 warm.append(elapsed)
-                if k:  # round 0 warms the workers up
+                if k:
                     overhead += [r["wall_time_s"] - r["loop_time_s"] for r in rows]
                     loops += [r["loop_time_s"] for r in rows]
                 print(f"round {k} done", file=sys.stderr, flush=True)
+    serial, cold, here, warm, apart = (times[1:] for times in (serial, cold, here, warm, apart))
     table = Table(f"{len(loaded.points)} runs of {loaded.name}", "time",
                   "speed-up against serial")
     if not name:
