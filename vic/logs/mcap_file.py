@@ -9,7 +9,7 @@ which are laid out as the MCAP spec has them: opcode (1 byte), record length (ui
 channel id (uint16), sequence (uint32), log time and publish time (uint64 ns), then the
 message's bytes; all little-endian. A finished chunk may be compressed and written by the
 file's own thread while the caller builds the next one (zstd, the CRC and the writes
-release the GIL); every call that writes to the file waits for it first.
+release the GIL); any other record waits for it (`_record`), so the file keeps its order.
 
 A file holds, in order: the magic, the Header, Schema and Channel records as they are
 registered, Attachments and Metadata as they come, and each chunk (zstd, level 1) with its
@@ -77,7 +77,6 @@ class McapFile:
         """Register a schema; its id."""
         schema = Schema(id=len(self._schemas) + 1, name=name, encoding=encoding, data=data)
         self._schemas.append(schema)
-        self._wait()
         self._record(schema)
         return schema.id
 
@@ -87,7 +86,6 @@ class McapFile:
                           message_encoding=message_encoding, metadata={})
         self._channels.append(channel)
         self._counts[channel.id] = 0
-        self._wait()
         self._record(channel)
         return channel.id
 
@@ -161,8 +159,7 @@ class McapFile:
         chunk = Chunk(compression="zstd", data=self._compress(records),
                       message_start_time=first, message_end_time=last,
                       uncompressed_crc=zlib.crc32(records), uncompressed_size=len(records))
-        start = self._file.tell()
-        length = self._record(chunk)
+        start, length = self._put(chunk)
         at, offsets, indexes = start + length, {}, []
         for channel, entries in index.items():
             offsets[channel] = at
@@ -178,8 +175,7 @@ class McapFile:
             compressed_size=len(chunk.data), uncompressed_size=len(records)))
 
     def _wait(self) -> None:
-        """The chunk the file's thread is writing, written; its OSError raised here. Every
-        call that writes to the file waits first, so records go into it in order."""
+        """The chunk the file's thread is writing, written; its OSError raised here."""
         pending, self._pending = self._pending, None
         if pending is not None:
             pending.result()
@@ -192,18 +188,14 @@ class McapFile:
         self._first = self._last = None  # the chunk's first and last log time
 
     def attachment(self, name: str, media_type: str, data: bytes, log_time: int = 0) -> None:
-        self._wait()
-        start = self._file.tell()
-        length = self._record(Attachment(create_time=0, log_time=log_time, name=name,
+        start, length = self._record(Attachment(create_time=0, log_time=log_time, name=name,
                                          media_type=media_type, data=data))
         self._attachment_indexes.append(AttachmentIndex(
             offset=start, length=length, create_time=0, log_time=log_time,
             data_size=len(data), name=name, media_type=media_type))
 
     def metadata(self, name: str, values: dict[str, str]) -> None:
-        self._wait()
-        start = self._file.tell()
-        length = self._record(Metadata(name=name, metadata=values))
+        start, length = self._record(Metadata(name=name, metadata=values))
         self._metadata_indexes.append(MetadataIndex(offset=start, length=length, name=name))
 
     # -- the end -----------------------------------------------------------------------------
@@ -213,7 +205,6 @@ class McapFile:
         try:
             if self.error is None:
                 self.end_chunk()
-                self._wait()
                 self._record(DataEnd(data_section_crc=0))
                 self._summary()
         finally:
@@ -255,12 +246,20 @@ class McapFile:
         self._write(MAGIC)
 
     # -- bytes into the file -----------------------------------------------------------------
-    def _record(self, record) -> int:
+    def _record(self, record) -> tuple[int, int]:
+        """Write a record once the chunk the file's thread may be writing is written (so
+        records go into the file in order); its offset and length."""
+        self._wait()
+        return self._put(record)
+
+    def _put(self, record) -> tuple[int, int]:
+        """Write a record now (the file's thread writes its chunk so); its offset and length."""
         builder = RecordBuilder()
         record.write(builder)
         data = builder.end()
+        start = self._file.tell()
         self._write(data)
-        return len(data)
+        return start, len(data)
 
     def _write(self, data: bytes) -> None:
         if self.error is not None:

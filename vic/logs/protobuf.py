@@ -84,8 +84,9 @@ def timestamp_runs(ns: np.ndarray):
 
 def timestamp_field(ns: int) -> bytes:
     """Field 1: a google.protobuf.Timestamp of `ns` nanoseconds (seconds, nanos; a zero one
-    left out, as the SDK does). One time, in Python: timestamp_runs of one time costs 20
-    times as much in numpy's calls (the trail's 10 messages a second took 1 us a step)."""
+    left out, as the SDK does). One time, in Python: timestamp_runs of one time took 35
+    times as long in numpy's calls (57 against 1.6 us, timed by hand; the trail's messages,
+    one every 100 steps, paid 0.6 us a step for it)."""
     seconds, nanos = divmod(int(ns), 1_000_000_000)
     body = (b"\x08" + _varint(seconds) if seconds else b"") + \
         (b"\x10" + _varint(nanos) if nanos else b"")

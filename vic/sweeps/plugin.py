@@ -35,8 +35,9 @@ class Files(WorkerPlugin):
 class PauseProfiler(WorkerPlugin):
     """Dask's statistical profiler samples every thread's stack every 10 ms, and each
     sample waits for the GIL that a run's loop holds: it slowed obstacle_offset's runs on a
-    warm 2-worker cluster by about 10 % (4 alternated rounds, docs/sweeps.md). The profiler pauses while the sweep's plugins are registered and
-    resumes when they are unregistered at the sweep's end (on a cluster by address too)."""
+    warm 2-worker cluster by about 10 % (4 alternated rounds, docs/sweeps.md). The profiler
+    pauses while the sweep's plugins are registered and resumes when they are unregistered
+    at the sweep's end (on a cluster by address too)."""
 
     name = "vic-pause-profiler"
     CALLBACKS = ("profile", "profile-cycle")  # distributed.Worker.periodic_callbacks
