@@ -18,11 +18,16 @@ obstacle_offset) replaces the 12-run sweep and times only the runs alone, serial
 warm cluster (a large sweep's whole-sweep rounds would take long).
 
 Two simulations at once on a 2-core machine run slower each than one alone, so a 2-worker
-cluster gains less than 2 there, varying with the machine's load.
+cluster gains less than 2 there, varying with the machine's load. The machine's own ceiling
+is measured beside it: the same runs on 2 plain processes (a pool of two, warm, each handed
+the next run as it finishes one; no scheduler, no Dask), and each run's loop serial and on
+the warm cluster.
 """
 
+import concurrent.futures
 import contextlib
 import json
+import multiprocessing
 import subprocess
 import sys
 import tempfile
@@ -31,7 +36,8 @@ from pathlib import Path
 
 from report import Table, arguments, emit, ratios, spread
 
-from vic.sweeps import engine, spec
+from vic.sweeps import engine, heap, spec
+from vic.sweeps.point import install, run_task
 from vic.sweeps.run import sweep
 
 SWEEP = """
@@ -58,6 +64,18 @@ def runs_only(loaded, folder: Path, dask=None) -> tuple[float, list[dict]]:
     else:
         engine.run_dask(plan, store, rows.append, dask)
     return time.perf_counter() - started, rows
+
+
+def runs_on_pool(loaded, folder: Path, pool) -> float:
+    """Seconds for the runs alone on a pool of plain processes, stored as they come."""
+    folder.mkdir(parents=True, exist_ok=True)
+    plan = engine.plan(loaded, folder, keep_logs=False)
+    store = engine.Store(folder)
+    install(plan.files)
+    started = time.perf_counter()
+    for row in pool.map(run_task, plan.tasks):
+        store.append(row)
+    return time.perf_counter() - started
 
 
 def separate_processes(loaded, folder: Path) -> float:
@@ -106,7 +124,10 @@ def main(argv: list[str]) -> None:
         loaded = spec.load(name or path)
         sweep(loaded, tmp / "warm-up", in_process=True, progress=False)  # fit and build once
         serial, cold, here, warm, overhead, loops, apart = [], [], [], [], [], [], []
-        with warm_cluster(tmp) as address:
+        plain, here_loops = [], []
+        spawn = multiprocessing.get_context("spawn")  # the client's threads are no fork's
+        with concurrent.futures.ProcessPoolExecutor(2, mp_context=spawn, initializer=heap.keep) as pool, \
+                warm_cluster(tmp) as address:
             for k in range(rounds + 1):  # round 0 warms the workers up: not counted
                 if not name:
                     started = time.perf_counter()
@@ -116,7 +137,10 @@ def main(argv: list[str]) -> None:
                     sweep(loaded, tmp / f"cold{k}", workers=2, progress=False)
                     cold.append(time.perf_counter() - started)
                     apart.append(separate_processes(loaded, tmp / f"apart{k}"))
-                here.append(runs_only(loaded, tmp / f"here{k}")[0])
+                elapsed, rows = runs_only(loaded, tmp / f"here{k}")
+                here.append(elapsed)
+                serial_rows = rows
+                plain.append(runs_on_pool(loaded, tmp / f"plain{k}", pool))
                 with engine.client(address, None) as dask:
                     dask.wait_for_workers(2)
                     elapsed, rows = runs_only(loaded, tmp / f"warm{k}", dask)
@@ -124,8 +148,10 @@ def main(argv: list[str]) -> None:
                 if k:
                     overhead += [r["wall_time_s"] - r["loop_time_s"] for r in rows]
                     loops += [r["loop_time_s"] for r in rows]
+                    here_loops += [r["loop_time_s"] for r in serial_rows]
                 print(f"round {k} done", file=sys.stderr, flush=True)
-    serial, cold, here, warm, apart = (times[1:] for times in (serial, cold, here, warm, apart))
+    serial, cold, here, warm, apart, plain = (times[1:] for times in
+                                              (serial, cold, here, warm, apart, plain))
     table = Table(f"{len(loaded.points)} runs of {loaded.name}", "time",
                   "speed-up against serial")
     if not name:
@@ -133,6 +159,8 @@ def main(argv: list[str]) -> None:
         table.add("whole sweep, a 2-worker LocalCluster started for it", spread(cold, "s", 2),
                   ratios(serial, cold))
     table.add("the runs alone, serial", spread(here, "s", 2), "")
+    table.add("the runs alone, on 2 plain processes (the machine's ceiling)",
+              spread(plain, "s", 2), ratios(here, plain))
     table.add("the runs alone, on a warm 2-worker cluster", spread(warm, "s", 2),
               ratios(here, warm))
     if not name:
@@ -141,7 +169,9 @@ def main(argv: list[str]) -> None:
     parts = [table]
     if overhead:
         parts.append(f"Per run on a warm worker, beyond its loop: {spread(overhead, 's')} "
-                     f"(its loop {spread(loops, 's')}).")
+                     f"(its loop {spread(loops, 's')}; the same loops serial: "
+                     f"{spread(here_loops, 's')}). The warm cluster's time over the plain "
+                     f"processes': {ratios(warm, plain)}.")
     emit(__file__, __doc__, parts, markdown)
 
 

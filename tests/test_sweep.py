@@ -20,7 +20,7 @@ from processes import wait_until_gone
 
 from vic.cli.main import main
 from vic.logs.reader import read
-from vic.sweeps import spec
+from vic.sweeps import heap, spec
 from vic.sweeps.point import KILL_ONCE
 from vic.sweeps.run import sweep
 
@@ -401,6 +401,47 @@ def test_the_workers_profiler_pauses_while_a_sweep_is_registered():
         assert list(dask.run(_profiling).values()) == [[False, False]]
         dask.unregister_worker_plugin(PauseProfiler.name)
         assert list(dask.run(_profiling).values()) == [[True, True]]
+
+
+# the page faults of a second PyBullet world made after one was closed, and the process's
+# resident memory (MiB, in pages of 4 KiB); lambdas, sent by value like _profiling
+_world_faults = lambda: __import__("vic.sweeps.heap").sweeps.heap.world_faults()  # noqa: E731
+_resident = lambda: int(open("/proc/self/statm").read().split()[1]) * 4096 >> 20  # noqa: E731
+
+NANNY = {"MALLOC_TRIM_THRESHOLD_": "65536"}  # what distributed's nanny gives its workers
+
+
+@pytest.mark.skipif(not heap.available(), reason="glibc's mallopt only")
+def test_a_run_reuses_the_memory_the_run_before_freed():
+    """Under a Dask nanny's malloc setting each PyBullet world was faulted in anew; kept, the
+    next reuses the last one's pages; restored, the kept memory goes back to the kernel."""
+    script = ("from vic.sweeps import heap\n"
+              "resident = lambda: int(open('/proc/self/statm').read().split()[1]) * 4096 >> 20\n"
+              "free = heap.world_faults()\n"
+              "heap.keep()\nkept = heap.world_faults()\nholding = resident()\n"
+              "heap.restore()\nprint(free, kept, holding - resident())\n")
+    out = subprocess.run([sys.executable, "-c", script], env={**os.environ, **NANNY},
+                         capture_output=True, text=True, check=True).stdout
+    free, kept, handed_back = map(int, out.split()[-3:])
+    assert free > 3000  # ~7300 pages: 28 MB
+    assert kept < 300
+    assert handed_back > 10  # MiB
+
+
+@pytest.mark.skipif(not heap.available(), reason="glibc's mallopt only")
+def test_a_sweeps_workers_keep_the_memory_while_it_is_registered():
+    from vic.sweeps import engine
+    from vic.sweeps.plugin import KeepHeap
+
+    def on_worker(f):
+        return list(dask.run(f).values())[0]
+    with engine.client(None, 1) as dask:
+        assert on_worker(_world_faults) > 3000  # the nanny's setting
+        dask.register_plugin(KeepHeap())
+        assert on_worker(_world_faults) < 300
+        holding = on_worker(_resident)
+        dask.unregister_worker_plugin(KeepHeap.name)
+        assert holding - on_worker(_resident) > 10  # MiB handed back
 
 
 @pytest.mark.parametrize("beside", [False, True])

@@ -24,6 +24,7 @@ from vic.controller.export import export
 from vic.cosim import runner
 from vic.errors import InputError, RunError
 from vic.stop import Stopped, StopRequest
+from vic.sweeps import heap
 from vic.sweeps.point import Task, install, run_task
 from vic.sweeps.spec import Sweep
 
@@ -195,16 +196,17 @@ def run_here(plan: Plan, store: Store, on_row, stop: StopRequest | None = None) 
     stop = stop if stop is not None else StopRequest()
     stop.deferred = True  # seen between steps and between runs, never inside a write
     try:
-        for task in plan.tasks:
+        with heap.kept():  # each run's PyBullet world reuses the memory the last one freed
+            for task in plan.tasks:
+                if stop.signum:
+                    raise Stopped(stop.signum)
+                row = run_task(task, stop)
+                if stop.signum and row["error"].startswith("interrupted"):
+                    raise Stopped(stop.signum)
+                on_row(store.append(row))
+                plan.executed += 1
             if stop.signum:
                 raise Stopped(stop.signum)
-            row = run_task(task, stop)
-            if stop.signum and row["error"].startswith("interrupted"):
-                raise Stopped(stop.signum)
-            on_row(store.append(row))
-            plan.executed += 1
-        if stop.signum:
-            raise Stopped(stop.signum)
     finally:
         stop.deferred = False
 
@@ -260,11 +262,11 @@ def run_dask(plan: Plan, store: Store, on_row, dask_client) -> None:
     died is run again by Dask elsewhere (its row appears once)."""
     from distributed import as_completed
 
-    from vic.sweeps.plugin import Files, PauseProfiler
+    from vic.sweeps.plugin import Files, KeepHeap, PauseProfiler
 
     digest = hashlib.sha256("".join(sorted(plan.files)).encode()).hexdigest()[:16]
     files = Files(plan.files, f"vic-files-{digest}")
-    plugins = (files, PauseProfiler())
+    plugins = (files, PauseProfiler(), KeepHeap())
     for plugin in plugins:
         dask_client.register_plugin(plugin)
     futures = [dask_client.submit(run_task, task, key=f"vic-run-{task.id}", pure=False,

@@ -7,6 +7,7 @@ import threading
 
 from distributed import WorkerPlugin
 
+from vic.sweeps import heap
 from vic.sweeps.point import install
 
 
@@ -52,3 +53,17 @@ class PauseProfiler(WorkerPlugin):
     def teardown(self, worker) -> None:
         for callback in self.paused:
             callback.start()
+
+
+class KeepHeap(WorkerPlugin):
+    """glibc keeps what each run frees for the next while the sweep runs (vic.sweeps.heap:
+    a nanny's MALLOC_TRIM_THRESHOLD_ had each run's PyBullet world faulted in anew); at the
+    sweep's end the thresholds are put back and the memory handed back."""
+
+    name = "vic-keep-heap"
+
+    def setup(self, worker) -> None:
+        heap.keep()
+
+    def teardown(self, worker) -> None:
+        heap.restore()
