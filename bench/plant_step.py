@@ -2,7 +2,7 @@
 FMU's own sources and flags, per sub-step count); one step of each plant from Python
 (vic.cosim.fmu_plant, vic.plant.arm); the give_water loop on each plant, with its log and
 without; and a sweep on each (obstacle_offset's sideways axis, both laws, the ball a ghost:
-26 runs, in-process). Side by side in one run, alternated; ratios are medians of the
+26 runs, in-process), whole and its runs alone (as bench/sweep.py times Dask's). Side by side in one run, alternated; ratios are medians of the
 per-round ratios (issue 24's targets: doStep under 3 us, the loop and the sweep at least 5
 and 4 times as fast on the plant FMU).
 
@@ -135,9 +135,10 @@ def loops(folder: Path, rounds: int) -> Table:
 
 
 def sweeps(folder: Path, rounds: int) -> Table:
-    """The sweep of SWEEP on each plant, in-process (every run of it, its tables and figures)."""
+    """The sweep of SWEEP on each plant, in-process: the whole sweep (every run, its tables
+    and figures), and its runs alone (no planning, tables or figures)."""
     from vic import resources
-    from vic.sweeps import spec
+    from vic.sweeps import engine, spec
     from vic.sweeps.run import sweep
 
     base = resources.shipped_scenarios()["one_obstacle"]
@@ -147,16 +148,23 @@ def sweeps(folder: Path, rounds: int) -> Table:
         path.write_text(SWEEP.format(base=base, kind=plant))
         loaded[plant] = spec.load(path)
         sweep(loaded[plant], folder / f"warm-{plant}", in_process=True, progress=False)
-    times = {plant: [] for plant in PLANTS}
+    whole, alone = ({plant: [] for plant in PLANTS} for _ in range(2))
     for k in range(rounds):
         for plant in PLANTS:
             started = time.perf_counter()
             sweep(loaded[plant], folder / f"{plant}{k}", in_process=True, progress=False)
-            times[plant].append(time.perf_counter() - started)
+            whole[plant].append(time.perf_counter() - started)
+            runs = folder / f"{plant}-runs{k}"
+            runs.mkdir()
+            plan = engine.plan(loaded[plant], runs, keep_logs=False)
+            started = time.perf_counter()
+            engine.run_here(plan, engine.Store(runs), lambda row: None)
+            alone[plant].append(time.perf_counter() - started)
     table = Table(f"sweep of {len(loaded['fmu'].points)} runs, in-process", "PyBullet",
                   "plant FMU", "PyBullet / plant FMU")
-    table.add("whole sweep", spread(times["pybullet"], "s", 2), spread(times["fmu"], "s", 2),
-              ratios(times["pybullet"], times["fmu"]))
+    for name, times in (("whole sweep", whole), ("its runs alone", alone)):
+        table.add(name, spread(times["pybullet"], "s", 2), spread(times["fmu"], "s", 2),
+                  ratios(times["pybullet"], times["fmu"]))
     return table
 
 
