@@ -126,8 +126,8 @@ def main(argv: list[str]) -> None:
         serial, cold, here, warm, overhead, loops, apart = [], [], [], [], [], [], []
         plain, here_loops = [], []
         spawn = multiprocessing.get_context("spawn")  # the client's threads are no fork's
-        with concurrent.futures.ProcessPoolExecutor(2, mp_context=spawn, initializer=heap.keep) as pool, \
-                warm_cluster(tmp) as address:
+        pool = concurrent.futures.ProcessPoolExecutor(2, mp_context=spawn, initializer=heap.keep)
+        with pool, warm_cluster(tmp) as address:
             for k in range(rounds + 1):  # round 0 warms the workers up: not counted
                 if not name:
                     started = time.perf_counter()

@@ -8,9 +8,9 @@ ms a run of obstacle_offset instead of 13 (of a 0.3 s run; 40 runs, timed by han
 nanny makes it worse: its MALLOC_TRIM_THRESHOLD_=65536 (distributed's default, to return
 memory) also stops glibc raising its mmap threshold from 128 KiB as blocks are freed, so
 more of a run's blocks are mapped and unmapped (40 runs: 14.0 s against 12.9 kept, 0.8 s of
-it the worlds). With the mmap threshold at
-glibc's ceiling (32 MiB) and the trim threshold at 64 MiB the blocks stay in the heap and
-the next run reuses them: no page fault for the world.
+it the worlds). With the mmap threshold at glibc's ceiling (32 MiB) and the trim threshold
+at 64 MiB the blocks stay in the heap and the next run reuses them: no page fault for the
+world.
 
 `kept` does it for a block of runs and then puts back what was there before it (the
 environment's MALLOC_*_THRESHOLD_, or glibc's 128 KiB) and trims the heap. glibc's own
