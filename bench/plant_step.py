@@ -2,9 +2,9 @@
 FMU's own sources and flags, per sub-step count); one step of each plant from Python
 (vic.cosim.fmu_plant, vic.plant.arm); the give_water loop on each plant, with its log and
 without; and a sweep on each (obstacle_offset's sideways axis, both laws, the ball a ghost:
-26 runs, in-process), whole and its runs alone (as bench/sweep.py times Dask's). Side by side in one run, alternated; ratios are medians of the
-per-round ratios (issue 24's targets: doStep under 3 us, the loop and the sweep at least 5
-and 4 times as fast on the plant FMU).
+26 runs, in-process), whole and its runs alone (as bench/sweep.py times Dask's). Side by
+side in one run, alternated; ratios are medians of the per-round ratios (issue 24's targets:
+doStep under 3 us, the loop and the sweep at least 5 and 4 times as fast on the plant FMU).
 
     python bench/plant_step.py [STEPS] [ROUNDS] [--markdown]    (default 100 000 C steps, 5 rounds)
 
