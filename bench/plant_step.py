@@ -137,8 +137,10 @@ def loops(folder: Path, rounds: int) -> Table:
 def sweeps(folder: Path, rounds: int) -> Table:
     """The sweep of SWEEP on each plant, in-process: the whole sweep (every run, its tables
     and figures), and its runs alone (no planning, tables or figures)."""
+    from sweep import runs_only  # bench/sweep.py's
+
     from vic import resources
-    from vic.sweeps import engine, spec
+    from vic.sweeps import spec
     from vic.sweeps.run import sweep
 
     base = resources.shipped_scenarios()["one_obstacle"]
@@ -154,12 +156,7 @@ def sweeps(folder: Path, rounds: int) -> Table:
             started = time.perf_counter()
             sweep(loaded[plant], folder / f"{plant}{k}", in_process=True, progress=False)
             whole[plant].append(time.perf_counter() - started)
-            runs = folder / f"{plant}-runs{k}"
-            runs.mkdir()
-            plan = engine.plan(loaded[plant], runs, keep_logs=False)
-            started = time.perf_counter()
-            engine.run_here(plan, engine.Store(runs), lambda row: None)
-            alone[plant].append(time.perf_counter() - started)
+            alone[plant].append(runs_only(loaded[plant], folder / f"{plant}-runs{k}")[0])
     table = Table(f"sweep of {len(loaded['fmu'].points)} runs, in-process", "PyBullet",
                   "plant FMU", "PyBullet / plant FMU")
     for name, times in (("whole sweep", whole), ("its runs alone", alone)):

@@ -52,30 +52,22 @@ linspace = [0.0, 0.11, 12]
 """
 
 
-def runs_only(loaded, folder: Path, dask=None) -> tuple[float, list[dict]]:
-    """Seconds for the runs alone (no planning, tables or figures): here, or on `dask`."""
+def runs_only(loaded, folder: Path, dask=None, pool=None) -> tuple[float, list[dict]]:
+    """Seconds for the runs alone (no planning, tables or figures), and their rows: here, on
+    `dask`, or on a `pool` of plain processes (concurrent.futures)."""
     folder.mkdir(parents=True, exist_ok=True)
     plan = engine.plan(loaded, folder, keep_logs=False)
     store = engine.Store(folder)
+    install(plan.files)  # as run_here and Dask's plugin do, before the clock starts
     rows = []
     started = time.perf_counter()
-    if dask is None:
+    if pool is not None:
+        rows = [store.append(row) for row in pool.map(run_task, plan.tasks)]
+    elif dask is None:
         engine.run_here(plan, store, rows.append)
     else:
         engine.run_dask(plan, store, rows.append, dask)
     return time.perf_counter() - started, rows
-
-
-def runs_on_pool(loaded, folder: Path, pool) -> float:
-    """Seconds for the runs alone on a pool of plain processes, stored as they come."""
-    folder.mkdir(parents=True, exist_ok=True)
-    plan = engine.plan(loaded, folder, keep_logs=False)
-    store = engine.Store(folder)
-    install(plan.files)
-    started = time.perf_counter()
-    for row in pool.map(run_task, plan.tasks):
-        store.append(row)
-    return time.perf_counter() - started
 
 
 def separate_processes(loaded, folder: Path) -> float:
@@ -137,10 +129,9 @@ def main(argv: list[str]) -> None:
                     sweep(loaded, tmp / f"cold{k}", workers=2, progress=False)
                     cold.append(time.perf_counter() - started)
                     apart.append(separate_processes(loaded, tmp / f"apart{k}"))
-                elapsed, rows = runs_only(loaded, tmp / f"here{k}")
+                elapsed, serial_rows = runs_only(loaded, tmp / f"here{k}")
                 here.append(elapsed)
-                serial_rows = rows
-                plain.append(runs_on_pool(loaded, tmp / f"plain{k}", pool))
+                plain.append(runs_only(loaded, tmp / f"plain{k}", pool=pool)[0])
                 with engine.client(address, None) as dask:
                     dask.wait_for_workers(2)
                     elapsed, rows = runs_only(loaded, tmp / f"warm{k}", dask)

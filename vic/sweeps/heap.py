@@ -45,14 +45,13 @@ def _libc():
     return libc if glibc else None
 
 
-def keep() -> bool:
-    """Keep freed blocks of up to 32 MiB in the heap; False where this is not glibc."""
+def keep() -> None:
+    """Keep freed blocks of up to 32 MiB in the heap."""
     libc = _libc()
     if libc is None:
-        return False
+        return
     for option, value in KEEP.items():
         libc.mallopt(option, value)
-    return True
 
 
 def restore() -> None:
